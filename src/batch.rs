@@ -1,0 +1,190 @@
+//! A batch: every instance of a run laid out flat for either backend. Built from the
+//! instances of a scenario by choosing (or checking) the step, computing each instance's
+//! coefficients and solving its initial hydraulic equilibrium.
+
+use crate::error::Error;
+use crate::metrics::{MetricValues, Status};
+use crate::model::coeffs::{self, Coeffs, Modes};
+use crate::model::equilibrium::initial_state;
+use crate::model::friction::history_len;
+use crate::model::rhs::State;
+use crate::params::{Param, ParamValues};
+use crate::stability::{auto_dt, step_limit, StepLimit, DT_MAX};
+use rayon::prelude::*;
+
+/// One instance to simulate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceSpec {
+    /// Name of the `[[case]]` it came from, or empty.
+    pub case: String,
+    pub modes: Modes,
+    pub params: ParamValues,
+}
+
+/// How the step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepChoice {
+    /// The largest DT_MAX/n stable for every instance.
+    Auto,
+    /// This step; refused if some instance is not stable at it.
+    Fixed(f64),
+}
+
+/// Time settings shared by every instance of a batch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    pub step: StepChoice,
+    pub duration: f64,
+    pub settle_time: f64,
+}
+
+/// Every instance of a run in flat arrays (the layout the GPU buffers copy).
+#[derive(Clone, Debug)]
+pub struct Batch {
+    pub dt: f64,
+    pub duration: f64,
+    pub settle_time: f64,
+    /// Length of every instance's frictional-memory ring.
+    pub ring_len: usize,
+    pub coeffs: Vec<Coeffs>,
+    pub initial: Vec<State>,
+}
+
+/// What a run returns for one instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InstanceResult {
+    pub status: Status,
+    pub metrics: MetricValues,
+}
+
+impl Batch {
+    pub fn len(&self) -> usize {
+        self.coeffs.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.coeffs.is_empty()
+    }
+    /// Total instance-steps of the batch (each instance stops at the end of its window).
+    pub fn instance_steps(&self) -> u64 {
+        self.coeffs.iter().map(|c| c.k_end as u64).sum()
+    }
+    /// The longest instance, in steps.
+    pub fn max_steps(&self) -> u64 {
+        self.coeffs
+            .iter()
+            .map(|c| c.k_end as u64)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// The step limit of every instance (dt-independent).
+pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit> {
+    instances
+        .par_iter()
+        .map(|s| {
+            let window = coeffs::metrics_window(
+                s.modes,
+                &s.params,
+                DT_MAX,
+                timing.settle_time,
+                timing.duration,
+            );
+            step_limit(&coeffs::build(s.modes, &s.params, DT_MAX, window))
+        })
+        .collect()
+}
+
+/// Chooses or checks the step, then builds the batch.
+pub fn prepare(instances: &[InstanceSpec], timing: &Timing) -> Result<Batch, Error> {
+    if instances.is_empty() {
+        return Err(Error::input("the run has no instances"));
+    }
+    let limits = step_limits(instances, timing);
+    let tightest = limits
+        .iter()
+        .map(|l| l.dt_max)
+        .fold(f64::INFINITY, f64::min);
+    let dt = match timing.step {
+        StepChoice::Auto => auto_dt(tightest),
+        StepChoice::Fixed(dt) => {
+            let bad: Vec<usize> = (0..limits.len())
+                .filter(|&i| limits[i].dt_max < dt)
+                .collect();
+            if !bad.is_empty() {
+                let mut msg = format!(
+                    "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}); \
+                     the batch needs dt ≤ {tightest:.3e} s, or use dt = \"auto\":",
+                    bad.len(),
+                    limits.len(),
+                    crate::stability::MARGIN
+                );
+                for &i in bad.iter().take(5) {
+                    let l = &limits[i];
+                    msg.push_str(&format!(
+                        "\n  instance {i}: {} mode |λ| = {:.3e} 1/s needs dt ≤ {:.3e} s ({})",
+                        l.mode,
+                        l.rate,
+                        l.dt_max,
+                        describe(&instances[i].params)
+                    ));
+                }
+                if bad.len() > 5 {
+                    msg.push_str(&format!("\n  … and {} more", bad.len() - 5));
+                }
+                return Err(Error::input(msg));
+            }
+            dt
+        }
+    };
+    build_batch(instances, timing, dt)
+}
+
+/// Builds a batch at a given step without the stability check (tests of the integrator itself).
+pub fn build_batch(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Result<Batch, Error> {
+    let max_delay = instances
+        .iter()
+        .map(|s| s.params[Param::FrictionDelay])
+        .fold(0.0, f64::max);
+    let coeffs: Vec<Coeffs> = instances
+        .iter()
+        .map(|s| {
+            let window =
+                coeffs::metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
+            coeffs::build(s.modes, &s.params, dt, window)
+        })
+        .collect();
+    for (i, c) in coeffs.iter().enumerate() {
+        if c.k_end <= c.k_start {
+            return Err(Error::input(format!(
+                "instance {i}: the metrics window [settle_time, duration) holds no whole input period \
+                 ({}); make duration − settle_time at least one period",
+                describe(&instances[i].params)
+            )));
+        }
+    }
+    let initial = coeffs.par_iter().map(initial_state).collect();
+    Ok(Batch {
+        dt,
+        duration: timing.duration,
+        settle_time: timing.settle_time,
+        ring_len: history_len(max_delay / dt),
+        coeffs,
+        initial,
+    })
+}
+
+/// A short description of the parameters that differ from the defaults, for messages.
+fn describe(p: &ParamValues) -> String {
+    let d = ParamValues::default();
+    let parts: Vec<String> = crate::params::PARAMS
+        .iter()
+        .filter(|s| p[s.id] != d[s.id])
+        .map(|s| format!("{} = {}", s.name, p[s.id]))
+        .collect();
+    if parts.is_empty() {
+        "all defaults".into()
+    } else {
+        parts.join(", ")
+    }
+}

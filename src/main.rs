@@ -1,0 +1,183 @@
+//! The `frictionmap` command line: parse, call the library, print errors, exit with a code
+//! (2 for bad input, 1 for run-time failures).
+
+use clap::{Parser, Subcommand};
+use frictionmap::output::{json_string, metadata_json, metadata_path, write_atomically, write_csv};
+use frictionmap::scenario::Scenario;
+use frictionmap::simulate::{run_batch, BackendChoice};
+use frictionmap::Error;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Explore the design space of a hydraulically servo-controlled friction damper in a
+/// semi-active quarter-car suspension (Edge & Guglielmino 2004).
+///
+/// A scenario file (TOML, see scenarios/) says what to simulate: the model (quarter_car or
+/// hydraulic_drive), the control (balance or passive), the road, fixed parameters, a sweep and
+/// named cases. Each instance is integrated with RK4 and reduced to one CSV row of metrics.
+#[derive(Parser)]
+#[command(name = "frictionmap", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BackendArg {
+    /// The f64 CPU reference integrator (all cores).
+    Cpu,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate every instance of a scenario and write one CSV row per instance.
+    ///
+    /// Columns: instance, case, control, every parameter that varies (or came from --params),
+    /// every metric that applies, status (ok | diverged). Metrics that do not apply to an
+    /// instance are empty cells. Example:
+    ///
+    ///   frictionmap simulate scenarios/transmissibility.toml --out transmissibility.csv
+    Simulate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// CSV of instances: a header of canonical parameter names, one row per instance.
+        /// Replaces the scenario's [sweep]; missing values come from the scenario, then the
+        /// defaults.
+        #[arg(long, value_name = "FILE.csv")]
+        params: Option<PathBuf>,
+        /// Integrator.
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: BackendArg,
+        /// Output CSV (default: standard output). A metadata file FILE.meta.json is written
+        /// beside it.
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
+    /// Print the parameter table: canonical name, default, unit, physical bounds, meaning.
+    Params {
+        /// Print as a Markdown table.
+        #[arg(long)]
+        markdown: bool,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}
+
+fn progress_bar(total: u64) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {percent:>3}% {human_pos}/{human_len} instance-steps, ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Params { markdown } => {
+            if markdown {
+                print!("{}", frictionmap::params::table_markdown());
+            } else {
+                print!("{}", frictionmap::params::table_text());
+            }
+            Ok(())
+        }
+        Command::Simulate {
+            scenario,
+            params,
+            backend,
+            out,
+        } => {
+            let sc = Scenario::load(&scenario)?;
+            let backend = match backend {
+                BackendArg::Cpu => BackendChoice::Cpu,
+            };
+            let bar = std::sync::Mutex::new(None::<indicatif::ProgressBar>);
+            let progress = |done: u64| {
+                if let Some(b) = bar.lock().unwrap().as_ref() {
+                    b.set_position(done);
+                }
+            };
+            let plan = frictionmap::simulate::plan(&sc, params.as_deref())?;
+            let batch = frictionmap::batch::prepare(&plan.instances, &sc.timing)?;
+            eprintln!(
+                "{} instances, dt = {:e} s, {} steps each at most, on {}",
+                batch.len(),
+                batch.dt,
+                batch.max_steps(),
+                backend.name()
+            );
+            *bar.lock().unwrap() = Some(progress_bar(batch.instance_steps()));
+            let columns = frictionmap::simulate::columns(&sc, &plan);
+            let output = run_batch(batch, backend, &progress)?;
+            if let Some(b) = bar.lock().unwrap().take() {
+                b.finish_and_clear();
+            }
+            let diverged = output
+                .results
+                .iter()
+                .filter(|r| r.status != frictionmap::metrics::Status::Ok)
+                .count();
+            eprintln!(
+                "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
+                output.wall_seconds,
+                output.backend,
+                output.batch.instance_steps() as f64 / output.wall_seconds,
+                if diverged > 0 {
+                    format!(", {diverged} instances diverged")
+                } else {
+                    String::new()
+                }
+            );
+            let mut csv_bytes = Vec::new();
+            write_csv(&mut csv_bytes, &columns, &plan.instances, &output.results)
+                .map_err(|e| Error::input(format!("writing CSV: {e}")))?;
+            match out {
+                None => {
+                    use std::io::Write;
+                    std::io::stdout()
+                        .write_all(&csv_bytes)
+                        .map_err(|e| Error::input(format!("stdout: {e}")))?;
+                }
+                Some(path) => {
+                    let meta = metadata_json(&[
+                        (
+                            "frictionmap_version",
+                            json_string(env!("CARGO_PKG_VERSION")),
+                        ),
+                        ("scenario", json_string(&sc.source)),
+                        ("model", json_string(sc.modes.model.name())),
+                        ("supply", json_string(sc.modes.supply.name())),
+                        ("backend", json_string(&output.backend)),
+                        ("dt", format!("{:e}", output.batch.dt)),
+                        ("duration", format!("{:?}", sc.timing.duration)),
+                        ("settle_time", format!("{:?}", sc.timing.settle_time)),
+                        ("instances", output.batch.len().to_string()),
+                        ("instance_steps", output.batch.instance_steps().to_string()),
+                        ("diverged", diverged.to_string()),
+                        ("wall_time_s", format!("{:.3}", output.wall_seconds)),
+                    ]);
+                    write_atomically(&path, &csv_bytes)?;
+                    write_atomically(&metadata_path(&path), meta.as_bytes())?;
+                    eprintln!(
+                        "wrote {} and {}",
+                        path.display(),
+                        metadata_path(&path).display()
+                    );
+                }
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,268 @@
+//! Per-instance coefficients: the parameter table turned into the quantities the equations use
+//! (c = 2ξω₁M₁, B/V, C_q√(2/ρ), …), computed once in f64 before a run. The CPU reference reads
+//! [`Coeffs`]; the GPU reads its f32 twin [`GpuCoeffs`], a `#[repr(C)]` record whose layout is
+//! checked against `struct Coeffs` in `shaders/types.wgsl` by a test.
+
+use crate::params::{Param, ParamValues};
+use std::f64::consts::PI;
+
+/// Which model an instance integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    QuarterCar = 0,
+    HydraulicDrive = 1,
+}
+
+/// `control` of the quarter car.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Control {
+    /// No friction damper (F_f ≡ 0, hydraulics not simulated): the conventional car.
+    Passive = 0,
+    /// Friction damper driven by the balance logic (eq. 18).
+    Balance = 1,
+}
+
+/// Road input of the quarter car (MODEL.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Road {
+    Sine = 0,
+    Bump = 1,
+    Random = 2,
+    Iso8608 = 3,
+}
+
+/// Supply model (MODEL.md §2.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Supply {
+    /// The paper's: the relief valve is always open, eq. 8 holds at all times.
+    Paper = 0,
+    /// The pump is the only source: Q_rv = max(0, (P_s − P_c)/k_rv).
+    Physical = 1,
+}
+
+/// Demand of the hydraulic drive alone (MODEL.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Demand {
+    /// A sinusoidal pressure demand through the inverse static characteristic.
+    Pressure = 0,
+    /// A sinusoidal spool command, applied directly.
+    Spool = 1,
+}
+
+macro_rules! impl_names {
+    ($ty:ident { $($variant:ident = $name:literal),* }) => {
+        impl $ty {
+            pub const ALL: &'static [$ty] = &[$($ty::$variant),*];
+            pub fn name(self) -> &'static str {
+                match self { $($ty::$variant => $name),* }
+            }
+            pub fn from_name(s: &str) -> Option<$ty> {
+                match s { $($name => Some($ty::$variant),)* _ => None }
+            }
+            pub fn names() -> String {
+                [$($name),*].join(" | ")
+            }
+        }
+    };
+}
+impl_names!(ModelKind { QuarterCar = "quarter_car", HydraulicDrive = "hydraulic_drive" });
+impl_names!(Control { Passive = "passive", Balance = "balance" });
+impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "iso8608" });
+impl_names!(Supply { Paper = "paper", Physical = "physical" });
+impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
+
+/// The discrete settings of one instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Modes {
+    pub model: ModelKind,
+    pub control: Control,
+    pub road: Road,
+    pub supply: Supply,
+    pub demand: Demand,
+}
+
+/// Declares the coefficient record once and generates the f64 CPU struct, its f32 GPU twin and
+/// the conversion, so the two can never list different fields.
+macro_rules! coefficient_record {
+    (ints { $($iname:ident : $idoc:literal,)* } reals { $($fname:ident : $fdoc:literal,)* }) => {
+        /// Coefficients of one instance in f64 (CPU reference).
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Coeffs {
+            $( #[doc = $idoc] pub $iname: u32, )*
+            $( #[doc = $fdoc] pub $fname: f64, )*
+        }
+
+        /// The same record in f32 for the GPU; field order and names equal `struct Coeffs` in
+        /// `shaders/types.wgsl`.
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct GpuCoeffs {
+            $( pub $iname: u32, )*
+            $( pub $fname: f32, )*
+        }
+
+        impl Coeffs {
+            /// Rounds to the GPU's f32 record.
+            pub fn to_gpu(&self) -> GpuCoeffs {
+                GpuCoeffs { $( $iname: self.$iname, )* $( $fname: self.$fname as f32, )* }
+            }
+        }
+
+        /// Field names of the record in declaration order (for the layout test).
+        pub const COEFF_FIELDS: &[&str] = &[$(stringify!($iname),)* $(stringify!($fname),)*];
+    };
+}
+
+coefficient_record! {
+    ints {
+        model: "ModelKind as u32",
+        control: "Control as u32",
+        road: "Road as u32",
+        supply: "Supply as u32",
+        demand: "Demand as u32",
+        road_seed: "seed of the white noise",
+        k_start: "first step of the metrics window (inclusive)",
+        k_end: "end step of the metrics window (exclusive); the instance stops there",
+    }
+    reals {
+        m1: "sprung mass M₁ [kg]",
+        m2: "unsprung mass M₂ [kg]",
+        k_s: "spring rate [N/m]",
+        c: "viscous damping c = 2ξω₁M₁ [N·s/m] (eq. 1)",
+        k_t: "tyre stiffness [N/m]",
+        mu: "friction coefficient",
+        b: "balance-law gain",
+        delay_steps: "frictional memory T/dt [steps]",
+        v_eps: "sgn smoothing velocity [m/s]",
+        a_p: "piston area [m²]",
+        q_p: "pump flow [m³/s]",
+        p_c: "cracking pressure [Pa]",
+        k_rv: "relief override [Pa·s/m³]",
+        bv_a: "B_actuator/V_t [Pa/m³]",
+        bv_s: "B_supply/V_hose [Pa/m³]",
+        orifice_k: "C_q √(2/ρ)",
+        k_ls: "leakage coefficient",
+        u: "underlap [m]",
+        pi_d: "port width πD [m]",
+        p_t: "return pressure [Pa]",
+        p_tr: "orifice blend pressure [Pa]",
+        w_n: "spool natural frequency [rad/s]",
+        xi_v: "spool damping ratio",
+        road_amp: "sine road amplitude [m]",
+        road_cycles_per_step: "road_frequency·dt",
+        road_omega: "2π road_frequency [rad/s]",
+        bump_h: "bump height [m]",
+        bump_cycles_per_step: "bump_frequency·dt",
+        bump_omega: "π bump_frequency [rad/s]",
+        noise_scale: "1/√dt: turns a standard normal held over a step into unit-intensity white noise",
+        rand_wc: "random road ω_c [rad/s]",
+        rand_gain: "random road gain g = road_rms √(2√2/ω_c)",
+        iso_a: "ISO 8608 filter pole 2π n_c V [1/s]",
+        iso_b: "ISO 8608 noise gain π n₀ √(2 G_d(n₀) V)",
+        demand_mean: "mean pressure demand [Pa]",
+        demand_amp: "pressure demand amplitude [Pa]",
+        demand_cycles_per_step: "demand_frequency·dt",
+        spool_mean: "mean spool command [m]",
+        spool_amp: "spool command amplitude [m]",
+    }
+}
+
+impl Coeffs {
+    pub fn modes(&self) -> Modes {
+        Modes {
+            model: ModelKind::ALL[self.model as usize],
+            control: Control::ALL[self.control as usize],
+            road: Road::ALL[self.road as usize],
+            supply: Supply::ALL[self.supply as usize],
+            demand: Demand::ALL[self.demand as usize],
+        }
+    }
+}
+
+/// ISO 8608 reference spatial frequency n₀ [cycle/m].
+pub const ISO_N0: f64 = 0.1;
+
+/// ISO 8608 G_d(n₀) of a class (1 = A … 8 = H): 16·4^(class−1) × 10⁻⁶ m³.
+pub fn iso8608_gd0(class: f64) -> f64 {
+    16.0e-6 * 4f64.powf(class - 1.0)
+}
+
+/// The time window of the metrics in steps (MODEL.md §5): `[k_start, k_end)`.
+pub fn metrics_window(
+    modes: Modes,
+    p: &ParamValues,
+    dt: f64,
+    settle: f64,
+    duration: f64,
+) -> (u64, u64) {
+    let k_start = (settle / dt).round() as u64;
+    let sine_frequency = match modes.model {
+        ModelKind::QuarterCar if modes.road == Road::Sine => Some(p[Param::RoadFrequency]),
+        ModelKind::HydraulicDrive => Some(p[Param::DemandFrequency]),
+        _ => None,
+    };
+    let t_end = match sine_frequency {
+        // A whole number of input periods, so RMS values and Fourier components carry no end error.
+        Some(f) => settle + ((duration - settle) * f + 1e-9).floor() / f,
+        None => duration,
+    };
+    (k_start, (t_end / dt).round() as u64)
+}
+
+/// Builds the coefficients of one instance for a run at step `dt`.
+pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coeffs {
+    let m1 = p[Param::SprungMass];
+    let k_s = p[Param::SpringRate];
+    let omega1 = (k_s / m1).sqrt();
+    let wc = 2.0 * PI * p[Param::RoadCutoff];
+    let speed = p[Param::VehicleSpeed];
+    Coeffs {
+        model: modes.model as u32,
+        control: modes.control as u32,
+        road: modes.road as u32,
+        supply: modes.supply as u32,
+        demand: modes.demand as u32,
+        road_seed: p[Param::RoadSeed] as u32,
+        k_start: window.0 as u32,
+        k_end: window.1 as u32,
+        m1,
+        m2: p[Param::UnsprungMass],
+        k_s,
+        c: 2.0 * p[Param::DampingRatio] * omega1 * m1,
+        k_t: p[Param::TyreStiffness],
+        mu: p[Param::Mu],
+        b: p[Param::B],
+        delay_steps: p[Param::FrictionDelay] / dt,
+        v_eps: p[Param::FrictionVelocityScale],
+        a_p: p[Param::PistonArea],
+        q_p: p[Param::PumpFlow],
+        p_c: p[Param::CrackingPressure],
+        k_rv: p[Param::ReliefOverride],
+        bv_a: p[Param::BulkModulus] / p[Param::ActuatorVolume],
+        bv_s: p[Param::SupplyBulkModulus] / p[Param::HoseVolume],
+        orifice_k: p[Param::DischargeCoefficient] * (2.0 / p[Param::OilDensity]).sqrt(),
+        k_ls: p[Param::KLs],
+        u: p[Param::Underlap],
+        pi_d: PI * p[Param::BoreDiameter],
+        p_t: p[Param::ReturnPressure],
+        p_tr: p[Param::TransitionPressure],
+        w_n: 2.0 * PI * p[Param::SpoolFrequency],
+        xi_v: p[Param::SpoolDamping],
+        road_amp: p[Param::RoadAmplitude],
+        road_cycles_per_step: p[Param::RoadFrequency] * dt,
+        road_omega: 2.0 * PI * p[Param::RoadFrequency],
+        bump_h: p[Param::BumpHeight],
+        bump_cycles_per_step: p[Param::BumpFrequency] * dt,
+        bump_omega: PI * p[Param::BumpFrequency],
+        noise_scale: 1.0 / dt.sqrt(),
+        rand_wc: wc,
+        rand_gain: p[Param::RoadRms] * (2.0 * 2f64.sqrt() / wc).sqrt(),
+        iso_a: 2.0 * PI * p[Param::RoadCutOn] * speed,
+        iso_b: PI * ISO_N0 * (2.0 * iso8608_gd0(p[Param::RoadClass]) * speed).sqrt(),
+        demand_mean: p[Param::DemandMean],
+        demand_amp: p[Param::DemandAmplitude],
+        demand_cycles_per_step: p[Param::DemandFrequency] * dt,
+        spool_mean: p[Param::SpoolMean],
+        spool_amp: p[Param::SpoolAmplitude],
+    }
+}

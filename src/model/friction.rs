@@ -1,0 +1,59 @@
+//! The friction damper: normal force from the actuator pressure, friction force with its sign
+//! made physical, and the balance control law (MODEL.md §2.1–§2.2, eqs. 2, 3, 16, 18).
+
+use super::coeffs::{Coeffs, Control};
+
+/// Normal force on the pads, F_n = A_p max(P_A, 0) (eq. 16 with the Heaviside of eq. 2).
+pub fn normal_force(c: &Coeffs, p_a: f64) -> f64 {
+    c.a_p * p_a.max(0.0)
+}
+
+/// sgn_ε(v) = tanh(v/v_ε) (MODEL.md §3).
+pub fn sgn_eps(c: &Coeffs, v: f64) -> f64 {
+    (v / c.v_eps).tanh()
+}
+
+/// Friction force on the sprung mass, F_f = −μ F_n(t − T) sgn_ε(ẋ) (eq. 3 with the physical
+/// sign: it always opposes the relative velocity).
+pub fn friction_force(c: &Coeffs, f_n_delayed: f64, xd: f64) -> f64 {
+    -c.mu * f_n_delayed * sgn_eps(c, xd)
+}
+
+/// Balance logic (eq. 18): demand b k_s |x| on the return stroke (x ẋ ≤ 0), nothing otherwise.
+/// With μb = 1 the friction force then cancels the spring force on the sprung mass.
+pub fn balance_demand(c: &Coeffs, x: f64, xd: f64) -> f64 {
+    if c.control == Control::Balance as u32 && x * xd <= 0.0 {
+        c.b * c.k_s * x.abs()
+    } else {
+        0.0
+    }
+}
+
+/// Reads the frictional-memory history at stage offset `stage` (0, ½ or 1 step) of step `k`:
+/// F_n(t_k + stage·dt − T) by linear interpolation between step-boundary samples, F_n(0) before
+/// t = 0 and the newest sample (step k) for queries later than it (MODEL.md §2.5). The integer and
+/// fractional parts are kept apart so that f32 on the GPU keeps the fraction exact at large k.
+pub fn delayed_normal_force(history: &[f64], k: u64, stage: f64, delay_steps: f64) -> f64 {
+    let len = history.len() as i64;
+    let offset = stage - delay_steps;
+    let whole = offset.floor();
+    let mut frac = offset - whole;
+    let mut j = k as i64 + whole as i64;
+    if j < 0 {
+        j = 0;
+        frac = 0.0;
+    }
+    if j >= k as i64 {
+        j = k as i64;
+        frac = 0.0;
+    }
+    let next = (j + 1).min(k as i64);
+    let h0 = history[j.rem_euclid(len) as usize];
+    let h1 = history[next.rem_euclid(len) as usize];
+    h0 + (h1 - h0) * frac
+}
+
+/// Ring length that holds every sample a delay of `max_delay_steps` can reach (MODEL.md §2.5).
+pub fn history_len(max_delay_steps: f64) -> usize {
+    max_delay_steps.ceil() as usize + 2
+}

@@ -1,0 +1,99 @@
+//! The electrohydraulic drive (MODEL.md §2.3–§2.4): underlapped 3-way valve, orifice law,
+//! actuator chamber, supply hose with relief valve, and the valve's static characteristic with
+//! its inverse, which turns a pressure demand into a spool command.
+
+use super::coeffs::{Coeffs, Supply};
+
+/// Opening areas A₁ (supply → actuator) and A₃ (actuator → tank) at spool position `z`
+/// (eqs. 11 and 13 written as areas). The two sides are selected, never blended by a mask: with
+/// k_ls = 1 at z_e = −u the unused side divides by zero (MODEL.md §3).
+pub fn valve_areas(c: &Coeffs, z: f64) -> (f64, f64) {
+    let u = c.u;
+    let z_e = z.clamp(-u, u);
+    let open_a1 = c.pi_d * (u + z_e);
+    let leak_a3 = c.pi_d * u * u / (u + c.k_ls * z_e.max(0.0));
+    let leak_a1 = c.pi_d * u * u / (u - c.k_ls * z_e.min(0.0));
+    let open_a3 = c.pi_d * (u - z_e);
+    if z_e >= 0.0 {
+        (open_a1, leak_a3)
+    } else {
+        (leak_a1, open_a3)
+    }
+}
+
+/// Turbulent orifice law blended smoothly to laminar below p_tr (MODEL.md §2.3):
+/// q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼, continuous, odd and branch-free.
+pub fn orifice_flow(c: &Coeffs, area: f64, dp: f64) -> f64 {
+    c.orifice_k * area * dp / (dp * dp + c.p_tr * c.p_tr).sqrt().sqrt()
+}
+
+/// Relief valve flow (eq. 9). The paper's supply keeps it always open, so it can be negative
+/// (a pressure source with droop k_rv); the physical supply only lets it relieve.
+pub fn relief_flow(c: &Coeffs, p_s: f64) -> f64 {
+    let q = (p_s - c.p_c) / c.k_rv;
+    if c.supply == Supply::Physical as u32 {
+        q.max(0.0)
+    } else {
+        q
+    }
+}
+
+/// Flows through the valve and pressure rates of the actuator chamber and the supply hose
+/// (eqs. 8, 10, 12): returns (Ṗ_A, Ṗ_s, Q₁).
+pub fn hydraulic_rates(c: &Coeffs, z: f64, p_a: f64, p_s: f64) -> (f64, f64, f64) {
+    let (a1, a3) = valve_areas(c, z);
+    let q1 = orifice_flow(c, a1, p_s - p_a);
+    let q3 = orifice_flow(c, a3, p_a - c.p_t);
+    let dp_a = c.bv_a * (q1 - q3);
+    let dp_s = c.bv_s * (c.q_p - q1 - relief_flow(c, p_s));
+    (dp_a, dp_s, q1)
+}
+
+/// Spool dynamics (eq. 15); the current i = z_cmd/k_z, so k_z cancels: z̈ = ω_n²(z_cmd − z) − 2ξ_vω_n ż.
+pub fn spool_accel(c: &Coeffs, z_cmd: f64, z: f64, zd: f64) -> f64 {
+    c.w_n * c.w_n * (z_cmd - z) - 2.0 * c.xi_v * c.w_n * zd
+}
+
+/// Area ratio r(z) = A₁/A₃ of the pure turbulent static characteristic (MODEL.md §2.4).
+pub fn area_ratio(c: &Coeffs, z: f64) -> f64 {
+    let u = c.u;
+    if z >= 0.0 {
+        (u + z) * (u + c.k_ls * z) / (u * u)
+    } else {
+        u * u / ((u - z) * (u - c.k_ls * z))
+    }
+}
+
+/// Static characteristic P_ss(z) at supply pressure `p_s`: the blocked-port pressure where
+/// Q₁ = Q₃ with the pure turbulent law (MODEL.md §2.4).
+pub fn static_pressure(c: &Coeffs, z: f64, p_s: f64) -> f64 {
+    let z = z.clamp(-c.u, c.u);
+    let r = area_ratio(c, z);
+    c.p_t + (p_s - c.p_t) * r * r / (1.0 + r * r)
+}
+
+/// Positive root of k_ls z² + u(1 + k_ls) z + u²(1 − r) = 0 for r ≥ 1, in the rationalised form
+/// 2u(r − 1) / ((1 + k_ls) + √((1 + k_ls)² + 4k_ls(r − 1))), which has no cancellation near
+/// r = 1 and no division by k_ls.
+fn ratio_to_opening(k_ls: f64, u: f64, r: f64) -> f64 {
+    let a = 1.0 + k_ls;
+    2.0 * u * (r - 1.0) / (a + (a * a + 4.0 * k_ls * (r - 1.0)).sqrt())
+}
+
+/// Inverse static characteristic Z(P; P_s) (MODEL.md §2.2, §2.4): the spool command that holds a
+/// blocked actuator at `p_demand`, saturating at ∓u outside (P_ss(−u), P_ss(u)).
+pub fn valve_command(c: &Coeffs, p_demand: f64, p_s: f64) -> f64 {
+    let p_lo = static_pressure(c, -c.u, p_s);
+    let p_hi = static_pressure(c, c.u, p_s);
+    let p = p_demand.clamp(p_lo, p_hi);
+    let r = ((p - c.p_t) / (p_s - p)).sqrt();
+    let z_pos = ratio_to_opening(c.k_ls, c.u, r);
+    let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
+    let z = if r >= 1.0 { z_pos } else { z_neg };
+    z.clamp(-c.u, c.u)
+}
+
+/// Highest supply pressure a run can reach: the pump's whole flow through the relief valve.
+pub fn max_supply_pressure(c: &Coeffs) -> f64 {
+    c.p_c + c.k_rv * c.q_p
+}

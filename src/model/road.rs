@@ -1,0 +1,87 @@
+//! Road and demand inputs (MODEL.md §4) and the counter-based white noise that drives the random
+//! roads. The noise is integer arithmetic on 32-bit words, identical on every backend.
+
+use super::coeffs::{Coeffs, Road};
+use std::f64::consts::PI;
+
+/// 32-bit integer hash (the "lowbias32" finaliser by C. Wellons): full avalanche, cheap in WGSL.
+pub fn hash_u32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+/// A uniform in (0, 1) from the top 24 bits of a hash (exact in f32 as in f64).
+pub fn unit_uniform(h: u32) -> f64 {
+    ((h >> 8) as f64 + 0.5) * (1.0 / 16_777_216.0)
+}
+
+/// One standard normal sample for (seed, stream, step) by Box–Muller. `stream` tells apart
+/// independent road tracks (one for the quarter car). Instances with the same seed share a road
+/// realisation, so designs compare damper settings on the same road (common random numbers).
+pub fn white_noise(seed: u32, stream: u32, step: u32) -> f64 {
+    let key = hash_u32(seed ^ hash_u32(stream.wrapping_add(hash_u32(step))));
+    let h1 = hash_u32(key ^ 0x68e3_1da4);
+    let h2 = hash_u32(key ^ 0xb529_7a4d);
+    let u1 = unit_uniform(h1);
+    let u2 = unit_uniform(h2);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+}
+
+/// Fractional part of `cycles_per_step·(k + stage)`, the phase of a periodic input in cycles.
+/// Time is k·dt from the integer step (MODEL.md §3): the product is formed from k, not accumulated.
+pub fn input_phase(cycles_per_step: f64, k: u64, stage: f64) -> f64 {
+    let cycles = cycles_per_step * (k as f64 + stage);
+    cycles - cycles.floor()
+}
+
+/// Road displacement z₀, its acceleration z̈₀ and the rates of the two road-filter states.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RoadSample {
+    pub z0: f64,
+    pub z0_acc: f64,
+    pub dr0: f64,
+    pub dr1: f64,
+}
+
+/// Road input at stage time t_k + stage·dt (MODEL.md §4). `noise` is the step's standard normal,
+/// held over the step; `r0`, `r1` are the road-filter states.
+pub fn road_input(c: &Coeffs, k: u64, stage: f64, noise: f64, r0: f64, r1: f64) -> RoadSample {
+    let mut out = RoadSample::default();
+    if c.road == Road::Sine as u32 {
+        let s = (2.0 * PI * input_phase(c.road_cycles_per_step, k, stage)).sin();
+        out.z0 = c.road_amp * s;
+        out.z0_acc = -c.road_amp * c.road_omega * c.road_omega * s;
+    } else if c.road == Road::Bump as u32 {
+        // z₀ = h sin²(π f (t − t_b)) over one bump length 1/f from t_b = the window start.
+        let steps_in = (k as f64 - c.k_start as f64) + stage;
+        let phase = steps_in * c.bump_cycles_per_step;
+        if (0.0..=1.0).contains(&phase) {
+            let s = (PI * phase).sin();
+            out.z0 = c.bump_h * s * s;
+            out.z0_acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * (2.0 * PI * phase).cos();
+        }
+    } else if c.road == Road::Random as u32 {
+        // 2nd-order Butterworth low-pass of unit-intensity white noise, scaled to road_rms.
+        let w = noise * c.noise_scale;
+        let acc = c.rand_wc * c.rand_wc * (c.rand_gain * w - r0) - 2f64.sqrt() * c.rand_wc * r1;
+        out.z0 = r0;
+        out.z0_acc = acc;
+        out.dr0 = r1;
+        out.dr1 = acc;
+    } else {
+        // ISO 8608 first-order shaping filter: ż₀ = −2π n_c V z₀ + π n₀ √(2 G_d(n₀) V) w(t).
+        let w = noise * c.noise_scale;
+        out.z0 = r0;
+        out.dr0 = -c.iso_a * r0 + c.iso_b * w;
+    }
+    out
+}
+
+/// Sinusoidal demand of the hydraulic drive alone: mean + amplitude·sin(2π f t).
+pub fn demand_sine(mean: f64, amplitude: f64, cycles_per_step: f64, k: u64, stage: f64) -> f64 {
+    mean + amplitude * (2.0 * PI * input_phase(cycles_per_step, k, stage)).sin()
+}
