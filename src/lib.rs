@@ -13,6 +13,7 @@
 //! - [`output`]: CSV and metadata writers.
 
 pub mod batch;
+pub mod bench;
 pub mod error;
 pub mod metrics;
 pub mod model;

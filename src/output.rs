@@ -98,7 +98,10 @@ pub fn write_csv<W: Write>(
         if columns.demand {
             row.push(inst.modes.demand.name().into());
         }
-        row.extend(columns.params.iter().map(|&p| format_value(inst.params[p])));
+        row.extend(columns.params.iter().map(|&p| match p.spec().kind {
+            crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
+            crate::params::ValueKind::Real => format_value(inst.params[p]),
+        }));
         row.extend(columns.metrics.iter().map(|&m| {
             res.metrics[m as usize]
                 .map(format_value)

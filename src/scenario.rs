@@ -167,7 +167,7 @@ fn sweep_values(key: &str, p: Param, v: &Value) -> Result<Vec<f64>, Error> {
                 return Err(Error::input(format!("`{key}.steps` = {steps} must be a whole number ≥ 1")));
             }
             check_range(key, from, to, log)?;
-            spaced(from, to, steps as usize, log)
+            spaced(from, to, steps as usize, log).into_iter().map(round_sig12).collect()
         }
         other => {
             return Err(Error::input(format!(
@@ -222,6 +222,11 @@ fn check_range(key: &str, from: f64, to: f64, log: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// Rounds to 12 significant digits, so that 0.8 + 4·0.1 is written as 1.2, not 1.2000000000000002.
+fn round_sig12(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 /// `n` points from `from` to `to`, both included, evenly spaced on a linear or log scale.
 pub fn spaced(from: f64, to: f64, n: usize, log: bool) -> Vec<f64> {
     if n == 1 {
@@ -253,7 +258,9 @@ fn section<'a>(doc: &'a Table, name: &str) -> Result<Option<&'a Table>, Error> {
 impl Scenario {
     /// Reads and validates a scenario file. Every error names the file.
     pub fn load(path: &Path) -> Result<Scenario, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::input(format!("{}: cannot read the scenario: {e}", path.display()))
+        })?;
         Scenario::parse(&text, &path.display().to_string()).map_err(|e| e.context(path.display()))
     }
 
@@ -628,10 +635,16 @@ pub fn read_params_csv(
     path: &Path,
     base: &ParamValues,
 ) -> Result<(Vec<Param>, Vec<ParamValues>), Error> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| {
+        Error::input(format!(
+            "{}: cannot read the instances: {e}",
+            path.display()
+        ))
+    })?;
     let where_ = path.display().to_string();
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
+        .flexible(true)
         .from_reader(file);
     let headers = reader
         .headers()

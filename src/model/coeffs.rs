@@ -167,6 +167,29 @@ coefficient_record! {
     }
 }
 
+impl Modes {
+    /// A quarter car with the paper's supply.
+    pub fn quarter_car(control: Control, road: Road) -> Modes {
+        Modes {
+            model: ModelKind::QuarterCar,
+            control,
+            road,
+            supply: Supply::Paper,
+            demand: Demand::Pressure,
+        }
+    }
+    /// The hydraulic drive alone with the paper's supply.
+    pub fn hydraulic_drive(demand: Demand) -> Modes {
+        Modes {
+            model: ModelKind::HydraulicDrive,
+            control: Control::Balance,
+            road: Road::Sine,
+            supply: Supply::Paper,
+            demand,
+        }
+    }
+}
+
 impl Coeffs {
     pub fn modes(&self) -> Modes {
         Modes {

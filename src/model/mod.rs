@@ -17,5 +17,5 @@ pub mod hydraulics;
 pub mod rhs;
 pub mod road;
 
-pub use coeffs::{Coeffs, Control, Demand, ModelKind, Road, Supply};
+pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply};
 pub use rhs::{rhs, Observables, State, N_STATES};

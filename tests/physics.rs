@@ -1,0 +1,419 @@
+//! Physics of MODEL.md §2–§6 on the f64 CPU reference, against things that cannot be fudged:
+//! the exact linear transfer function, the closed-form static valve characteristic, the exact
+//! solution of a linear ODE, convergence under dt, and the stationary statistics of the roads.
+
+mod common;
+
+use common::{metric, params, run_cpu, run_cpu_at, spec, timing};
+use frictionmap::batch::{build_batch, InstanceSpec};
+use frictionmap::metrics::{Metric, Status};
+use frictionmap::model::coeffs::{build, iso8608_gd0, metrics_window, ISO_N0};
+use frictionmap::model::equilibrium::initial_state;
+use frictionmap::model::friction::balance_demand;
+use frictionmap::model::hydraulics::{static_pressure, valve_command};
+use frictionmap::model::rhs::{quarter_car_rhs, PA, PS, V1};
+use frictionmap::model::{Control, Demand, Modes, Road};
+use frictionmap::params::Param;
+use frictionmap::reference::integrate;
+use std::f64::consts::PI;
+
+/// |X₁/Z₀(jω)| of the passive quarter car (MODEL.md §6).
+fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
+    let (m1, m2, ks, kt) = (
+        p[Param::SprungMass],
+        p[Param::UnsprungMass],
+        p[Param::SpringRate],
+        p[Param::TyreStiffness],
+    );
+    let c = 2.0 * p[Param::DampingRatio] * (ks / m1).sqrt() * m1;
+    let w = 2.0 * PI * f;
+    // Complex arithmetic on (re, im) pairs, s = jω.
+    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let cs_k = (ks, c * w);
+    let d1 = (ks - m1 * w * w, c * w);
+    let d2 = (ks + kt - m2 * w * w, c * w);
+    let num = (cs_k.0 * kt, cs_k.1 * kt);
+    let (a, b) = (mul(d1, d2), mul(cs_k, cs_k));
+    let den = (a.0 - b.0, a.1 - b.1);
+    ((num.0 * num.0 + num.1 * num.1) / (den.0 * den.0 + den.1 * den.1)).sqrt()
+}
+
+#[test]
+fn passive_transmissibility_equals_the_exact_transfer_function() {
+    let freqs: Vec<f64> = (0..16)
+        .map(|i| 0.5 * (40f64).powf(i as f64 / 15.0))
+        .collect(); // 0.5–20 Hz
+    let modes = Modes::quarter_car(Control::Passive, Road::Sine);
+    let instances: Vec<InstanceSpec> = freqs
+        .iter()
+        .map(|&f| spec(modes, &[(Param::RoadFrequency, f)]))
+        .collect();
+    let results = run_cpu(&instances, &timing(8.0, 4.0));
+    for (f, r) in freqs.iter().zip(&results) {
+        let exact = passive_transfer(&params(&[]), *f);
+        let got = metric(r, Metric::Transmissibility);
+        let rel = (got - exact).abs() / exact;
+        assert!(
+            rel < 0.002,
+            "f = {f:.3} Hz: transmissibility {got:.6} vs exact {exact:.6} ({:.3} %)",
+            rel * 100.0
+        );
+    }
+}
+
+#[test]
+fn static_characteristic_inverse_round_trips() {
+    let c = build(
+        Modes::hydraulic_drive(Demand::Spool),
+        &params(&[]),
+        1e-4,
+        (0, 1),
+    );
+    let p_s = 60e5;
+    for i in 0..=200 {
+        let z = c.u * (-1.0 + 2.0 * i as f64 / 200.0);
+        let p = static_pressure(&c, z, p_s);
+        let back = valve_command(&c, p, p_s);
+        assert!(
+            (back - z).abs() < 1e-9 * c.u,
+            "z = {z:e}: Z(P_ss(z)) = {back:e}"
+        );
+    }
+    // Demands outside (P_ss(−u), P_ss(u)) saturate.
+    assert!((valve_command(&c, 0.0, p_s) + c.u).abs() < 1e-12 * c.u);
+    assert!((valve_command(&c, p_s, p_s) - c.u).abs() < 1e-12 * c.u);
+}
+
+#[test]
+fn drive_held_at_fixed_spool_positions_settles_to_the_static_characteristic() {
+    let u = params(&[])[Param::Underlap];
+    for frac in [-1.0, -0.6, -0.2, 0.0, 0.3, 0.7, 1.0] {
+        let modes = Modes::hydraulic_drive(Demand::Spool);
+        let p = params(&[
+            (Param::SpoolMean, frac * u),
+            (Param::SpoolAmplitude, 0.0),
+            (Param::DemandFrequency, 1.0),
+        ]);
+        let dt = 5e-5;
+        let window = metrics_window(modes, &p, dt, 0.0, 1.0);
+        let c = build(modes, &p, dt, window);
+        // Start far from equilibrium: chamber empty, supply at cracking pressure.
+        let mut y0 = initial_state(&c);
+        y0[PA] = 0.0;
+        y0[PS] = c.p_c;
+        let (y, status) = integrate(&c, dt, 4, &y0, |_, _, _| {});
+        assert_eq!(status, Status::Ok);
+        let expected = static_pressure(&c, frac * u, y[PS]);
+        let rel = (y[PA] - expected).abs() / expected;
+        assert!(
+            rel < 0.005,
+            "z = {frac}u: P_A = {:.1} Pa, P_ss = {expected:.1} Pa",
+            y[PA]
+        );
+    }
+}
+
+#[test]
+fn zero_demand_gives_the_residual_pressure() {
+    let modes = Modes::hydraulic_drive(Demand::Pressure);
+    let inst = spec(
+        modes,
+        &[
+            (Param::DemandMean, 0.0),
+            (Param::DemandAmplitude, 0.0),
+            (Param::DemandFrequency, 2.0),
+        ],
+    );
+    let r = &run_cpu(std::slice::from_ref(&inst), &timing(1.0, 0.5))[0];
+    let p_mean = metric(r, Metric::ActuatorPressureMean);
+    let c = build(modes, &inst.params, 1e-4, (0, 1));
+    let y0 = initial_state(&c);
+    let p_ss = static_pressure(&c, -c.u, y0[PS]);
+    // The blended orifice law adds ≈ 0.1 % to the turbulent P_ss(−u) (MODEL.md §6).
+    assert!(
+        (p_mean - p_ss).abs() / p_ss < 0.005,
+        "mean {p_mean} vs P_ss(−u) {p_ss}"
+    );
+    assert!(
+        (p_mean - 2.34e5).abs() < 0.02e5,
+        "residual pressure {p_mean} Pa, MODEL.md §6 says ≈ 2.34 bar"
+    );
+    assert!((y0[PS] - 60.8e5).abs() < 0.1e5, "supply {} Pa", y0[PS]);
+    // No pressure gain without a demand amplitude: an empty cell, not a division by zero.
+    assert_eq!(r.metrics[Metric::PressureGain as usize], None);
+}
+
+fn drive_gain(f: f64, volume: f64) -> f64 {
+    let modes = Modes::hydraulic_drive(Demand::Pressure);
+    let inst = spec(
+        modes,
+        &[(Param::DemandFrequency, f), (Param::ActuatorVolume, volume)],
+    );
+    metric(
+        &run_cpu(&[inst], &timing(3.0, 1.0))[0],
+        Metric::PressureGain,
+    )
+}
+
+#[test]
+fn drive_pressure_gain_matches_figs_9_and_10() {
+    let g1 = drive_gain(1.0, 1e-4);
+    assert!((g1 - 1.0).abs() < 0.01, "gain at 1 Hz = {g1}");
+    let g20 = drive_gain(20.0, 1e-4);
+    assert!((0.62..=0.78).contains(&g20), "gain at 20 Hz = {g20}");
+    // −3 dB point at V_t = 1e-3 m³: bracket it on a log grid and interpolate.
+    let target = 0.5f64.sqrt();
+    let freqs: Vec<f64> = (0..=12)
+        .map(|i| 0.5 * 20f64.powf(i as f64 / 12.0))
+        .collect();
+    let gains: Vec<f64> = freqs.iter().map(|&f| drive_gain(f, 1e-3)).collect();
+    let i = gains
+        .iter()
+        .position(|&g| g < target)
+        .expect("gain falls below −3 dB");
+    assert!(i > 0);
+    let s = (gains[i - 1] - target) / (gains[i - 1] - gains[i]);
+    let f3 = (freqs[i - 1].ln() + s * (freqs[i].ln() - freqs[i - 1].ln())).exp();
+    assert!(
+        (1.5..=3.0).contains(&f3),
+        "−3 dB at {f3:.3} Hz with V_t = 1e-3"
+    );
+}
+
+#[test]
+fn balance_law_cancels_the_spring_on_the_return_stroke() {
+    // μb = 1, no viscous damper, no delay: the normal force equals the demand, and on a return
+    // stroke (x ẋ < 0) the net force on the sprung mass, F_f − k_s x, is zero.
+    let modes = Modes::quarter_car(Control::Balance, Road::Sine);
+    let p = params(&[
+        (Param::Mu, 0.5),
+        (Param::B, 2.0),
+        (Param::DampingRatio, 0.0),
+        (Param::FrictionDelay, 0.0),
+    ]);
+    let c = build(modes, &p, 1e-4, (0, 1));
+    let mut checked = 0;
+    for i in 0..400 {
+        let x = 0.03 * ((i as f64 * 0.37).sin());
+        let xd = -x.signum() * (0.05 + 0.5 * ((i as f64 * 0.11).cos()).abs());
+        if x == 0.0 {
+            continue;
+        }
+        let mut y = initial_state(&c);
+        y[0] = x; // x₂ = 0, so x = x₁
+        y[V1] = xd;
+        let f_n = balance_demand(&c, x, xd);
+        assert!(f_n > 0.0);
+        let (dy, _) = quarter_car_rhs(&c, &y, 0, 0.0, 0.0, f_n);
+        let net = dy[V1] * c.m1;
+        assert!(
+            net.abs() < 1e-9 * c.k_s * x.abs(),
+            "x = {x}, ẋ = {xd}: net force {net} N"
+        );
+        checked += 1;
+    }
+    assert!(checked > 300);
+    // On the compression-extension stroke (x ẋ > 0) the law demands nothing.
+    assert_eq!(balance_demand(&c, 0.01, 0.1), 0.0);
+}
+
+#[test]
+fn halving_dt_changes_no_semi_active_metric_by_more_than_0_1_percent() {
+    let modes = Modes::quarter_car(Control::Balance, Road::Sine);
+    let instances: Vec<InstanceSpec> = [1.4, 2.5, 4.0]
+        .iter()
+        .map(|&f| {
+            spec(
+                modes,
+                &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, f)],
+            )
+        })
+        .collect();
+    let t = timing(6.0, 3.0);
+    let coarse = run_cpu_at(&instances, &t, 5e-5);
+    let fine = run_cpu_at(&instances, &t, 2.5e-5);
+    for (k, (a, b)) in coarse.iter().zip(&fine).enumerate() {
+        for &m in Metric::ALL {
+            if let (Some(x), Some(y)) = (a.metrics[m as usize], b.metrics[m as usize]) {
+                let rel = (x - y).abs() / y.abs().max(1e-12);
+                assert!(
+                    rel < 1e-3,
+                    "instance {k}: {} {x} at dt vs {y} at dt/2 ({:.4} %)",
+                    m.name(),
+                    rel * 100.0
+                );
+            }
+        }
+    }
+}
+
+/// The passive quarter car under a sine road as a linear ODE y' = A y, with the sine generated by
+/// two extra states (s' = ω c, c' = −ω s, z₀ = a s), solved exactly by the matrix exponential.
+#[test]
+fn rk4_error_falls_sixteen_fold_per_halving() {
+    use nalgebra::{SMatrix, SVector};
+    let p = params(&[(Param::RoadFrequency, 3.0)]);
+    let modes = Modes::quarter_car(Control::Passive, Road::Sine);
+    let (m1, m2, ks, kt) = (
+        p[Param::SprungMass],
+        p[Param::UnsprungMass],
+        p[Param::SpringRate],
+        p[Param::TyreStiffness],
+    );
+    let c = 2.0 * p[Param::DampingRatio] * (ks / m1).sqrt() * m1;
+    let (a, w) = (p[Param::RoadAmplitude], 2.0 * PI * p[Param::RoadFrequency]);
+    #[rustfmt::skip]
+    let mat = SMatrix::<f64, 6, 6>::from_row_slice(&[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        -ks / m1, -c / m1, ks / m1, c / m1, 0.0, 0.0,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        ks / m2, c / m2, -(ks + kt) / m2, -c / m2, kt * a / m2, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, w,
+        0.0, 0.0, 0.0, 0.0, -w, 0.0,
+    ]);
+    let t_end = 0.5;
+    let exact =
+        (mat * t_end).exp() * SVector::<f64, 6>::from_column_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    let error = |dt: f64| {
+        let n = (t_end / dt).round() as u64;
+        let mut cf = build(modes, &p, dt, (0, n));
+        cf.k_end = n as u32;
+        let (y, _) = integrate(&cf, dt, 4, &initial_state(&cf), |_, _, _| {});
+        (0..4).map(|i| (y[i] - exact[i]).abs()).fold(0.0, f64::max)
+    };
+    let e: Vec<f64> = [2e-3, 1e-3, 5e-4].iter().map(|&dt| error(dt)).collect();
+    for k in 0..2 {
+        let ratio = e[k] / e[k + 1];
+        assert!(
+            (14.0..18.5).contains(&ratio),
+            "errors {e:?}: ratio {ratio} (fourth order gives 16)"
+        );
+    }
+}
+
+#[test]
+fn semi_active_beats_passive_at_1_to_5_hz() {
+    let fd = Modes::quarter_car(Control::Balance, Road::Sine);
+    let pa = Modes::quarter_car(Control::Passive, Road::Sine);
+    let freqs = [1.0, 2.0, 3.0, 4.0, 5.0];
+    let mut instances = Vec::new();
+    for &f in &freqs {
+        instances.push(spec(
+            fd,
+            &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, f)],
+        ));
+        instances.push(spec(
+            pa,
+            &[(Param::DampingRatio, 0.25), (Param::RoadFrequency, f)],
+        ));
+    }
+    let r = run_cpu(&instances, &timing(8.0, 4.0));
+    for (i, f) in freqs.iter().enumerate() {
+        let semi = metric(&r[2 * i], Metric::BodyAccelRms);
+        let passive = metric(&r[2 * i + 1], Metric::BodyAccelRms);
+        assert!(
+            semi < passive,
+            "{f} Hz: friction damper {semi:.4} m/s² vs passive {passive:.4} m/s²"
+        );
+    }
+}
+
+#[test]
+fn random_road_rms_equals_road_rms() {
+    let modes = Modes::quarter_car(Control::Passive, Road::Random);
+    let r = &run_cpu(
+        &[spec(modes, &[(Param::RoadRms, 0.004)])],
+        &timing(61.0, 1.0),
+    )[0];
+    let rms = metric(r, Metric::RoadDisplacementRms);
+    assert!(
+        (rms - 0.004).abs() / 0.004 < 0.03,
+        "road displacement RMS {rms} m over 60 s"
+    );
+    // White-noise roads have no finite road acceleration: those cells are empty.
+    assert_eq!(r.metrics[Metric::Transmissibility as usize], None);
+}
+
+#[test]
+fn iso8608_road_psd_has_slope_minus_two_and_the_class_level() {
+    let modes = Modes::quarter_car(Control::Passive, Road::Iso8608);
+    let p = params(&[(Param::RoadClass, 4.0), (Param::VehicleSpeed, 20.0)]);
+    let dt = 1e-4;
+    let duration = 120.0;
+    let n_steps = (duration / dt) as u64;
+    let batch = build_batch(
+        &[spec(modes, &[(Param::RoadClass, 4.0)])],
+        &timing(duration, 0.0),
+        dt,
+    )
+    .unwrap();
+    let c = batch.coeffs[0];
+    // Record z₀ at 1 kHz (every 10th step): the f⁻² spectrum leaves little to alias.
+    let mut z0 = Vec::with_capacity((n_steps / 10) as usize);
+    let (_, status) = integrate(&c, dt, batch.ring_len, &batch.initial[0], |k, _, obs| {
+        if k % 10 == 0 {
+            z0.push(obs.z0);
+        }
+    });
+    assert_eq!(status, Status::Ok);
+    // Welch estimate (Hann, 4096 samples, 50 % overlap) at the bins in 1–10 Hz.
+    let fs = 1000.0;
+    let n = 4096;
+    let win: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos())
+        .collect();
+    let w2: f64 = win.iter().map(|w| w * w).sum();
+    let bins: Vec<usize> = (0..n / 2)
+        .filter(|&k| (1.0..=10.0).contains(&(k as f64 * fs / n as f64)))
+        .collect();
+    let mut psd = vec![0.0; bins.len()];
+    let mut segments = 0;
+    let mut start = 0;
+    while start + n <= z0.len() {
+        let seg = &z0[start..start + n];
+        let mean = seg.iter().sum::<f64>() / n as f64;
+        for (b, &k) in bins.iter().enumerate() {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, &x) in seg.iter().enumerate() {
+                let ph = 2.0 * PI * (k * i % n) as f64 / n as f64;
+                re += (x - mean) * win[i] * ph.cos();
+                im -= (x - mean) * win[i] * ph.sin();
+            }
+            psd[b] += 2.0 * (re * re + im * im) / (fs * w2);
+        }
+        segments += 1;
+        start += n / 2;
+    }
+    let freqs: Vec<f64> = bins.iter().map(|&k| k as f64 * fs / n as f64).collect();
+    let psd: Vec<f64> = psd.iter().map(|v| v / segments as f64).collect();
+    // Least-squares slope of log G against log f.
+    let xs: Vec<f64> = freqs.iter().map(|f| f.ln()).collect();
+    let ys: Vec<f64> = psd.iter().map(|g| g.ln()).collect();
+    let (mx, my) = (
+        xs.iter().sum::<f64>() / xs.len() as f64,
+        ys.iter().sum::<f64>() / ys.len() as f64,
+    );
+    let slope = xs
+        .iter()
+        .zip(&ys)
+        .map(|(x, y)| (x - mx) * (y - my))
+        .sum::<f64>()
+        / xs.iter().map(|x| (x - mx) * (x - mx)).sum::<f64>();
+    assert!(
+        (slope + 2.0).abs() <= 0.15,
+        "PSD slope {slope} over 1–10 Hz"
+    );
+    // Level: temporal one-sided PSD G(f) = G_d(n₀) n₀² V / (f² + (n_c V)²) (MODEL.md §4).
+    let v = p[Param::VehicleSpeed];
+    let nc_v = p[Param::RoadCutOn] * v;
+    let ratio: f64 = freqs
+        .iter()
+        .zip(&psd)
+        .map(|(f, g)| g / (iso8608_gd0(4.0) * ISO_N0 * ISO_N0 * v / (f * f + nc_v * nc_v)))
+        .sum::<f64>()
+        / freqs.len() as f64;
+    assert!(
+        (ratio - 1.0).abs() < 0.1,
+        "measured/ISO 8608 class D level = {ratio}"
+    );
+}
