@@ -15,6 +15,7 @@
 pub mod batch;
 pub mod bench;
 pub mod error;
+pub mod explore;
 pub mod metrics;
 pub mod model;
 pub mod output;
