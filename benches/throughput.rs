@@ -2,13 +2,13 @@
 //! instances (`cargo bench --bench throughput`). One run each; figures in benches/README.md.
 
 use frictionmap::bench::{measure, semi_active_batch};
-use frictionmap::simulate::BackendChoice;
+use frictionmap::simulate::Backend;
 
 fn main() {
     // Keep every configuration to a few seconds on a 2-core machine.
     for (n, duration) in [(1024usize, 0.5), (16384, 0.1)] {
         let batch = semi_active_batch(n, duration).expect("valid bench batch");
-        let t = measure(batch, BackendChoice::Cpu).expect("cpu run");
+        let t = measure(batch, &Backend::Cpu).expect("cpu run");
         println!(
             "N = {:>7}  {:>12.3e} instance-steps/s  ({} instance-steps in {:.2} s on {})",
             t.instances,

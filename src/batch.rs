@@ -7,7 +7,7 @@ use crate::metrics::{MetricValues, Status};
 use crate::model::coeffs::{self, Coeffs, Modes};
 use crate::model::equilibrium::initial_state;
 use crate::model::friction::history_len;
-use crate::model::rhs::State;
+use crate::model::rhs::{State, PA};
 use crate::params::{Param, ParamValues};
 use crate::stability::{auto_dt, step_limit, StepLimit, DT_MAX};
 use rayon::prelude::*;
@@ -163,7 +163,11 @@ pub fn build_batch(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Resu
             )));
         }
     }
-    let initial = coeffs.par_iter().map(initial_state).collect();
+    let mut coeffs = coeffs;
+    let initial: Vec<State> = coeffs.par_iter().map(initial_state).collect();
+    for (c, y) in coeffs.iter_mut().zip(&initial) {
+        c.p_ref = y[PA];
+    }
     Ok(Batch {
         dt,
         duration: timing.duration,

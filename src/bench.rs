@@ -5,7 +5,7 @@ use crate::batch::{prepare, Batch, InstanceSpec, StepChoice, Timing};
 use crate::error::Error;
 use crate::model::{Control, Modes, Road};
 use crate::params::{Param, ParamValues};
-use crate::simulate::{run_batch, BackendChoice};
+use crate::simulate::{run_batch, Backend};
 
 /// `n` semi-active quarter cars (friction damper replacing the viscous one, b = 2) on 7 mm sine
 /// roads spread over 4.2 Hz from 0.8 Hz (or from 1/duration, so that every window holds a whole
@@ -49,7 +49,7 @@ impl Throughput {
 }
 
 /// Runs `batch` once on `backend` and times it (preparation excluded).
-pub fn measure(batch: Batch, backend: BackendChoice) -> Result<Throughput, Error> {
+pub fn measure(batch: Batch, backend: &Backend) -> Result<Throughput, Error> {
     let instances = batch.len();
     let steps = batch.instance_steps();
     let out = run_batch(batch, backend, &|_| {})?;

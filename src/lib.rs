@@ -16,6 +16,7 @@ pub mod batch;
 pub mod bench;
 pub mod error;
 pub mod explore;
+pub mod gpu;
 pub mod metrics;
 pub mod model;
 pub mod output;

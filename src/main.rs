@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand};
 use frictionmap::output::{json_string, metadata_json, metadata_path, write_atomically, write_csv};
 use frictionmap::scenario::Scenario;
-use frictionmap::simulate::{run_batch, BackendChoice};
+use frictionmap::simulate::{run_batch, Backend, BackendChoice};
 use frictionmap::Error;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -24,8 +24,33 @@ struct Cli {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum BackendArg {
+    /// A hardware GPU, else a software Vulkan adapter (lavapipe), else the CPU reference.
+    Auto,
+    /// Any Vulkan adapter (WGPU_ADAPTER_NAME picks one by name); fails if there is none.
+    Gpu,
     /// The f64 CPU reference integrator (all cores).
     Cpu,
+}
+
+impl BackendArg {
+    fn choice(self) -> BackendChoice {
+        match self {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Gpu => BackendChoice::Gpu,
+            BackendArg::Cpu => BackendChoice::Cpu,
+        }
+    }
+}
+
+/// Opens the backend and says on standard error which one runs.
+fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
+    let mut note = None;
+    let backend = Backend::open(arg.choice(), &mut note)?;
+    if let Some(why) = note {
+        eprintln!("no GPU adapter ({why}); using the CPU reference");
+    }
+    eprintln!("backend: {}", backend.describe());
+    Ok(backend)
 }
 
 #[derive(Subcommand)]
@@ -46,7 +71,7 @@ enum Command {
         #[arg(long, value_name = "FILE.csv")]
         params: Option<PathBuf>,
         /// Integrator.
-        #[arg(long, value_enum, default_value = "cpu")]
+        #[arg(long, value_enum, default_value = "auto")]
         backend: BackendArg,
         /// Output CSV (default: standard output). A metadata file FILE.meta.json is written
         /// beside it.
@@ -100,9 +125,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
         } => {
             let sc = Scenario::load(&scenario)?;
-            let backend = match backend {
-                BackendArg::Cpu => BackendChoice::Cpu,
-            };
             let bar = std::sync::Mutex::new(None::<indicatif::ProgressBar>);
             let progress = |done: u64| {
                 if let Some(b) = bar.lock().unwrap().as_ref() {
@@ -112,15 +134,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             let plan = frictionmap::simulate::plan(&sc, params.as_deref())?;
             let batch = frictionmap::batch::prepare(&plan.instances, &sc.timing)?;
             eprintln!(
-                "{} instances, dt = {:e} s, {} steps each at most, on {}",
+                "{} instances, dt = {:e} s, {} steps each at most",
                 batch.len(),
                 batch.dt,
-                batch.max_steps(),
-                backend.name()
+                batch.max_steps()
             );
+            let backend = open_backend(backend)?;
             *bar.lock().unwrap() = Some(progress_bar(batch.instance_steps()));
             let columns = frictionmap::simulate::columns(&sc, &plan);
-            let output = run_batch(batch, backend, &progress)?;
+            let output = run_batch(batch, &backend, &progress)?;
             if let Some(b) = bar.lock().unwrap().take() {
                 b.finish_and_clear();
             }

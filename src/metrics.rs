@@ -101,7 +101,7 @@ impl Status {
 
 /// Running sums over the metrics window, accumulated at step boundaries. The GPU keeps the same
 /// fields in f32 (`struct Sums` in `shaders/types.wgsl`). Pressures are summed relative to the
-/// initial P_A (`p_ref`) so the sums stay small where the mean is large.
+/// initial P_A (`Coeffs::p_ref`) so the sums stay small where the mean is large.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sums {
     pub count: f64,
@@ -118,7 +118,7 @@ pub struct Sums {
     pub pa_max: f64,
     pub friction_power: f64,
     pub hydraulic_power: f64,
-    pub active: f64,
+    pub active_samples: f64,
     pub pa_cos: f64,
     pub pa_sin: f64,
 }
@@ -135,11 +135,11 @@ impl Sums {
     }
 
     /// Adds the sample at step k (state `y` at t_k, observables from the right-hand side there).
-    pub fn accumulate(&mut self, c: &Coeffs, y: &State, obs: &Observables, k: u64, p_ref: f64) {
+    pub fn accumulate(&mut self, c: &Coeffs, y: &State, obs: &Observables, k: u64) {
         let a = obs.body_accel;
         let ws = y[X1] - y[X2];
         let tyre = c.k_t * (y[X2] - obs.z0);
-        let pa_rel = y[PA] - p_ref;
+        let pa_rel = y[PA] - c.p_ref;
         let phase = 2.0 * PI * crate::model::road::input_phase(c.demand_cycles_per_step, k, 0.0);
         self.count += 1.0;
         self.accel_sq += a * a;
@@ -155,7 +155,7 @@ impl Sums {
         self.pa_max = self.pa_max.max(y[PA]);
         self.friction_power += -obs.friction_force * (y[V1] - y[V2]);
         self.hydraulic_power += y[PS] * obs.q1;
-        self.active += if obs.demand_active { 1.0 } else { 0.0 };
+        self.active_samples += if obs.demand_active { 1.0 } else { 0.0 };
         self.pa_cos += pa_rel * phase.cos();
         self.pa_sin += pa_rel * phase.sin();
     }
@@ -176,7 +176,7 @@ impl Sums {
         self.pa_max = self.pa_max.max(o.pa_max);
         self.friction_power += o.friction_power;
         self.hydraulic_power += o.hydraulic_power;
-        self.active += o.active;
+        self.active_samples += o.active_samples;
         self.pa_cos += o.pa_cos;
         self.pa_sin += o.pa_sin;
     }
@@ -186,7 +186,7 @@ impl Sums {
 pub type MetricValues = [Option<f64>; N_METRICS];
 
 /// Turns the sums of an instance into metric values.
-pub fn finish(c: &Coeffs, sums: &Sums, p_ref: f64, status: Status) -> MetricValues {
+pub fn finish(c: &Coeffs, sums: &Sums, status: Status) -> MetricValues {
     let mut out: MetricValues = [None; N_METRICS];
     if status != Status::Ok || sums.count == 0.0 {
         return out;
@@ -215,11 +215,11 @@ pub fn finish(c: &Coeffs, sums: &Sums, p_ref: f64, status: Status) -> MetricValu
             WorkingSpaceRms => Some(rms(sums.ws_sq)),
             WorkingSpacePeak => Some(sums.ws_abs_max),
             TyreForceRms => Some(rms(sums.tyre_sq)),
-            ActuatorPressureMean => Some(p_ref + sums.pa_rel / n),
+            ActuatorPressureMean => Some(c.p_ref + sums.pa_rel / n),
             ActuatorPressurePeak => Some(sums.pa_max),
             FrictionPowerMean => Some(sums.friction_power / n),
             HydraulicPowerMean => Some(sums.hydraulic_power / n),
-            ControlActiveFraction => Some(sums.active / n),
+            ControlActiveFraction => Some(sums.active_samples / n),
             PressureAmplitude => Some(amplitude),
             PressureGain => (c.demand_amp > 0.0).then(|| amplitude / c.demand_amp),
             PressurePhaseDeg => (c.demand_amp > 0.0).then(|| {

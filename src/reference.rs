@@ -79,16 +79,15 @@ pub fn integrate(
 pub fn run_instance(batch: &Batch, i: usize) -> InstanceResult {
     let c = &batch.coeffs[i];
     let y0 = &batch.initial[i];
-    let p_ref = y0[PA];
     let mut sums = Sums::new();
     let (_, status) = integrate(c, batch.dt, batch.ring_len, y0, |k, y, obs| {
         if k >= c.k_start as u64 {
-            sums.accumulate(c, y, obs, k, p_ref);
+            sums.accumulate(c, y, obs, k);
         }
     });
     InstanceResult {
         status,
-        metrics: finish(c, &sums, p_ref, status),
+        metrics: finish(c, &sums, status),
     }
 }
 

@@ -4,14 +4,19 @@
 
 use crate::batch::{prepare, Batch, InstanceResult, InstanceSpec};
 use crate::error::Error;
+use crate::gpu::{AdapterPreference, GpuContext};
 use crate::output::Columns;
 use crate::params::{Param, ParamValues};
 use crate::scenario::{read_params_csv, Scenario};
 use std::path::Path;
 
-/// Which integrator runs a batch.
+/// Which integrator the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
+    /// A hardware GPU, else a software adapter (lavapipe), else the CPU reference.
+    Auto,
+    /// Any GPU adapter (hardware or software); an error where there is none.
+    Gpu,
     /// The f64 CPU reference.
     Cpu,
 }
@@ -19,7 +24,53 @@ pub enum BackendChoice {
 impl BackendChoice {
     pub fn name(self) -> &'static str {
         match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Gpu => "gpu",
             BackendChoice::Cpu => "cpu",
+        }
+    }
+}
+
+/// An opened backend, reusable across batches.
+pub enum Backend {
+    Cpu,
+    Gpu(Box<GpuContext>),
+}
+
+impl Backend {
+    /// Opens the backend a choice names. For `Auto`, `fallback_note` receives why the GPU was
+    /// not used when it falls back to the CPU.
+    pub fn open(
+        choice: BackendChoice,
+        fallback_note: &mut Option<String>,
+    ) -> Result<Backend, Error> {
+        match choice {
+            BackendChoice::Cpu => Ok(Backend::Cpu),
+            BackendChoice::Gpu => Ok(Backend::Gpu(Box::new(GpuContext::new(
+                AdapterPreference::Any,
+            )?))),
+            BackendChoice::Auto => match GpuContext::new(AdapterPreference::Any) {
+                Ok(ctx) => Ok(Backend::Gpu(Box::new(ctx))),
+                Err(e) => {
+                    *fallback_note = Some(e.message);
+                    Ok(Backend::Cpu)
+                }
+            },
+        }
+    }
+
+    /// Names the integrator and adapter (name, device type, backend, driver).
+    pub fn describe(&self) -> String {
+        match self {
+            Backend::Cpu => format!(
+                "cpu reference (f64 RK4, {} threads)",
+                rayon::current_num_threads()
+            ),
+            Backend::Gpu(ctx) => format!(
+                "gpu: {} (f32 RK4, workgroup {})",
+                ctx.describe(),
+                ctx.workgroup_size
+            ),
         }
     }
 }
@@ -61,23 +112,18 @@ pub struct RunOutput {
 /// Runs a prepared batch on a backend.
 pub fn run_batch(
     batch: Batch,
-    backend: BackendChoice,
+    backend: &Backend,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunOutput, Error> {
     let start = std::time::Instant::now();
-    let (results, name) = match backend {
-        BackendChoice::Cpu => (
-            crate::reference::run_batch(&batch, progress),
-            format!(
-                "cpu reference (f64 RK4, {} threads)",
-                rayon::current_num_threads()
-            ),
-        ),
+    let results = match backend {
+        Backend::Cpu => crate::reference::run_batch(&batch, progress),
+        Backend::Gpu(ctx) => crate::gpu::engine::run_batch(ctx, &batch, progress)?,
     };
     Ok(RunOutput {
         batch,
         results,
-        backend: name,
+        backend: backend.describe(),
         wall_seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -93,7 +139,7 @@ pub fn columns(scenario: &Scenario, plan: &Plan) -> Columns {
 pub fn simulate(
     scenario: &Scenario,
     params_csv: Option<&Path>,
-    backend: BackendChoice,
+    backend: &Backend,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Plan, Columns, RunOutput), Error> {
     let plan = plan(scenario, params_csv)?;

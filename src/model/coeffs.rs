@@ -164,6 +164,7 @@ coefficient_record! {
         demand_cycles_per_step: "demand_frequency·dt",
         spool_mean: "mean spool command [m]",
         spool_amp: "spool command amplitude [m]",
+        p_ref: "initial P_A [Pa]: pressures are summed relative to it (set with the initial state)",
     }
 }
 
@@ -287,5 +288,6 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         demand_cycles_per_step: p[Param::DemandFrequency] * dt,
         spool_mean: p[Param::SpoolMean],
         spool_amp: p[Param::SpoolAmplitude],
+        p_ref: 0.0,
     }
 }

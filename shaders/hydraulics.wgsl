@@ -1,0 +1,73 @@
+// The electrohydraulic drive (MODEL.md §2.3–§2.4). Twin of src/model/hydraulics.rs: same
+// function names, same order of operations.
+
+// Opening areas (A₁, A₃) at spool position z (eqs. 11, 13). The sides are selected, never
+// blended by a mask (k_ls = 1 at z_e = −u would give inf · 0).
+fn valve_areas(c: Coeffs, z: f32) -> vec2<f32> {
+    let u = c.u;
+    let z_e = clamp(z, -u, u);
+    let open_a1 = c.pi_d * (u + z_e);
+    let leak_a3 = c.pi_d * u * u / (u + c.k_ls * max(z_e, 0.0));
+    let leak_a1 = c.pi_d * u * u / (u - c.k_ls * min(z_e, 0.0));
+    let open_a3 = c.pi_d * (u - z_e);
+    return select(vec2<f32>(leak_a1, open_a3), vec2<f32>(open_a1, leak_a3), z_e >= 0.0);
+}
+
+// Turbulent orifice law blended to laminar below p_tr: q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼.
+fn orifice_flow(c: Coeffs, area: f32, dp: f32) -> f32 {
+    return c.orifice_k * area * dp / sqrt(sqrt(dp * dp + c.p_tr * c.p_tr));
+}
+
+// Relief valve flow (eq. 9); the physical supply only relieves.
+fn relief_flow(c: Coeffs, p_s: f32) -> f32 {
+    let q = (p_s - c.p_c) / c.k_rv;
+    return select(q, max(q, 0.0), c.supply == SUPPLY_PHYSICAL);
+}
+
+// (Ṗ_A, Ṗ_s, Q₁) from eqs. 8, 10, 12.
+fn hydraulic_rates(c: Coeffs, z: f32, p_a: f32, p_s: f32) -> vec3<f32> {
+    let a = valve_areas(c, z);
+    let q1 = orifice_flow(c, a.x, p_s - p_a);
+    let q3 = orifice_flow(c, a.y, p_a - c.p_t);
+    let dp_a = c.bv_a * (q1 - q3);
+    let dp_s = c.bv_s * (c.q_p - q1 - relief_flow(c, p_s));
+    return vec3<f32>(dp_a, dp_s, q1);
+}
+
+// Spool dynamics (eq. 15).
+fn spool_accel(c: Coeffs, z_cmd: f32, z: f32, zd: f32) -> f32 {
+    return c.w_n * c.w_n * (z_cmd - z) - 2.0 * c.xi_v * c.w_n * zd;
+}
+
+// Area ratio r(z) = A₁/A₃ of the turbulent static characteristic (§2.4).
+fn area_ratio(c: Coeffs, z: f32) -> f32 {
+    let u = c.u;
+    let pos = (u + z) * (u + c.k_ls * z) / (u * u);
+    let neg = u * u / ((u - z) * (u - c.k_ls * z));
+    return select(neg, pos, z >= 0.0);
+}
+
+// Static characteristic P_ss(z) at supply pressure p_s.
+fn static_pressure(c: Coeffs, z_in: f32, p_s: f32) -> f32 {
+    let z = clamp(z_in, -c.u, c.u);
+    let r = area_ratio(c, z);
+    return c.p_t + (p_s - c.p_t) * r * r / (1.0 + r * r);
+}
+
+// Positive root of k_ls z² + u(1 + k_ls) z + u²(1 − r) = 0, rationalised (no cancellation).
+fn ratio_to_opening(k_ls: f32, u: f32, r: f32) -> f32 {
+    let a = 1.0 + k_ls;
+    return 2.0 * u * (r - 1.0) / (a + sqrt(a * a + 4.0 * k_ls * (r - 1.0)));
+}
+
+// Inverse static characteristic Z(P; P_s), saturating at ∓u.
+fn valve_command(c: Coeffs, p_demand: f32, p_s: f32) -> f32 {
+    let p_lo = static_pressure(c, -c.u, p_s);
+    let p_hi = static_pressure(c, c.u, p_s);
+    let p = clamp(p_demand, p_lo, p_hi);
+    let r = sqrt((p - c.p_t) / (p_s - p));
+    let z_pos = ratio_to_opening(c.k_ls, c.u, r);
+    let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
+    let z = select(z_neg, z_pos, r >= 1.0);
+    return clamp(z, -c.u, c.u);
+}

@@ -1,0 +1,220 @@
+//! Adapter choice and the GPU context: device, queue, pipelines and bind-group layout, created
+//! once and reused for every batch (tests hand one context to many runs).
+
+use super::layout::{shader_source, DispatchParams};
+use crate::error::Error;
+
+/// Which adapters `GpuContext::new` may take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterPreference {
+    /// A hardware GPU if there is one, else a software adapter (lavapipe).
+    Any,
+    /// Only a hardware GPU.
+    HardwareOnly,
+}
+
+/// A device with the integrator's pipelines.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub(crate) layout: wgpu::BindGroupLayout,
+    pub(crate) integrate: wgpu::ComputePipeline,
+    pub(crate) init_ring: wgpu::ComputePipeline,
+    pub workgroup_size: u32,
+}
+
+/// The default workgroup size, chosen by measurement (benches/README.md).
+pub const DEFAULT_WORKGROUP_SIZE: u32 = 64;
+
+fn rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+/// Whether an adapter is real hardware.
+pub fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
+    matches!(
+        info.device_type,
+        wgpu::DeviceType::DiscreteGpu
+            | wgpu::DeviceType::IntegratedGpu
+            | wgpu::DeviceType::VirtualGpu
+    )
+}
+
+/// Every Vulkan adapter on the machine.
+pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::VULKAN,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN))
+        .iter()
+        .map(|a| a.get_info())
+        .collect()
+}
+
+impl GpuContext {
+    /// Opens an adapter: the one `WGPU_ADAPTER_NAME` names (a case-insensitive substring), else
+    /// the best by type (discrete, integrated, virtual, other, software).
+    pub fn new(preference: AdapterPreference) -> Result<GpuContext, Error> {
+        Self::with_workgroup_size(preference, DEFAULT_WORKGROUP_SIZE)
+    }
+
+    pub fn with_workgroup_size(
+        preference: AdapterPreference,
+        workgroup_size: u32,
+    ) -> Result<GpuContext, Error> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+        if adapters.is_empty() {
+            return Err(Error::gpu(
+                "no Vulkan adapter found (install a GPU driver, or Mesa's lavapipe with \
+                 `apt-get install mesa-vulkan-drivers`, or use --backend cpu)",
+            ));
+        }
+        let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+        if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+            let w = wanted.to_lowercase();
+            adapters.retain(|a| a.get_info().name.to_lowercase().contains(&w));
+            if adapters.is_empty() {
+                return Err(Error::gpu(format!(
+                    "WGPU_ADAPTER_NAME = \"{wanted}\" matches none of the adapters: {}",
+                    names.join(", ")
+                )));
+            }
+        }
+        if preference == AdapterPreference::HardwareOnly {
+            adapters.retain(|a| is_hardware(&a.get_info()));
+            if adapters.is_empty() {
+                return Err(Error::gpu(format!(
+                    "no hardware GPU among the adapters: {}",
+                    names.join(", ")
+                )));
+            }
+        }
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let adapter = adapters.swap_remove(0);
+        let info = adapter.get_info();
+        // Ask for the adapter's own buffer limits: batches are split to fit them.
+        let supported = adapter.limits();
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: supported.max_storage_buffer_binding_size,
+            max_buffer_size: supported.max_buffer_size,
+            max_compute_workgroups_per_dimension: supported.max_compute_workgroups_per_dimension,
+            max_compute_invocations_per_workgroup: supported.max_compute_invocations_per_workgroup,
+            max_compute_workgroup_size_x: supported.max_compute_workgroup_size_x,
+            ..wgpu::Limits::default()
+        };
+        if workgroup_size == 0 || workgroup_size > limits.max_compute_workgroup_size_x {
+            return Err(Error::input(format!(
+                "workgroup size {workgroup_size} is not allowed on {}: 1 ≤ size ≤ {}",
+                info.name, limits.max_compute_workgroup_size_x
+            )));
+        }
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("frictionmap"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::gpu(format!("cannot open a device on {}: {e}", info.name)))?;
+
+        // Validate with naga first so a shader error is a message, not a panic in wgpu's handler.
+        super::layout::validate_shader()
+            .map_err(|e| Error::gpu(format!("the WGSL model does not validate: {e}")))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("frictionmap model"),
+            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
+        });
+        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frictionmap batch"),
+            entries: &[
+                storage(0, true),
+                storage(1, false),
+                storage(2, false),
+                storage(3, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<DispatchParams>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("frictionmap"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let constants = [("workgroup_size", workgroup_size as f64)];
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                cache: None,
+            })
+        };
+        let integrate = pipeline("integrate");
+        let init_ring = pipeline("init_ring");
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::gpu(format!(
+                "building the pipelines on {}: {e}",
+                info.name
+            )));
+        }
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+            limits,
+            layout,
+            integrate,
+            init_ring,
+            workgroup_size,
+        })
+    }
+
+    /// "name (device type, backend, driver driver_info)" for messages and metadata.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?}, {} {})",
+            self.info.name,
+            self.info.device_type,
+            self.info.backend,
+            self.info.driver,
+            self.info.driver_info
+        )
+    }
+}
