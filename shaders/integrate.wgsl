@@ -116,6 +116,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let noisy = c.model == MODEL_QUARTER_CAR && c.road >= ROAD_RANDOM;
     var y = State(st.car, st.hyd, st.road);
     var s = empty_sums();
+    var comp = State(vec4<f32>(0.0), vec4<f32>(0.0), vec2<f32>(0.0));
     let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
     for (var k = dispatch.k0; k < k_stop; k++) {
         // One standard normal per step, held over all four stages.
@@ -139,9 +140,19 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let k4 = rhs(c, axpy(y, dt, k3), k, 1.0, noise, f_n1).dy;
         let w1 = dt * (1.0 / 6.0);
         let w2 = dt * (1.0 / 3.0);
-        y.car += w1 * k1.car + w2 * k2.car + w2 * k3.car + w1 * k4.car;
-        y.hyd += w1 * k1.hyd + w2 * k2.hyd + w2 * k3.hyd + w1 * k4.hyd;
-        y.road += w1 * k1.road + w2 * k2.road + w2 * k3.road + w1 * k4.road;
+        let incr = State(
+            w1 * k1.car + w2 * k2.car + w2 * k3.car + w1 * k4.car,
+            w1 * k1.hyd + w2 * k2.hyd + w2 * k3.hyd + w1 * k4.hyd,
+            w1 * k1.road + w2 * k2.road + w2 * k3.road + w1 * k4.road,
+        );
+        // Compensated (Kahan) update: where dt is small an f32 increment can fall below half an
+        // ulp of the state (a pressure of 5e7 Pa has an ulp of 4 Pa) and would be lost, so the
+        // state would stagnate. The f64 reference needs no compensation.
+        let yc = State(incr.car - comp.car, incr.hyd - comp.hyd, incr.road - comp.road);
+        let t = State(y.car + yc.car, y.hyd + yc.hyd, y.road + yc.road);
+        let one = dispatch.one;
+        comp = State((t.car * one - y.car) - yc.car, (t.hyd * one - y.hyd) - yc.hyd, (t.road * one - y.road) - yc.road);
+        y = t;
         ring[((k + 1u) % dispatch.ring_len) * dispatch.n_instances + i] = recorded_normal_force(c, y);
     }
     st.car = y.car;

@@ -94,7 +94,9 @@ struct DispatchParams {
     ring_len: u32,
     dt: f32,
     row_width: u32,
-    _pad0: u32,
+    // Always 1.0. Multiplying by a value the shader compiler cannot see through keeps it from
+    // folding the compensated update ((a + b) − a) − b to zero.
+    one: f32,
     _pad1: u32,
 }
 

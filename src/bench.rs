@@ -7,6 +7,9 @@ use crate::model::{Control, Modes, Road};
 use crate::params::{Param, ParamValues};
 use crate::simulate::{run_batch, Backend};
 
+/// The step of the benchmark batch [s] (the default semi-active car's automatic step).
+pub const DT: f64 = 5e-5;
+
 /// `n` semi-active quarter cars (friction damper replacing the viscous one, b = 2) on 7 mm sine
 /// roads spread over 4.2 Hz from 0.8 Hz (or from 1/duration, so that every window holds a whole
 /// period), simulated for `duration` seconds at dt = 5e-5 s.
@@ -26,7 +29,7 @@ pub fn semi_active_batch(n: usize, duration: f64) -> Result<Batch, Error> {
         })
         .collect();
     let timing = Timing {
-        step: StepChoice::Fixed(5e-5),
+        step: StepChoice::Fixed(DT),
         duration,
         settle_time: 0.0,
     };

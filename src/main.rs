@@ -78,12 +78,81 @@ enum Command {
         #[arg(long, value_name = "FILE.csv")]
         out: Option<PathBuf>,
     },
+    /// Measure throughput (instance-steps per second) of the same semi-active batch on each
+    /// backend, for several batch sizes, and print the GPU/CPU ratio.
+    Bench {
+        /// Batch sizes.
+        #[arg(long, value_delimiter = ',', default_value = "1024,16384,131072")]
+        sizes: Vec<usize>,
+        /// Also run N = 1 048 576 (needs ≈ 2 GiB of memory).
+        #[arg(long)]
+        large: bool,
+        /// RK4 steps per instance (default: about 3·10⁷ instance-steps per size, 200 to 20 000).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Backends to measure.
+        #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+        backends: Vec<BenchBackend>,
+        /// GPU workgroup size.
+        #[arg(long, default_value_t = frictionmap::gpu::context::DEFAULT_WORKGROUP_SIZE)]
+        workgroup_size: u32,
+    },
     /// Print the parameter table: canonical name, default, unit, physical bounds, meaning.
     Params {
         /// Print as a Markdown table.
         #[arg(long)]
         markdown: bool,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BenchBackend {
+    Cpu,
+    Gpu,
+}
+
+fn bench(
+    sizes: &[usize],
+    steps: Option<u64>,
+    backends: &[BenchBackend],
+    workgroup_size: u32,
+) -> Result<(), Error> {
+    use frictionmap::bench::{measure, semi_active_batch, DT};
+    use frictionmap::gpu::{AdapterPreference, GpuContext};
+    let gpu = if backends.contains(&BenchBackend::Gpu) {
+        let ctx = GpuContext::with_workgroup_size(AdapterPreference::Any, workgroup_size)?;
+        eprintln!("gpu adapter: {}", ctx.describe());
+        Some(Backend::Gpu(Box::new(ctx)))
+    } else {
+        None
+    };
+    println!(
+        "{:>9} {:>7} {:>14} {:>14} {:>9}",
+        "N", "steps", "cpu steps/s", "gpu steps/s", "gpu/cpu"
+    );
+    for &n in sizes {
+        let steps = steps.unwrap_or(((1u64 << 25) / n.max(1) as u64).clamp(200, 20_000));
+        let duration = steps as f64 * DT;
+        let mut cpu_rate = None;
+        let mut gpu_rate = None;
+        if backends.contains(&BenchBackend::Cpu) {
+            cpu_rate = Some(measure(semi_active_batch(n, duration)?, &Backend::Cpu)?.per_second());
+        }
+        if let Some(g) = &gpu {
+            gpu_rate = Some(measure(semi_active_batch(n, duration)?, g)?.per_second());
+        }
+        let fmt = |r: Option<f64>| r.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into());
+        let ratio = match (cpu_rate, gpu_rate) {
+            (Some(c), Some(g)) => format!("{:.2}", g / c),
+            _ => "–".into(),
+        };
+        println!(
+            "{n:>9} {steps:>7} {:>14} {:>14} {ratio:>9}",
+            fmt(cpu_rate),
+            fmt(gpu_rate)
+        );
+    }
+    Ok(())
 }
 
 fn main() {
@@ -110,6 +179,19 @@ fn progress_bar(total: u64) -> indicatif::ProgressBar {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
+        Command::Bench {
+            sizes,
+            large,
+            steps,
+            backends,
+            workgroup_size,
+        } => {
+            let mut sizes = sizes;
+            if large {
+                sizes.push(1 << 20);
+            }
+            bench(&sizes, steps, &backends, workgroup_size)
+        }
         Command::Params { markdown } => {
             if markdown {
                 print!("{}", frictionmap::params::table_markdown());
@@ -173,7 +255,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                         .map_err(|e| Error::input(format!("stdout: {e}")))?;
                 }
                 Some(path) => {
-                    let meta = metadata_json(&[
+                    let mut fields = vec![
                         (
                             "frictionmap_version",
                             json_string(env!("CARGO_PKG_VERSION")),
@@ -181,7 +263,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                         ("scenario", json_string(&sc.source)),
                         ("model", json_string(sc.modes.model.name())),
                         ("supply", json_string(sc.modes.supply.name())),
-                        ("backend", json_string(&output.backend)),
+                    ];
+                    fields.extend(backend.metadata());
+                    fields.extend([
                         ("dt", format!("{:e}", output.batch.dt)),
                         ("duration", format!("{:?}", sc.timing.duration)),
                         ("settle_time", format!("{:?}", sc.timing.settle_time)),
@@ -190,6 +274,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                         ("diverged", diverged.to_string()),
                         ("wall_time_s", format!("{:.3}", output.wall_seconds)),
                     ]);
+                    let meta = metadata_json(&fields);
                     write_atomically(&path, &csv_bytes)?;
                     write_atomically(&metadata_path(&path), meta.as_bytes())?;
                     eprintln!(

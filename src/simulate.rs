@@ -59,6 +59,40 @@ impl Backend {
         }
     }
 
+    /// Metadata fields (JSON-encoded values) naming the integrator and adapter.
+    pub fn metadata(&self) -> Vec<(&'static str, String)> {
+        use crate::output::json_string;
+        match self {
+            Backend::Cpu => vec![
+                ("backend", json_string("cpu")),
+                (
+                    "adapter",
+                    json_string(&format!(
+                        "cpu reference (f64 RK4, {} threads)",
+                        rayon::current_num_threads()
+                    )),
+                ),
+            ],
+            Backend::Gpu(ctx) => vec![
+                ("backend", json_string("gpu")),
+                ("adapter", json_string(&ctx.info.name)),
+                (
+                    "adapter_type",
+                    json_string(&format!("{:?}", ctx.info.device_type)),
+                ),
+                (
+                    "graphics_api",
+                    json_string(&format!("{:?}", ctx.info.backend)),
+                ),
+                (
+                    "driver",
+                    json_string(&format!("{} {}", ctx.info.driver, ctx.info.driver_info)),
+                ),
+                ("workgroup_size", ctx.workgroup_size.to_string()),
+            ],
+        }
+    }
+
     /// Names the integrator and adapter (name, device type, backend, driver).
     pub fn describe(&self) -> String {
         match self {

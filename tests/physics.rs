@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{metric, params, run_cpu, run_cpu_at, spec, timing};
+use common::{metric, params, passive_transfer, run_cpu, run_cpu_at, spec, timing};
 use frictionmap::batch::{build_batch, InstanceSpec};
 use frictionmap::metrics::{Metric, Status};
 use frictionmap::model::coeffs::{build, iso8608_gd0, metrics_window, ISO_N0};
@@ -16,27 +16,6 @@ use frictionmap::model::{Control, Demand, Modes, Road};
 use frictionmap::params::Param;
 use frictionmap::reference::integrate;
 use std::f64::consts::PI;
-
-/// |X₁/Z₀(jω)| of the passive quarter car (MODEL.md §6).
-fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
-    let (m1, m2, ks, kt) = (
-        p[Param::SprungMass],
-        p[Param::UnsprungMass],
-        p[Param::SpringRate],
-        p[Param::TyreStiffness],
-    );
-    let c = 2.0 * p[Param::DampingRatio] * (ks / m1).sqrt() * m1;
-    let w = 2.0 * PI * f;
-    // Complex arithmetic on (re, im) pairs, s = jω.
-    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
-    let cs_k = (ks, c * w);
-    let d1 = (ks - m1 * w * w, c * w);
-    let d2 = (ks + kt - m2 * w * w, c * w);
-    let num = (cs_k.0 * kt, cs_k.1 * kt);
-    let (a, b) = (mul(d1, d2), mul(cs_k, cs_k));
-    let den = (a.0 - b.0, a.1 - b.1);
-    ((num.0 * num.0 + num.1 * num.1) / (den.0 * den.0 + den.1 * den.1)).sqrt()
-}
 
 #[test]
 fn passive_transmissibility_equals_the_exact_transfer_function() {

@@ -49,7 +49,17 @@ pub fn run_batch(
     batch: &Batch,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
-    let capacity = chunk_capacity(ctx, batch.ring_len);
+    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch.ring_len), progress)
+}
+
+/// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity).
+pub fn run_batch_in_chunks(
+    ctx: &GpuContext,
+    batch: &Batch,
+    capacity: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<InstanceResult>, Error> {
+    let capacity = capacity.clamp(1, chunk_capacity(ctx, batch.ring_len));
     let mut results = Vec::with_capacity(batch.len());
     let mut done_before = 0u64;
     let mut start = 0;
@@ -161,7 +171,7 @@ fn run_chunk(
         ring_len: batch.ring_len as u32,
         dt: batch.dt as f32,
         row_width: (gx * wg) as u32,
-        _pad0: 0,
+        one: 1.0,
         _pad1: 0,
     };
     let mut params = vec![base];

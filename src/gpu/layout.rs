@@ -76,7 +76,8 @@ pub struct DispatchParams {
     pub dt: f32,
     /// Invocations per row of the 2-D dispatch grid (workgroups in x × workgroup size).
     pub row_width: u32,
-    pub _pad0: u32,
+    /// Always 1.0: an opaque factor that keeps the compensated state update from being folded.
+    pub one: f32,
     pub _pad1: u32,
 }
 

@@ -108,8 +108,14 @@ macro_rules! coefficient_record {
             }
         }
 
-        /// Field names of the record in declaration order (for the layout test).
-        pub const COEFF_FIELDS: &[&str] = &[$(stringify!($iname),)* $(stringify!($fname),)*];
+        /// (field name, byte offset) of every member of [`GpuCoeffs`], in declaration order
+        /// (for the layout test against the WGSL struct).
+        pub fn gpu_coeff_offsets() -> Vec<(&'static str, usize)> {
+            vec![
+                $((stringify!($iname), std::mem::offset_of!(GpuCoeffs, $iname)),)*
+                $((stringify!($fname), std::mem::offset_of!(GpuCoeffs, $fname)),)*
+            ]
+        }
     };
 }
 

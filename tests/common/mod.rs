@@ -46,3 +46,82 @@ pub fn run_cpu_at(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Vec<I
 pub fn metric(r: &InstanceResult, m: Metric) -> f64 {
     r.metrics[m as usize].unwrap_or_else(|| panic!("{} is empty (status {:?})", m.name(), r.status))
 }
+
+use frictionmap::batch::Batch;
+use frictionmap::gpu::{AdapterPreference, GpuContext};
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// The shared GPU context of a test binary, or None (with a loud message) where no adapter
+/// exists. With FRICTIONMAP_REQUIRE_GPU set (CI), a missing adapter fails the test instead.
+pub fn gpu() -> Option<&'static GpuContext> {
+    static GPU: OnceLock<Option<GpuContext>> = OnceLock::new();
+    GPU.get_or_init(|| match GpuContext::new(AdapterPreference::Any) {
+        Ok(ctx) => {
+            eprintln!("GPU tests run on {}", ctx.describe());
+            Some(ctx)
+        }
+        Err(e) => {
+            if std::env::var_os("FRICTIONMAP_REQUIRE_GPU").is_some() {
+                panic!("FRICTIONMAP_REQUIRE_GPU is set but no GPU adapter opened: {e}");
+            }
+            eprintln!("\n!!!!!!!! SKIPPING GPU TESTS: no GPU adapter ({e}) !!!!!!!!\n");
+            None
+        }
+    })
+    .as_ref()
+}
+
+/// A backend a test body runs against.
+#[derive(Clone, Copy)]
+pub enum Which {
+    Cpu,
+    Gpu(&'static GpuContext),
+}
+
+impl Which {
+    pub fn name(self) -> &'static str {
+        match self {
+            Which::Cpu => "cpu",
+            Which::Gpu(_) => "gpu",
+        }
+    }
+    pub fn run(self, batch: &Batch) -> Vec<InstanceResult> {
+        match self {
+            Which::Cpu => frictionmap::reference::run_batch(batch, &|_| {}),
+            Which::Gpu(ctx) => {
+                frictionmap::gpu::engine::run_batch(ctx, batch, &|_| {}).expect("gpu run")
+            }
+        }
+    }
+}
+
+/// Every backend available here: the CPU reference always, the GPU where an adapter opens.
+pub fn backends() -> Vec<Which> {
+    let mut v = vec![Which::Cpu];
+    if let Some(ctx) = gpu() {
+        v.push(Which::Gpu(ctx));
+    }
+    v
+}
+
+/// |X₁/Z₀(jω)| of the passive quarter car (MODEL.md §6).
+pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
+    let (m1, m2, ks, kt) = (
+        p[Param::SprungMass],
+        p[Param::UnsprungMass],
+        p[Param::SpringRate],
+        p[Param::TyreStiffness],
+    );
+    let c = 2.0 * p[Param::DampingRatio] * (ks / m1).sqrt() * m1;
+    let w = 2.0 * PI * f;
+    // Complex arithmetic on (re, im) pairs, s = jω.
+    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let cs_k = (ks, c * w);
+    let d1 = (ks - m1 * w * w, c * w);
+    let d2 = (ks + kt - m2 * w * w, c * w);
+    let num = (cs_k.0 * kt, cs_k.1 * kt);
+    let (a, b) = (mul(d1, d2), mul(cs_k, cs_k));
+    let den = (a.0 - b.0, a.1 - b.1);
+    ((num.0 * num.0 + num.1 * num.1) / (den.0 * den.0 + den.1 * den.1)).sqrt()
+}

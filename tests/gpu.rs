@@ -1,0 +1,377 @@
+//! The GPU path: WGSL layout and validation (no GPU needed), and the GPU engine held against the
+//! f64 CPU reference: random instances over the whole parameter box, physics checks written once
+//! and run on every backend, divergence isolation and batch splitting. On lavapipe in CI
+//! (FRICTIONMAP_REQUIRE_GPU=1 makes a missing adapter a failure, not a skip).
+
+mod common;
+
+use common::{backends, gpu, metric, spec, Which};
+use frictionmap::batch::{build_batch, prepare, step_limits, InstanceSpec, StepChoice, Timing};
+use frictionmap::explore::design::SplitMix64;
+use frictionmap::gpu::layout::{validate_shader, DispatchParams, GpuState, GpuSums};
+use frictionmap::metrics::{Metric, Status};
+use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
+use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
+use frictionmap::params::{Param, ParamValues, ValueKind, PARAMS};
+use std::mem::{offset_of, size_of};
+
+/// (name, offset) of every member of a WGSL struct, and its size, from naga's layouter.
+fn wgsl_layout(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no struct {name}"));
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => {
+            let _ = handle;
+            (
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+                *span,
+            )
+        }
+        _ => panic!("{name} is not a struct"),
+    }
+}
+
+fn assert_layout(module: &naga::Module, wgsl: &str, rust: &[(&str, usize)], rust_size: usize) {
+    let (members, size) = wgsl_layout(module, wgsl);
+    let got: Vec<(&str, usize)> = members
+        .iter()
+        .map(|(n, o)| (n.as_str(), *o as usize))
+        .collect();
+    assert_eq!(got, rust, "member names and offsets of {wgsl}");
+    assert_eq!(size as usize, rust_size, "size of {wgsl}");
+}
+
+#[test]
+fn shader_module_validates_and_structs_match_their_rust_twins() {
+    let module = validate_shader().expect("WGSL validates");
+    for entry in ["integrate", "init_ring"] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "entry point {entry}"
+        );
+    }
+    assert_layout(
+        &module,
+        "Coeffs",
+        &gpu_coeff_offsets(),
+        size_of::<GpuCoeffs>(),
+    );
+    macro_rules! offsets {
+        ($ty:ty; $($f:ident),*) => { [$((stringify!($f), offset_of!($ty, $f))),*] };
+    }
+    assert_layout(
+        &module,
+        "InstanceState",
+        &offsets!(GpuState; car, hyd, road, status, diverged_step),
+        size_of::<GpuState>(),
+    );
+    assert_layout(
+        &module,
+        "Sums",
+        &offsets!(GpuSums; count, active_samples, accel_sq, accel_abs_max, accel_max, accel_min, road_sq,
+            road_acc_sq, ws_sq, ws_abs_max, tyre_sq, pa_rel, pa_max, friction_power, hydraulic_power, pa_cos, pa_sin),
+        size_of::<GpuSums>(),
+    );
+    assert_layout(
+        &module,
+        "DispatchParams",
+        &offsets!(DispatchParams; k0, n_steps, n_instances, ring_len, dt, row_width, one, _pad1),
+        size_of::<DispatchParams>(),
+    );
+}
+
+/// A random instance over the whole parameter box: every parameter uniform between its bounds,
+/// log-uniform where the bounds span two decades or more, every model, control, road, supply
+/// and demand. Two exceptions keep a 0.25 s metrics window meaningful: road and demand
+/// frequencies are log-uniform in 4–200 Hz (a whole period must fit the window).
+fn random_instance(rng: &mut SplitMix64) -> InstanceSpec {
+    let mut p = ParamValues::default();
+    for s in PARAMS {
+        let u = rng.next_f64();
+        p[s.id] = match s.kind {
+            ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
+            ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
+                (s.min.ln() + u * (s.max / s.min).ln()).exp()
+            }
+            ValueKind::Real => s.min + u * (s.max - s.min),
+        };
+    }
+    for f in [Param::RoadFrequency, Param::DemandFrequency] {
+        p[f] = (4f64.ln() + rng.next_f64() * 50f64.ln()).exp();
+    }
+    // return_pressure must stay below cracking_pressure.
+    p[Param::ReturnPressure] = rng.next_f64() * 0.5 * p[Param::CrackingPressure].min(1e7);
+    let pick = |rng: &mut SplitMix64, n: usize| (rng.next_f64() * n as f64) as usize % n;
+    let model = if rng.next_f64() < 0.7 {
+        ModelKind::QuarterCar
+    } else {
+        ModelKind::HydraulicDrive
+    };
+    let modes = Modes {
+        model,
+        control: Control::ALL[pick(rng, 2)],
+        road: Road::ALL[pick(rng, 4)],
+        supply: Supply::ALL[pick(rng, 2)],
+        demand: Demand::ALL[pick(rng, 2)],
+    };
+    InstanceSpec {
+        case: String::new(),
+        modes,
+        params: p,
+    }
+}
+
+/// GPU (f32) against CPU (f64): |gpu − cpu| ≤ RELATIVE_TOLERANCE·(|cpu| + floor/RELATIVE_TOLERANCE).
+/// f32 carries 6e-8 relative error per operation; over the ≤ 1.25e5 RK4 steps of these runs
+/// the state error grows to ~1e-4 relative, and the metric sums (reduced in f32 per dispatch of
+/// ≤ 4096 steps, then merged) add ~1e-5: 0.5 % leaves a wide margin for the nonlinear cases.
+const RELATIVE_TOLERANCE: f64 = 0.005;
+
+/// Absolute floor for metrics that can be near zero, in units of a scale of the same instance.
+fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
+    let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
+    use Metric::*;
+    match m {
+        // Signed extremes cross zero: 1e-4 of the peak.
+        BodyAccelRms | BodyAccelPeak | BodyAccelMax | BodyAccelMin => 1e-4 * get(BodyAccelPeak),
+        WorkingSpaceRms | WorkingSpacePeak => 1e-4 * get(WorkingSpacePeak),
+        // Pressures: 1e-4 of the supply scale (the cracking pressure), i.e. f32 rounding of P_s.
+        ActuatorPressureMean | ActuatorPressurePeak | PressureAmplitude => {
+            1e-4 * p[Param::CrackingPressure]
+        }
+        PressureGain => 1e-4 * p[Param::CrackingPressure] / p[Param::DemandAmplitude].max(1e-30),
+        // The phase of a fundamental is defined to within its amplitude's noise: 0.05° plus the
+        // angle the amplitude floor subtends.
+        PressurePhaseDeg => {
+            0.05 + (1e-4 * p[Param::CrackingPressure] / get(PressureAmplitude).max(1e-30))
+                .min(180.0)
+                .to_degrees()
+        }
+        // A switching sample can fall either side of x·ẋ = 0 in f32: 0.2 % of the window.
+        ControlActiveFraction => 2e-3,
+        // Powers: the supply's pumped power scale P_c·Q_p times 1e-4.
+        FrictionPowerMean | HydraulicPowerMean => {
+            1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
+        }
+        RoadAccelRms | RoadDisplacementRms | Transmissibility | TyreForceRms => 0.0,
+    }
+}
+
+#[test]
+fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
+    let Some(ctx) = gpu() else { return };
+    let mut rng = SplitMix64::new(2024);
+    let timing = Timing {
+        step: StepChoice::Auto,
+        duration: 0.5,
+        settle_time: 0.25,
+    };
+    let mut pool: Vec<InstanceSpec> = Vec::new();
+    let mut drawn = 0;
+    while pool.len() < 2000 {
+        let candidates: Vec<InstanceSpec> = (0..500).map(|_| random_instance(&mut rng)).collect();
+        drawn += candidates.len();
+        let limits = step_limits(&candidates, &timing);
+        pool.extend(
+            candidates
+                .into_iter()
+                .zip(limits)
+                .filter(|(_, l)| l.dt_max >= 2e-6)
+                .map(|(s, _)| s),
+        );
+    }
+    pool.truncate(2000);
+    eprintln!("kept 2000 of {drawn} draws");
+    let mut limits: Vec<(f64, InstanceSpec)> = step_limits(&pool, &timing)
+        .into_iter()
+        .map(|l| l.dt_max)
+        .zip(pool)
+        .collect();
+    limits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Worst and 99th-percentile excess of |gpu − cpu| over the tolerance floor, per metric.
+    let mut diffs: Vec<Vec<(f64, String)>> = vec![Vec::new(); Metric::ALL.len()];
+    let mut status_mismatch = Vec::new();
+    let mut compared = 0;
+    for group in limits.chunks(250) {
+        let instances: Vec<InstanceSpec> = group.iter().map(|(_, s)| s.clone()).collect();
+        let batch = prepare(&instances, &timing).unwrap();
+        let cpu = Which::Cpu.run(&batch);
+        let gpu = Which::Gpu(ctx).run(&batch);
+        for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+            if (c.status == Status::Ok) != (g.status == Status::Ok) {
+                status_mismatch.push((batch.dt, i, c.status, g.status));
+                continue;
+            }
+            compared += 1;
+            for &m in Metric::ALL {
+                if let (Some(x), Some(y)) = (c.metrics[m as usize], g.metrics[m as usize]) {
+                    let floor = absolute_floor(m, c, &instances[i].params);
+                    let rel = (x - y).abs() / (x.abs() + floor / RELATIVE_TOLERANCE);
+                    let what = format!(
+                        "{:?} {:?} dt={:e} cpu={x:e} gpu={y:e}",
+                        instances[i].modes.model, instances[i].modes.road, batch.dt
+                    );
+                    diffs[m as usize].push((rel, what));
+                }
+            }
+        }
+    }
+    let mut failures = Vec::new();
+    for &m in Metric::ALL {
+        let mut d = diffs[m as usize].clone();
+        if d.is_empty() {
+            continue;
+        }
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let p99 = d[(d.len() * 99 / 100).min(d.len() - 1)].0;
+        let worst = &d[d.len() - 1];
+        eprintln!(
+            "{:<24} n = {:>4}  worst {:.2e}  p99 {:.2e}   worst at {}",
+            m.name(),
+            d.len(),
+            worst.0,
+            p99,
+            worst.1
+        );
+        if worst.0 > RELATIVE_TOLERANCE {
+            failures.push(m.name());
+        }
+    }
+    eprintln!("{compared} instances compared; status mismatches: {status_mismatch:?}");
+    assert!(
+        status_mismatch.is_empty(),
+        "status differs: {status_mismatch:?}"
+    );
+    assert!(
+        failures.is_empty(),
+        "metrics beyond {RELATIVE_TOLERANCE} relative: {failures:?}"
+    );
+}
+
+#[test]
+fn physics_holds_on_every_backend() {
+    for backend in backends() {
+        // Passive transmissibility against the exact transfer function at three frequencies.
+        let modes = Modes::quarter_car(Control::Passive, Road::Sine);
+        let freqs = [0.8, 3.0, 12.0];
+        let instances: Vec<InstanceSpec> = freqs
+            .iter()
+            .map(|&f| spec(modes, &[(Param::RoadFrequency, f)]))
+            .collect();
+        let batch = prepare(&instances, &common::timing(8.0, 4.0)).unwrap();
+        let r = backend.run(&batch);
+        for (f, r) in freqs.iter().zip(&r) {
+            let e = common::passive_transfer(&common::params(&[]), *f);
+            let got = metric(r, Metric::Transmissibility);
+            assert!(
+                (got - e).abs() / e < 0.002,
+                "{}: {f} Hz: {got} vs {e}",
+                backend.name()
+            );
+        }
+        // The drive's bandwidth (Fig. 9) and the friction damper's advantage at 2 Hz (§6).
+        let drive = Modes::hydraulic_drive(Demand::Pressure);
+        let fd = Modes::quarter_car(Control::Balance, Road::Sine);
+        let instances = vec![
+            spec(drive, &[(Param::DemandFrequency, 20.0)]),
+            spec(
+                fd,
+                &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, 2.0)],
+            ),
+            spec(modes, &[(Param::RoadFrequency, 2.0)]),
+        ];
+        let r = backend.run(&prepare(&instances, &common::timing(6.0, 3.0)).unwrap());
+        let gain = metric(&r[0], Metric::PressureGain);
+        assert!(
+            (0.62..=0.78).contains(&gain),
+            "{}: gain at 20 Hz {gain}",
+            backend.name()
+        );
+        let (semi, passive) = (
+            metric(&r[1], Metric::BodyAccelRms),
+            metric(&r[2], Metric::BodyAccelRms),
+        );
+        assert!(
+            semi < passive,
+            "{}: {semi} vs {passive} m/s² at 2 Hz",
+            backend.name()
+        );
+    }
+}
+
+#[test]
+fn a_diverged_instance_is_frozen_and_never_disturbs_its_neighbours() {
+    let fd = Modes::quarter_car(Control::Balance, Road::Sine);
+    let good = |f: f64| spec(fd, &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, f)]);
+    // Air-free oil in a tiny chamber: |λ| ≈ 1e7 1/s, far beyond RK4's limit at dt = 1e-4 s.
+    let bad = spec(
+        fd,
+        &[
+            (Param::BulkModulus, 2.0e9),
+            (Param::ActuatorVolume, 1e-6),
+            (Param::RoadFrequency, 2.0),
+        ],
+    );
+    let timing = common::timing(1.0, 0.5);
+    let with_bad = build_batch(&[good(2.0), bad, good(3.0)], &timing, 1e-4).unwrap();
+    let without = build_batch(&[good(2.0), good(3.0)], &timing, 1e-4).unwrap();
+    for backend in backends() {
+        let r = backend.run(&with_bad);
+        let clean = backend.run(&without);
+        assert_eq!(r[0].status, Status::Ok, "{}", backend.name());
+        assert!(
+            matches!(r[1].status, Status::Diverged { .. }),
+            "{}: {:?}",
+            backend.name(),
+            r[1].status
+        );
+        assert!(
+            r[1].metrics.iter().all(|m| m.is_none()),
+            "a diverged instance has empty metrics"
+        );
+        assert_eq!(r[2].status, Status::Ok);
+        assert_eq!(
+            r[0].metrics,
+            clean[0].metrics,
+            "{}: neighbour before",
+            backend.name()
+        );
+        assert_eq!(
+            r[2].metrics,
+            clean[1].metrics,
+            "{}: neighbour after",
+            backend.name()
+        );
+    }
+}
+
+#[test]
+fn split_batches_give_the_same_results() {
+    let Some(ctx) = gpu() else { return };
+    let modes = Modes::quarter_car(Control::Balance, Road::Random);
+    let instances: Vec<InstanceSpec> = (0..20)
+        .map(|i| {
+            spec(
+                modes,
+                &[
+                    (Param::DampingRatio, 0.0),
+                    (Param::RoadSeed, i as f64),
+                    (Param::Mu, 0.2 + 0.02 * i as f64),
+                ],
+            )
+        })
+        .collect();
+    let batch = prepare(&instances, &common::timing(0.6, 0.2)).unwrap();
+    let whole = frictionmap::gpu::engine::run_batch(ctx, &batch, &|_| {}).unwrap();
+    let split = frictionmap::gpu::engine::run_batch_in_chunks(ctx, &batch, 7, &|_| {}).unwrap();
+    assert_eq!(whole, split);
+    assert!(whole.iter().all(|r| r.status == Status::Ok));
+}
