@@ -97,6 +97,13 @@ pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit
 
 /// Chooses or checks the step, then builds the batch.
 pub fn prepare(instances: &[InstanceSpec], timing: &Timing) -> Result<Batch, Error> {
+    let dt = choose_dt(instances, timing)?;
+    build_batch(instances, timing, dt)
+}
+
+/// The step for a run: `Auto` takes the largest DT_MAX/n stable for every instance; a fixed
+/// step is refused, with the offending instances named, if some instance is not stable at it.
+pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Error> {
     if instances.is_empty() {
         return Err(Error::input("the run has no instances"));
     }
@@ -105,39 +112,38 @@ pub fn prepare(instances: &[InstanceSpec], timing: &Timing) -> Result<Batch, Err
         .iter()
         .map(|l| l.dt_max)
         .fold(f64::INFINITY, f64::min);
-    let dt = match timing.step {
-        StepChoice::Auto => auto_dt(tightest),
+    match timing.step {
+        StepChoice::Auto => Ok(auto_dt(tightest)),
         StepChoice::Fixed(dt) => {
             let bad: Vec<usize> = (0..limits.len())
                 .filter(|&i| limits[i].dt_max < dt)
                 .collect();
-            if !bad.is_empty() {
-                let mut msg = format!(
-                    "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}); \
-                     the batch needs dt ≤ {tightest:.3e} s, or use dt = \"auto\":",
-                    bad.len(),
-                    limits.len(),
-                    crate::stability::MARGIN
-                );
-                for &i in bad.iter().take(5) {
-                    let l = &limits[i];
-                    msg.push_str(&format!(
-                        "\n  instance {i}: {} mode |λ| = {:.3e} 1/s needs dt ≤ {:.3e} s ({})",
-                        l.mode,
-                        l.rate,
-                        l.dt_max,
-                        describe(&instances[i].params)
-                    ));
-                }
-                if bad.len() > 5 {
-                    msg.push_str(&format!("\n  … and {} more", bad.len() - 5));
-                }
-                return Err(Error::input(msg));
+            if bad.is_empty() {
+                return Ok(dt);
             }
-            dt
+            let mut msg = format!(
+                "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}); \
+                 the batch needs dt ≤ {tightest:.3e} s, or use dt = \"auto\":",
+                bad.len(),
+                limits.len(),
+                crate::stability::MARGIN
+            );
+            for &i in bad.iter().take(5) {
+                let l = &limits[i];
+                msg.push_str(&format!(
+                    "\n  instance {i}: {} mode |λ| = {:.3e} 1/s needs dt ≤ {:.3e} s ({})",
+                    l.mode,
+                    l.rate,
+                    l.dt_max,
+                    describe(&instances[i].params)
+                ));
+            }
+            if bad.len() > 5 {
+                msg.push_str(&format!("\n  … and {} more", bad.len() - 5));
+            }
+            Err(Error::input(msg))
         }
-    };
-    build_batch(instances, timing, dt)
+    }
 }
 
 /// Builds a batch at a given step without the stability check (tests of the integrator itself).

@@ -21,6 +21,7 @@ pub mod metrics;
 pub mod model;
 pub mod output;
 pub mod params;
+pub mod plot;
 pub mod reference;
 pub mod scenario;
 pub mod simulate;

@@ -2,9 +2,12 @@
 //! (2 for bad input, 1 for run-time failures).
 
 use clap::{Parser, Subcommand};
-use frictionmap::output::{json_string, metadata_json, metadata_path, write_atomically, write_csv};
+use frictionmap::explore::study::Objective;
+use frictionmap::output::{
+    json_string, metadata_json, metadata_path, write_atomically, PendingFile, ResultWriter,
+};
 use frictionmap::scenario::Scenario;
-use frictionmap::simulate::{run_batch, Backend, BackendChoice};
+use frictionmap::simulate::{run_streaming, Backend, BackendChoice};
 use frictionmap::Error;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -78,6 +81,87 @@ enum Command {
         #[arg(long, value_name = "FILE.csv")]
         out: Option<PathBuf>,
     },
+    /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
+    /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.
+    ///
+    ///   frictionmap sensitivity scenarios/sensitivity_hydraulics.toml --method sobol \
+    ///       --metric body_accel_rms --baseline passive --samples 256 --out-dir sens
+    Sensitivity {
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        method: MethodArg,
+        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
+        #[arg(long)]
+        metric: String,
+        /// Divide by the same metric of this [[case]] at the same point.
+        #[arg(long)]
+        baseline: Option<String>,
+        /// The [[case]] whose metric is studied (needed when there are several).
+        #[arg(long)]
+        case: Option<String>,
+        /// Sobol': base sample N, a power of two (N·(d + 2) runs). Morris: trajectories r.
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Morris grid levels (even).
+        #[arg(long, default_value_t = 4)]
+        levels: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Bootstrap resamples for the confidence intervals.
+        #[arg(long, default_value_t = 1000)]
+        bootstrap: usize,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendArg,
+        #[arg(long, default_value = "sensitivity")]
+        out_dir: PathBuf,
+    },
+    /// A 2-D robustness map of a metric (or its ratio to a baseline case) over two [space]
+    /// ranges; writes map.csv and map.png / map.svg (with the break-even contour when a baseline
+    /// is given).
+    ///
+    ///   frictionmap map scenarios/map_mu_b.toml --x mu --y b --metric body_accel_rms \
+    ///       --baseline passive --steps 24 --out-dir map_mu_b
+    Map {
+        scenario: PathBuf,
+        #[arg(long)]
+        x: String,
+        #[arg(long)]
+        y: String,
+        #[arg(long)]
+        metric: String,
+        #[arg(long)]
+        baseline: Option<String>,
+        #[arg(long)]
+        case: Option<String>,
+        /// Grid points per axis.
+        #[arg(long, default_value_t = 20)]
+        steps: usize,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendArg,
+        #[arg(long, default_value = "map")]
+        out_dir: PathBuf,
+    },
+    /// Plot a metric of a simulate CSV against a swept parameter, one line per case
+    /// (PNG and SVG).
+    ///
+    ///   frictionmap plot transmissibility.csv --x road_frequency --y transmissibility
+    Plot {
+        /// A CSV written by `frictionmap simulate`.
+        csv: PathBuf,
+        /// Column on the horizontal axis (a parameter).
+        #[arg(long)]
+        x: String,
+        /// Column on the vertical axis (a metric).
+        #[arg(long)]
+        y: String,
+        /// Output file stem: STEM.png and STEM.svg (default: the CSV's name with the y column).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        log_x: bool,
+        #[arg(long)]
+        log_y: bool,
+    },
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each
     /// backend, for several batch sizes, and print the GPU/CPU ratio.
     Bench {
@@ -103,6 +187,12 @@ enum Command {
         #[arg(long)]
         markdown: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    Sobol,
+    Morris,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -179,6 +269,14 @@ fn progress_bar(total: u64) -> indicatif::ProgressBar {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
+        Command::Params { markdown } => {
+            if markdown {
+                print!("{}", frictionmap::params::table_markdown());
+            } else {
+                print!("{}", frictionmap::params::table_text());
+            }
+            Ok(())
+        }
         Command::Bench {
             sizes,
             large,
@@ -192,99 +290,339 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             bench(&sizes, steps, &backends, workgroup_size)
         }
-        Command::Params { markdown } => {
-            if markdown {
-                print!("{}", frictionmap::params::table_markdown());
-            } else {
-                print!("{}", frictionmap::params::table_text());
-            }
-            Ok(())
-        }
         Command::Simulate {
             scenario,
             params,
             backend,
             out,
+        } => simulate(&scenario, params.as_deref(), backend, out),
+        Command::Sensitivity {
+            scenario,
+            method,
+            metric,
+            baseline,
+            case,
+            samples,
+            levels,
+            seed,
+            bootstrap,
+            backend,
+            out_dir,
         } => {
+            use frictionmap::explore::sensitivity::{run, Method, Settings};
             let sc = Scenario::load(&scenario)?;
-            let bar = std::sync::Mutex::new(None::<indicatif::ProgressBar>);
-            let progress = |done: u64| {
-                if let Some(b) = bar.lock().unwrap().as_ref() {
-                    b.set_position(done);
-                }
+            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            let method = match method {
+                MethodArg::Sobol => Method::Sobol,
+                MethodArg::Morris => Method::Morris,
             };
-            let plan = frictionmap::simulate::plan(&sc, params.as_deref())?;
-            let batch = frictionmap::batch::prepare(&plan.instances, &sc.timing)?;
-            eprintln!(
-                "{} instances, dt = {:e} s, {} steps each at most",
-                batch.len(),
-                batch.dt,
-                batch.max_steps()
-            );
+            let samples = samples.unwrap_or(match method {
+                Method::Sobol => 256,
+                Method::Morris => 20,
+            });
+            let settings = Settings {
+                method,
+                samples,
+                levels,
+                seed,
+                bootstrap,
+            };
             let backend = open_backend(backend)?;
-            *bar.lock().unwrap() = Some(progress_bar(batch.instance_steps()));
-            let columns = frictionmap::simulate::columns(&sc, &plan);
-            let output = run_batch(batch, &backend, &progress)?;
-            if let Some(b) = bar.lock().unwrap().take() {
-                b.finish_and_clear();
-            }
-            let diverged = output
-                .results
+            let bar = points_bar();
+            let result = run(&sc, &objective, &settings, &backend, &|d, t| {
+                update(&bar, d, t)
+            })?;
+            bar.finish_and_clear();
+            std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
+            write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
+            write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
+            let names: Vec<String> = result
+                .axes
                 .iter()
-                .filter(|r| r.status != frictionmap::metrics::Status::Ok)
-                .count();
-            eprintln!(
-                "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
-                output.wall_seconds,
-                output.backend,
-                output.batch.instance_steps() as f64 / output.wall_seconds,
-                if diverged > 0 {
-                    format!(", {diverged} instances diverged")
+                .map(|a| a.param.name().to_string())
+                .collect();
+            let kinds: &[&str] = match method {
+                Method::Sobol => &["S1", "ST"],
+                Method::Morris => &["mu_star"],
+            };
+            let groups: Vec<frictionmap::plot::IndexGroup> = kinds
+                .iter()
+                .map(|k| {
+                    let rows: Vec<_> = result.indices.iter().filter(|r| r.index == *k).collect();
+                    let ci = rows
+                        .iter()
+                        .map(|r| r.ci.unwrap_or((f64::NAN, f64::NAN)))
+                        .collect();
+                    (k.to_string(), rows.iter().map(|r| r.value).collect(), ci)
+                })
+                .collect();
+            frictionmap::plot::index_bars(
+                &out_dir.join("indices"),
+                &names,
+                &groups,
+                if method == Method::Sobol {
+                    "Sobol' index"
                 } else {
-                    String::new()
-                }
+                    "Morris μ*"
+                },
+                &format!(
+                    "Sensitivity of {} ({} runs, dt = {:e} s)",
+                    result.objective,
+                    result.samples.len(),
+                    result.dt
+                ),
+            )?;
+            print_indices(&result.indices);
+            eprintln!(
+                "wrote {0}/indices.csv, {0}/samples.csv, {0}/indices.png and {0}/indices.svg",
+                out_dir.display()
             );
-            let mut csv_bytes = Vec::new();
-            write_csv(&mut csv_bytes, &columns, &plan.instances, &output.results)
-                .map_err(|e| Error::input(format!("writing CSV: {e}")))?;
-            match out {
-                None => {
-                    use std::io::Write;
-                    std::io::stdout()
-                        .write_all(&csv_bytes)
-                        .map_err(|e| Error::input(format!("stdout: {e}")))?;
-                }
-                Some(path) => {
-                    let mut fields = vec![
-                        (
-                            "frictionmap_version",
-                            json_string(env!("CARGO_PKG_VERSION")),
-                        ),
-                        ("scenario", json_string(&sc.source)),
-                        ("model", json_string(sc.modes.model.name())),
-                        ("supply", json_string(sc.modes.supply.name())),
-                    ];
-                    fields.extend(backend.metadata());
-                    fields.extend([
-                        ("dt", format!("{:e}", output.batch.dt)),
-                        ("duration", format!("{:?}", sc.timing.duration)),
-                        ("settle_time", format!("{:?}", sc.timing.settle_time)),
-                        ("instances", output.batch.len().to_string()),
-                        ("instance_steps", output.batch.instance_steps().to_string()),
-                        ("diverged", diverged.to_string()),
-                        ("wall_time_s", format!("{:.3}", output.wall_seconds)),
-                    ]);
-                    let meta = metadata_json(&fields);
-                    write_atomically(&path, &csv_bytes)?;
-                    write_atomically(&metadata_path(&path), meta.as_bytes())?;
-                    eprintln!(
-                        "wrote {} and {}",
-                        path.display(),
-                        metadata_path(&path).display()
-                    );
-                }
-            }
             Ok(())
         }
+        Command::Map {
+            scenario,
+            x,
+            y,
+            metric,
+            baseline,
+            case,
+            steps,
+            backend,
+            out_dir,
+        } => {
+            let sc = Scenario::load(&scenario)?;
+            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            let backend = open_backend(backend)?;
+            let bar = points_bar();
+            let map = frictionmap::explore::map::run(
+                &sc,
+                &objective,
+                &x,
+                &y,
+                steps,
+                &backend,
+                &|d, t| update(&bar, d, t),
+            )?;
+            bar.finish_and_clear();
+            std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
+            write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
+            let axis = |r: &frictionmap::scenario::Range| frictionmap::plot::Axis {
+                label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
+                log: r.log,
+            };
+            let z_label = match &objective.baseline {
+                Some(b) => format!("{} / {b}", objective.metric.name()),
+                None => format!("{} [{}]", objective.metric.name(), objective.metric.unit()),
+            };
+            frictionmap::plot::heatmap(
+                &out_dir.join("map"),
+                &map.xs,
+                &map.ys,
+                &map.values(),
+                &axis(&map.x),
+                &axis(&map.y),
+                &z_label,
+                objective.baseline.as_ref().map(|_| 1.0),
+                &format!("{} of {}", objective.label(), sc.source),
+            )?;
+            eprintln!(
+                "wrote {0}/map.csv, {0}/map.png and {0}/map.svg",
+                out_dir.display()
+            );
+            Ok(())
+        }
+        Command::Plot {
+            csv,
+            x,
+            y,
+            out,
+            log_x,
+            log_y,
+        } => plot_csv(&csv, &x, &y, out, log_x, log_y),
     }
+}
+
+fn points_bar() -> indicatif::ProgressBar {
+    progress_bar(0)
+}
+
+fn update(bar: &indicatif::ProgressBar, done: usize, total: usize) {
+    bar.set_length(total as u64);
+    bar.set_position(done as u64);
+}
+
+fn print_indices(rows: &[frictionmap::explore::sensitivity::IndexRow]) {
+    for r in rows {
+        match r.ci {
+            Some((lo, hi)) => eprintln!(
+                "{:<26} {:<8} {:>9.4}  [{:.4}, {:.4}]",
+                r.parameter, r.index, r.value, lo, hi
+            ),
+            None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
+        }
+    }
+}
+
+fn simulate(
+    scenario: &std::path::Path,
+    params: Option<&std::path::Path>,
+    backend: BackendArg,
+    out: Option<PathBuf>,
+) -> Result<(), Error> {
+    let sc = Scenario::load(scenario)?;
+    let plan = frictionmap::simulate::plan(&sc, params)?;
+    let dt = frictionmap::batch::choose_dt(&plan.instances, &sc.timing)?;
+    let total_steps = frictionmap::simulate::plan_instance_steps(&sc, &plan, dt);
+    eprintln!(
+        "{} instances, dt = {dt:e} s, {total_steps} instance-steps",
+        plan.instances.len()
+    );
+    let backend = open_backend(backend)?;
+    let columns = frictionmap::simulate::columns(&sc, &plan);
+    let bar = progress_bar(total_steps);
+    let progress = |done: u64| bar.set_position(done);
+    let csv_err = |e: csv::Error| Error::input(format!("writing results: {e}"));
+    let summary = match &out {
+        None => {
+            let stdout = std::io::stdout();
+            let mut writer = ResultWriter::new(std::io::BufWriter::new(stdout.lock()), &columns)
+                .map_err(csv_err)?;
+            let summary = run_streaming(&sc, &plan, dt, &backend, &mut writer, &progress)?;
+            writer.finish().map_err(csv_err)?;
+            summary
+        }
+        Some(path) => {
+            let (pending, file) = PendingFile::create(path)?;
+            let mut writer =
+                ResultWriter::new(std::io::BufWriter::new(file), &columns).map_err(csv_err)?;
+            let summary = run_streaming(&sc, &plan, dt, &backend, &mut writer, &progress)?;
+            writer
+                .finish()
+                .map_err(csv_err)?
+                .into_inner()
+                .map_err(|e| Error::io(path, e.error()))?
+                .sync_all()
+                .map_err(|e| Error::io(path, e))?;
+            pending.commit()?;
+            summary
+        }
+    };
+    bar.finish_and_clear();
+    eprintln!(
+        "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
+        summary.wall_seconds,
+        backend.describe(),
+        summary.instance_steps as f64 / summary.wall_seconds,
+        if summary.diverged > 0 {
+            format!(", {} instances diverged", summary.diverged)
+        } else {
+            String::new()
+        }
+    );
+    if let Some(path) = out {
+        let mut fields = vec![
+            (
+                "frictionmap_version",
+                json_string(env!("CARGO_PKG_VERSION")),
+            ),
+            ("scenario", json_string(&sc.source)),
+            ("model", json_string(sc.modes.model.name())),
+            ("supply", json_string(sc.modes.supply.name())),
+        ];
+        fields.extend(backend.metadata());
+        fields.extend([
+            ("dt", format!("{dt:e}")),
+            ("duration", format!("{:?}", sc.timing.duration)),
+            ("settle_time", format!("{:?}", sc.timing.settle_time)),
+            ("instances", summary.instances.to_string()),
+            ("instance_steps", summary.instance_steps.to_string()),
+            ("diverged", summary.diverged.to_string()),
+            ("wall_time_s", format!("{:.3}", summary.wall_seconds)),
+        ]);
+        write_atomically(&metadata_path(&path), metadata_json(&fields).as_bytes())?;
+        eprintln!(
+            "wrote {} and {}",
+            path.display(),
+            metadata_path(&path).display()
+        );
+    }
+    Ok(())
+}
+
+/// `frictionmap plot`: one line per case of `y` against `x`.
+fn plot_csv(
+    csv_path: &std::path::Path,
+    x: &str,
+    y: &str,
+    out: Option<PathBuf>,
+    log_x: bool,
+    log_y: bool,
+) -> Result<(), Error> {
+    let where_ = csv_path.display().to_string();
+    let mut reader = csv::Reader::from_path(csv_path)
+        .map_err(|e| Error::input(format!("{where_}: cannot read: {e}")))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| Error::input(format!("{where_}: {e}")))?
+        .clone();
+    let col = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| {
+            let hint = frictionmap::params::suggest(name, headers.iter())
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            Error::input(format!(
+                "{where_}: no column `{name}`{hint}; columns: {}",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    };
+    let (ix, iy) = (col(x)?, col(y)?);
+    let icase = headers.iter().position(|h| h == "case");
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (n, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| Error::input(format!("{where_}: row {}: {e}", n + 1)))?;
+        let case = icase.map(|i| rec[i].to_string()).unwrap_or_default();
+        let num = |i: usize| rec[i].parse::<f64>().unwrap_or(f64::NAN);
+        let (xv, yv) = (num(ix), num(iy));
+        match series.iter_mut().find(|s| s.0 == case) {
+            Some(s) => s.1.push((xv, yv)),
+            None => series.push((case, vec![(xv, yv)])),
+        }
+    }
+    for s in &mut series {
+        s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if s.0.is_empty() {
+            s.0 = y.to_string();
+        }
+    }
+    let label = |name: &str| {
+        let unit = frictionmap::params::Param::from_name(name)
+            .map(|p| p.spec().unit)
+            .or_else(|| frictionmap::metrics::Metric::from_name(name).map(|m| m.unit()));
+        match unit {
+            Some(u) => format!("{name} [{u}]"),
+            None => name.to_string(),
+        }
+    };
+    let stem = out.unwrap_or_else(|| {
+        csv_path.with_file_name(format!(
+            "{}-{y}",
+            csv_path.file_stem().unwrap_or_default().to_string_lossy()
+        ))
+    });
+    frictionmap::plot::lines(
+        &stem,
+        &series,
+        &frictionmap::plot::Axis {
+            label: label(x),
+            log: log_x,
+        },
+        &frictionmap::plot::Axis {
+            label: label(y),
+            log: log_y,
+        },
+        &format!("{y} against {x}"),
+    )?;
+    eprintln!("wrote {0}.png and {0}.svg", stem.display());
+    Ok(())
 }

@@ -72,46 +72,120 @@ pub fn format_value(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// Writes the result table.
+/// Writes the result table row by row, so long runs stream to disk batch by batch.
+pub struct ResultWriter<W: Write> {
+    out: csv::Writer<W>,
+    columns: Columns,
+    next_row: usize,
+}
+
+impl<W: Write> ResultWriter<W> {
+    /// Starts the table with its header.
+    pub fn new(w: W, columns: &Columns) -> Result<ResultWriter<W>, csv::Error> {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(columns.header())?;
+        Ok(ResultWriter {
+            out,
+            columns: columns.clone(),
+            next_row: 0,
+        })
+    }
+
+    /// Appends the rows of the next instances.
+    pub fn write(
+        &mut self,
+        instances: &[InstanceSpec],
+        results: &[InstanceResult],
+    ) -> Result<(), csv::Error> {
+        debug_assert_eq!(N_METRICS, Metric::ALL.len());
+        let columns = &self.columns;
+        for (inst, res) in instances.iter().zip(results) {
+            let mut row = vec![self.next_row.to_string(), inst.case.clone()];
+            self.next_row += 1;
+            row.push(if inst.modes.model == crate::model::ModelKind::QuarterCar {
+                inst.modes.control.name().to_string()
+            } else {
+                String::new()
+            });
+            if columns.road {
+                row.push(inst.modes.road.name().into());
+            }
+            if columns.supply {
+                row.push(inst.modes.supply.name().into());
+            }
+            if columns.demand {
+                row.push(inst.modes.demand.name().into());
+            }
+            row.extend(columns.params.iter().map(|&p| match p.spec().kind {
+                crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
+                crate::params::ValueKind::Real => format_value(inst.params[p]),
+            }));
+            row.extend(columns.metrics.iter().map(|&m| {
+                res.metrics[m as usize]
+                    .map(format_value)
+                    .unwrap_or_default()
+            }));
+            row.push(res.status.name().into());
+            self.out.write_record(&row)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and returns the sink.
+    pub fn finish(self) -> Result<W, csv::Error> {
+        self.out
+            .into_inner()
+            .map_err(|e| csv::Error::from(e.into_error()))
+    }
+}
+
+/// Writes a whole result table.
 pub fn write_csv<W: Write>(
     w: W,
     columns: &Columns,
     instances: &[InstanceSpec],
     results: &[InstanceResult],
 ) -> Result<(), csv::Error> {
-    let mut out = csv::Writer::from_writer(w);
-    out.write_record(columns.header())?;
-    debug_assert_eq!(N_METRICS, Metric::ALL.len());
-    for (i, (inst, res)) in instances.iter().zip(results).enumerate() {
-        let mut row = vec![i.to_string(), inst.case.clone()];
-        row.push(if inst.modes.model == crate::model::ModelKind::QuarterCar {
-            inst.modes.control.name().to_string()
-        } else {
-            String::new()
-        });
-        if columns.road {
-            row.push(inst.modes.road.name().into());
-        }
-        if columns.supply {
-            row.push(inst.modes.supply.name().into());
-        }
-        if columns.demand {
-            row.push(inst.modes.demand.name().into());
-        }
-        row.extend(columns.params.iter().map(|&p| match p.spec().kind {
-            crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
-            crate::params::ValueKind::Real => format_value(inst.params[p]),
-        }));
-        row.extend(columns.metrics.iter().map(|&m| {
-            res.metrics[m as usize]
-                .map(format_value)
-                .unwrap_or_default()
-        }));
-        row.push(res.status.name().into());
-        out.write_record(&row)?;
-    }
-    out.flush()?;
+    let mut writer = ResultWriter::new(w, columns)?;
+    writer.write(instances, results)?;
+    writer.finish()?;
     Ok(())
+}
+
+/// A file written under a temporary name beside `path` and renamed onto it by
+/// [`PendingFile::commit`]; dropped without a commit, it is removed.
+pub struct PendingFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    committed: bool,
+}
+
+impl PendingFile {
+    pub fn create(path: &Path) -> Result<(PendingFile, std::fs::File), Error> {
+        let tmp = temp_name(path);
+        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
+        Ok((
+            PendingFile {
+                path: path.to_path_buf(),
+                tmp,
+                committed: false,
+            },
+            f,
+        ))
+    }
+    pub fn commit(mut self) -> Result<(), Error> {
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.

@@ -53,6 +53,26 @@ pub struct Range {
     pub log: bool,
 }
 
+/// How `simulate` samples the `[space]` (`[design]` table): instead of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DesignMethod {
+    /// A cartesian grid with `samples` points per axis.
+    Grid,
+    Random,
+    /// Latin hypercube.
+    Lhs,
+    /// Owen-scrambled Sobol' sequence.
+    Sobol,
+}
+
+/// A `[design]` table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DesignSpec {
+    pub method: DesignMethod,
+    pub samples: usize,
+    pub seed: u64,
+}
+
 /// A validated scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -66,9 +86,17 @@ pub struct Scenario {
     pub sweep: Vec<Axis>,
     pub cases: Vec<Case>,
     pub space: Vec<Range>,
+    pub design: Option<DesignSpec>,
 }
 
-const SECTIONS: &[&str] = &["simulation", "parameters", "sweep", "case", "space"];
+const SECTIONS: &[&str] = &[
+    "simulation",
+    "parameters",
+    "sweep",
+    "case",
+    "space",
+    "design",
+];
 const SIMULATION_KEYS: &[&str] = &[
     "model",
     "control",
@@ -455,6 +483,10 @@ impl Scenario {
             }
         }
 
+        let design = match section(&doc, "design")? {
+            None => None,
+            Some(t) => Some(parse_design(t, &space, &sweep)?),
+        };
         let scenario = Scenario {
             source: source.to_string(),
             modes,
@@ -464,6 +496,7 @@ impl Scenario {
             sweep,
             cases,
             space,
+            design,
         };
         // Cross-parameter checks on every combination the file can produce.
         for inst in scenario.instances_from_points(&[scenario.fixed]) {
@@ -474,8 +507,12 @@ impl Scenario {
     }
 
     /// The instances of the scenario: cases (outer) × the sweep's cartesian grid (first axis
-    /// slowest).
+    /// slowest), or × the `[design]`'s points.
     pub fn instances(&self) -> Result<Vec<InstanceSpec>, Error> {
+        if let Some(d) = &self.design {
+            let points = self.design_points(d)?;
+            return Ok(self.instances_from_points(&points));
+        }
         let mut points = vec![self.fixed];
         for axis in &self.sweep {
             let mut next = Vec::with_capacity(points.len() * axis.values.len());
@@ -534,13 +571,87 @@ impl Scenario {
         out
     }
 
-    /// Parameters set by a case.
+    /// The points of a `[design]` over the `[space]`.
+    pub fn design_points(&self, d: &DesignSpec) -> Result<Vec<ParamValues>, Error> {
+        use crate::explore::design;
+        let dims = self.space.len();
+        let unit = match d.method {
+            DesignMethod::Grid => design::grid(d.samples, dims)?,
+            DesignMethod::Random => design::random(d.samples, dims, d.seed),
+            DesignMethod::Lhs => design::lhs(d.samples, dims, d.seed),
+            DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)?,
+        };
+        let points = crate::explore::study::points_from_unit(self, &self.space, &unit);
+        for (i, p) in points.iter().enumerate() {
+            check_consistency(p).map_err(|e| e.context(format!("design point {i}")))?;
+        }
+        Ok(points)
+    }
+
+    /// Parameters set by a case, or varied by the `[design]`.
     pub fn case_params(&self) -> Vec<Param> {
         self.cases
             .iter()
             .flat_map(|c| c.overrides.iter().map(|(p, _)| *p))
             .collect()
     }
+}
+
+fn parse_design(t: &Table, space: &[Range], sweep: &[Axis]) -> Result<DesignSpec, Error> {
+    for k in t.keys() {
+        if !["method", "samples", "seed"].contains(&k.as_str()) {
+            return Err(unknown_key("design.", k, &["method", "samples", "seed"]));
+        }
+    }
+    let method = match t.get("method") {
+        Some(v) => as_choice(
+            "design.method",
+            v,
+            |s| match s {
+                "grid" => Some(DesignMethod::Grid),
+                "random" => Some(DesignMethod::Random),
+                "lhs" => Some(DesignMethod::Lhs),
+                "sobol" => Some(DesignMethod::Sobol),
+                _ => None,
+            },
+            "grid | random | lhs | sobol",
+        )?,
+        None => {
+            return Err(Error::input(
+                "`[design]` needs `method` (grid | random | lhs | sobol)",
+            ))
+        }
+    };
+    let whole = |key: &str, default: Option<f64>, min: f64| -> Result<f64, Error> {
+        let v = match (t.get(key), default) {
+            (Some(v), _) => as_number(&format!("design.{key}"), v)?,
+            (None, Some(d)) => d,
+            (None, None) => return Err(Error::input(format!("`[design]` needs `{key}`"))),
+        };
+        if v.fract() != 0.0 || v < min || v > 1e9 {
+            return Err(Error::input(format!(
+                "`design.{key}` = {v} must be a whole number between {min} and 1e9"
+            )));
+        }
+        Ok(v)
+    };
+    let samples = whole("samples", None, 1.0)? as usize;
+    let seed = whole("seed", Some(1.0), 0.0)? as u64;
+    if space.is_empty() {
+        return Err(Error::input(
+            "`[design]` samples the [space] table, which is missing or empty",
+        ));
+    }
+    if !sweep.is_empty() {
+        return Err(Error::input(
+            "a scenario takes either [sweep] or [design], not both",
+        ));
+    }
+    Ok(DesignSpec {
+        method,
+        samples,
+        seed,
+    })
 }
 
 fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, Error> {

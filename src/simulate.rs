@@ -182,3 +182,68 @@ pub fn simulate(
     let out = run_batch(batch, backend, progress)?;
     Ok((plan, columns, out))
 }
+
+/// Instances per engine batch when streaming a run (bounds memory for designs of 10⁶ points).
+pub const STREAM_CHUNK: usize = 1 << 20;
+
+/// What a streamed run reports.
+pub struct StreamSummary {
+    pub dt: f64,
+    pub instances: usize,
+    pub instance_steps: u64,
+    pub diverged: usize,
+    pub wall_seconds: f64,
+}
+
+/// Runs a plan in batches of [`STREAM_CHUNK`] at one step `dt` (from [`crate::batch::choose_dt`]),
+/// writing each batch's rows as it finishes. `progress` gets instance-steps done.
+pub fn run_streaming<W: std::io::Write>(
+    scenario: &Scenario,
+    plan: &Plan,
+    dt: f64,
+    backend: &Backend,
+    writer: &mut crate::output::ResultWriter<W>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<StreamSummary, Error> {
+    let mut summary = StreamSummary {
+        dt,
+        instances: 0,
+        instance_steps: 0,
+        diverged: 0,
+        wall_seconds: 0.0,
+    };
+    for chunk in plan.instances.chunks(STREAM_CHUNK) {
+        let batch = crate::batch::build_batch(chunk, &scenario.timing, dt)?;
+        let before = summary.instance_steps;
+        summary.instance_steps += batch.instance_steps();
+        let out = run_batch(batch, backend, &|d| progress(before + d))?;
+        summary.instances += chunk.len();
+        summary.diverged += out
+            .results
+            .iter()
+            .filter(|r| r.status != crate::metrics::Status::Ok)
+            .count();
+        summary.wall_seconds += out.wall_seconds;
+        writer
+            .write(chunk, &out.results)
+            .map_err(|e| Error::input(format!("writing results: {e}")))?;
+    }
+    Ok(summary)
+}
+
+/// Total instance-steps of a plan at step `dt` (for the progress bar), without building it.
+pub fn plan_instance_steps(scenario: &Scenario, plan: &Plan, dt: f64) -> u64 {
+    plan.instances
+        .iter()
+        .map(|s| {
+            crate::model::coeffs::metrics_window(
+                s.modes,
+                &s.params,
+                dt,
+                scenario.timing.settle_time,
+                scenario.timing.duration,
+            )
+            .1
+        })
+        .sum()
+}

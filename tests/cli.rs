@@ -267,3 +267,55 @@ fn params_command_prints_the_table() {
         assert!(text.contains(name), "{name} missing");
     }
 }
+
+#[test]
+fn every_shipped_scenario_loads_and_expands() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let sc = frictionmap::scenario::Scenario::load(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let instances = sc
+            .instances()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(!instances.is_empty(), "{}", path.display());
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.starts_with('#'),
+            "{} opens with a comment saying what it mirrors",
+            path.display()
+        );
+        n += 1;
+    }
+    assert!(n >= 12, "{n} scenarios");
+}
+
+#[test]
+fn a_design_samples_the_space_and_streams_rows_in_order() {
+    let dir = scratch("design");
+    let sc = dir.join("scenario.toml");
+    std::fs::write(
+        &sc,
+        format!("{BASE}[space]\nmu = {{ from = 0.2, to = 0.6 }}\nactuator_volume = {{ from = 3e-5, to = 1e-3, scale = \"log\" }}\n[design]\nmethod = \"lhs\"\nsamples = 6\nseed = 3\n"),
+    )
+    .unwrap();
+    let (stdout, _) = run_ok(&[&sc, Path::new("--backend"), Path::new("cpu")]);
+    let text = String::from_utf8(stdout).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[3..5], &["mu", "actuator_volume"]);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6);
+    // Latin hypercube: each of the 6 strata of mu holds exactly one point.
+    let mut strata: Vec<usize> = rows
+        .iter()
+        .map(|r| ((r[3].parse::<f64>().unwrap() - 0.2) / 0.4 * 6.0) as usize)
+        .collect();
+    strata.sort();
+    assert_eq!(strata, [0, 1, 2, 3, 4, 5]);
+    assert!(rows.iter().enumerate().all(|(i, r)| r[0] == i.to_string()));
+}

@@ -1,11 +1,16 @@
-//! Design-space exploration maths, independent of the simulator: sampling designs in the
-//! unit hypercube ([`design`]), Sobol' variance-based indices ([`sobol_indices`]) and
-//! Morris elementary-effects screening ([`morris`](mod@morris)). Every function works on
-//! plain points and output values, so it applies to any function of the sample.
+//! Design-space exploration. The maths is independent of the simulator: sampling designs in
+//! the unit hypercube ([`design`]), Sobol' variance-based indices ([`sobol_indices`]) and
+//! Morris elementary-effects screening ([`morris`](mod@morris)) work on plain points and output
+//! values, so they apply to any function of the sample (and are tested on analytic ones). The
+//! studies built on the batch engine: [`study`] (evaluate an output of interest at many points),
+//! [`sensitivity`] and [`map`](mod@map).
 
 pub mod design;
+pub mod map;
 pub mod morris;
+pub mod sensitivity;
 pub mod sobol_indices;
+pub mod study;
 
 pub use design::{
     grid, lhs, map_unit, random, saltelli, sobol, SaltelliBlock, SaltelliDesign, SaltelliRow,

@@ -1,0 +1,137 @@
+//! `frictionmap map`: a 2-D robustness map of an output of interest on an N × N grid over two
+//! `[space]` ranges (linear or log axes), the other parameters fixed. With a baseline case the
+//! output is a ratio and the map's z = 1 contour is where the friction damper and the baseline
+//! break even.
+
+use super::study::{evaluate, Evaluation, Objective};
+use crate::error::Error;
+use crate::output::format_value;
+use crate::params::{Param, ParamValues};
+use crate::scenario::{spaced, Range, Scenario};
+use crate::simulate::Backend;
+
+/// A computed map.
+#[derive(Clone, Debug)]
+pub struct Map {
+    pub objective: Objective,
+    pub x: Range,
+    pub y: Range,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    /// evaluations[iy][ix]
+    pub evaluations: Vec<Vec<Evaluation>>,
+    pub dt: f64,
+}
+
+fn axis(scenario: &Scenario, p: &str, flag: &str) -> Result<Range, Error> {
+    let param = Param::from_name(p).ok_or_else(|| {
+        let hint = crate::params::suggest(p, crate::params::PARAMS.iter().map(|s| s.name))
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default();
+        Error::input(format!("{flag} `{p}` is not a parameter{hint}"))
+    })?;
+    scenario.space.iter().find(|r| r.param == param).cloned().ok_or_else(|| {
+        let names: Vec<&str> = scenario.space.iter().map(|r| r.param.name()).collect();
+        Error::input(format!(
+            "{flag} `{p}` has no range in the scenario's [space] (it has: {}); add e.g. {p} = {{ from = …, to = … }}",
+            if names.is_empty() { "nothing".to_string() } else { names.join(", ") }
+        ))
+    })
+}
+
+/// Computes a map on a `steps` × `steps` grid.
+pub fn run(
+    scenario: &Scenario,
+    objective: &Objective,
+    x: &str,
+    y: &str,
+    steps: usize,
+    backend: &Backend,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Map, Error> {
+    let xr = axis(scenario, x, "--x")?;
+    let yr = axis(scenario, y, "--y")?;
+    if xr.param == yr.param {
+        return Err(Error::input(format!(
+            "--x and --y are both `{x}`; a map needs two parameters"
+        )));
+    }
+    if !(2..=1000).contains(&steps) {
+        return Err(Error::input(format!(
+            "--steps = {steps} is not allowed; expected 2 ≤ steps ≤ 1000"
+        )));
+    }
+    let xs = spaced(xr.from, xr.to, steps, xr.log);
+    let ys = spaced(yr.from, yr.to, steps, yr.log);
+    let mut points: Vec<ParamValues> = Vec::with_capacity(steps * steps);
+    for &yv in &ys {
+        for &xv in &xs {
+            let mut p = scenario.fixed;
+            p[xr.param] = xv;
+            p[yr.param] = yv;
+            points.push(p);
+        }
+    }
+    let (evals, dt) = evaluate(scenario, objective, &points, backend, progress)?;
+    let evaluations = evals.chunks(steps).map(|row| row.to_vec()).collect();
+    Ok(Map {
+        objective: objective.clone(),
+        x: xr,
+        y: yr,
+        xs,
+        ys,
+        evaluations,
+        dt,
+    })
+}
+
+impl Map {
+    /// z[iy][ix] of the output (NaN where there is none).
+    pub fn values(&self) -> Vec<Vec<f64>> {
+        self.evaluations
+            .iter()
+            .map(|r| r.iter().map(|e| e.value).collect())
+            .collect()
+    }
+
+    /// `map.csv`: x, y, the output, and the raw metric of each case.
+    pub fn csv(&self) -> Result<Vec<u8>, Error> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let err = |e: csv::Error| Error::input(format!("writing map.csv: {e}"));
+        let metric = self.objective.metric.name();
+        let mut header = vec![
+            self.x.param.name().to_string(),
+            self.y.param.name().to_string(),
+            self.objective.label(),
+        ];
+        if let Some(b) = &self.objective.baseline {
+            header.push(format!(
+                "{metric}:{}",
+                self.objective.case.clone().unwrap_or_default()
+            ));
+            header.push(format!("{metric}:{b}"));
+        }
+        w.write_record(&header).map_err(err)?;
+        let cell = |v: Option<f64>| {
+            v.filter(|x| x.is_finite())
+                .map(format_value)
+                .unwrap_or_default()
+        };
+        for (iy, row) in self.evaluations.iter().enumerate() {
+            for (ix, e) in row.iter().enumerate() {
+                let mut r = vec![
+                    format_value(self.xs[ix]),
+                    format_value(self.ys[iy]),
+                    cell(Some(e.value)),
+                ];
+                if self.objective.baseline.is_some() {
+                    r.push(cell(e.case_metric));
+                    r.push(cell(e.baseline_metric));
+                }
+                w.write_record(&r).map_err(err)?;
+            }
+        }
+        w.into_inner()
+            .map_err(|e| Error::input(format!("writing map.csv: {e}")))
+    }
+}

@@ -1,0 +1,204 @@
+//! Studies built on the batch engine: evaluate an output of interest (a metric, or its ratio to
+//! a baseline case at the same point) at many points of a scenario's `[space]`, streamed
+//! through the engine in batches, for sensitivity indices and robustness maps.
+
+use super::design::map_unit;
+use crate::batch::{build_batch, choose_dt, InstanceSpec};
+use crate::error::Error;
+use crate::metrics::Metric;
+use crate::params::ParamValues;
+use crate::scenario::{Range, Scenario};
+use crate::simulate::Backend;
+
+/// Points per engine batch: large enough to fill a GPU, small enough to bound memory.
+pub const POINTS_PER_BATCH: usize = 1 << 16;
+
+/// What a study measures at each point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Objective {
+    pub metric: Metric,
+    /// The case whose metric is the output (`None`: the scenario has no cases, or one).
+    pub case: Option<String>,
+    /// If set, the output is metric(case) / metric(baseline) at the same point — below 1 the
+    /// case beats the baseline ("better than passive").
+    pub baseline: Option<String>,
+}
+
+impl Objective {
+    /// Checks the objective against the scenario and fills in the case when it is implied.
+    pub fn resolve(
+        scenario: &Scenario,
+        metric: &str,
+        case: Option<&str>,
+        baseline: Option<&str>,
+    ) -> Result<Objective, Error> {
+        let metric = Metric::from_name(metric).ok_or_else(|| {
+            let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+            let hint = crate::params::suggest(metric, names.iter().copied())
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            Error::input(format!(
+                "unknown metric `{metric}`{hint}; metrics: {}",
+                names.join(", ")
+            ))
+        })?;
+        let names: Vec<&str> = scenario.cases.iter().map(|c| c.name.as_str()).collect();
+        let known = |n: &str, what: &str| -> Result<String, Error> {
+            if names.contains(&n) {
+                Ok(n.to_string())
+            } else {
+                Err(Error::input(format!(
+                    "--{what} \"{n}\" is not a [[case]] of the scenario (cases: {})",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                )))
+            }
+        };
+        let baseline = baseline.map(|b| known(b, "baseline")).transpose()?;
+        let case = match case {
+            Some(c) => Some(known(c, "case")?),
+            None => {
+                let others: Vec<&str> = names
+                    .iter()
+                    .copied()
+                    .filter(|n| Some(*n) != baseline.as_deref())
+                    .collect();
+                match others.len() {
+                    0 if baseline.is_some() => {
+                        return Err(Error::input("--baseline needs another [[case]] to compare"))
+                    }
+                    0 => None,
+                    1 => Some(others[0].to_string()),
+                    _ => {
+                        return Err(Error::input(format!(
+                            "the scenario has several cases ({}); say which one with --case",
+                            others.join(", ")
+                        )))
+                    }
+                }
+            }
+        };
+        let obj = Objective {
+            metric,
+            case,
+            baseline,
+        };
+        for inst in obj.instances(scenario, &[scenario.fixed]) {
+            if !metric.applies(inst.modes) {
+                return Err(Error::input(format!(
+                    "metric `{}` does not apply to case \"{}\" ({} model, {} control, {} road)",
+                    metric.name(),
+                    inst.case,
+                    inst.modes.model.name(),
+                    inst.modes.control.name(),
+                    inst.modes.road.name()
+                )));
+            }
+        }
+        Ok(obj)
+    }
+
+    /// The column name of the output, e.g. `body_accel_rms` or `body_accel_rms/passive`.
+    pub fn label(&self) -> String {
+        match &self.baseline {
+            Some(b) => format!("{}/{}", self.metric.name(), b),
+            None => self.metric.name().to_string(),
+        }
+    }
+
+    fn cases(&self) -> Vec<Option<&str>> {
+        let mut v = vec![self.case.as_deref()];
+        if let Some(b) = &self.baseline {
+            v.push(Some(b));
+        }
+        v
+    }
+
+    /// The instances that evaluate `points`: for each needed case, every point.
+    fn instances(&self, scenario: &Scenario, points: &[ParamValues]) -> Vec<InstanceSpec> {
+        let all = scenario.instances_from_points(points);
+        let mut out = Vec::with_capacity(points.len() * 2);
+        for case in self.cases() {
+            out.extend(
+                all.iter()
+                    .filter(|i| case.is_none_or(|c| i.case == c))
+                    .cloned(),
+            );
+        }
+        out
+    }
+}
+
+/// Values of one evaluated point: the output and the raw metric of each case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation {
+    /// The objective (NaN where an instance diverged or the metric is empty).
+    pub value: f64,
+    pub case_metric: Option<f64>,
+    pub baseline_metric: Option<f64>,
+}
+
+/// Maps unit-cube points onto the scenario's fixed values with the `[space]` axes varied.
+pub fn points_from_unit(
+    scenario: &Scenario,
+    axes: &[Range],
+    unit: &[Vec<f64>],
+) -> Vec<ParamValues> {
+    unit.iter()
+        .map(|u| {
+            let mut p = scenario.fixed;
+            for (axis, &x) in axes.iter().zip(u) {
+                p[axis.param] = map_unit(x, axis.from, axis.to, axis.log);
+            }
+            p
+        })
+        .collect()
+}
+
+/// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], with one step
+/// for all of them (chosen or checked over every instance first). `progress(done, total)` is
+/// called after each batch with points done.
+pub fn evaluate(
+    scenario: &Scenario,
+    objective: &Objective,
+    points: &[ParamValues],
+    backend: &Backend,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(Vec<Evaluation>, f64), Error> {
+    let n_cases = objective.cases().len();
+    let all = objective.instances(scenario, points);
+    for (i, inst) in all.iter().enumerate() {
+        crate::scenario::check_consistency(&inst.params)
+            .map_err(|e| e.context(format!("point {}", i % points.len())))?;
+    }
+    let dt = choose_dt(&all, &scenario.timing)?;
+    drop(all);
+    let mut out = Vec::with_capacity(points.len());
+    for chunk in points.chunks(POINTS_PER_BATCH) {
+        let instances = objective.instances(scenario, chunk);
+        let batch = build_batch(&instances, &scenario.timing, dt)?;
+        let run = crate::simulate::run_batch(batch, backend, &|_| {})?;
+        let m = objective.metric as usize;
+        for j in 0..chunk.len() {
+            let case_metric = run.results[j].metrics[m];
+            let baseline_metric = (n_cases == 2)
+                .then(|| run.results[chunk.len() + j].metrics[m])
+                .flatten();
+            let value = match (case_metric, objective.baseline.is_some(), baseline_metric) {
+                (Some(a), false, _) => a,
+                (Some(a), true, Some(b)) if b != 0.0 => a / b,
+                _ => f64::NAN,
+            };
+            out.push(Evaluation {
+                value,
+                case_metric,
+                baseline_metric,
+            });
+        }
+        progress(out.len(), points.len());
+    }
+    Ok((out, dt))
+}

@@ -1,0 +1,275 @@
+//! Exploration on the simulator: Sobol' indices recomputed from samples.csv equal indices.csv, an
+//! ignored parameter gets ST = 0, a map's break-even contour sits where direct simulations say,
+//! and bad designs are refused with clear messages.
+
+use frictionmap::explore::map;
+use frictionmap::explore::sensitivity::{self, Method, Settings};
+use frictionmap::explore::sobol_analyze;
+use frictionmap::explore::study::{evaluate, Objective};
+use frictionmap::plot::contour_segments;
+use frictionmap::scenario::Scenario;
+use frictionmap::simulate::Backend;
+use std::process::Command;
+
+const PASSIVE_SPACE: &str = r#"
+[simulation]
+model = "quarter_car"
+control = "passive"
+road = "sine"
+duration = 2.0
+settle_time = 1.0
+[parameters]
+road_frequency = 3.0
+[space]
+damping_ratio = { from = 0.1, to = 0.5 }
+spring_rate = { from = 8000.0, to = 20000.0 }
+k_ls = { from = 0.5, to = 2.5 }
+"#;
+
+fn parse_csv(bytes: &[u8]) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_reader(bytes);
+    let h = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (h, rows)
+}
+
+#[test]
+fn indices_recomputed_from_samples_csv_equal_indices_csv_and_ignored_parameters_get_zero() {
+    let sc = Scenario::parse(PASSIVE_SPACE, "passive_space").unwrap();
+    let objective = Objective::resolve(&sc, "body_accel_rms", None, None).unwrap();
+    let settings = Settings {
+        method: Method::Sobol,
+        samples: 32,
+        levels: 4,
+        seed: 7,
+        bootstrap: 200,
+    };
+    let result = sensitivity::run(&sc, &objective, &settings, &Backend::Cpu, &|_, _| {}).unwrap();
+    let (sh, samples) = parse_csv(&result.samples_csv().unwrap());
+    let (ih, indices) = parse_csv(&result.indices_csv().unwrap());
+    assert_eq!(
+        sh,
+        [
+            "sample",
+            "matrix",
+            "damping_ratio",
+            "spring_rate",
+            "k_ls",
+            "body_accel_rms"
+        ]
+    );
+    assert_eq!(ih, ["parameter", "index", "value", "ci_low", "ci_high"]);
+    assert_eq!(samples.len(), 32 * (3 + 2));
+    // Recompute from the file alone.
+    let out = |m: &str| -> Vec<f64> {
+        samples
+            .iter()
+            .filter(|r| r[1] == m)
+            .map(|r| r[5].parse().unwrap())
+            .collect()
+    };
+    let names = ["damping_ratio", "spring_rate", "k_ls"];
+    let f_ab: Vec<Vec<f64>> = names.iter().map(|n| out(&format!("AB:{n}"))).collect();
+    let again = sobol_analyze(&out("A"), &out("B"), &f_ab, 200, 7).unwrap();
+    let value = |p: &str, idx: &str| -> (f64, f64, f64) {
+        let r = indices.iter().find(|r| r[0] == p && r[1] == idx).unwrap();
+        (
+            r[2].parse().unwrap(),
+            r[3].parse().unwrap(),
+            r[4].parse().unwrap(),
+        )
+    };
+    for (i, n) in names.iter().enumerate() {
+        assert_eq!(
+            value(n, "S1"),
+            (again.s1[i], again.s1_ci[i].0, again.s1_ci[i].1),
+            "{n} S1"
+        );
+        assert_eq!(
+            value(n, "ST"),
+            (again.st[i], again.st_ci[i].0, again.st_ci[i].1),
+            "{n} ST"
+        );
+    }
+    // k_ls belongs to the valve, which the passive car does not have: its total index is 0.
+    assert_eq!(value("k_ls", "ST").0, 0.0);
+    assert!(value("damping_ratio", "ST").0 > 0.05 && value("spring_rate", "ST").0 > 0.05);
+}
+
+const MU_B_MAP: &str = r#"
+[simulation]
+model = "quarter_car"
+road = "sine"
+duration = 5.0
+settle_time = 2.5
+[parameters]
+road_frequency = 1.4
+[space]
+mu = { from = 0.05, to = 0.8 }
+b = { from = 0.5, to = 5.0 }
+[[case]]
+name = "friction_damper"
+control = "balance"
+damping_ratio = 0.0
+[[case]]
+name = "passive"
+control = "passive"
+damping_ratio = 0.25
+"#;
+
+#[test]
+fn break_even_contour_sits_where_direct_simulations_say() {
+    let sc = Scenario::parse(MU_B_MAP, "mu_b").unwrap();
+    let objective = Objective::resolve(&sc, "body_accel_rms", None, Some("passive")).unwrap();
+    assert_eq!(objective.case.as_deref(), Some("friction_damper"));
+    let m = map::run(&sc, &objective, "mu", "b", 6, &Backend::Cpu, &|_, _| {}).unwrap();
+    let segments = contour_segments(&m.xs, &m.ys, &m.values(), 1.0, false, false);
+    assert!(!segments.is_empty(), "the map holds a break-even contour");
+    let (dx, dy) = (m.xs[1] - m.xs[0], m.ys[1] - m.ys[0]);
+    // Probe across three segments: half a cell either side along the segment's normal.
+    let mut probes = Vec::new();
+    for s in segments.iter().step_by((segments.len() / 3).max(1)).take(3) {
+        let (mx, my) = (0.5 * (s[0].0 + s[1].0), 0.5 * (s[0].1 + s[1].1));
+        let (tx, ty) = ((s[1].0 - s[0].0) / dx, (s[1].1 - s[0].1) / dy);
+        let len = (tx * tx + ty * ty).sqrt();
+        let (nx, ny) = (-ty / len, tx / len);
+        for side in [-0.5, 0.5] {
+            let mut p = sc.fixed;
+            p[frictionmap::params::Param::Mu] = mx + side * nx * dx;
+            p[frictionmap::params::Param::B] = my + side * ny * dy;
+            probes.push(p);
+        }
+    }
+    let (values, _) = evaluate(&sc, &objective, &probes, &Backend::Cpu, &|_, _| {}).unwrap();
+    for pair in values.chunks(2) {
+        let (a, b) = (pair[0].value, pair[1].value);
+        assert!(
+            (a - 1.0) * (b - 1.0) < 0.0,
+            "ratios {a} and {b} either side of the contour straddle 1"
+        );
+    }
+}
+
+fn cli(args: &[&str], scenario: &str, name: &str) -> (Option<i32>, String, std::path::PathBuf) {
+    let dir =
+        std::env::temp_dir().join(format!("frictionmap-explore-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let sc = dir.join("scenario.toml");
+    std::fs::write(&sc, scenario).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .args(args)
+        .arg(&sc)
+        .arg("--backend")
+        .arg("cpu")
+        .arg("--out-dir")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        dir,
+    )
+}
+
+#[test]
+fn bad_designs_get_clear_errors() {
+    let sobol = [
+        "sensitivity",
+        "--method",
+        "sobol",
+        "--metric",
+        "body_accel_rms",
+        "--samples",
+        "100",
+    ];
+    let (code, err, _) = cli(&sobol, PASSIVE_SPACE, "pow2");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("100") && err.contains("power of two"), "{err}");
+
+    let reversed = PASSIVE_SPACE.replace("from = 0.1, to = 0.5", "from = 0.5, to = 0.1");
+    let (code, err, _) = cli(&sobol, &reversed, "range");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("space.damping_ratio")
+            && err.contains("from = 0.5 must be smaller than to = 0.1"),
+        "{err}"
+    );
+
+    let log = PASSIVE_SPACE.replace(
+        "{ from = 0.1, to = 0.5 }",
+        "{ from = 0.0, to = 0.5, scale = \"log\" }",
+    );
+    let (code, err, _) = cli(&sobol, &log, "log");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("log scale needs a positive range") && err.contains("from = 0"),
+        "{err}"
+    );
+
+    let unknown = [
+        "sensitivity",
+        "--method",
+        "morris",
+        "--metric",
+        "body_accel_rsm",
+    ];
+    let (code, err, _) = cli(&unknown, PASSIVE_SPACE, "metric");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("unknown metric `body_accel_rsm`")
+            && err.contains("did you mean `body_accel_rms`"),
+        "{err}"
+    );
+
+    let hydraulic = [
+        "map",
+        "--x",
+        "damping_ratio",
+        "--y",
+        "k_ls",
+        "--metric",
+        "actuator_pressure_mean",
+    ];
+    let (code, err, _) = cli(&hydraulic, PASSIVE_SPACE, "applies");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("does not apply"), "{err}");
+}
+
+#[test]
+fn morris_from_the_command_line_writes_indices_samples_and_a_chart() {
+    let args = [
+        "sensitivity",
+        "--method",
+        "morris",
+        "--metric",
+        "transmissibility",
+        "--samples",
+        "4",
+    ];
+    let (code, err, dir) = cli(&args, PASSIVE_SPACE, "morris");
+    assert_eq!(code, Some(0), "{err}");
+    let (h, rows) = parse_csv(&std::fs::read(dir.join("out/samples.csv")).unwrap());
+    assert_eq!(&h[..3], ["sample", "trajectory", "step"]);
+    assert_eq!(rows.len(), 4 * (3 + 1));
+    let (_, idx) = parse_csv(&std::fs::read(dir.join("out/indices.csv")).unwrap());
+    let k_ls: Vec<&Vec<String>> = idx.iter().filter(|r| r[0] == "k_ls").collect();
+    assert_eq!(
+        k_ls.iter().map(|r| r[1].as_str()).collect::<Vec<_>>(),
+        ["mu", "mu_star", "sigma"]
+    );
+    assert!(
+        k_ls.iter().all(|r| r[2].parse::<f64>().unwrap() == 0.0),
+        "k_ls has no effect on the passive car"
+    );
+    for f in ["indices.png", "indices.svg"] {
+        assert!(
+            std::fs::metadata(dir.join("out").join(f)).unwrap().len() > 1000,
+            "{f}"
+        );
+    }
+}
