@@ -13,6 +13,7 @@
 pub mod coeffs;
 pub mod equilibrium;
 pub mod friction;
+pub mod full_car;
 pub mod hydraulics;
 pub mod rhs;
 pub mod road;
