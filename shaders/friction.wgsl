@@ -17,8 +17,12 @@ fn friction_force(c: Coeffs, f_n_delayed: f32, xd: f32) -> f32 {
 
 // Balance logic (eq. 18): b k_s |x| on the return stroke (x ẋ ≤ 0).
 fn balance_demand(c: Coeffs, x: f32, xd: f32) -> f32 {
-    let on = c.control == CONTROL_BALANCE && x * xd <= 0.0;
-    return select(0.0, c.b * c.k_s * abs(x), on);
+    return select(0.0, balance_demand_with(c, c.k_s, x, xd), c.control == CONTROL_BALANCE);
+}
+
+// The balance law for a suspension spring of rate k_s (a corner of the full car).
+fn balance_demand_with(c: Coeffs, k_s: f32, x: f32, xd: f32) -> f32 {
+    return select(0.0, c.b * k_s * abs(x), x * xd <= 0.0);
 }
 
 // F_n(t_k + stage·dt − T) from instance i's ring (slot s at ring[s * n_instances + i]): linear

@@ -8,6 +8,8 @@ use crate::model::coeffs::{self, Coeffs, Modes};
 use crate::model::equilibrium::initial_state;
 use crate::model::friction::history_len;
 use crate::model::rhs::{State, PA};
+use crate::model::vehicle::{self, flatten, full_car_initial_state, FullState, HYD0};
+use crate::model::ModelKind;
 use crate::params::{Param, ParamValues};
 use crate::stability::{auto_dt, step_limit, StepLimit, DT_MAX};
 use rayon::prelude::*;
@@ -48,6 +50,23 @@ pub struct Batch {
     pub ring_len: usize,
     pub coeffs: Vec<Coeffs>,
     pub initial: Vec<State>,
+    /// The seven-DOF vehicle's data (full_car batches only; `initial` is then unused).
+    pub vehicle: Option<VehicleBatch>,
+}
+
+/// The full car's per-instance data: flattened matrices and 38-entry initial states.
+#[derive(Clone, Debug)]
+pub struct VehicleBatch {
+    pub matrices: Vec<f64>,
+    pub initial: Vec<crate::model::vehicle::FullState>,
+}
+
+impl VehicleBatch {
+    /// The flattened matrices of instance i.
+    pub fn matrices(&self, i: usize) -> &[f64] {
+        let s = crate::model::vehicle::MAT_STRIDE;
+        &self.matrices[i * s..(i + 1) * s]
+    }
 }
 
 /// What a run returns for one instance.
@@ -90,7 +109,15 @@ pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit
                 timing.settle_time,
                 timing.duration,
             );
-            step_limit(&coeffs::build(s.modes, &s.params, DT_MAX, window))
+            let c = coeffs::build(s.modes, &s.params, DT_MAX, window);
+            if s.modes.model == ModelKind::FullCar {
+                crate::stability::full_car_step_limit(
+                    &c,
+                    &vehicle::matrices(&s.params, s.modes.friction_mask),
+                )
+            } else {
+                step_limit(&c)
+            }
         })
         .collect()
 }
@@ -170,10 +197,46 @@ pub fn build_batch(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Resu
         }
     }
     let mut coeffs = coeffs;
-    let initial: Vec<State> = coeffs.par_iter().map(initial_state).collect();
-    for (c, y) in coeffs.iter_mut().zip(&initial) {
-        c.p_ref = y[PA];
+    let full_car = instances
+        .iter()
+        .any(|s| s.modes.model == ModelKind::FullCar);
+    if full_car
+        && instances
+            .iter()
+            .any(|s| s.modes.model != ModelKind::FullCar)
+    {
+        return Err(Error::input(
+            "a batch cannot mix full_car with the other models",
+        ));
     }
+    let (initial, vehicle) = if full_car {
+        let initial: Vec<FullState> = coeffs.par_iter().map(full_car_initial_state).collect();
+        for (c, y) in coeffs.iter_mut().zip(&initial) {
+            c.p_ref = (0..4)
+                .find(|&i| c.friction_mask & (1 << i) != 0)
+                .map(|i| y[HYD0 + 4 * i + 2])
+                .unwrap_or(0.0);
+        }
+        let matrices = instances
+            .par_iter()
+            .flat_map_iter(|s| {
+                flatten(
+                    &vehicle::matrices(&s.params, s.modes.friction_mask),
+                    &s.params,
+                )
+            })
+            .collect();
+        (
+            vec![[0.0; crate::model::rhs::N_STATES]; coeffs.len()],
+            Some(VehicleBatch { matrices, initial }),
+        )
+    } else {
+        let initial: Vec<State> = coeffs.par_iter().map(initial_state).collect();
+        for (c, y) in coeffs.iter_mut().zip(&initial) {
+            c.p_ref = y[PA];
+        }
+        (initial, None)
+    };
     Ok(Batch {
         dt,
         duration: timing.duration,
@@ -181,6 +244,7 @@ pub fn build_batch(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Resu
         ring_len: history_len(max_delay / dt),
         coeffs,
         initial,
+        vehicle,
     })
 }
 

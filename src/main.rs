@@ -45,6 +45,19 @@ impl BackendArg {
     }
 }
 
+/// Opens the backend for a scenario and says on standard error which one runs. The seven-DOF
+/// vehicle runs on the CPU reference only, so `auto` takes it there.
+fn open_backend_for(
+    arg: BackendArg,
+    model: frictionmap::model::ModelKind,
+) -> Result<Backend, Error> {
+    if model == frictionmap::model::ModelKind::FullCar && matches!(arg, BackendArg::Auto) {
+        eprintln!("model = \"full_car\" runs on the CPU reference");
+        return open_backend(BackendArg::Cpu);
+    }
+    open_backend(arg)
+}
+
 /// Opens the backend and says on standard error which one runs.
 fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
     let mut note = None;
@@ -327,7 +340,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 seed,
                 bootstrap,
             };
-            let backend = open_backend(backend)?;
+            let backend = open_backend_for(backend, sc.modes.model)?;
             let bar = points_bar();
             let result = run(&sc, &objective, &settings, &backend, &|d, t| {
                 update(&bar, d, t)
@@ -392,7 +405,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
-            let backend = open_backend(backend)?;
+            let backend = open_backend_for(backend, sc.modes.model)?;
             let bar = points_bar();
             let map = frictionmap::explore::map::run(
                 &sc,
@@ -477,7 +490,13 @@ fn simulate(
         "{} instances, dt = {dt:e} s, {total_steps} instance-steps",
         plan.instances.len()
     );
-    let backend = open_backend(backend)?;
+    if sc.modes.model == frictionmap::model::ModelKind::FullCar {
+        eprintln!(
+            "note: the Table 1 CG distances give a {:.2} m wheelbase (implausible for a small saloon), kept as given",
+            sc.fixed[frictionmap::params::Param::CgToFrontAxle] + sc.fixed[frictionmap::params::Param::CgToRearAxle]
+        );
+    }
+    let backend = open_backend_for(backend, sc.modes.model)?;
     let columns = frictionmap::simulate::columns(&sc, &plan);
     let bar = progress_bar(total_steps);
     let progress = |done: u64| bar.set_position(done);
@@ -530,6 +549,15 @@ fn simulate(
             ("supply", json_string(sc.modes.supply.name())),
         ];
         fields.extend(backend.metadata());
+        if sc.modes.model == frictionmap::model::ModelKind::FullCar {
+            fields.push((
+                "note",
+                json_string(
+                    "full_car: the Table 1 CG distances (1.025 m, 3.204 m) give a 4.2 m wheelbase, implausible for \
+                     a small saloon; they are kept as given, as the parameters cg_to_front_axle and cg_to_rear_axle",
+                ),
+            ));
+        }
         fields.extend([
             ("dt", format!("{dt:e}")),
             ("duration", format!("{:?}", sc.timing.duration)),

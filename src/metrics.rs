@@ -39,6 +39,53 @@ metric_table! {
     PressureAmplitude "pressure_amplitude" ["Pa"] "amplitude of P_A's fundamental at demand_frequency";
     PressureGain "pressure_gain" ["–"] "pressure_amplitude / demand_amplitude";
     PressurePhaseDeg "pressure_phase_deg" ["deg"] "phase of P_A's fundamental against the demand sine, (−180°, 180°], lag negative";
+    BodyAccelRmsFl "body_accel_rms_fl" ["m/s²"] "full car: RMS of the body acceleration above the front left wheel";
+    BodyAccelPeakFl "body_accel_peak_fl" ["m/s²"] "full car: max |body acceleration| above the front left wheel";
+    WorkingSpaceRmsFl "working_space_rms_fl" ["m"] "full car: RMS of the front left working space (body corner − wheel)";
+    WorkingSpacePeakFl "working_space_peak_fl" ["m"] "full car: max |front left working space|";
+    TyreForceRmsFl "tyre_force_rms_fl" ["N"] "full car: RMS of the front left tyre force k_t (wheel − z₀) + c₀ (wheel rate − ż₀)";
+    TransmissibilityFl "transmissibility_fl" ["–"] "full car: body_accel_rms at the front left corner / road_accel_rms (sine and bump)";
+    ActuatorPressureMeanFl "actuator_pressure_mean_fl" ["Pa"] "full car: mean P_A of the front left friction damper";
+    ActuatorPressurePeakFl "actuator_pressure_peak_fl" ["Pa"] "full car: max P_A of the front left friction damper";
+    FrictionPowerMeanFl "friction_power_mean_fl" ["W"] "full car: mean dissipation of the front left friction damper";
+    HydraulicPowerMeanFl "hydraulic_power_mean_fl" ["W"] "full car: mean P_s Q₁ of the front left friction damper's valve";
+    ControlActiveFractionFl "control_active_fraction_fl" ["–"] "full car: share of the window the front left balance law demands a force";
+    BodyAccelRmsFr "body_accel_rms_fr" ["m/s²"] "full car: RMS of the body acceleration above the front right wheel";
+    BodyAccelPeakFr "body_accel_peak_fr" ["m/s²"] "full car: max |body acceleration| above the front right wheel";
+    WorkingSpaceRmsFr "working_space_rms_fr" ["m"] "full car: RMS of the front right working space (body corner − wheel)";
+    WorkingSpacePeakFr "working_space_peak_fr" ["m"] "full car: max |front right working space|";
+    TyreForceRmsFr "tyre_force_rms_fr" ["N"] "full car: RMS of the front right tyre force k_t (wheel − z₀) + c₀ (wheel rate − ż₀)";
+    TransmissibilityFr "transmissibility_fr" ["–"] "full car: body_accel_rms at the front right corner / road_accel_rms (sine and bump)";
+    ActuatorPressureMeanFr "actuator_pressure_mean_fr" ["Pa"] "full car: mean P_A of the front right friction damper";
+    ActuatorPressurePeakFr "actuator_pressure_peak_fr" ["Pa"] "full car: max P_A of the front right friction damper";
+    FrictionPowerMeanFr "friction_power_mean_fr" ["W"] "full car: mean dissipation of the front right friction damper";
+    HydraulicPowerMeanFr "hydraulic_power_mean_fr" ["W"] "full car: mean P_s Q₁ of the front right friction damper's valve";
+    ControlActiveFractionFr "control_active_fraction_fr" ["–"] "full car: share of the window the front right balance law demands a force";
+    BodyAccelRmsRl "body_accel_rms_rl" ["m/s²"] "full car: RMS of the body acceleration above the rear left wheel";
+    BodyAccelPeakRl "body_accel_peak_rl" ["m/s²"] "full car: max |body acceleration| above the rear left wheel";
+    WorkingSpaceRmsRl "working_space_rms_rl" ["m"] "full car: RMS of the rear left working space (body corner − wheel)";
+    WorkingSpacePeakRl "working_space_peak_rl" ["m"] "full car: max |rear left working space|";
+    TyreForceRmsRl "tyre_force_rms_rl" ["N"] "full car: RMS of the rear left tyre force k_t (wheel − z₀) + c₀ (wheel rate − ż₀)";
+    TransmissibilityRl "transmissibility_rl" ["–"] "full car: body_accel_rms at the rear left corner / road_accel_rms (sine and bump)";
+    ActuatorPressureMeanRl "actuator_pressure_mean_rl" ["Pa"] "full car: mean P_A of the rear left friction damper";
+    ActuatorPressurePeakRl "actuator_pressure_peak_rl" ["Pa"] "full car: max P_A of the rear left friction damper";
+    FrictionPowerMeanRl "friction_power_mean_rl" ["W"] "full car: mean dissipation of the rear left friction damper";
+    HydraulicPowerMeanRl "hydraulic_power_mean_rl" ["W"] "full car: mean P_s Q₁ of the rear left friction damper's valve";
+    ControlActiveFractionRl "control_active_fraction_rl" ["–"] "full car: share of the window the rear left balance law demands a force";
+    BodyAccelRmsRr "body_accel_rms_rr" ["m/s²"] "full car: RMS of the body acceleration above the rear right wheel";
+    BodyAccelPeakRr "body_accel_peak_rr" ["m/s²"] "full car: max |body acceleration| above the rear right wheel";
+    WorkingSpaceRmsRr "working_space_rms_rr" ["m"] "full car: RMS of the rear right working space (body corner − wheel)";
+    WorkingSpacePeakRr "working_space_peak_rr" ["m"] "full car: max |rear right working space|";
+    TyreForceRmsRr "tyre_force_rms_rr" ["N"] "full car: RMS of the rear right tyre force k_t (wheel − z₀) + c₀ (wheel rate − ż₀)";
+    TransmissibilityRr "transmissibility_rr" ["–"] "full car: body_accel_rms at the rear right corner / road_accel_rms (sine and bump)";
+    ActuatorPressureMeanRr "actuator_pressure_mean_rr" ["Pa"] "full car: mean P_A of the rear right friction damper";
+    ActuatorPressurePeakRr "actuator_pressure_peak_rr" ["Pa"] "full car: max P_A of the rear right friction damper";
+    FrictionPowerMeanRr "friction_power_mean_rr" ["W"] "full car: mean dissipation of the rear right friction damper";
+    HydraulicPowerMeanRr "hydraulic_power_mean_rr" ["W"] "full car: mean P_s Q₁ of the rear right friction damper's valve";
+    ControlActiveFractionRr "control_active_fraction_rr" ["–"] "full car: share of the window the rear right balance law demands a force";
+    BounceAccelRms "bounce_accel_rms" ["m/s²"] "full car: RMS of the body bounce acceleration at the CG";
+    PitchAccelRms "pitch_accel_rms" ["rad/s²"] "full car: RMS of the body pitch acceleration";
+    RollAccelRms "roll_accel_rms" ["rad/s²"] "full car: RMS of the body roll acceleration";
 }
 
 pub const N_METRICS: usize = Metric::ALL.len();
@@ -68,8 +115,22 @@ impl Metric {
                     | HydraulicPowerMean
                     | ControlActiveFraction => hydraulic,
                     PressureAmplitude | PressureGain | PressurePhaseDeg => false,
+                    _ => false,
                 }
             }
+            ModelKind::FullCar => match (self, self.full_car_slot()) {
+                (RoadDisplacementRms, _) => true,
+                (RoadAccelRms, _) => matches!(modes.road, Road::Sine | Road::Bump),
+                (_, Some(FullCarSlot::Corner(kind, corner))) => match kind {
+                    FullCarQuantity::Transmissibility => {
+                        matches!(modes.road, Road::Sine | Road::Bump)
+                    }
+                    k if k.is_friction() => modes.has_friction_damper(corner),
+                    _ => true,
+                },
+                (_, Some(FullCarSlot::Body(_))) => true,
+                _ => false,
+            },
             ModelKind::HydraulicDrive => match self {
                 ActuatorPressureMean | ActuatorPressurePeak | HydraulicPowerMean
                 | PressureAmplitude => true,
@@ -77,6 +138,73 @@ impl Metric {
                 _ => false,
             },
         }
+    }
+}
+
+/// The per-corner quantities of the full car, in the order of the metric table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FullCarQuantity {
+    BodyAccelRms,
+    BodyAccelPeak,
+    WorkingSpaceRms,
+    WorkingSpacePeak,
+    TyreForceRms,
+    Transmissibility,
+    ActuatorPressureMean,
+    ActuatorPressurePeak,
+    FrictionPowerMean,
+    HydraulicPowerMean,
+    ControlActiveFraction,
+}
+
+impl FullCarQuantity {
+    pub const ALL: [FullCarQuantity; 11] = [
+        FullCarQuantity::BodyAccelRms,
+        FullCarQuantity::BodyAccelPeak,
+        FullCarQuantity::WorkingSpaceRms,
+        FullCarQuantity::WorkingSpacePeak,
+        FullCarQuantity::TyreForceRms,
+        FullCarQuantity::Transmissibility,
+        FullCarQuantity::ActuatorPressureMean,
+        FullCarQuantity::ActuatorPressurePeak,
+        FullCarQuantity::FrictionPowerMean,
+        FullCarQuantity::HydraulicPowerMean,
+        FullCarQuantity::ControlActiveFraction,
+    ];
+    /// A quantity of the corner's friction damper (empty where the corner has none).
+    pub fn is_friction(self) -> bool {
+        self as usize >= FullCarQuantity::ActuatorPressureMean as usize
+    }
+}
+
+/// Where a full-car metric sits: a quantity at a corner, or a body quantity (0 bounce, 1 pitch,
+/// 2 roll).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FullCarSlot {
+    Corner(FullCarQuantity, usize),
+    Body(usize),
+}
+
+impl Metric {
+    /// The full-car metric's quantity and corner, or None for the other models' metrics.
+    pub fn full_car_slot(self) -> Option<FullCarSlot> {
+        let first = Metric::BodyAccelRmsFl as usize;
+        let i = (self as usize).checked_sub(first)?;
+        let per_corner = FullCarQuantity::ALL.len();
+        if i < 4 * per_corner {
+            Some(FullCarSlot::Corner(
+                FullCarQuantity::ALL[i % per_corner],
+                i / per_corner,
+            ))
+        } else {
+            Some(FullCarSlot::Body(i - 4 * per_corner))
+        }
+    }
+
+    /// The full-car metric of a quantity at a corner.
+    pub fn at_corner(q: FullCarQuantity, corner: usize) -> Metric {
+        Metric::ALL
+            [Metric::BodyAccelRmsFl as usize + corner * FullCarQuantity::ALL.len() + q as usize]
     }
 }
 
@@ -231,6 +359,121 @@ pub fn finish(c: &Coeffs, sums: &Sums, status: Status) -> MetricValues {
                     deg
                 }
             }),
+            _ => None,
+        };
+        out[m as usize] = v.filter(|x| x.is_finite());
+    }
+    out
+}
+
+/// Running sums of the full car's metrics window (the GPU keeps the same layout in f32, stride
+/// [`FULL_SUMS_STRIDE`]). Index constants below.
+pub type FullSums = [f64; FULL_SUMS_LEN];
+pub const FULL_SUMS_LEN: usize = 46;
+pub const FULL_SUMS_STRIDE: usize = 48;
+pub const FS_COUNT: usize = 0;
+/// Per corner i at FS_CORNER + 5 i: accel², |accel| max, ws², |ws| max, tyre².
+pub const FS_CORNER: usize = 1;
+/// Per corner i at FS_DAMPER + 5 i: P_A − p_ref, P_A max, friction power, hydraulic power,
+/// active samples.
+pub const FS_DAMPER: usize = 21;
+pub const FS_BOUNCE_SQ: usize = 41;
+pub const FS_PITCH_SQ: usize = 42;
+pub const FS_ROLL_SQ: usize = 43;
+pub const FS_ROAD_SQ: usize = 44;
+pub const FS_ROAD_ACC_SQ: usize = 45;
+
+/// Empty full-car sums (P_A maxima start at −∞).
+pub fn full_sums_new() -> FullSums {
+    let mut s = [0.0; FULL_SUMS_LEN];
+    for i in 0..4 {
+        s[FS_DAMPER + 5 * i + 1] = f64::NEG_INFINITY;
+    }
+    s
+}
+
+/// Adds the full car's sample at a step boundary.
+pub fn full_sums_accumulate(
+    s: &mut FullSums,
+    c: &Coeffs,
+    y: &crate::model::vehicle::FullState,
+    obs: &crate::model::vehicle::FullObservables,
+) {
+    use crate::model::vehicle::HYD0;
+    s[FS_COUNT] += 1.0;
+    for i in 0..4 {
+        let b = FS_CORNER + 5 * i;
+        let a = obs.corner_accel[i];
+        let ws = obs.working_space[i];
+        s[b] += a * a;
+        s[b + 1] = s[b + 1].max(a.abs());
+        s[b + 2] += ws * ws;
+        s[b + 3] = s[b + 3].max(ws.abs());
+        s[b + 4] += obs.tyre_force[i] * obs.tyre_force[i];
+        let d = FS_DAMPER + 5 * i;
+        let h = HYD0 + 4 * i;
+        s[d] += y[h + 2] - c.p_ref;
+        s[d + 1] = s[d + 1].max(y[h + 2]);
+        s[d + 2] += -obs.friction_force[i] * obs.working_rate[i];
+        s[d + 3] += y[h + 3] * obs.q1[i];
+        s[d + 4] += if obs.demand_active[i] { 1.0 } else { 0.0 };
+    }
+    s[FS_BOUNCE_SQ] += obs.qdd[0] * obs.qdd[0];
+    s[FS_PITCH_SQ] += obs.qdd[1] * obs.qdd[1];
+    s[FS_ROLL_SQ] += obs.qdd[2] * obs.qdd[2];
+    s[FS_ROAD_SQ] += obs.z0_ref * obs.z0_ref;
+    s[FS_ROAD_ACC_SQ] += obs.z0_acc_ref * obs.z0_acc_ref;
+}
+
+/// Merges the sums of a later part of the window.
+pub fn full_sums_merge(s: &mut FullSums, o: &FullSums) {
+    for (k, (a, b)) in s.iter_mut().zip(o).enumerate() {
+        let is_max = (FS_CORNER..FS_DAMPER).contains(&k) && (k - FS_CORNER) % 5 % 2 == 1
+            || (FS_DAMPER..FS_BOUNCE_SQ).contains(&k) && (k - FS_DAMPER) % 5 == 1;
+        *a = if is_max { a.max(*b) } else { *a + *b };
+    }
+}
+
+/// Turns full-car sums into metric values.
+pub fn full_car_finish(c: &Coeffs, s: &FullSums, status: Status) -> MetricValues {
+    let mut out: MetricValues = [None; N_METRICS];
+    let n = s[FS_COUNT];
+    if status != Status::Ok || n == 0.0 {
+        return out;
+    }
+    let modes = c.modes();
+    let rms = |v: f64| (v / n).sqrt();
+    let road_acc = rms(s[FS_ROAD_ACC_SQ]);
+    for &m in Metric::ALL {
+        if !m.applies(modes) {
+            continue;
+        }
+        let v = match m.full_car_slot() {
+            Some(FullCarSlot::Corner(q, i)) => {
+                let b = FS_CORNER + 5 * i;
+                let d = FS_DAMPER + 5 * i;
+                match q {
+                    FullCarQuantity::BodyAccelRms => Some(rms(s[b])),
+                    FullCarQuantity::BodyAccelPeak => Some(s[b + 1]),
+                    FullCarQuantity::WorkingSpaceRms => Some(rms(s[b + 2])),
+                    FullCarQuantity::WorkingSpacePeak => Some(s[b + 3]),
+                    FullCarQuantity::TyreForceRms => Some(rms(s[b + 4])),
+                    FullCarQuantity::Transmissibility => {
+                        (road_acc > 0.0).then(|| rms(s[b]) / road_acc)
+                    }
+                    FullCarQuantity::ActuatorPressureMean => Some(c.p_ref + s[d] / n),
+                    FullCarQuantity::ActuatorPressurePeak => Some(s[d + 1]),
+                    FullCarQuantity::FrictionPowerMean => Some(s[d + 2] / n),
+                    FullCarQuantity::HydraulicPowerMean => Some(s[d + 3] / n),
+                    FullCarQuantity::ControlActiveFraction => Some(s[d + 4] / n),
+                }
+            }
+            Some(FullCarSlot::Body(j)) => Some(rms(s[FS_BOUNCE_SQ + j])),
+            None => match m {
+                Metric::RoadDisplacementRms => Some(rms(s[FS_ROAD_SQ])),
+                Metric::RoadAccelRms => Some(road_acc),
+                _ => None,
+            },
         };
         out[m as usize] = v.filter(|x| x.is_finite());
     }

@@ -17,6 +17,8 @@ pub struct Columns {
     pub road: bool,
     pub supply: bool,
     pub demand: bool,
+    /// Seven-DOF vehicle: the friction-damper corners and the driven wheel.
+    pub full_car: bool,
 }
 
 impl Columns {
@@ -46,6 +48,7 @@ impl Columns {
             demand: instances
                 .iter()
                 .any(|i| i.modes.demand != first.modes.demand),
+            full_car: first.modes.model == crate::model::ModelKind::FullCar,
         }
     }
 
@@ -59,6 +62,10 @@ impl Columns {
         }
         if self.demand {
             h.push("demand".into());
+        }
+        if self.full_car {
+            h.push("friction_dampers".into());
+            h.push("input_wheel".into());
         }
         h.extend(self.params.iter().map(|p| p.name().to_string()));
         h.extend(self.metrics.iter().map(|m| m.name().to_string()));
@@ -115,6 +122,18 @@ impl<W: Write> ResultWriter<W> {
             }
             if columns.demand {
                 row.push(inst.modes.demand.name().into());
+            }
+            if columns.full_car {
+                let corners: Vec<&str> = (0..4)
+                    .filter(|&c| inst.modes.has_friction_damper(c))
+                    .map(|c| crate::model::coeffs::CORNERS[c])
+                    .collect();
+                row.push(corners.join(" "));
+                row.push(if inst.modes.road == crate::model::Road::Sine {
+                    crate::model::coeffs::CORNERS[inst.modes.input_wheel as usize].to_string()
+                } else {
+                    String::new()
+                });
             }
             row.extend(columns.params.iter().map(|&p| match p.spec().kind {
                 crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),

@@ -14,6 +14,7 @@ pub enum Group {
     HydraulicDrive,
     RoadInput,
     DemandInput,
+    FullCar,
 }
 
 impl Group {
@@ -24,6 +25,7 @@ impl Group {
             Group::HydraulicDrive => "Hydraulic drive (Table 1)",
             Group::RoadInput => "Road inputs",
             Group::DemandInput => "Demand inputs (hydraulic drive alone)",
+            Group::FullCar => "Seven-DOF vehicle (Table 1, MODEL.md §7; full_car)",
         }
     }
 }
@@ -189,6 +191,33 @@ parameter_table! {
         "mean spool command (spool demand)";
     SpoolAmplitude "spool_amplitude" "" ["m"] default 0.0 bounds [0.0, 0.01] Real DemandInput
         "amplitude of the spool command (spool demand; 0 = a static test)";
+
+    BodyMass "body_mass" "m" ["kg"] default 1020.0 bounds [50.0, 20000.0] Real FullCar
+        "sprung mass of the whole car";
+    WheelMass "wheel_mass" "m₁" ["kg"] default 14.17 bounds [1.0, 500.0] Real FullCar
+        "mass of each independent front wheel";
+    AxleMass "axle_mass" "m₂" ["kg"] default 30.0 bounds [1.0, 2000.0] Real FullCar
+        "mass of the rigid rear axle";
+    PitchInertia "pitch_inertia" "J_α" ["kg·m²"] default 1859.0 bounds [1.0, 1.0e5] Real FullCar
+        "body pitch moment of inertia";
+    RollInertia "roll_inertia" "J_β" ["kg·m²"] default 471.0 bounds [1.0, 1.0e5] Real FullCar
+        "body roll moment of inertia";
+    AxleRollInertia "axle_roll_inertia" "J_ax" ["kg·m²"] default 5.343 bounds [0.01, 1000.0] Real FullCar
+        "rear axle roll moment of inertia";
+    FrontSpringRate "front_spring_rate" "k₁" ["N/m"] default 22000.0 bounds [100.0, 1.0e6] Real FullCar
+        "suspension spring at each front corner";
+    RearSpringRate "rear_spring_rate" "k₂" ["N/m"] default 19000.0 bounds [100.0, 1.0e6] Real FullCar
+        "suspension spring at each rear corner";
+    DamperCoefficient "damper_coefficient" "c" ["N·s/m"] default 800.0 bounds [0.0, 1.0e5] Real FullCar
+        "viscous damper at each corner without a friction damper (Table 1; the text's best fit is 400)";
+    TyreDamping "tyre_damping" "c₀" ["N·s/m"] default 20.0 bounds [0.0, 1.0e4] Real FullCar
+        "tyre damping at each wheel";
+    CgToFrontAxle "cg_to_front_axle" "a" ["m"] default 1.025 bounds [0.05, 10.0] Real FullCar
+        "CG to front axle (Table 1)";
+    CgToRearAxle "cg_to_rear_axle" "b_r" ["m"] default 3.204 bounds [0.05, 10.0] Real FullCar
+        "CG to rear axle (Table 1; the 4.2 m wheelbase is implausible for a small saloon but kept as given)";
+    Track "track" "" ["m"] default 1.462 bounds [0.2, 5.0] Real FullCar
+        "axle length, taken for both axles";
 }
 
 /// Number of parameters.

@@ -21,7 +21,9 @@
 
 use crate::batch::{InstanceSpec, StepChoice, Timing};
 use crate::error::Error;
-use crate::model::coeffs::{Control, Demand, ModelKind, Modes, Road, Supply};
+use crate::model::coeffs::{
+    Control, Demand, ModelKind, Modes, Road, Supply, DEFAULT_FRICTION_MASK, DEFAULT_INPUT_WHEEL,
+};
 use crate::params::{suggest, Param, ParamValues, PARAMS};
 use std::path::Path;
 use toml::{Table, Value};
@@ -41,6 +43,8 @@ pub struct Case {
     pub road: Option<Road>,
     pub supply: Option<Supply>,
     pub demand: Option<Demand>,
+    pub input_wheel: Option<u8>,
+    pub friction_mask: Option<u8>,
     pub overrides: Vec<(Param, f64)>,
 }
 
@@ -106,8 +110,66 @@ const SIMULATION_KEYS: &[&str] = &[
     "dt",
     "duration",
     "settle_time",
+    "input_wheel",
+    "friction_dampers",
 ];
-const CASE_KEYS: &[&str] = &["name", "control", "road", "supply", "demand"];
+const CASE_KEYS: &[&str] = &[
+    "name",
+    "control",
+    "road",
+    "supply",
+    "demand",
+    "input_wheel",
+    "friction_dampers",
+];
+
+fn corner_index(key: &str, v: &Value) -> Result<u8, Error> {
+    let allowed = crate::model::coeffs::CORNERS.join(" | ");
+    let s = v.as_str().ok_or_else(|| {
+        Error::input(format!(
+            "`{key}` = {v} has the wrong type ({}); expected one of {allowed}",
+            v.type_str()
+        ))
+    })?;
+    crate::model::coeffs::CORNERS
+        .iter()
+        .position(|c| *c == s)
+        .map(|i| i as u8)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "`{key}` = \"{s}\" is not a corner; expected one of {allowed}"
+            ))
+        })
+}
+
+/// `friction_dampers = ["rr", …]` as a corner bit mask (empty = the passive car).
+fn corner_mask(key: &str, v: &Value) -> Result<u8, Error> {
+    let items = v.as_array().ok_or_else(|| {
+        Error::input(format!(
+            "`{key}` = {v} has the wrong type ({}); expected a list of corners, e.g. [\"rr\"] (empty = passive car)",
+            v.type_str()
+        ))
+    })?;
+    let mut mask = 0u8;
+    for item in items {
+        let bit = 1u8 << corner_index(key, item)?;
+        if mask & bit != 0 {
+            return Err(Error::input(format!("`{key}` names corner {item} twice")));
+        }
+        mask |= bit;
+    }
+    Ok(mask)
+}
+
+fn full_car_only(model: ModelKind, key: &str) -> Result<(), Error> {
+    if model != ModelKind::FullCar {
+        return Err(Error::input(format!(
+            "`{key}` applies to model = \"full_car\" only, not \"{}\"",
+            model.name()
+        )));
+    }
+    Ok(())
+}
 
 fn unknown_key(section: &str, key: &str, allowed: &[&str]) -> Error {
     let hint = match suggest(key, allowed.iter().copied()) {
@@ -323,6 +385,8 @@ impl Scenario {
             road: Road::Sine,
             supply: Supply::Paper,
             demand: Demand::Pressure,
+            input_wheel: DEFAULT_INPUT_WHEEL,
+            friction_mask: DEFAULT_FRICTION_MASK,
         };
         let car_only = |key: &str| -> Result<(), Error> {
             if model != ModelKind::QuarterCar {
@@ -333,6 +397,12 @@ impl Scenario {
             }
             Ok(())
         };
+        if model == ModelKind::FullCar && sim.contains_key("control") {
+            return Err(Error::input(
+                "`simulation.control` does not apply to model = \"full_car\": list the friction-damper corners in \
+                 `friction_dampers` (empty = the passive car)",
+            ));
+        }
         if let Some(v) = sim.get("control") {
             car_only("simulation.control")?;
             modes.control = as_choice(
@@ -342,8 +412,18 @@ impl Scenario {
                 &Control::names(),
             )?;
         }
+        if let Some(v) = sim.get("input_wheel") {
+            full_car_only(model, "simulation.input_wheel")?;
+            modes.input_wheel = corner_index("simulation.input_wheel", v)?;
+        }
+        if let Some(v) = sim.get("friction_dampers") {
+            full_car_only(model, "simulation.friction_dampers")?;
+            modes.friction_mask = corner_mask("simulation.friction_dampers", v)?;
+        }
         if let Some(v) = sim.get("road") {
-            car_only("simulation.road")?;
+            if model == ModelKind::HydraulicDrive {
+                car_only("simulation.road")?;
+            }
             modes.road = as_choice("simulation.road", v, Road::from_name, &Road::names())?;
         }
         if let Some(v) = sim.get("supply") {
@@ -540,6 +620,8 @@ impl Scenario {
             road: None,
             supply: None,
             demand: None,
+            input_wheel: None,
+            friction_mask: None,
             overrides: vec![],
         }];
         let cases: &[Case] = if self.cases.is_empty() {
@@ -554,6 +636,8 @@ impl Scenario {
                 road: case.road.unwrap_or(self.modes.road),
                 supply: case.supply.unwrap_or(self.modes.supply),
                 demand: case.demand.unwrap_or(self.modes.demand),
+                input_wheel: case.input_wheel.unwrap_or(self.modes.input_wheel),
+                friction_mask: case.friction_mask.unwrap_or(self.modes.friction_mask),
                 ..self.modes
             };
             for p in points {
@@ -677,16 +761,32 @@ fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, Error> {
         road: None,
         supply: None,
         demand: None,
+        input_wheel: None,
+        friction_mask: None,
         overrides: vec![],
     };
     for (k, v) in t {
         match k.as_str() {
             "name" => {}
-            "control" | "road" if model != ModelKind::QuarterCar => {
+            "control" if model != ModelKind::QuarterCar => {
                 return Err(Error::input(format!(
                     "`{}` applies to model = \"quarter_car\" only",
                     at(k)
                 )))
+            }
+            "road" if model == ModelKind::HydraulicDrive => {
+                return Err(Error::input(format!(
+                    "`{}` does not apply to model = \"hydraulic_drive\"",
+                    at(k)
+                )))
+            }
+            "input_wheel" => {
+                full_car_only(model, &at(k))?;
+                case.input_wheel = Some(corner_index(&at(k), v)?);
+            }
+            "friction_dampers" => {
+                full_car_only(model, &at(k))?;
+                case.friction_mask = Some(corner_mask(&at(k), v)?);
             }
             "demand" if model != ModelKind::HydraulicDrive => {
                 return Err(Error::input(format!(

@@ -113,32 +113,20 @@ fn pressure_modes(c: &Coeffs, z: f64) -> [f64; 2] {
     [0.5 * tr - disc, 0.5 * tr + disc]
 }
 
-/// The step limit of one instance.
-pub fn step_limit(c: &Coeffs) -> StepLimit {
-    let mut modes: Vec<(&'static str, f64, f64)> = Vec::new();
-    let car = c.model == ModelKind::QuarterCar as u32;
-    let hydraulics = !car || c.control == Control::Balance as u32;
-    if car {
-        for (re, im) in second_order_modes(c.m1, c.c, c.k_s) {
-            modes.push(("body bounce", re, im));
+/// Modes of the road filter and of the hydraulic drive (spool, pressures at the operating
+/// points), as (name, re λ, im λ).
+fn road_and_hydraulic_modes(
+    c: &Coeffs,
+    road: bool,
+    hydraulics: bool,
+) -> Vec<(&'static str, f64, f64)> {
+    let mut modes = Vec::new();
+    if road && c.road == Road::Random as u32 {
+        for (re, im) in second_order_modes(1.0, 2f64.sqrt() * c.rand_wc, c.rand_wc * c.rand_wc) {
+            modes.push(("road filter", re, im));
         }
-        for (re, im) in second_order_modes(c.m2, c.c, c.k_s + c.k_t) {
-            modes.push(("wheel hop", re, im));
-        }
-        if c.road == Road::Random as u32 {
-            for (re, im) in second_order_modes(1.0, 2f64.sqrt() * c.rand_wc, c.rand_wc * c.rand_wc)
-            {
-                modes.push(("road filter", re, im));
-            }
-        } else if c.road == Road::Iso8608 as u32 {
-            modes.push(("road filter", -c.iso_a, 0.0));
-        }
-        if c.control == Control::Balance as u32 {
-            // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
-            let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);
-            let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
-            modes.push(("friction slope", -slope / m_rel, 0.0));
-        }
+    } else if road && c.road == Road::Iso8608 as u32 {
+        modes.push(("road filter", -c.iso_a, 0.0));
     }
     if hydraulics {
         for (re, im) in second_order_modes(1.0, 2.0 * c.xi_v * c.w_n, c.w_n * c.w_n) {
@@ -154,6 +142,11 @@ pub fn step_limit(c: &Coeffs) -> StepLimit {
             }
         }
     }
+    modes
+}
+
+/// The binding mode of a list and the step it allows.
+fn tightest(modes: Vec<(&'static str, f64, f64)>) -> StepLimit {
     let mut best = StepLimit {
         dt_max: f64::INFINITY,
         rate: 0.0,
@@ -170,6 +163,63 @@ pub fn step_limit(c: &Coeffs) -> StepLimit {
         }
     }
     best
+}
+
+/// The step limit of one quarter-car or hydraulic-drive instance.
+pub fn step_limit(c: &Coeffs) -> StepLimit {
+    let mut modes: Vec<(&'static str, f64, f64)> = Vec::new();
+    let car = c.model == ModelKind::QuarterCar as u32;
+    let hydraulics = !car || c.control == Control::Balance as u32;
+    if car {
+        for (re, im) in second_order_modes(c.m1, c.c, c.k_s) {
+            modes.push(("body bounce", re, im));
+        }
+        for (re, im) in second_order_modes(c.m2, c.c, c.k_s + c.k_t) {
+            modes.push(("wheel hop", re, im));
+        }
+        if c.control == Control::Balance as u32 {
+            // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
+            let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);
+            let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
+            modes.push(("friction slope", -slope / m_rel, 0.0));
+        }
+    }
+    modes.extend(road_and_hydraulic_modes(c, car, hydraulics));
+    tightest(modes)
+}
+
+/// The step limit of a full-car instance: the eigenvalues of the linear vehicle's state matrix
+/// [[0, I], [−M⁻¹PᵀKP, −M⁻¹PᵀCP]] (nalgebra), the friction slope of each friction corner acting
+/// on that corner's working-space inverse mass (W M⁻¹ Wᵀ)ᵢᵢ, the road filter and the hydraulics.
+pub fn full_car_step_limit(c: &Coeffs, m: &crate::model::full_car::Matrices) -> StepLimit {
+    use nalgebra::SMatrix;
+    let minv = m.mass_inverse();
+    let mut a = SMatrix::<f64, 14, 14>::zeros();
+    let ak = -(minv * m.stiffness());
+    let ac = -(minv * m.damping());
+    for i in 0..7 {
+        a[(i, 7 + i)] = 1.0;
+        for j in 0..7 {
+            a[(7 + i, j)] = ak[(i, j)];
+            a[(7 + i, 7 + j)] = ac[(i, j)];
+        }
+    }
+    let mut modes: Vec<(&'static str, f64, f64)> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| ("vehicle", l.re, l.im))
+        .collect();
+    let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
+    for i in 0..4 {
+        if c.friction_mask & (1 << i) != 0 {
+            let inv_mass: f64 = (0..7)
+                .map(|j| (m.p[(i, j)] - m.p[(i + 4, j)]).powi(2) * minv[(j, j)])
+                .sum();
+            modes.push(("friction slope", -slope * inv_mass, 0.0));
+        }
+    }
+    modes.extend(road_and_hydraulic_modes(c, true, c.friction_mask != 0));
+    tightest(modes)
 }
 
 /// The `dt = "auto"` choice for a batch whose tightest limit is `dt_limit`: the largest

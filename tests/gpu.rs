@@ -92,7 +92,7 @@ fn shader_module_validates_and_structs_match_their_rust_twins() {
 /// log-uniform where the bounds span two decades or more, every model, control, road, supply
 /// and demand. Two exceptions keep a 0.25 s metrics window meaningful: road and demand
 /// frequencies are log-uniform in 4–200 Hz (a whole period must fit the window).
-fn random_instance(rng: &mut SplitMix64) -> InstanceSpec {
+fn random_instance(rng: &mut SplitMix64, min_frequency: f64) -> InstanceSpec {
     let mut p = ParamValues::default();
     for s in PARAMS {
         let u = rng.next_f64();
@@ -105,7 +105,7 @@ fn random_instance(rng: &mut SplitMix64) -> InstanceSpec {
         };
     }
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
-        p[f] = (4f64.ln() + rng.next_f64() * 50f64.ln()).exp();
+        p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
     }
     // return_pressure must stay below cracking_pressure.
     p[Param::ReturnPressure] = rng.next_f64() * 0.5 * p[Param::CrackingPressure].min(1e7);
@@ -121,6 +121,8 @@ fn random_instance(rng: &mut SplitMix64) -> InstanceSpec {
         road: Road::ALL[pick(rng, 4)],
         supply: Supply::ALL[pick(rng, 2)],
         demand: Demand::ALL[pick(rng, 2)],
+        input_wheel: pick(rng, 4) as u8,
+        friction_mask: pick(rng, 16) as u8,
     };
     InstanceSpec {
         case: String::new(),
@@ -139,10 +141,17 @@ const RELATIVE_TOLERANCE: f64 = 0.005;
 fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
     let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
     use Metric::*;
+    // Absolute floors far below anything that matters for ride comfort or travel: 1e-4 m/s² of
+    // body acceleration and 10 nm of working space. They only bite where a suspension locked by
+    // its residual friction moves by nanometres, below the f32 resolution of x₁ − x₂.
+    const ACCEL_FLOOR: f64 = 1e-4;
+    const TRAVEL_FLOOR: f64 = 1e-8;
     match m {
         // Signed extremes cross zero: 1e-4 of the peak.
-        BodyAccelRms | BodyAccelPeak | BodyAccelMax | BodyAccelMin => 1e-4 * get(BodyAccelPeak),
-        WorkingSpaceRms | WorkingSpacePeak => 1e-4 * get(WorkingSpacePeak),
+        BodyAccelRms | BodyAccelPeak | BodyAccelMax | BodyAccelMin => {
+            1e-4 * get(BodyAccelPeak) + ACCEL_FLOOR
+        }
+        WorkingSpaceRms | WorkingSpacePeak => 1e-4 * get(WorkingSpacePeak) + TRAVEL_FLOOR,
         // Pressures: 1e-4 of the supply scale (the cracking pressure), i.e. f32 rounding of P_s.
         ActuatorPressureMean | ActuatorPressurePeak | PressureAmplitude => {
             1e-4 * p[Param::CrackingPressure]
@@ -155,52 +164,86 @@ fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
                 .min(180.0)
                 .to_degrees()
         }
-        // A switching sample can fall either side of x·ẋ = 0 in f32: 0.2 % of the window.
+        // A switching sample can fall either side of x·ẋ = 0 in f32: 0.2 % of the window. Where
+        // the suspension is locked (working space below 1 µm) the sign of x·ẋ is rounding noise
+        // and the fraction is not comparable.
+        ControlActiveFraction if get(WorkingSpacePeak) < 1e-6 => 1.0,
         ControlActiveFraction => 2e-3,
         // Powers: the supply's pumped power scale P_c·Q_p times 1e-4.
         FrictionPowerMean | HydraulicPowerMean => {
             1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
         }
         RoadAccelRms | RoadDisplacementRms | Transmissibility | TyreForceRms => 0.0,
+        _ => full_car_floor(m, cpu, p),
     }
 }
 
-#[test]
-fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
-    let Some(ctx) = gpu() else { return };
+/// The same floors for the full car's per-corner and body metrics.
+fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
+    use frictionmap::metrics::{FullCarQuantity as Q, FullCarSlot};
+    let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
+    let peak_accel = (0..4)
+        .map(|i| get(Metric::at_corner(Q::BodyAccelPeak, i)))
+        .fold(0.0, f64::max);
+    match m.full_car_slot() {
+        Some(FullCarSlot::Corner(q, i)) => match q {
+            Q::BodyAccelRms | Q::BodyAccelPeak => 1e-4 * peak_accel,
+            Q::WorkingSpaceRms | Q::WorkingSpacePeak => {
+                1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i))
+            }
+            Q::TyreForceRms | Q::Transmissibility => 0.0,
+            Q::ActuatorPressureMean | Q::ActuatorPressurePeak => 1e-4 * p[Param::CrackingPressure],
+            Q::FrictionPowerMean | Q::HydraulicPowerMean => {
+                1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
+            }
+            Q::ControlActiveFraction => 2e-3,
+        },
+        // Body rates: 1e-4 of the largest corner acceleration over a 1 m lever.
+        Some(FullCarSlot::Body(_)) => 1e-4 * peak_accel,
+        None => 0.0,
+    }
+}
+
+/// Draws `count` instances whose step limit is at least `min_dt`, runs them in groups of similar
+/// stiffness on both backends, prints the worst and 99th-percentile differences per metric and
+/// asserts them.
+fn check_parity(
+    ctx: &'static frictionmap::gpu::GpuContext,
+    count: usize,
+    min_dt: f64,
+    timing: Timing,
+    group: usize,
+) {
     let mut rng = SplitMix64::new(2024);
-    let timing = Timing {
-        step: StepChoice::Auto,
-        duration: 0.5,
-        settle_time: 0.25,
-    };
+    let min_frequency = 1.0 / (timing.duration - timing.settle_time);
     let mut pool: Vec<InstanceSpec> = Vec::new();
     let mut drawn = 0;
-    while pool.len() < 2000 {
-        let candidates: Vec<InstanceSpec> = (0..500).map(|_| random_instance(&mut rng)).collect();
+    while pool.len() < count {
+        let candidates: Vec<InstanceSpec> = (0..500)
+            .map(|_| random_instance(&mut rng, min_frequency))
+            .collect();
         drawn += candidates.len();
         let limits = step_limits(&candidates, &timing);
         pool.extend(
             candidates
                 .into_iter()
                 .zip(limits)
-                .filter(|(_, l)| l.dt_max >= 2e-6)
+                .filter(|(_, l)| l.dt_max >= min_dt)
                 .map(|(s, _)| s),
         );
     }
-    pool.truncate(2000);
-    eprintln!("kept 2000 of {drawn} draws");
+    pool.truncate(count);
+    eprintln!("kept {count} of {drawn} draws");
     let mut limits: Vec<(f64, InstanceSpec)> = step_limits(&pool, &timing)
         .into_iter()
         .map(|l| l.dt_max)
         .zip(pool)
         .collect();
     limits.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // Worst and 99th-percentile excess of |gpu − cpu| over the tolerance floor, per metric.
     let mut diffs: Vec<Vec<(f64, String)>> = vec![Vec::new(); Metric::ALL.len()];
     let mut status_mismatch = Vec::new();
     let mut compared = 0;
-    for group in limits.chunks(250) {
+    for group in limits.chunks(group) {
         let instances: Vec<InstanceSpec> = group.iter().map(|(_, s)| s.clone()).collect();
         let batch = prepare(&instances, &timing).unwrap();
         let cpu = Which::Cpu.run(&batch);
@@ -234,7 +277,7 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
         let p99 = d[(d.len() * 99 / 100).min(d.len() - 1)].0;
         let worst = &d[d.len() - 1];
         eprintln!(
-            "{:<24} n = {:>4}  worst {:.2e}  p99 {:.2e}   worst at {}",
+            "{:<28} n = {:>4}  worst {:.2e}  p99 {:.2e}   worst at {}",
             m.name(),
             d.len(),
             worst.0,
@@ -253,6 +296,24 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
     assert!(
         failures.is_empty(),
         "metrics beyond {RELATIVE_TOLERANCE} relative: {failures:?}"
+    );
+}
+
+#[test]
+fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
+    let Some(ctx) = gpu() else { return };
+    // Instances whose step limit is below 2e-6 s (a third of the draws: stiff corners of the
+    // box) would need over 1e5 steps each here; they are skipped, and said so in the count.
+    check_parity(
+        ctx,
+        2000,
+        2e-6,
+        Timing {
+            step: StepChoice::Auto,
+            duration: 0.5,
+            settle_time: 0.25,
+        },
+        250,
     );
 }
 

@@ -19,17 +19,18 @@ const STEPS_PER_SUBMIT_BUDGET: u64 = 1 << 28;
 /// Largest chunk, to bound host and device memory whatever the limits.
 const MAX_CHUNK: usize = 1 << 21;
 
-/// How many instances fit one chunk on this device.
-pub fn chunk_capacity(ctx: &GpuContext, ring_len: usize) -> usize {
+/// How many instances of a batch fit one chunk on this device.
+pub fn chunk_capacity(ctx: &GpuContext, batch: &Batch) -> usize {
     let limit = ctx
         .limits
         .max_storage_buffer_binding_size
         .min(ctx.limits.max_buffer_size);
+    let ring_len = batch.ring_len as u64;
     let per_instance = [
         std::mem::size_of::<GpuCoeffs>() as u64,
         std::mem::size_of::<GpuState>() as u64,
         std::mem::size_of::<GpuSums>() as u64,
-        4 * ring_len as u64,
+        4 * ring_len,
     ];
     let by_buffers = per_instance.iter().map(|b| limit / b).min().unwrap_or(0) as usize;
     let wg = ctx.workgroup_size as u64;
@@ -49,7 +50,7 @@ pub fn run_batch(
     batch: &Batch,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
-    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch.ring_len), progress)
+    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch), progress)
 }
 
 /// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity).
@@ -59,7 +60,13 @@ pub fn run_batch_in_chunks(
     capacity: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
-    let capacity = capacity.clamp(1, chunk_capacity(ctx, batch.ring_len));
+    if batch.vehicle.is_some() {
+        return Err(Error::gpu(
+            "model = \"full_car\" runs on the CPU reference only (--backend cpu, or auto); \
+             the seven-DOF vehicle has no WGSL kernel yet",
+        ));
+    }
+    let capacity = capacity.clamp(1, chunk_capacity(ctx, batch));
     let mut results = Vec::with_capacity(batch.len());
     let mut done_before = 0u64;
     let mut start = 0;
@@ -122,6 +129,123 @@ fn read_back<T: bytemuck::Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Resul
     Ok(out)
 }
 
+/// The dispatches of one chunk: a DispatchParams per dispatch (index 0 for the init kernel)
+/// at the uniform offset alignment, bound with dynamic offsets.
+struct DispatchPlan {
+    params: Vec<DispatchParams>,
+    stride: usize,
+    groups: (u32, u32),
+    per_dispatch: u32,
+    uniform: wgpu::Buffer,
+}
+
+impl DispatchPlan {
+    fn new(ctx: &GpuContext, coeffs: &[crate::model::Coeffs], batch: &Batch) -> DispatchPlan {
+        let n = coeffs.len();
+        let total_steps = coeffs.iter().map(|c| c.k_end).max().unwrap_or(0);
+        let per_dispatch = steps_per_dispatch(n);
+        let wg = ctx.workgroup_size as usize;
+        let groups = n.div_ceil(wg);
+        let max_groups = ctx.limits.max_compute_workgroups_per_dimension as usize;
+        let gx = groups.min(max_groups);
+        let gy = groups.div_ceil(gx);
+        let base = DispatchParams {
+            k0: 0,
+            n_steps: 0,
+            n_instances: n as u32,
+            ring_len: batch.ring_len as u32,
+            dt: batch.dt as f32,
+            row_width: (gx * wg) as u32,
+            one: 1.0,
+            _pad1: 0,
+        };
+        let mut params = vec![base];
+        let mut k0 = 0u32;
+        while k0 < total_steps {
+            let steps = per_dispatch.min(total_steps - k0);
+            params.push(DispatchParams {
+                k0,
+                n_steps: steps,
+                ..base
+            });
+            k0 += steps;
+        }
+        let size = std::mem::size_of::<DispatchParams>();
+        let stride = (ctx.device.limits().min_uniform_buffer_offset_alignment as usize).max(size);
+        let mut bytes = vec![0u8; stride * params.len()];
+        for (i, p) in params.iter().enumerate() {
+            bytes[i * stride..i * stride + size].copy_from_slice(bytemuck::bytes_of(p));
+        }
+        let uniform = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("dispatch params"),
+                contents: &bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        DispatchPlan {
+            params,
+            stride,
+            groups: (gx as u32, gy as u32),
+            per_dispatch,
+            uniform,
+        }
+    }
+
+    fn uniform_entry(&self, binding: u32) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &self.uniform,
+                offset: 0,
+                size: wgpu::BufferSize::new(std::mem::size_of::<DispatchParams>() as u64),
+            }),
+        }
+    }
+
+    /// Submits every dispatch, many per submit, reporting progress after each submit.
+    fn run(
+        &self,
+        ctx: &GpuContext,
+        init: &wgpu::ComputePipeline,
+        integrate: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        coeffs: &[crate::model::Coeffs],
+        progress: &dyn Fn(u64),
+    ) -> Result<(), Error> {
+        let n = coeffs.len() as u64;
+        let per_submit = (STEPS_PER_SUBMIT_BUDGET / (n * self.per_dispatch as u64)).max(1) as usize;
+        let mut next = 0usize;
+        while next < self.params.len() {
+            let last = (next + per_submit).min(self.params.len());
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("integrate"),
+                });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("integrate"),
+                    timestamp_writes: None,
+                });
+                for d in next..last {
+                    pass.set_pipeline(if d == 0 { init } else { integrate });
+                    pass.set_bind_group(0, bind_group, &[(d * self.stride) as u32]);
+                    pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+                }
+            }
+            ctx.queue.submit([enc.finish()]);
+            ctx.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::gpu(format!("waiting for the integrator: {e}")))?;
+            let k_done = self.params[last - 1].k0 + self.params[last - 1].n_steps;
+            progress(coeffs.iter().map(|c| c.k_end.min(k_done) as u64).sum());
+            next = last;
+        }
+        Ok(())
+    }
+}
+
 fn run_chunk(
     ctx: &GpuContext,
     batch: &Batch,
@@ -156,49 +280,7 @@ fn run_chunk(
         mapped_at_creation: false,
     });
 
-    // One DispatchParams per dispatch (index 0 for init_ring), at the uniform offset alignment.
-    let total_steps = coeffs.iter().map(|c| c.k_end).max().unwrap_or(0);
-    let per_dispatch = steps_per_dispatch(n);
-    let wg = ctx.workgroup_size as usize;
-    let groups = n.div_ceil(wg);
-    let max_groups = ctx.limits.max_compute_workgroups_per_dimension as usize;
-    let gx = groups.min(max_groups);
-    let gy = groups.div_ceil(gx);
-    let base = DispatchParams {
-        k0: 0,
-        n_steps: 0,
-        n_instances: n as u32,
-        ring_len: batch.ring_len as u32,
-        dt: batch.dt as f32,
-        row_width: (gx * wg) as u32,
-        one: 1.0,
-        _pad1: 0,
-    };
-    let mut params = vec![base];
-    let mut k0 = 0u32;
-    while k0 < total_steps {
-        let steps = per_dispatch.min(total_steps - k0);
-        params.push(DispatchParams {
-            k0,
-            n_steps: steps,
-            ..base
-        });
-        k0 += steps;
-    }
-    let stride = (ctx.device.limits().min_uniform_buffer_offset_alignment as usize)
-        .max(std::mem::size_of::<DispatchParams>());
-    let mut uniform_bytes = vec![0u8; stride * params.len()];
-    for (i, p) in params.iter().enumerate() {
-        uniform_bytes[i * stride..i * stride + std::mem::size_of::<DispatchParams>()]
-            .copy_from_slice(bytemuck::bytes_of(p));
-    }
-    let uniform_buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("dispatch params"),
-            contents: &uniform_bytes,
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+    let plan = DispatchPlan::new(ctx, coeffs, batch);
     let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("batch"),
         layout: &ctx.layout,
@@ -219,50 +301,17 @@ fn run_chunk(
                 binding: 3,
                 resource: ring_buf.as_entire_binding(),
             },
-            wgpu::BindGroupEntry {
-                binding: 4,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &uniform_buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<DispatchParams>() as u64),
-                }),
-            },
+            plan.uniform_entry(4),
         ],
     });
-
-    let dispatches_per_submit =
-        ((STEPS_PER_SUBMIT_BUDGET / (n as u64 * per_dispatch as u64)).max(1)) as usize;
-    let mut next = 0usize;
-    while next < params.len() {
-        let last = (next + dispatches_per_submit).min(params.len());
-        let mut enc = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("integrate"),
-            });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("integrate"),
-                timestamp_writes: None,
-            });
-            for (d, _) in params.iter().enumerate().take(last).skip(next) {
-                pass.set_pipeline(if d == 0 {
-                    &ctx.init_ring
-                } else {
-                    &ctx.integrate
-                });
-                pass.set_bind_group(0, &bind_group, &[(d * stride) as u32]);
-                pass.dispatch_workgroups(gx as u32, gy as u32, 1);
-            }
-        }
-        ctx.queue.submit([enc.finish()]);
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::gpu(format!("waiting for the integrator: {e}")))?;
-        let k_done = params[last - 1].k0 + params[last - 1].n_steps;
-        progress(coeffs.iter().map(|c| c.k_end.min(k_done) as u64).sum());
-        next = last;
-    }
+    plan.run(
+        ctx,
+        &ctx.init_ring,
+        &ctx.integrate,
+        &bind_group,
+        coeffs,
+        progress,
+    )?;
 
     let states: Vec<GpuState> = read_back(ctx, &state_buf)?;
     let sums: Vec<GpuSums> = read_back(ctx, &sums_buf)?;

@@ -97,10 +97,14 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ),
 ];
 
-/// The whole WGSL module.
+/// The quarter car's and the hydraulic drive's WGSL module.
 pub fn shader_source() -> String {
+    join(SHADER_FILES)
+}
+
+fn join(files: &[(&str, &str)]) -> String {
     let mut s = String::new();
-    for (name, text) in SHADER_FILES {
+    for (name, text) in files {
         s.push_str(&format!("// ---- {name} ----\n"));
         s.push_str(text);
         s.push('\n');
@@ -108,10 +112,13 @@ pub fn shader_source() -> String {
     s
 }
 
-/// Parses and validates the module with naga (no GPU needed).
+/// Parses and validates the quarter car's module with naga (no GPU needed).
 pub fn validate_shader() -> Result<naga::Module, String> {
-    let module = naga::front::wgsl::parse_str(&shader_source())
-        .map_err(|e| e.emit_to_string(&shader_source()))?;
+    validate_source(&shader_source())
+}
+
+fn validate_source(source: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),

@@ -11,6 +11,8 @@ use std::f64::consts::PI;
 pub enum ModelKind {
     QuarterCar = 0,
     HydraulicDrive = 1,
+    /// The seven-DOF vehicle of eq. 4 with friction dampers at chosen corners (MODEL.md §7).
+    FullCar = 2,
 }
 
 /// `control` of the quarter car.
@@ -65,11 +67,14 @@ macro_rules! impl_names {
         }
     };
 }
-impl_names!(ModelKind { QuarterCar = "quarter_car", HydraulicDrive = "hydraulic_drive" });
+impl_names!(ModelKind { QuarterCar = "quarter_car", HydraulicDrive = "hydraulic_drive", FullCar = "full_car" });
 impl_names!(Control { Passive = "passive", Balance = "balance" });
 impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "iso8608" });
 impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
+
+/// Corner names of the seven-DOF vehicle, in corner order (metric suffixes, scenario keys).
+pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 
 /// The discrete settings of one instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -79,7 +84,16 @@ pub struct Modes {
     pub road: Road,
     pub supply: Supply,
     pub demand: Demand,
+    /// full_car: the corner a one-wheel sine drives (0 = fl … 3 = rr).
+    pub input_wheel: u8,
+    /// full_car: bit i set = a friction damper at corner i (fl, fr, rl, rr); 0 = passive car.
+    pub friction_mask: u8,
 }
+
+/// The full car's defaults: the friction damper and the one-wheel sine at the rear right, as in
+/// the paper's car tests.
+pub const DEFAULT_INPUT_WHEEL: u8 = 3;
+pub const DEFAULT_FRICTION_MASK: u8 = 1 << 3;
 
 /// Declares the coefficient record once and generates the f64 CPU struct, its f32 GPU twin and
 /// the conversion, so the two can never list different fields.
@@ -129,6 +143,9 @@ coefficient_record! {
         road_seed: "seed of the white noise",
         k_start: "first step of the metrics window (inclusive)",
         k_end: "end step of the metrics window (exclusive); the instance stops there",
+        input_wheel: "full car: corner of a one-wheel sine (0 = fl … 3 = rr)",
+        friction_mask: "full car: bit i = a friction damper at corner i",
+        rear_delay_steps: "full car: steps by which the rear wheels see the front road (wheelbase / speed)",
     }
     reals {
         m1: "sprung mass M₁ [kg]",
@@ -183,6 +200,8 @@ impl Modes {
             road,
             supply: Supply::Paper,
             demand: Demand::Pressure,
+            input_wheel: DEFAULT_INPUT_WHEEL,
+            friction_mask: DEFAULT_FRICTION_MASK,
         }
     }
     /// The hydraulic drive alone with the paper's supply.
@@ -193,7 +212,27 @@ impl Modes {
             road: Road::Sine,
             supply: Supply::Paper,
             demand,
+            input_wheel: DEFAULT_INPUT_WHEEL,
+            friction_mask: DEFAULT_FRICTION_MASK,
         }
+    }
+
+    /// The seven-DOF vehicle with friction dampers at the corners of `friction_mask`.
+    pub fn full_car(road: Road, input_wheel: u8, friction_mask: u8) -> Modes {
+        Modes {
+            model: ModelKind::FullCar,
+            control: Control::Balance,
+            road,
+            supply: Supply::Paper,
+            demand: Demand::Pressure,
+            input_wheel,
+            friction_mask,
+        }
+    }
+
+    /// Whether corner i carries a friction damper (full car).
+    pub fn has_friction_damper(self, corner: usize) -> bool {
+        self.friction_mask & (1 << corner) != 0
     }
 }
 
@@ -205,6 +244,8 @@ impl Coeffs {
             road: Road::ALL[self.road as usize],
             supply: Supply::ALL[self.supply as usize],
             demand: Demand::ALL[self.demand as usize],
+            input_wheel: self.input_wheel as u8,
+            friction_mask: self.friction_mask as u8,
         }
     }
 }
@@ -227,7 +268,9 @@ pub fn metrics_window(
 ) -> (u64, u64) {
     let k_start = (settle / dt).round() as u64;
     let sine_frequency = match modes.model {
-        ModelKind::QuarterCar if modes.road == Road::Sine => Some(p[Param::RoadFrequency]),
+        ModelKind::QuarterCar | ModelKind::FullCar if modes.road == Road::Sine => {
+            Some(p[Param::RoadFrequency])
+        }
         ModelKind::HydraulicDrive => Some(p[Param::DemandFrequency]),
         _ => None,
     };
@@ -255,6 +298,10 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         road_seed: p[Param::RoadSeed] as u32,
         k_start: window.0 as u32,
         k_end: window.1 as u32,
+        input_wheel: modes.input_wheel as u32,
+        friction_mask: modes.friction_mask as u32,
+        rear_delay_steps: ((p[Param::CgToFrontAxle] + p[Param::CgToRearAxle]) / (speed * dt))
+            .round() as u32,
         m1,
         m2: p[Param::UnsprungMass],
         k_s,

@@ -22,8 +22,17 @@ pub fn friction_force(c: &Coeffs, f_n_delayed: f64, xd: f64) -> f64 {
 /// Balance logic (eq. 18): demand b k_s |x| on the return stroke (x ẋ ≤ 0), nothing otherwise.
 /// With μb = 1 the friction force then cancels the spring force on the sprung mass.
 pub fn balance_demand(c: &Coeffs, x: f64, xd: f64) -> f64 {
-    if c.control == Control::Balance as u32 && x * xd <= 0.0 {
-        c.b * c.k_s * x.abs()
+    if c.control == Control::Balance as u32 {
+        balance_demand_with(c, c.k_s, x, xd)
+    } else {
+        0.0
+    }
+}
+
+/// The balance law for a suspension spring of rate `k_s` (a corner of the full car).
+pub fn balance_demand_with(c: &Coeffs, k_s: f64, x: f64, xd: f64) -> f64 {
+    if x * xd <= 0.0 {
+        c.b * k_s * x.abs()
     } else {
         0.0
     }

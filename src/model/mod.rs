@@ -9,6 +9,8 @@
 //! - [`road`]: road and demand inputs, the counter-based white noise.
 //! - [`rhs`]: the right-hand sides of the quarter car (eq. 1) and the hydraulic drive alone.
 //! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (MODEL.md §3).
+//! - [`full_car`]: the seven-DOF ride model of eq. 4 (matrices, modes, linear response).
+//! - [`vehicle`]: the seven-DOF vehicle with friction dampers, flattened for both backends.
 
 pub mod coeffs;
 pub mod equilibrium;
@@ -17,6 +19,7 @@ pub mod full_car;
 pub mod hydraulics;
 pub mod rhs;
 pub mod road;
+pub mod vehicle;
 
 pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply};
 pub use rhs::{rhs, Observables, State, N_STATES};

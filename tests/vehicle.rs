@@ -1,0 +1,233 @@
+//! The seven-DOF vehicle through the batch engine (model = "full_car"): free-response
+//! frequencies against √eig(M⁻¹K), one-wheel sine amplitudes against the complex linear solve,
+//! zero roll for symmetric cars and inputs, and bad full-car inputs.
+
+use frictionmap::batch::{build_batch, prepare, InstanceSpec, StepChoice, Timing};
+use frictionmap::metrics::{FullCarQuantity as Q, Metric, Status};
+use frictionmap::model::coeffs::{build, metrics_window};
+use frictionmap::model::full_car::{modes, steady_state, RR};
+use frictionmap::model::vehicle::{flatten, full_car_initial_state, matrices};
+use frictionmap::model::{Modes, Road};
+use frictionmap::params::{Param, ParamValues};
+use frictionmap::reference::{integrate_full_car, run_batch};
+use std::process::Command;
+
+fn passive(p: &[(Param, f64)], road: Road) -> InstanceSpec {
+    let mut params = ParamValues::default();
+    for &(k, v) in p {
+        params[k] = v;
+    }
+    InstanceSpec {
+        case: String::new(),
+        modes: Modes::full_car(road, RR as u8, 0),
+        params,
+    }
+}
+
+#[test]
+fn free_response_frequencies_equal_the_undamped_eigenvalues() {
+    let spec = passive(
+        &[(Param::DamperCoefficient, 0.0), (Param::TyreDamping, 0.0)],
+        Road::Sine,
+    );
+    let mats = matrices(&spec.params, 0);
+    let flat = flatten(&mats, &spec.params);
+    let all = modes(&mats);
+    // The lowest (body) and highest (axle roll) modes, and one wheel hop in between.
+    for mode in [&all[0], &all[3], &all[6]] {
+        let f = mode.frequency;
+        let dt = 1.0 / (f * 400.0);
+        let periods = 30.0;
+        let mut p = spec.params;
+        p[Param::RoadAmplitude] = 0.0;
+        let n = (periods / (f * dt)).round() as u64;
+        let mut c = build(spec.modes, &p, dt, (0, n));
+        c.k_end = n as u32;
+        let mut y0 = full_car_initial_state(&c);
+        let scale = 0.01 / mode.shape.amax();
+        for (y, s) in y0.iter_mut().zip(mode.shape.iter()) {
+            *y = scale * s;
+        }
+        let j = mode.shape.iamax();
+        let mut trace = Vec::new();
+        let (_, status) = integrate_full_car(&c, &flat, dt, 4, &y0, |k, y, _| {
+            trace.push((k as f64 * dt, y[j]))
+        });
+        assert_eq!(status, Status::Ok);
+        // Zero crossings by linear interpolation; frequency from the first to the last.
+        let mut crossings = Vec::new();
+        for w in trace.windows(2) {
+            let ((t0, a), (t1, b)) = (w[0], w[1]);
+            if a > 0.0 && b <= 0.0 || a < 0.0 && b >= 0.0 {
+                crossings.push(t0 + (t1 - t0) * a / (a - b));
+            }
+        }
+        let measured =
+            (crossings.len() - 1) as f64 / (2.0 * (crossings[crossings.len() - 1] - crossings[0]));
+        let rel = (measured - f).abs() / f;
+        assert!(
+            rel < 0.005,
+            "mode at {f:.4} Hz: simulated {measured:.4} Hz ({:.2e})",
+            rel
+        );
+    }
+}
+
+#[test]
+fn one_wheel_sine_amplitudes_equal_the_complex_linear_solve() {
+    // All four viscous dampers: the slowest transient decays at 0.86 1/s, so 16 s of settling
+    // leave e^(−13.8) ≈ 1e-6 of it.
+    let freqs = [0.5, 1.2, 2.5, 5.0, 10.0, 15.0];
+    let instances: Vec<InstanceSpec> = freqs
+        .iter()
+        .map(|&f| passive(&[(Param::RoadFrequency, f)], Road::Sine))
+        .collect();
+    let timing = Timing {
+        step: StepChoice::Auto,
+        duration: 20.0,
+        settle_time: 16.0,
+    };
+    let batch = prepare(&instances, &timing).unwrap();
+    let results = run_batch(&batch, &|_| {});
+    let mats = matrices(&instances[0].params, 0);
+    let a = instances[0].params[Param::RoadAmplitude];
+    for (f, r) in freqs.iter().zip(&results) {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let q = steady_state(&mats, RR, w);
+        let pz = |row: usize| -> nalgebra::Complex<f64> {
+            (0..7).map(|j| q[j] * mats.p[(row, j)]).sum()
+        };
+        // Body corner rr is z4 (row 3), its wheel end z8 (row 7).
+        let accel_rms = a * w * w * pz(3).norm() / 2f64.sqrt();
+        let ws_rms = a * (pz(3) - pz(7)).norm() / 2f64.sqrt();
+        let got_a = r.metrics[Metric::at_corner(Q::BodyAccelRms, RR) as usize].unwrap();
+        let got_w = r.metrics[Metric::at_corner(Q::WorkingSpaceRms, RR) as usize].unwrap();
+        assert!(
+            (got_a - accel_rms).abs() / accel_rms < 0.003,
+            "{f} Hz: body accel rms {got_a} vs {accel_rms}"
+        );
+        assert!(
+            (got_w - ws_rms).abs() / ws_rms < 0.003,
+            "{f} Hz: working space rms {got_w} vs {ws_rms}"
+        );
+    }
+}
+
+#[test]
+fn symmetric_car_on_a_symmetric_road_does_not_roll() {
+    let timing = Timing {
+        step: StepChoice::Auto,
+        duration: 2.0,
+        settle_time: 0.2,
+    };
+    let bump = |mask: u8| {
+        let mut p = ParamValues::default();
+        p[Param::VehicleSpeed] = 10.0;
+        InstanceSpec {
+            case: String::new(),
+            modes: Modes::full_car(Road::Bump, RR as u8, mask),
+            params: p,
+        }
+    };
+    // Passive, both rear friction dampers, all four: left-right symmetric every time.
+    let instances = vec![bump(0), bump(0b1100), bump(0b1111)];
+    let batch = prepare(&instances, &timing).unwrap();
+    for r in run_batch(&batch, &|_| {}) {
+        assert_eq!(r.status, Status::Ok);
+        let roll = r.metrics[Metric::RollAccelRms as usize].unwrap();
+        assert!(roll < 1e-12, "roll acceleration RMS {roll}");
+        let (l, rt) = (
+            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 2) as usize].unwrap(),
+            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 3) as usize].unwrap(),
+        );
+        assert!(
+            (l - rt).abs() <= 1e-12 * l,
+            "rear working spaces {l} and {rt}"
+        );
+        assert!(
+            r.metrics[Metric::BounceAccelRms as usize].unwrap() > 0.1,
+            "the bump moves the car"
+        );
+    }
+    // A friction damper at one rear corner only breaks the symmetry: the body rolls.
+    let one = build_batch(&[bump(0b1000)], &timing, batch.dt).unwrap();
+    let r = &run_batch(&one, &|_| {})[0];
+    assert!(r.metrics[Metric::RollAccelRms as usize].unwrap() > 1e-3);
+    // The friction metrics exist at that corner only.
+    let pa = |corner| r.metrics[Metric::at_corner(Q::ActuatorPressureMean, corner) as usize];
+    assert!(pa(3).is_some() && pa(0).is_none() && pa(2).is_none());
+    let window = metrics_window(instances[0].modes, &instances[0].params, batch.dt, 0.2, 2.0);
+    assert!(window.1 > window.0);
+}
+
+#[test]
+fn bad_full_car_inputs_get_clear_errors() {
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "friction_dampers = [\"xx\"]",
+            &[
+                "simulation.friction_dampers",
+                "\"xx\" is not a corner",
+                "fl | fr | rl | rr",
+            ],
+        ),
+        (
+            "friction_dampers = [\"rr\", \"rr\"]",
+            &["names corner", "twice"],
+        ),
+        (
+            "friction_dampers = \"rr\"",
+            &["wrong type", "list of corners"],
+        ),
+        (
+            "input_wheel = \"back\"",
+            &["simulation.input_wheel", "\"back\"", "fl | fr | rl | rr"],
+        ),
+        (
+            "control = \"passive\"",
+            &["does not apply to model = \"full_car\"", "friction_dampers"],
+        ),
+    ];
+    for (line, needles) in cases {
+        let dir = std::env::temp_dir().join(format!("frictionmap-vehicle-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let sc = dir.join("bad.toml");
+        std::fs::write(
+            &sc,
+            format!(
+                "[simulation]\nmodel = \"full_car\"\n{line}\nduration = 1.0\nsettle_time = 0.5\n"
+            ),
+        )
+        .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+            .arg("simulate")
+            .arg(&sc)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{line}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{line}: message lacks {n:?}: {err}");
+        }
+    }
+    // The full car's keys are refused on the quarter car.
+    let dir = std::env::temp_dir().join(format!("frictionmap-vehicle-qc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sc = dir.join("qc.toml");
+    std::fs::write(
+        &sc,
+        "[simulation]\nmodel = \"quarter_car\"\nfriction_dampers = [\"rr\"]\n",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .arg("simulate")
+        .arg(&sc)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("applies to model = \"full_car\" only"),
+        "{err}"
+    );
+}
