@@ -45,14 +45,17 @@ impl BackendArg {
     }
 }
 
-/// Opens the backend for a scenario and says on standard error which one runs. The seven-DOF
-/// vehicle runs on the CPU reference only, so `auto` takes it there.
+/// Opens the backend for a scenario and says on standard error which one runs. `auto` takes the
+/// seven-DOF vehicle to the CPU reference: its GPU kernel is verified for frictional memory up
+/// to 20 ms only, and refuses longer delays (`--backend gpu` asks for it).
 fn open_backend_for(
     arg: BackendArg,
     model: frictionmap::model::ModelKind,
 ) -> Result<Backend, Error> {
     if model == frictionmap::model::ModelKind::FullCar && matches!(arg, BackendArg::Auto) {
-        eprintln!("model = \"full_car\" runs on the CPU reference");
+        eprintln!(
+            "model = \"full_car\" runs on the CPU reference (--backend gpu for the GPU kernel)"
+        );
         return open_backend(BackendArg::Cpu);
     }
     open_backend(arg)

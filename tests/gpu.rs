@@ -92,7 +92,7 @@ fn shader_module_validates_and_structs_match_their_rust_twins() {
 /// log-uniform where the bounds span two decades or more, every model, control, road, supply
 /// and demand. Two exceptions keep a 0.25 s metrics window meaningful: road and demand
 /// frequencies are log-uniform in 4–200 Hz (a whole period must fit the window).
-fn random_instance(rng: &mut SplitMix64, min_frequency: f64) -> InstanceSpec {
+fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> InstanceSpec {
     let mut p = ParamValues::default();
     for s in PARAMS {
         let u = rng.next_f64();
@@ -107,10 +107,16 @@ fn random_instance(rng: &mut SplitMix64, min_frequency: f64) -> InstanceSpec {
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
         p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
     }
+    if full_car {
+        // The GPU runs the seven-DOF car with frictional memory up to 20 ms (twice the paper's).
+        p[Param::FrictionDelay] = rng.next_f64() * frictionmap::gpu::engine::FULL_CAR_GPU_MAX_DELAY;
+    }
     // return_pressure must stay below cracking_pressure.
     p[Param::ReturnPressure] = rng.next_f64() * 0.5 * p[Param::CrackingPressure].min(1e7);
     let pick = |rng: &mut SplitMix64, n: usize| (rng.next_f64() * n as f64) as usize % n;
-    let model = if rng.next_f64() < 0.7 {
+    let model = if full_car {
+        ModelKind::FullCar
+    } else if rng.next_f64() < 0.7 {
         ModelKind::QuarterCar
     } else {
         ModelKind::HydraulicDrive
@@ -196,7 +202,9 @@ fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
             Q::FrictionPowerMean | Q::HydraulicPowerMean => {
                 1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
             }
-            Q::ControlActiveFraction => 2e-3,
+            // As for the quarter car, with room for the several x·ẋ = 0 crossings of a bump
+            // in a window of a few thousand samples, each of which f32 can move by a sample.
+            Q::ControlActiveFraction => 5e-3,
         },
         // Body rates: 1e-4 of the largest corner acceleration over a 1 m lever.
         Some(FullCarSlot::Body(_)) => 1e-4 * peak_accel,
@@ -209,18 +217,19 @@ fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
 /// asserts them.
 fn check_parity(
     ctx: &'static frictionmap::gpu::GpuContext,
+    full_car: bool,
     count: usize,
     min_dt: f64,
     timing: Timing,
     group: usize,
 ) {
-    let mut rng = SplitMix64::new(2024);
+    let mut rng = SplitMix64::new(if full_car { 7 } else { 2024 });
     let min_frequency = 1.0 / (timing.duration - timing.settle_time);
     let mut pool: Vec<InstanceSpec> = Vec::new();
     let mut drawn = 0;
     while pool.len() < count {
         let candidates: Vec<InstanceSpec> = (0..500)
-            .map(|_| random_instance(&mut rng, min_frequency))
+            .map(|_| random_instance(&mut rng, full_car, min_frequency))
             .collect();
         drawn += candidates.len();
         let limits = step_limits(&candidates, &timing);
@@ -306,6 +315,7 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
     // box) would need over 1e5 steps each here; they are skipped, and said so in the count.
     check_parity(
         ctx,
+        false,
         2000,
         2e-6,
         Timing {
@@ -314,6 +324,25 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
             settle_time: 0.25,
         },
         250,
+    );
+}
+
+#[test]
+fn gpu_agrees_with_the_cpu_reference_on_random_full_cars() {
+    let Some(ctx) = gpu() else { return };
+    // The seven-DOF car: every parameter over the box, random friction-damper corners and
+    // driven wheel, every road; 0.1 s windows keep the 38-state CPU reference quick.
+    check_parity(
+        ctx,
+        true,
+        120,
+        5e-6,
+        Timing {
+            step: StepChoice::Auto,
+            duration: 0.2,
+            settle_time: 0.1,
+        },
+        40,
     );
 }
 
@@ -435,4 +464,67 @@ fn split_batches_give_the_same_results() {
     let split = frictionmap::gpu::engine::run_batch_in_chunks(ctx, &batch, 7, &|_| {}).unwrap();
     assert_eq!(whole, split);
     assert!(whole.iter().all(|r| r.status == Status::Ok));
+}
+
+#[test]
+fn full_car_module_validates_and_its_constants_match_rust() {
+    let module =
+        frictionmap::gpu::layout::validate_full_car_shader().expect("full-car WGSL validates");
+    for entry in ["integrate_full_car", "init_full_car"] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "entry point {entry}"
+        );
+    }
+    use frictionmap::metrics as m;
+    use frictionmap::model::vehicle as v;
+    let expected: &[(&str, usize)] = &[
+        ("NF", v::N_FULL_STATES),
+        ("QD0", v::QD0),
+        ("HYD0", v::HYD0),
+        ("ROAD0", v::ROAD0),
+        ("M_MINV", v::MINV),
+        ("M_P", v::P),
+        ("M_K", v::K),
+        ("M_C", v::C),
+        ("M_K0", v::K0),
+        ("M_C0", v::C0),
+        ("M_SPRING", v::SPRING),
+        ("MAT_STRIDE", v::MAT_STRIDE),
+        ("SUMS_STRIDE", m::FULL_SUMS_STRIDE),
+        ("FS_COUNT", m::FS_COUNT),
+        ("FS_CORNER", m::FS_CORNER),
+        ("FS_DAMPER", m::FS_DAMPER),
+        ("FS_BOUNCE_SQ", m::FS_BOUNCE_SQ),
+        ("FS_ROAD_SQ", m::FS_ROAD_SQ),
+        ("FS_ROAD_ACC_SQ", m::FS_ROAD_ACC_SQ),
+    ];
+    for (name, value) in expected {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no const {name}"));
+        let got = match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(x)) => x as usize,
+            ref e => panic!("{name}: {e:?}"),
+        };
+        assert_eq!(got, *value, "WGSL const {name}");
+    }
+}
+
+#[test]
+fn full_car_on_the_gpu_refuses_unverified_frictional_memory() {
+    let Some(ctx) = gpu() else { return };
+    let mut p = ParamValues::default();
+    p[Param::FrictionDelay] = 0.05;
+    p[Param::RoadFrequency] = 20.0;
+    let spec = InstanceSpec {
+        case: String::new(),
+        modes: Modes::full_car(Road::Sine, 3, 0b1000),
+        params: p,
+    };
+    let batch = prepare(&[spec], &common::timing(0.2, 0.1)).unwrap();
+    let err = frictionmap::gpu::engine::run_batch(ctx, &batch, &|_| {}).unwrap_err();
+    assert!(err.message.contains("friction_delay ≤ 0.02"), "{err}");
 }

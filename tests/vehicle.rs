@@ -2,6 +2,8 @@
 //! frequencies against √eig(M⁻¹K), one-wheel sine amplitudes against the complex linear solve,
 //! zero roll for symmetric cars and inputs, and bad full-car inputs.
 
+mod common;
+
 use frictionmap::batch::{build_batch, prepare, InstanceSpec, StepChoice, Timing};
 use frictionmap::metrics::{FullCarQuantity as Q, Metric, Status};
 use frictionmap::model::coeffs::{build, metrics_window};
@@ -88,28 +90,31 @@ fn one_wheel_sine_amplitudes_equal_the_complex_linear_solve() {
         settle_time: 16.0,
     };
     let batch = prepare(&instances, &timing).unwrap();
-    let results = run_batch(&batch, &|_| {});
     let mats = matrices(&instances[0].params, 0);
     let a = instances[0].params[Param::RoadAmplitude];
-    for (f, r) in freqs.iter().zip(&results) {
-        let w = 2.0 * std::f64::consts::PI * f;
-        let q = steady_state(&mats, RR, w);
-        let pz = |row: usize| -> nalgebra::Complex<f64> {
-            (0..7).map(|j| q[j] * mats.p[(row, j)]).sum()
-        };
-        // Body corner rr is z4 (row 3), its wheel end z8 (row 7).
-        let accel_rms = a * w * w * pz(3).norm() / 2f64.sqrt();
-        let ws_rms = a * (pz(3) - pz(7)).norm() / 2f64.sqrt();
-        let got_a = r.metrics[Metric::at_corner(Q::BodyAccelRms, RR) as usize].unwrap();
-        let got_w = r.metrics[Metric::at_corner(Q::WorkingSpaceRms, RR) as usize].unwrap();
-        assert!(
-            (got_a - accel_rms).abs() / accel_rms < 0.003,
-            "{f} Hz: body accel rms {got_a} vs {accel_rms}"
-        );
-        assert!(
-            (got_w - ws_rms).abs() / ws_rms < 0.003,
-            "{f} Hz: working space rms {got_w} vs {ws_rms}"
-        );
+    for backend in common::backends() {
+        let results = backend.run(&batch);
+        for (f, r) in freqs.iter().zip(&results) {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let q = steady_state(&mats, RR, w);
+            let pz = |row: usize| -> nalgebra::Complex<f64> {
+                (0..7).map(|j| q[j] * mats.p[(row, j)]).sum()
+            };
+            // Body corner rr is z4 (row 3), its wheel end z8 (row 7).
+            let accel_rms = a * w * w * pz(3).norm() / 2f64.sqrt();
+            let ws_rms = a * (pz(3) - pz(7)).norm() / 2f64.sqrt();
+            let got_a = r.metrics[Metric::at_corner(Q::BodyAccelRms, RR) as usize].unwrap();
+            let got_w = r.metrics[Metric::at_corner(Q::WorkingSpaceRms, RR) as usize].unwrap();
+            assert!(
+                (got_a - accel_rms).abs() / accel_rms < 0.003,
+                "{f} Hz: body accel rms {got_a} vs {accel_rms}"
+            );
+            assert!(
+                (got_w - ws_rms).abs() / ws_rms < 0.003,
+                "{} {f} Hz: working space rms {got_w} vs {ws_rms}",
+                backend.name()
+            );
+        }
     }
 }
 
@@ -132,7 +137,7 @@ fn symmetric_car_on_a_symmetric_road_does_not_roll() {
     // Passive, both rear friction dampers, all four: left-right symmetric every time.
     let instances = vec![bump(0), bump(0b1100), bump(0b1111)];
     let batch = prepare(&instances, &timing).unwrap();
-    for r in run_batch(&batch, &|_| {}) {
+    for r in common::backends().into_iter().flat_map(|b| b.run(&batch)) {
         assert_eq!(r.status, Status::Ok);
         let roll = r.metrics[Metric::RollAccelRms as usize].unwrap();
         assert!(roll < 1e-12, "roll acceleration RMS {roll}");

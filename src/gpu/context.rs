@@ -23,6 +23,14 @@ pub struct GpuContext {
     pub(crate) integrate: wgpu::ComputePipeline,
     pub(crate) init_ring: wgpu::ComputePipeline,
     pub workgroup_size: u32,
+    full_car: std::sync::OnceLock<Result<FullCarPipelines, Error>>,
+}
+
+/// The seven-DOF vehicle's bind-group layout and pipelines.
+pub(crate) struct FullCarPipelines {
+    pub(crate) layout: wgpu::BindGroupLayout,
+    pub(crate) integrate: wgpu::ComputePipeline,
+    pub(crate) init: wgpu::ComputePipeline,
 }
 
 /// The default workgroup size, chosen by measurement (benches/README.md).
@@ -203,6 +211,92 @@ impl GpuContext {
             integrate,
             init_ring,
             workgroup_size,
+            full_car: std::sync::OnceLock::new(),
+        })
+    }
+
+    /// The full car's pipelines, built on first use (its kernel is large and most runs do not
+    /// need it).
+    pub(crate) fn full_car_pipelines(&self) -> Result<&FullCarPipelines, Error> {
+        self.full_car
+            .get_or_init(|| self.build_full_car_pipelines())
+            .as_ref()
+            .map_err(|e| e.clone())
+    }
+
+    fn build_full_car_pipelines(&self) -> Result<FullCarPipelines, Error> {
+        super::layout::validate_full_car_shader()
+            .map_err(|e| Error::gpu(format!("the full-car WGSL does not validate: {e}")))?;
+        let device = &self.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("frictionmap full car"),
+            source: wgpu::ShaderSource::Wgsl(super::layout::full_car_shader_source().into()),
+        });
+        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frictionmap full car"),
+            entries: &[
+                storage(0, true),
+                storage(1, false),
+                storage(2, false),
+                storage(3, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<DispatchParams>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+                storage(5, true),
+                storage(6, false),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("frictionmap full car"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let constants = [("workgroup_size", self.workgroup_size as f64)];
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                cache: None,
+            })
+        };
+        let integrate = pipeline("integrate_full_car");
+        let init = pipeline("init_full_car");
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::gpu(format!(
+                "building the full-car pipelines on {}: {e}",
+                self.info.name
+            )));
+        }
+        Ok(FullCarPipelines {
+            layout,
+            integrate,
+            init,
         })
     }
 

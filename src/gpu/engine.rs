@@ -26,12 +26,22 @@ pub fn chunk_capacity(ctx: &GpuContext, batch: &Batch) -> usize {
         .max_storage_buffer_binding_size
         .min(ctx.limits.max_buffer_size);
     let ring_len = batch.ring_len as u64;
-    let per_instance = [
-        std::mem::size_of::<GpuCoeffs>() as u64,
-        std::mem::size_of::<GpuState>() as u64,
-        std::mem::size_of::<GpuSums>() as u64,
-        4 * ring_len,
-    ];
+    let per_instance: Vec<u64> = if batch.vehicle.is_some() {
+        vec![
+            std::mem::size_of::<GpuCoeffs>() as u64,
+            4 * crate::model::vehicle::N_FULL_STATES as u64,
+            4 * crate::metrics::FULL_SUMS_STRIDE as u64,
+            4 * 4 * ring_len,
+            4 * crate::model::vehicle::MAT_STRIDE as u64,
+        ]
+    } else {
+        vec![
+            std::mem::size_of::<GpuCoeffs>() as u64,
+            std::mem::size_of::<GpuState>() as u64,
+            std::mem::size_of::<GpuSums>() as u64,
+            4 * ring_len,
+        ]
+    };
     let by_buffers = per_instance.iter().map(|b| limit / b).min().unwrap_or(0) as usize;
     let wg = ctx.workgroup_size as u64;
     let max_groups = ctx.limits.max_compute_workgroups_per_dimension as u64;
@@ -60,19 +70,17 @@ pub fn run_batch_in_chunks(
     capacity: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
-    if batch.vehicle.is_some() {
-        return Err(Error::gpu(
-            "model = \"full_car\" runs on the CPU reference only (--backend cpu, or auto); \
-             the seven-DOF vehicle has no WGSL kernel yet",
-        ));
-    }
     let capacity = capacity.clamp(1, chunk_capacity(ctx, batch));
     let mut results = Vec::with_capacity(batch.len());
     let mut done_before = 0u64;
     let mut start = 0;
     while start < batch.len() {
         let end = (start + capacity).min(batch.len());
-        let chunk_results = run_chunk(ctx, batch, start..end, &|d| progress(done_before + d))?;
+        let chunk_results = if batch.vehicle.is_some() {
+            run_full_car_chunk(ctx, batch, start..end, &|d| progress(done_before + d))?
+        } else {
+            run_chunk(ctx, batch, start..end, &|d| progress(done_before + d))?
+        };
         done_before += batch.coeffs[start..end]
             .iter()
             .map(|c| c.k_end as u64)
@@ -244,6 +252,127 @@ impl DispatchPlan {
         }
         Ok(())
     }
+}
+
+/// Largest frictional memory [s] the GPU's seven-DOF kernel runs (see `run_full_car_chunk`).
+pub const FULL_CAR_GPU_MAX_DELAY: f64 = 0.02;
+
+/// Runs a chunk of a full-car batch with the seven-DOF kernel (`shaders/full_car.wgsl`).
+fn run_full_car_chunk(
+    ctx: &GpuContext,
+    batch: &Batch,
+    range: std::ops::Range<usize>,
+    progress: &dyn Fn(u64),
+) -> Result<Vec<InstanceResult>, Error> {
+    use crate::metrics::{full_car_finish, FullSums, FULL_SUMS_LEN, FULL_SUMS_STRIDE};
+    use crate::model::vehicle::MAT_STRIDE;
+    let pipelines = ctx.full_car_pipelines()?;
+    let vehicle = batch.vehicle.as_ref().expect("full-car batch");
+    let coeffs = &batch.coeffs[range.clone()];
+    let n = coeffs.len();
+    // Verified against the f64 reference (tests/gpu.rs) with frictional memory up to 20 ms, twice
+    // the paper's; with delays of 0.16 s and more at dt = 5e-6 s the two were seen to disagree by
+    // a few per cent, for a reason not yet found, so such runs stay on the CPU reference.
+    if let Some(c) = coeffs
+        .iter()
+        .find(|c| c.delay_steps * batch.dt > FULL_CAR_GPU_MAX_DELAY * (1.0 + 1e-9))
+    {
+        return Err(Error::input(format!(
+            "full_car on the GPU is verified for friction_delay ≤ {FULL_CAR_GPU_MAX_DELAY} s, not {} s; use --backend cpu",
+            c.delay_steps * batch.dt
+        )));
+    }
+    if coeffs.iter().any(|c| c.k_end >= 1 << 24) {
+        return Err(Error::input(
+            "the GPU's full-car sums count samples in f32, exact to 2^24 steps; shorten the run or raise dt",
+        ));
+    }
+    let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
+    let states: Vec<f32> = vehicle.initial[range.clone()]
+        .iter()
+        .flat_map(|y| y.iter().map(|&v| v as f32))
+        .collect();
+    let matrices: Vec<f32> = vehicle.matrices[range.start * MAT_STRIDE..range.end * MAT_STRIDE]
+        .iter()
+        .map(|&v| v as f32)
+        .collect();
+    let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
+    let state_buf = storage_buffer(ctx, "full-car states", bytemuck::cast_slice(&states));
+    let car_buf = storage_buffer(ctx, "full-car matrices", bytemuck::cast_slice(&matrices));
+    let zeros = |label: &str, bytes: usize| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        })
+    };
+    let sums_buf = zeros("full-car sums", n * FULL_SUMS_STRIDE * 4);
+    let ring_buf = zeros("full-car rings", n * 4 * batch.ring_len * 4);
+    let status_buf = zeros("full-car status", n * 2 * 4);
+    let plan = DispatchPlan::new(ctx, coeffs, batch);
+    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("full-car batch"),
+        layout: &pipelines.layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: coeff_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: state_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: sums_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: ring_buf.as_entire_binding(),
+            },
+            plan.uniform_entry(4),
+            wgpu::BindGroupEntry {
+                binding: 5,
+                resource: car_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 6,
+                resource: status_buf.as_entire_binding(),
+            },
+        ],
+    });
+    plan.run(
+        ctx,
+        &pipelines.init,
+        &pipelines.integrate,
+        &bind_group,
+        coeffs,
+        progress,
+    )?;
+    let sums: Vec<f32> = read_back(ctx, &sums_buf)?;
+    let status: Vec<u32> = read_back(ctx, &status_buf)?;
+    Ok(coeffs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let st = if status[2 * i] == 0 {
+                Status::Ok
+            } else {
+                Status::Diverged {
+                    step: status[2 * i + 1] as u64,
+                }
+            };
+            let mut s: FullSums = [0.0; FULL_SUMS_LEN];
+            for (j, v) in s.iter_mut().enumerate() {
+                *v = sums[i * FULL_SUMS_STRIDE + j] as f64;
+            }
+            InstanceResult {
+                status: st,
+                metrics: full_car_finish(c, &s, st),
+            }
+        })
+        .collect())
 }
 
 fn run_chunk(

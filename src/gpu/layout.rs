@@ -97,6 +97,28 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The seven-DOF vehicle's module: the shared model files and its own kernel.
+pub const FULL_CAR_SHADER_FILES: &[(&str, &str)] = &[
+    ("types.wgsl", include_str!("../../shaders/types.wgsl")),
+    (
+        "hydraulics.wgsl",
+        include_str!("../../shaders/hydraulics.wgsl"),
+    ),
+    ("friction.wgsl", include_str!("../../shaders/friction.wgsl")),
+    ("road.wgsl", include_str!("../../shaders/road.wgsl")),
+    ("full_car.wgsl", include_str!("../../shaders/full_car.wgsl")),
+];
+
+/// The full car's WGSL module.
+pub fn full_car_shader_source() -> String {
+    join(FULL_CAR_SHADER_FILES)
+}
+
+/// Parses and validates the full car's module with naga.
+pub fn validate_full_car_shader() -> Result<naga::Module, String> {
+    validate_source(&full_car_shader_source())
+}
+
 /// The quarter car's and the hydraulic drive's WGSL module.
 pub fn shader_source() -> String {
     join(SHADER_FILES)
