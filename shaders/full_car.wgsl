@@ -6,7 +6,8 @@
 // The state and every per-corner quantity live in vec4 registers with constant component
 // indices (corners fl, fr, rl, rr in x, y, z, w); the matrices are read from the storage buffer.
 // Function-scope arrays written with a loop index are avoided on purpose: on lavapipe such loops
-// in a kernel this size executed a single iteration.
+// in a kernel this size executed a single iteration. Likewise the ring fill is one flat loop: a
+// nested corner × slot loop left slots unwritten on lavapipe once it passed ~8·10⁴ iterations.
 
 @group(0) @binding(0) var<storage, read> coeffs: array<Coeffs>;
 @group(0) @binding(1) var<storage, read_write> fstates: array<f32>;
@@ -413,10 +414,12 @@ fn init_full_car(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let f0 = recorded_normal_forces(coeffs[i], load_state(i));
-    for (var corner = 0u; corner < 4u; corner++) {
-        for (var s = 0u; s < dispatch.ring_len; s++) {
-            ring[(s * 4u + corner) * dispatch.n_instances + i] = f0[corner];
-        }
+    let n = dispatch.n_instances;
+    for (var s = 0u; s < dispatch.ring_len; s++) {
+        ring[(s * 4u) * n + i] = f0.x;
+        ring[(s * 4u + 1u) * n + i] = f0.y;
+        ring[(s * 4u + 2u) * n + i] = f0.z;
+        ring[(s * 4u + 3u) * n + i] = f0.w;
     }
     for (var j = 0u; j < SUMS_STRIDE; j++) {
         fsums[i * SUMS_STRIDE + j] = 0.0;

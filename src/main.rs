@@ -45,22 +45,6 @@ impl BackendArg {
     }
 }
 
-/// Opens the backend for a scenario and says on standard error which one runs. `auto` takes the
-/// seven-DOF vehicle to the CPU reference: its GPU kernel is verified for frictional memory up
-/// to 20 ms only, and refuses longer delays (`--backend gpu` asks for it).
-fn open_backend_for(
-    arg: BackendArg,
-    model: frictionmap::model::ModelKind,
-) -> Result<Backend, Error> {
-    if model == frictionmap::model::ModelKind::FullCar && matches!(arg, BackendArg::Auto) {
-        eprintln!(
-            "model = \"full_car\" runs on the CPU reference (--backend gpu for the GPU kernel)"
-        );
-        return open_backend(BackendArg::Cpu);
-    }
-    open_backend(arg)
-}
-
 /// Opens the backend and says on standard error which one runs.
 fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
     let mut note = None;
@@ -343,7 +327,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 seed,
                 bootstrap,
             };
-            let backend = open_backend_for(backend, sc.modes.model)?;
+            let backend = open_backend(backend)?;
             let bar = points_bar();
             let result = run(&sc, &objective, &settings, &backend, &|d, t| {
                 update(&bar, d, t)
@@ -408,7 +392,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
-            let backend = open_backend_for(backend, sc.modes.model)?;
+            let backend = open_backend(backend)?;
             let bar = points_bar();
             let map = frictionmap::explore::map::run(
                 &sc,
@@ -499,7 +483,7 @@ fn simulate(
             sc.fixed[frictionmap::params::Param::CgToFrontAxle] + sc.fixed[frictionmap::params::Param::CgToRearAxle]
         );
     }
-    let backend = open_backend_for(backend, sc.modes.model)?;
+    let backend = open_backend(backend)?;
     let columns = frictionmap::simulate::columns(&sc, &plan);
     let bar = progress_bar(total_steps);
     let progress = |done: u64| bar.set_position(done);

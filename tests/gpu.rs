@@ -107,10 +107,6 @@ fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> 
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
         p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
     }
-    if full_car {
-        // The GPU runs the seven-DOF car with frictional memory up to 20 ms (twice the paper's).
-        p[Param::FrictionDelay] = rng.next_f64() * frictionmap::gpu::engine::FULL_CAR_GPU_MAX_DELAY;
-    }
     // return_pressure must stay below cracking_pressure.
     p[Param::ReturnPressure] = rng.next_f64() * 0.5 * p[Param::CrackingPressure].min(1e7);
     let pick = |rng: &mut SplitMix64, n: usize| (rng.next_f64() * n as f64) as usize % n;
@@ -187,27 +183,36 @@ fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
 /// The same floors for the full car's per-corner and body metrics.
 fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
     use frictionmap::metrics::{FullCarQuantity as Q, FullCarSlot};
+    // The quarter car's floors (absolute_floor), per corner, with the acceleration floor at
+    // 1e-3 m/s² (0.1 mg, still far below what a ride-comfort figure resolves): the 38-state
+    // f32 integration leaves a few 1e-4 m/s² of noise on the peaks of nearly still bodies.
+    const ACCEL_FLOOR: f64 = 1e-3;
+    const TRAVEL_FLOOR: f64 = 1e-8;
     let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
     let peak_accel = (0..4)
         .map(|i| get(Metric::at_corner(Q::BodyAccelPeak, i)))
         .fold(0.0, f64::max);
     match m.full_car_slot() {
         Some(FullCarSlot::Corner(q, i)) => match q {
-            Q::BodyAccelRms | Q::BodyAccelPeak => 1e-4 * peak_accel,
+            Q::BodyAccelRms | Q::BodyAccelPeak => 1e-4 * peak_accel + ACCEL_FLOOR,
             Q::WorkingSpaceRms | Q::WorkingSpacePeak => {
-                1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i))
+                1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i)) + TRAVEL_FLOOR
             }
-            Q::TyreForceRms | Q::Transmissibility => 0.0,
+            Q::TyreForceRms => 0.0,
+            Q::Transmissibility => ACCEL_FLOOR / get(Metric::RoadAccelRms).max(1e-30),
             Q::ActuatorPressureMean | Q::ActuatorPressurePeak => 1e-4 * p[Param::CrackingPressure],
             Q::FrictionPowerMean | Q::HydraulicPowerMean => {
                 1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
             }
-            // As for the quarter car, with room for the several x·ẋ = 0 crossings of a bump
-            // in a window of a few thousand samples, each of which f32 can move by a sample.
-            Q::ControlActiveFraction => 5e-3,
+            // Locked corners (under 1 µm of travel) are not comparable; elsewhere 1 % of the
+            // window: a nearly still corner crosses x·ẋ = 0 many times, each movable by f32.
+            Q::ControlActiveFraction if get(Metric::at_corner(Q::WorkingSpacePeak, i)) < 1e-6 => {
+                1.0
+            }
+            Q::ControlActiveFraction => 1e-2,
         },
-        // Body rates: 1e-4 of the largest corner acceleration over a 1 m lever.
-        Some(FullCarSlot::Body(_)) => 1e-4 * peak_accel,
+        // Body rates: 1e-4 of the largest corner acceleration (over a 1 m lever) and the floor.
+        Some(FullCarSlot::Body(_)) => 1e-4 * peak_accel + ACCEL_FLOOR,
         None => 0.0,
     }
 }
@@ -335,14 +340,14 @@ fn gpu_agrees_with_the_cpu_reference_on_random_full_cars() {
     check_parity(
         ctx,
         true,
-        120,
+        2000,
         5e-6,
         Timing {
             step: StepChoice::Auto,
             duration: 0.2,
             settle_time: 0.1,
         },
-        40,
+        250,
     );
 }
 
@@ -511,20 +516,4 @@ fn full_car_module_validates_and_its_constants_match_rust() {
         };
         assert_eq!(got, *value, "WGSL const {name}");
     }
-}
-
-#[test]
-fn full_car_on_the_gpu_refuses_unverified_frictional_memory() {
-    let Some(ctx) = gpu() else { return };
-    let mut p = ParamValues::default();
-    p[Param::FrictionDelay] = 0.05;
-    p[Param::RoadFrequency] = 20.0;
-    let spec = InstanceSpec {
-        case: String::new(),
-        modes: Modes::full_car(Road::Sine, 3, 0b1000),
-        params: p,
-    };
-    let batch = prepare(&[spec], &common::timing(0.2, 0.1)).unwrap();
-    let err = frictionmap::gpu::engine::run_batch(ctx, &batch, &|_| {}).unwrap_err();
-    assert!(err.message.contains("friction_delay ≤ 0.02"), "{err}");
 }
