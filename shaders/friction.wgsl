@@ -29,12 +29,12 @@ fn balance_demand_with(c: Coeffs, k_s: f32, x: f32, xd: f32) -> f32 {
 // interpolation between step samples, F_n(0) before t = 0, the newest sample (step k) for later
 // queries. Integer and fractional parts are kept apart so the fraction stays exact at large k.
 fn delayed_normal_force(i: u32, k: u32, stage: f32, delay_steps: f32) -> f32 {
-    return delayed_normal_force_ring(0u, i, k, stage, delay_steps);
+    return delayed_normal_force_ring(i, k, stage, delay_steps, 1u, 0u);
 }
 
-// The same from the ring that starts at slot `first_slot` (the full car keeps one ring per
-// corner, corner c at first_slot = c · ring_len).
-fn delayed_normal_force_ring(first_slot: u32, i: u32, k: u32, stage: f32, delay_steps: f32) -> f32 {
+// The same from interleaved rings: slot s of ring `which` at ring[(s · rings + which) · n + i]
+// (the full car keeps one ring per corner).
+fn delayed_normal_force_ring(i: u32, k: u32, stage: f32, delay_steps: f32, rings: u32, which: u32) -> f32 {
     let offset = stage - delay_steps;
     let whole = floor(offset);
     let j_raw = i32(k) + i32(whole);
@@ -45,7 +45,7 @@ fn delayed_normal_force_ring(first_slot: u32, i: u32, k: u32, stage: f32, delay_
     let next = min(j + 1, i32(k));
     let len = dispatch.ring_len;
     let n = dispatch.n_instances;
-    let h0 = ring[(first_slot + u32(j) % len) * n + i];
-    let h1 = ring[(first_slot + u32(next) % len) * n + i];
+    let h0 = ring[((u32(j) % len) * rings + which) * n + i];
+    let h1 = ring[((u32(next) % len) * rings + which) * n + i];
     return h0 + (h1 - h0) * frac;
 }

@@ -139,24 +139,6 @@ fn force_row(i: u32, r: u32, z0: vec4<f32>, z0d: vec4<f32>, za: vec4<f32>, zb: v
         - (dot(row4(i, M_C + r * 8u), zda) + dot(row4(i, M_C + r * 8u + 4u), zdb));
 }
 
-// delayed_normal_force (friction.wgsl) for one corner's ring; the four rings are interleaved,
-// slot s of corner c at ring[(s · 4 + c) · n + i].
-fn delayed_normal_force_corner(corner: u32, i: u32, k: u32, stage: f32, delay_steps: f32) -> f32 {
-    let offset = stage - delay_steps;
-    let whole = floor(offset);
-    let j_raw = i32(k) + i32(whole);
-    let before_start = j_raw < 0;
-    let after_newest = j_raw >= i32(k);
-    let j = select(select(j_raw, i32(k), after_newest), 0, before_start);
-    let frac = select(offset - whole, 0.0, before_start || after_newest);
-    let next = min(j + 1, i32(k));
-    let len = dispatch.ring_len;
-    let n = dispatch.n_instances;
-    let h0 = ring[((u32(j) % len) * 4u + corner) * n + i];
-    let h1 = ring[((u32(next) % len) * 4u + corner) * n + i];
-    return h0 + (h1 - h0) * frac;
-}
-
 fn has_damper(c: Coeffs, corner: u32) -> bool {
     return (c.friction_mask & (1u << corner)) != 0u;
 }
@@ -455,14 +437,14 @@ fn integrate_full_car(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = dispatch.k0; k < k_stop; k++) {
         let noise = select(vec4<f32>(0.0), corner_noise(c, k), noisy);
         let f_n0 = vec4<f32>(
-            delayed_normal_force_corner(0u, i, k, 0.0, c.delay_steps), delayed_normal_force_corner(1u, i, k, 0.0, c.delay_steps),
-            delayed_normal_force_corner(2u, i, k, 0.0, c.delay_steps), delayed_normal_force_corner(3u, i, k, 0.0, c.delay_steps));
+            delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 1u),
+            delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 3u));
         let f_nh = vec4<f32>(
-            delayed_normal_force_corner(0u, i, k, 0.5, c.delay_steps), delayed_normal_force_corner(1u, i, k, 0.5, c.delay_steps),
-            delayed_normal_force_corner(2u, i, k, 0.5, c.delay_steps), delayed_normal_force_corner(3u, i, k, 0.5, c.delay_steps));
+            delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 1u),
+            delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 3u));
         let f_n1 = vec4<f32>(
-            delayed_normal_force_corner(0u, i, k, 1.0, c.delay_steps), delayed_normal_force_corner(1u, i, k, 1.0, c.delay_steps),
-            delayed_normal_force_corner(2u, i, k, 1.0, c.delay_steps), delayed_normal_force_corner(3u, i, k, 1.0, c.delay_steps));
+            delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 1u),
+            delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 3u));
         let r1 = full_car_rhs(c, i, y, k, 0.0, noise, f_n0);
         if full_car_diverged(c, y, r1.obs) {
             status = 1u;

@@ -140,62 +140,14 @@ impl GpuContext {
         super::layout::validate_shader()
             .map_err(|e| Error::gpu(format!("the WGSL model does not validate: {e}")))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("frictionmap model"),
-            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
-        });
-        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frictionmap batch"),
-            entries: &[
-                storage(0, true),
-                storage(1, false),
-                storage(2, false),
-                storage(3, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: true,
-                        min_binding_size: wgpu::BufferSize::new(
-                            std::mem::size_of::<DispatchParams>() as u64,
-                        ),
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("frictionmap"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("workgroup_size", workgroup_size as f64)];
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                cache: None,
-            })
-        };
-        let integrate = pipeline("integrate");
-        let init_ring = pipeline("init_ring");
+        let (layout, init_ring, integrate) = build_kernels(
+            &device,
+            "frictionmap model",
+            shader_source(),
+            &[(0, true), (1, false), (2, false), (3, false)],
+            ("init_ring", "integrate"),
+            workgroup_size,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::gpu(format!(
                 "building the pipelines on {}: {e}",
@@ -229,64 +181,21 @@ impl GpuContext {
             .map_err(|e| Error::gpu(format!("the full-car WGSL does not validate: {e}")))?;
         let device = &self.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("frictionmap full car"),
-            source: wgpu::ShaderSource::Wgsl(super::layout::full_car_shader_source().into()),
-        });
-        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frictionmap full car"),
-            entries: &[
-                storage(0, true),
-                storage(1, false),
-                storage(2, false),
-                storage(3, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: true,
-                        min_binding_size: wgpu::BufferSize::new(
-                            std::mem::size_of::<DispatchParams>() as u64,
-                        ),
-                    },
-                    count: None,
-                },
-                storage(5, true),
-                storage(6, false),
+        let (layout, init, integrate) = build_kernels(
+            device,
+            "frictionmap full car",
+            super::layout::full_car_shader_source(),
+            &[
+                (0, true),
+                (1, false),
+                (2, false),
+                (3, false),
+                (5, true),
+                (6, false),
             ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("frictionmap full car"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("workgroup_size", self.workgroup_size as f64)];
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                cache: None,
-            })
-        };
-        let integrate = pipeline("integrate_full_car");
-        let init = pipeline("init_full_car");
+            ("init_full_car", "integrate_full_car"),
+            self.workgroup_size,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::gpu(format!(
                 "building the full-car pipelines on {}: {e}",
@@ -311,4 +220,74 @@ impl GpuContext {
             self.info.driver_info
         )
     }
+}
+
+/// Compiles a WGSL module and builds its bind-group layout (binding 4 is the dynamic-offset
+/// DispatchParams, `storage` lists the storage buffers as (binding, read-only)) and its (init,
+/// integrate) pipelines with the workgroup size as a pipeline constant.
+fn build_kernels(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    storage: &[(u32, bool)],
+    entries: (&str, &str),
+    workgroup_size: u32,
+) -> (
+    wgpu::BindGroupLayout,
+    wgpu::ComputePipeline,
+    wgpu::ComputePipeline,
+) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let mut layout_entries: Vec<wgpu::BindGroupLayoutEntry> = storage
+        .iter()
+        .map(|&(binding, read_only)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    layout_entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 4,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<DispatchParams>() as u64),
+        },
+        count: None,
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &layout_entries,
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let constants = [("workgroup_size", workgroup_size as f64)];
+    let pipeline = |entry: &str| {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            },
+            cache: None,
+        })
+    };
+    let init = pipeline(entries.0);
+    let integrate = pipeline(entries.1);
+    (layout, init, integrate)
 }
