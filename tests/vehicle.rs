@@ -194,45 +194,33 @@ fn bad_full_car_inputs_get_clear_errors() {
         ),
     ];
     for (line, needles) in cases {
-        let dir = std::env::temp_dir().join(format!("frictionmap-vehicle-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let sc = dir.join("bad.toml");
-        std::fs::write(
-            &sc,
-            format!(
-                "[simulation]\nmodel = \"full_car\"\n{line}\nduration = 1.0\nsettle_time = 0.5\n"
-            ),
-        )
-        .unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
-            .arg("simulate")
-            .arg(&sc)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{line}: {err}");
+        let err = rejected(&format!(
+            "[simulation]\nmodel = \"full_car\"\n{line}\nduration = 1.0\nsettle_time = 0.5\n"
+        ));
         for n in *needles {
             assert!(err.contains(n), "{line}: message lacks {n:?}: {err}");
         }
     }
     // The full car's keys are refused on the quarter car.
-    let dir = std::env::temp_dir().join(format!("frictionmap-vehicle-qc-{}", std::process::id()));
+    let err = rejected("[simulation]\nmodel = \"quarter_car\"\nfriction_dampers = [\"rr\"]\n");
+    assert!(
+        err.contains("applies to model = \"full_car\" only"),
+        "{err}"
+    );
+}
+
+/// Runs `simulate` on scenario text, expects exit code 2 and returns the message.
+fn rejected(scenario: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("frictionmap-vehicle-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let sc = dir.join("qc.toml");
-    std::fs::write(
-        &sc,
-        "[simulation]\nmodel = \"quarter_car\"\nfriction_dampers = [\"rr\"]\n",
-    )
-    .unwrap();
+    let sc = dir.join("bad.toml");
+    std::fs::write(&sc, scenario).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
         .arg("simulate")
         .arg(&sc)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        err.contains("applies to model = \"full_car\" only"),
-        "{err}"
-    );
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{scenario}: {err}");
+    err
 }

@@ -200,6 +200,29 @@ impl DispatchPlan {
         }
     }
 
+    /// The bind group of a chunk: storage buffers at their bindings, DispatchParams at 4.
+    fn bind_group(
+        &self,
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        label: &str,
+        storage: &[(u32, &wgpu::Buffer)],
+    ) -> wgpu::BindGroup {
+        let mut entries: Vec<wgpu::BindGroupEntry> = storage
+            .iter()
+            .map(|&(binding, buffer)| wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect();
+        entries.push(self.uniform_entry(4));
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout,
+            entries: &entries,
+        })
+    }
+
     fn uniform_entry(&self, binding: u32) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry {
             binding,
@@ -296,37 +319,19 @@ fn run_full_car_chunk(
     let ring_buf = zeros("full-car rings", n * 4 * batch.ring_len * 4);
     let status_buf = zeros("full-car status", n * 2 * 4);
     let plan = DispatchPlan::new(ctx, coeffs, batch);
-    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("full-car batch"),
-        layout: &pipelines.layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: coeff_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: state_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: sums_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: ring_buf.as_entire_binding(),
-            },
-            plan.uniform_entry(4),
-            wgpu::BindGroupEntry {
-                binding: 5,
-                resource: car_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 6,
-                resource: status_buf.as_entire_binding(),
-            },
+    let bind_group = plan.bind_group(
+        ctx,
+        &pipelines.layout,
+        "full-car batch",
+        &[
+            (0, &coeff_buf),
+            (1, &state_buf),
+            (2, &sums_buf),
+            (3, &ring_buf),
+            (5, &car_buf),
+            (6, &status_buf),
         ],
-    });
+    );
     plan.run(
         ctx,
         &pipelines.init,
@@ -395,29 +400,17 @@ fn run_chunk(
     });
 
     let plan = DispatchPlan::new(ctx, coeffs, batch);
-    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("batch"),
-        layout: &ctx.layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: coeff_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: state_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: sums_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: ring_buf.as_entire_binding(),
-            },
-            plan.uniform_entry(4),
+    let bind_group = plan.bind_group(
+        ctx,
+        &ctx.layout,
+        "batch",
+        &[
+            (0, &coeff_buf),
+            (1, &state_buf),
+            (2, &sums_buf),
+            (3, &ring_buf),
         ],
-    });
+    );
     plan.run(
         ctx,
         &ctx.init_ring,
