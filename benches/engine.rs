@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use frictionmap::bench::{semi_active_batch, DT};
-use frictionmap::gpu::{AdapterPreference, GpuContext};
+use frictionmap::engine::gpu::{AdapterPreference, GpuContext};
 use frictionmap::simulate::{run_batch, Backend};
 
 fn engine(c: &mut Criterion) {

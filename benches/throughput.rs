@@ -3,7 +3,7 @@
 //! run each; figures in benches/README.md.
 
 use frictionmap::bench::{measure, semi_active_batch};
-use frictionmap::gpu::{AdapterPreference, GpuContext};
+use frictionmap::engine::gpu::{AdapterPreference, GpuContext};
 use frictionmap::simulate::Backend;
 
 fn main() {

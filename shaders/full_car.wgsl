@@ -1,7 +1,6 @@
-// The seven-DOF vehicle with friction dampers (MODEL.md §7), batched like the quarter car: one
-// invocation per instance, RK4 steps in the kernel, one frictional-memory ring per corner, the
-// metric sums reduced in registers per dispatch. Twin of src/model/vehicle.rs (full_car_road,
-// full_car_rhs, the flattened matrices) and of reference::integrate_full_car.
+// The seven-DOF vehicle with friction dampers (MODEL.md §7): the model functions the driver
+// composes (driver.wgsl), one frictional-memory ring per corner. Twin of src/model/vehicle.rs
+// (full_car_road, full_car_rhs, the flattened matrices, the sums record).
 //
 // The state and every per-corner quantity live in vec4 registers with constant component
 // indices (corners fl, fr, rl, rr in x, y, z, w); the matrices are read from the storage buffer.
@@ -9,19 +8,9 @@
 // in a kernel this size executed a single iteration. Likewise the ring fill is one flat loop: a
 // nested corner × slot loop left slots unwritten on lavapipe once it passed ~8·10⁴ iterations.
 
-@group(0) @binding(0) var<storage, read> coeffs: array<Coeffs>;
-@group(0) @binding(1) var<storage, read_write> fstates: array<f32>;
-@group(0) @binding(2) var<storage, read_write> fsums: array<f32>;
-@group(0) @binding(3) var<storage, read_write> ring: array<f32>;
-@group(0) @binding(4) var<uniform> dispatch: DispatchParams;
-@group(0) @binding(5) var<storage, read> car: array<f32>;
-@group(0) @binding(6) var<storage, read_write> fstatus: array<u32>;
-
-override workgroup_size: u32 = 64u;
-
-const BIG: f32 = 3.0e38;
+const N_RINGS: u32 = 4u;
 // State layout (N_FULL_STATES, QD0, HYD0, ROAD0 in vehicle.rs).
-const NF: u32 = 38u;
+const STATE_WORDS: u32 = 38u;
 const QD0: u32 = 7u;
 const HYD0: u32 = 14u;
 const ROAD0: u32 = 30u;
@@ -34,18 +23,9 @@ const M_K0: u32 = 191u;
 const M_C0: u32 = 223u;
 const M_SPRING: u32 = 255u;
 const MAT_STRIDE: u32 = 259u;
-// Sums layout (FULL_SUMS_STRIDE, FS_* in metrics.rs).
-const SUMS_STRIDE: u32 = 48u;
-const FS_COUNT: u32 = 0u;
-const FS_CORNER: u32 = 1u;
-const FS_DAMPER: u32 = 21u;
-const FS_BOUNCE_SQ: u32 = 41u;
-const FS_ROAD_SQ: u32 = 44u;
-const FS_ROAD_ACC_SQ: u32 = 45u;
-
 // q = (qa.xyzw, qb.xyz) = (z, θ, φ, z_fl, z_fr, z_ax, φ_ax); v the same for q̇; h0..h3 the
 // hydraulics (z, ż, P_A, P_s) of each corner; ra = (r₀, r₁) of fl, fr; rb of rl, rr.
-struct FState {
+struct State {
     qa: vec4<f32>,
     qb: vec4<f32>,
     va: vec4<f32>,
@@ -58,7 +38,7 @@ struct FState {
     rb: vec4<f32>,
 }
 
-struct FullObservables {
+struct Obs {
     corner_accel: vec4<f32>,
     working_space: vec4<f32>,
     working_rate: vec4<f32>,
@@ -72,9 +52,9 @@ struct FullObservables {
     z0_acc_ref: f32,
 }
 
-struct FullRhsOut {
-    dy: FState,
-    obs: FullObservables,
+struct RhsOut {
+    dy: State,
+    obs: Obs,
 }
 
 // One corner's road: (z₀, ż₀, ṙ₀, ṙ₁) and z̈₀.
@@ -91,25 +71,8 @@ struct CornerDamper {
     demand_on: f32,
 }
 
-struct Sums7 {
-    count: f32,
-    acc_sq: vec4<f32>,
-    acc_abs: vec4<f32>,
-    ws_sq: vec4<f32>,
-    ws_abs: vec4<f32>,
-    tyre_sq: vec4<f32>,
-    pa_rel: vec4<f32>,
-    pa_max: vec4<f32>,
-    fric_pow: vec4<f32>,
-    hyd_pow: vec4<f32>,
-    active_samples: vec4<f32>,
-    body_sq: vec3<f32>,
-    road_sq: f32,
-    road_acc_sq: f32,
-}
-
 fn mat(i: u32, offset: u32) -> f32 {
-    return car[i * MAT_STRIDE + offset];
+    return data[i * MAT_STRIDE + offset];
 }
 
 fn row4(i: u32, offset: u32) -> vec4<f32> {
@@ -160,13 +123,13 @@ fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, noise: f32, r0: f32, 
     var out = CornerRoad(vec4<f32>(0.0), 0.0);
     if c.road == ROAD_SINE {
         if corner == c.input_wheel {
-            let ph = 2.0 * PI * input_phase(c.road_cycles_per_step, k, stage);
-            out.v = vec4<f32>(c.road_amp * sin(ph), c.road_amp * c.road_omega * cos(ph), 0.0, 0.0);
-            out.acc = -c.road_amp * c.road_omega * c.road_omega * sin(ph);
+            let sn = road_sin(c, k, stage);
+            out.v = vec4<f32>(c.road_amp * sn, c.road_amp * c.road_omega * road_cos(c, k, stage), 0.0, 0.0);
+            out.acc = -c.road_amp * c.road_omega * c.road_omega * sn;
         }
     } else if c.road == ROAD_BUMP {
-        let delay = select(0.0, f32(c.rear_delay_steps), corner >= 2u);
-        let phase = ((f32(k) - f32(c.k_start) - delay) + stage) * c.bump_cycles_per_step;
+        let delay = select(0u, c.rear_delay_steps, corner >= 2u);
+        let phase = (bump_steps_in(c, k, delay) + stage) * c.bump_cycles_per_step;
         if phase >= 0.0 && phase <= 1.0 {
             let s = sin(PI * phase);
             out.v = vec4<f32>(c.bump_h * s * s, c.bump_h * c.bump_omega * sin(2.0 * PI * phase), 0.0, 0.0);
@@ -200,7 +163,7 @@ fn corner_damper(c: Coeffs, inst: u32, corner: u32, h: vec4<f32>, ws: f32, wsd: 
     return out;
 }
 
-fn full_car_rhs(c: Coeffs, inst: u32, y: FState, k: u32, stage: f32, noise: vec4<f32>, f_n: vec4<f32>) -> FullRhsOut {
+fn model_rhs(c: Coeffs, inst: u32, y: State, k: u32, stage: f32, noise: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
     let r_fl = corner_road(c, 0u, k, stage, noise.x, y.ra.x, y.ra.y);
     let r_fr = corner_road(c, 1u, k, stage, noise.y, y.ra.z, y.ra.w);
     let r_rl = corner_road(c, 2u, k, stage, noise.z, y.rb.x, y.rb.y);
@@ -224,13 +187,13 @@ fn full_car_rhs(c: Coeffs, inst: u32, y: FState, k: u32, stage: f32, noise: vec4
         force_row(inst, 6u, z0, z0d, za, zb, zda, zdb),
         force_row(inst, 7u, z0, z0d, za, zb, zda, zdb),
     );
-    var obs: FullObservables;
+    var obs: Obs;
     obs.working_space = za - zb;
     obs.working_rate = zda - zdb;
     obs.tyre_deflection = zb - z0;
+    // The tyre's elastic force only (the damping force of a white-noise ż₀ would not converge).
     let kt = vec4<f32>(mat(inst, M_K0 + 16u), mat(inst, M_K0 + 21u), mat(inst, M_K0 + 26u), mat(inst, M_K0 + 31u));
-    let ct = vec4<f32>(mat(inst, M_C0 + 16u), mat(inst, M_C0 + 21u), mat(inst, M_C0 + 26u), mat(inst, M_C0 + 31u));
-    obs.tyre_force = kt * obs.tyre_deflection + ct * (zdb - z0d);
+    obs.tyre_force = kt * obs.tyre_deflection;
     let d0 = corner_damper(c, inst, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
     let d1 = corner_damper(c, inst, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
     let d2 = corner_damper(c, inst, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
@@ -249,90 +212,70 @@ fn full_car_rhs(c: Coeffs, inst: u32, y: FState, k: u32, stage: f32, noise: vec4
     let refs = array<CornerRoad, 4>(r_fl, r_fr, r_rl, r_rr);
     obs.z0_ref = refs[reference].v.x;
     obs.z0_acc_ref = refs[reference].acc;
-    let dy = FState(
+    let dy = State(
         y.va, y.vb, qdda, qddb,
         d0.dh, d1.dh, d2.dh, d3.dh,
         vec4<f32>(r_fl.v.z, r_fl.v.w, r_fr.v.z, r_fr.v.w),
         vec4<f32>(r_rl.v.z, r_rl.v.w, r_rr.v.z, r_rr.v.w),
     );
-    return FullRhsOut(dy, obs);
+    return RhsOut(dy, obs);
 }
 
-fn recorded_normal_forces(c: Coeffs, y: FState) -> vec4<f32> {
+fn recorded_normal_forces(c: Coeffs, y: State) -> vec4<f32> {
     return vec4<f32>(normal_force(c, y.h0.z), normal_force(c, y.h1.z), normal_force(c, y.h2.z), normal_force(c, y.h3.z));
 }
 
-// full_car_diverged in vehicle.rs; every comparison fails on NaN.
-fn full_car_diverged(c: Coeffs, y: FState, obs: FullObservables) -> bool {
-    let big = vec4<f32>(BIG);
-    let finite = all(abs(y.qa) <= big) && all(abs(y.qb) <= big) && all(abs(y.va) <= big) && all(abs(y.vb) <= big)
-        && all(abs(y.h0) <= big) && all(abs(y.h1) <= big) && all(abs(y.h2) <= big) && all(abs(y.h3) <= big)
-        && all(abs(y.ra) <= big) && all(abs(y.rb) <= big);
+// Left track stream 0, right track stream 1 (corner_noise of vehicle.rs), random roads only.
+fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
+    return select(vec4<f32>(0.0), corner_noise(c, k), c.road >= ROAD_RANDOM);
+}
+
+// full_car_out_of_bounds in vehicle.rs.
+fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
     let pa = vec4<f32>(y.h0.z, y.h1.z, y.h2.z, y.h3.z);
     let ps = vec4<f32>(y.h0.w, y.h1.w, y.h2.w, y.h3.w);
     let lo = vec4<f32>(-c.p_c);
     let hi = vec4<f32>(10.0 * c.p_c);
-    let ok = finite && all(abs(obs.working_space) <= vec4<f32>(1.0)) && all(abs(obs.tyre_deflection) <= vec4<f32>(1.0))
+    let ok = all(abs(obs.working_space) <= vec4<f32>(1.0)) && all(abs(obs.tyre_deflection) <= vec4<f32>(1.0))
         && all(pa >= lo) && all(pa <= hi) && all(ps >= lo) && all(ps <= hi);
     return !ok;
 }
 
-fn empty_sums7() -> Sums7 {
+fn state_finite(y: State) -> bool {
+    return finite4(y.qa) && finite4(y.qb) && finite4(y.va) && finite4(y.vb) && finite4(y.h0) && finite4(y.h1)
+        && finite4(y.h2) && finite4(y.h3) && finite4(y.ra) && finite4(y.rb);
+}
+
+fn zero_state() -> State {
     let z = vec4<f32>(0.0);
-    return Sums7(0.0, z, z, z, z, z, z, vec4<f32>(-BIG), z, z, z, vec3<f32>(0.0), 0.0, 0.0);
+    return State(z, z, z, z, z, z, z, z, z, z);
 }
 
-// full_sums_accumulate in metrics.rs, vectorised over the corners.
-fn full_accumulate(s: ptr<function, Sums7>, c: Coeffs, y: FState, obs: FullObservables) {
-    let pa = vec4<f32>(y.h0.z, y.h1.z, y.h2.z, y.h3.z);
-    let ps = vec4<f32>(y.h0.w, y.h1.w, y.h2.w, y.h3.w);
-    (*s).count += 1.0;
-    (*s).acc_sq += obs.corner_accel * obs.corner_accel;
-    (*s).acc_abs = max((*s).acc_abs, abs(obs.corner_accel));
-    (*s).ws_sq += obs.working_space * obs.working_space;
-    (*s).ws_abs = max((*s).ws_abs, abs(obs.working_space));
-    (*s).tyre_sq += obs.tyre_force * obs.tyre_force;
-    (*s).pa_rel += pa - vec4<f32>(c.p_ref);
-    (*s).pa_max = max((*s).pa_max, pa);
-    (*s).fric_pow += -obs.friction_force * obs.working_rate;
-    (*s).hyd_pow += ps * obs.q1;
-    (*s).active_samples += obs.demand_active;
-    (*s).body_sq += obs.qdd_body * obs.qdd_body;
-    (*s).road_sq += obs.z0_ref * obs.z0_ref;
-    (*s).road_acc_sq += obs.z0_acc_ref * obs.z0_acc_ref;
-}
-
-fn instance_index(gid: vec3<u32>) -> u32 {
-    return gid.y * dispatch.row_width + gid.x;
-}
-
-fn load_state(i: u32) -> FState {
-    let b = i * NF;
+fn load_state(b: u32) -> State {
     let s = b + HYD0;
     let r = b + ROAD0;
-    return FState(
-        vec4<f32>(fstates[b], fstates[b + 1u], fstates[b + 2u], fstates[b + 3u]),
-        vec4<f32>(fstates[b + 4u], fstates[b + 5u], fstates[b + 6u], 0.0),
-        vec4<f32>(fstates[b + 7u], fstates[b + 8u], fstates[b + 9u], fstates[b + 10u]),
-        vec4<f32>(fstates[b + 11u], fstates[b + 12u], fstates[b + 13u], 0.0),
-        vec4<f32>(fstates[s], fstates[s + 1u], fstates[s + 2u], fstates[s + 3u]),
-        vec4<f32>(fstates[s + 4u], fstates[s + 5u], fstates[s + 6u], fstates[s + 7u]),
-        vec4<f32>(fstates[s + 8u], fstates[s + 9u], fstates[s + 10u], fstates[s + 11u]),
-        vec4<f32>(fstates[s + 12u], fstates[s + 13u], fstates[s + 14u], fstates[s + 15u]),
-        vec4<f32>(fstates[r], fstates[r + 1u], fstates[r + 2u], fstates[r + 3u]),
-        vec4<f32>(fstates[r + 4u], fstates[r + 5u], fstates[r + 6u], fstates[r + 7u]),
+    return State(
+        vec4<f32>(states[b], states[b + 1u], states[b + 2u], states[b + 3u]),
+        vec4<f32>(states[b + 4u], states[b + 5u], states[b + 6u], 0.0),
+        vec4<f32>(states[b + 7u], states[b + 8u], states[b + 9u], states[b + 10u]),
+        vec4<f32>(states[b + 11u], states[b + 12u], states[b + 13u], 0.0),
+        vec4<f32>(states[s], states[s + 1u], states[s + 2u], states[s + 3u]),
+        vec4<f32>(states[s + 4u], states[s + 5u], states[s + 6u], states[s + 7u]),
+        vec4<f32>(states[s + 8u], states[s + 9u], states[s + 10u], states[s + 11u]),
+        vec4<f32>(states[s + 12u], states[s + 13u], states[s + 14u], states[s + 15u]),
+        vec4<f32>(states[r], states[r + 1u], states[r + 2u], states[r + 3u]),
+        vec4<f32>(states[r + 4u], states[r + 5u], states[r + 6u], states[r + 7u]),
     );
 }
 
 fn store4(at: u32, v: vec4<f32>, n: u32) {
-    fstates[at] = v.x;
-    if n > 1u { fstates[at + 1u] = v.y; }
-    if n > 2u { fstates[at + 2u] = v.z; }
-    if n > 3u { fstates[at + 3u] = v.w; }
+    states[at] = v.x;
+    if n > 1u { states[at + 1u] = v.y; }
+    if n > 2u { states[at + 2u] = v.z; }
+    if n > 3u { states[at + 3u] = v.w; }
 }
 
-fn store_state(i: u32, y: FState) {
-    let b = i * NF;
+fn store_state(b: u32, y: State) {
     store4(b, y.qa, 4u);
     store4(b + 4u, y.qb, 3u);
     store4(b + 7u, y.va, 4u);
@@ -345,144 +288,46 @@ fn store_state(i: u32, y: FState) {
     store4(b + ROAD0 + 4u, y.rb, 4u);
 }
 
-fn axpy7(y: FState, h: f32, d: FState) -> FState {
-    return FState(y.qa + h * d.qa, y.qb + h * d.qb, y.va + h * d.va, y.vb + h * d.vb,
-        y.h0 + h * d.h0, y.h1 + h * d.h1, y.h2 + h * d.h2, y.h3 + h * d.h3, y.ra + h * d.ra, y.rb + h * d.rb);
+// a + h·b
+fn state_axpy(a: State, h: f32, b: State) -> State {
+    return State(a.qa + h * b.qa, a.qb + h * b.qb, a.va + h * b.va, a.vb + h * b.vb,
+        a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3, a.ra + h * b.ra, a.rb + h * b.rb);
 }
 
-fn rk4_increment(w1: f32, w2: f32, a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, d: vec4<f32>) -> vec4<f32> {
-    return w1 * a + w2 * b + w2 * c + w1 * d;
+// h·a
+fn state_scale(a: State, h: f32) -> State {
+    return State(h * a.qa, h * a.qb, h * a.va, h * a.vb, h * a.h0, h * a.h1, h * a.h2, h * a.h3, h * a.ra, h * a.rb);
 }
 
-// Compensated (Kahan) update of one vec4 of the state; returns (new value, new compensation).
-struct Kahan {
-    y: vec4<f32>,
-    comp: vec4<f32>,
+// The sums record of vehicle.rs, one quantity of the four corners a vec4 (FS_* there).
+struct Partial {
+    v0: vec4<f32>,
+    v1: vec4<f32>,
+    v2: vec4<f32>,
+    v3: vec4<f32>,
+    v4: vec4<f32>,
+    v5: vec4<f32>,
+    v6: vec4<f32>,
+    v7: vec4<f32>,
+    v8: vec4<f32>,
+    v9: vec4<f32>,
+    v10: vec4<f32>,
+    v11: vec4<f32>,
 }
 
-fn kahan(y: vec4<f32>, comp: vec4<f32>, incr: vec4<f32>, one: f32) -> Kahan {
-    let yc = incr - comp;
-    let t = y + yc;
-    return Kahan(t, (t * one - y) - yc);
-}
-
-// The merged sums in the layout of metrics.rs (FS_*), written once per dispatch.
-fn write_sums(i: u32, s: Sums7) {
-    let b = i * SUMS_STRIDE;
-    fsums[b + FS_COUNT] += s.count;
-    let corner_sum = array<vec4<f32>, 5>(s.acc_sq, s.acc_abs, s.ws_sq, s.ws_abs, s.tyre_sq);
-    let damper_sum = array<vec4<f32>, 5>(s.pa_rel, s.pa_max, s.fric_pow, s.hyd_pow, s.active_samples);
-    for (var corner = 0u; corner < 4u; corner++) {
-        for (var q = 0u; q < 5u; q++) {
-            let at = b + FS_CORNER + 5u * corner + q;
-            let v = corner_sum[q][corner];
-            fsums[at] = select(fsums[at] + v, max(fsums[at], v), q == 1u || q == 3u);
-            let ad = b + FS_DAMPER + 5u * corner + q;
-            let w = damper_sum[q][corner];
-            fsums[ad] = select(fsums[ad] + w, max(fsums[ad], w), q == 1u);
-        }
-    }
-    fsums[b + FS_BOUNCE_SQ] += s.body_sq.x;
-    fsums[b + FS_BOUNCE_SQ + 1u] += s.body_sq.y;
-    fsums[b + FS_BOUNCE_SQ + 2u] += s.body_sq.z;
-    fsums[b + FS_ROAD_SQ] += s.road_sq;
-    fsums[b + FS_ROAD_ACC_SQ] += s.road_acc_sq;
-}
-
-@compute @workgroup_size(workgroup_size)
-fn init_full_car(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = instance_index(gid);
-    if i >= dispatch.n_instances {
-        return;
-    }
-    let f0 = recorded_normal_forces(coeffs[i], load_state(i));
-    let n = dispatch.n_instances;
-    for (var s = 0u; s < dispatch.ring_len; s++) {
-        ring[(s * 4u) * n + i] = f0.x;
-        ring[(s * 4u + 1u) * n + i] = f0.y;
-        ring[(s * 4u + 2u) * n + i] = f0.z;
-        ring[(s * 4u + 3u) * n + i] = f0.w;
-    }
-    for (var j = 0u; j < SUMS_STRIDE; j++) {
-        fsums[i * SUMS_STRIDE + j] = 0.0;
-    }
-    for (var corner = 0u; corner < 4u; corner++) {
-        fsums[i * SUMS_STRIDE + FS_DAMPER + 5u * corner + 1u] = -BIG;
-    }
-    fstatus[2u * i] = 0u;
-    fstatus[2u * i + 1u] = 0u;
-}
-
-@compute @workgroup_size(workgroup_size)
-fn integrate_full_car(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = instance_index(gid);
-    if i >= dispatch.n_instances {
-        return;
-    }
-    if fstatus[2u * i] != 0u {
-        return;
-    }
-    let c = coeffs[i];
-    let dt = dispatch.dt;
-    let one = dispatch.one;
-    let noisy = c.road >= ROAD_RANDOM;
-    let len = dispatch.ring_len;
-    var y = load_state(i);
-    let zero = vec4<f32>(0.0);
-    var comp = FState(zero, zero, zero, zero, zero, zero, zero, zero, zero, zero);
-    var s = empty_sums7();
-    var status = 0u;
-    var diverged_step = 0u;
-    let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
-    for (var k = dispatch.k0; k < k_stop; k++) {
-        let noise = select(vec4<f32>(0.0), corner_noise(c, k), noisy);
-        let f_n0 = vec4<f32>(
-            delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 1u),
-            delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 0.0, c.delay_steps, 4u, 3u));
-        let f_nh = vec4<f32>(
-            delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 1u),
-            delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 0.5, c.delay_steps, 4u, 3u));
-        let f_n1 = vec4<f32>(
-            delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 0u), delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 1u),
-            delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 2u), delayed_normal_force_ring(i, k, 1.0, c.delay_steps, 4u, 3u));
-        let r1 = full_car_rhs(c, i, y, k, 0.0, noise, f_n0);
-        if full_car_diverged(c, y, r1.obs) {
-            status = 1u;
-            diverged_step = k;
-            break;
-        }
-        if k >= c.k_start {
-            full_accumulate(&s, c, y, r1.obs);
-        }
-        let k1 = r1.dy;
-        let k2 = full_car_rhs(c, i, axpy7(y, 0.5 * dt, k1), k, 0.5, noise, f_nh).dy;
-        let k3 = full_car_rhs(c, i, axpy7(y, 0.5 * dt, k2), k, 0.5, noise, f_nh).dy;
-        let k4 = full_car_rhs(c, i, axpy7(y, dt, k3), k, 1.0, noise, f_n1).dy;
-        let w1 = dt * (1.0 / 6.0);
-        let w2 = dt * (1.0 / 3.0);
-        // Compensated update, as in the quarter car's kernel.
-        let u_qa = kahan(y.qa, comp.qa, rk4_increment(w1, w2, k1.qa, k2.qa, k3.qa, k4.qa), one);
-        let u_qb = kahan(y.qb, comp.qb, rk4_increment(w1, w2, k1.qb, k2.qb, k3.qb, k4.qb), one);
-        let u_va = kahan(y.va, comp.va, rk4_increment(w1, w2, k1.va, k2.va, k3.va, k4.va), one);
-        let u_vb = kahan(y.vb, comp.vb, rk4_increment(w1, w2, k1.vb, k2.vb, k3.vb, k4.vb), one);
-        let u_h0 = kahan(y.h0, comp.h0, rk4_increment(w1, w2, k1.h0, k2.h0, k3.h0, k4.h0), one);
-        let u_h1 = kahan(y.h1, comp.h1, rk4_increment(w1, w2, k1.h1, k2.h1, k3.h1, k4.h1), one);
-        let u_h2 = kahan(y.h2, comp.h2, rk4_increment(w1, w2, k1.h2, k2.h2, k3.h2, k4.h2), one);
-        let u_h3 = kahan(y.h3, comp.h3, rk4_increment(w1, w2, k1.h3, k2.h3, k3.h3, k4.h3), one);
-        let u_ra = kahan(y.ra, comp.ra, rk4_increment(w1, w2, k1.ra, k2.ra, k3.ra, k4.ra), one);
-        let u_rb = kahan(y.rb, comp.rb, rk4_increment(w1, w2, k1.rb, k2.rb, k3.rb, k4.rb), one);
-        y = FState(u_qa.y, u_qb.y, u_va.y, u_vb.y, u_h0.y, u_h1.y, u_h2.y, u_h3.y, u_ra.y, u_rb.y);
-        comp = FState(u_qa.comp, u_qb.comp, u_va.comp, u_vb.comp, u_h0.comp, u_h1.comp, u_h2.comp, u_h3.comp, u_ra.comp, u_rb.comp);
-        let f = recorded_normal_forces(c, y);
-        let slot = (k + 1u) % len;
-        let n = dispatch.n_instances;
-        ring[(slot * 4u) * n + i] = f.x;
-        ring[(slot * 4u + 1u) * n + i] = f.y;
-        ring[(slot * 4u + 2u) * n + i] = f.z;
-        ring[(slot * 4u + 3u) * n + i] = f.w;
-    }
-    store_state(i, y);
-    write_sums(i, s);
-    fstatus[2u * i] = status;
-    fstatus[2u * i + 1u] = diverged_step;
+fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
+    let pa = vec4<f32>(y.h0.z, y.h1.z, y.h2.z, y.h3.z);
+    let ps = vec4<f32>(y.h0.w, y.h1.w, y.h2.w, y.h3.w);
+    (*s).v0 += obs.corner_accel * obs.corner_accel;
+    (*s).v1 = max((*s).v1, abs(obs.corner_accel));
+    (*s).v2 += obs.working_space * obs.working_space;
+    (*s).v3 = max((*s).v3, abs(obs.working_space));
+    (*s).v4 += obs.tyre_force * obs.tyre_force;
+    (*s).v5 += pa - vec4<f32>(c.p_ref);
+    (*s).v6 = max((*s).v6, pa);
+    (*s).v7 += -obs.friction_force * obs.working_rate;
+    (*s).v8 += ps * obs.q1;
+    (*s).v9 += obs.demand_active;
+    (*s).v10 += vec4<f32>(obs.qdd_body * obs.qdd_body, 1.0);
+    (*s).v11 += vec4<f32>(obs.z0_ref * obs.z0_ref, obs.z0_acc_ref * obs.z0_acc_ref, 0.0, 0.0);
 }

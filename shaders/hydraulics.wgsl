@@ -60,14 +60,18 @@ fn ratio_to_opening(k_ls: f32, u: f32, r: f32) -> f32 {
     return 2.0 * u * (r - 1.0) / (a + sqrt(a * a + 4.0 * k_ls * (r - 1.0)));
 }
 
-// Inverse static characteristic Z(P; P_s), saturating at ∓u.
+// Inverse static characteristic Z(P; P_s), saturating at ∓u; a supply at or below the tank
+// holds no pressure, so the command is −u rather than 0/0.
 fn valve_command(c: Coeffs, p_demand: f32, p_s: f32) -> f32 {
+    if !(p_s > c.p_t) {
+        return -c.u;
+    }
     let p_lo = static_pressure(c, -c.u, p_s);
     let p_hi = static_pressure(c, c.u, p_s);
-    let p = clamp(p_demand, p_lo, p_hi);
+    let p = min(max(p_demand, p_lo), p_hi);
     let r = sqrt((p - c.p_t) / (p_s - p));
     let z_pos = ratio_to_opening(c.k_ls, c.u, r);
     let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
     let z = select(z_neg, z_pos, r >= 1.0);
-    return clamp(z, -c.u, c.u);
+    return min(max(z, -c.u), c.u);
 }

@@ -1,7 +1,7 @@
 //! Throughput measurement shared by `frictionmap bench` and `benches/`: the same semi-active
 //! batch on each backend, reported in instance-steps per second.
 
-use crate::batch::{prepare, Batch, InstanceSpec, StepChoice, Timing};
+use crate::engine::batch::{prepare, Batch, InstanceSpec, StepChoice, Timing};
 use crate::error::Error;
 use crate::model::{Control, Modes, Road};
 use crate::params::{Param, ParamValues};

@@ -12,19 +12,16 @@
 //! - [`simulate`]: from a scenario to results on a backend.
 //! - [`output`]: CSV and metadata writers.
 
-pub mod batch;
 pub mod bench;
+pub mod engine;
 pub mod error;
 pub mod explore;
-pub mod gpu;
-pub mod metrics;
 pub mod model;
+pub mod numerics;
 pub mod output;
 pub mod params;
 pub mod plot;
-pub mod reference;
 pub mod scenario;
 pub mod simulate;
-pub mod stability;
 
 pub use error::Error;

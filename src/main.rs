@@ -178,7 +178,7 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
         backends: Vec<BenchBackend>,
         /// GPU workgroup size.
-        #[arg(long, default_value_t = frictionmap::gpu::context::DEFAULT_WORKGROUP_SIZE)]
+        #[arg(long, default_value_t = frictionmap::engine::gpu::context::DEFAULT_WORKGROUP_SIZE)]
         workgroup_size: u32,
     },
     /// Print the parameter table: canonical name, default, unit, physical bounds, meaning.
@@ -208,7 +208,7 @@ fn bench(
     workgroup_size: u32,
 ) -> Result<(), Error> {
     use frictionmap::bench::{measure, semi_active_batch, DT};
-    use frictionmap::gpu::{AdapterPreference, GpuContext};
+    use frictionmap::engine::gpu::{AdapterPreference, GpuContext};
     let gpu = if backends.contains(&BenchBackend::Gpu) {
         let ctx = GpuContext::with_workgroup_size(AdapterPreference::Any, workgroup_size)?;
         eprintln!("gpu adapter: {}", ctx.describe());
@@ -471,7 +471,7 @@ fn simulate(
 ) -> Result<(), Error> {
     let sc = Scenario::load(scenario)?;
     let plan = frictionmap::simulate::plan(&sc, params)?;
-    let dt = frictionmap::batch::choose_dt(&plan.instances, &sc.timing)?;
+    let dt = frictionmap::engine::batch::choose_dt(&plan.instances, &sc.timing)?;
     let total_steps = frictionmap::simulate::plan_instance_steps(&sc, &plan, dt);
     eprintln!(
         "{} instances, dt = {dt:e} s, {total_steps} instance-steps",
@@ -613,7 +613,7 @@ fn plot_csv(
     let label = |name: &str| {
         let unit = frictionmap::params::Param::from_name(name)
             .map(|p| p.spec().unit)
-            .or_else(|| frictionmap::metrics::Metric::from_name(name).map(|m| m.unit()));
+            .or_else(|| frictionmap::model::metrics::Metric::from_name(name).map(|m| m.unit()));
         match unit {
             Some(u) => format!("{name} [{u}]"),
             None => name.to_string(),

@@ -2,9 +2,9 @@
 //! are written to a temporary name beside the target and renamed at the end, so a failed run
 //! never leaves a half-written result.
 
-use crate::batch::{InstanceResult, InstanceSpec};
+use crate::engine::batch::{InstanceResult, InstanceSpec};
 use crate::error::Error;
-use crate::metrics::{Metric, N_METRICS};
+use crate::model::metrics::{Metric, N_METRICS};
 use crate::params::{Param, PARAMS};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -139,11 +139,12 @@ impl<W: Write> ResultWriter<W> {
                 crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
                 crate::params::ValueKind::Real => format_value(inst.params[p]),
             }));
-            row.extend(columns.metrics.iter().map(|&m| {
-                res.metrics[m as usize]
-                    .map(format_value)
-                    .unwrap_or_default()
-            }));
+            row.extend(
+                columns
+                    .metrics
+                    .iter()
+                    .map(|&m| res.metrics[m.index()].map(format_value).unwrap_or_default()),
+            );
             row.push(res.status.name().into());
             self.out.write_record(&row)?;
         }

@@ -19,7 +19,7 @@
 //! damping_ratio = 0.25
 //! ```
 
-use crate::batch::{InstanceSpec, StepChoice, Timing};
+use crate::engine::batch::{InstanceSpec, StepChoice, Timing};
 use crate::error::Error;
 use crate::model::coeffs::{
     Control, Demand, ModelKind, Modes, Road, Supply, DEFAULT_FRICTION_MASK, DEFAULT_INPUT_WHEEL,

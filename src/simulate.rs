@@ -2,9 +2,9 @@
 //! crossed with the cases), prepare the batch (step, coefficients, equilibrium), run it on a
 //! backend and lay out the result table.
 
-use crate::batch::{prepare, Batch, InstanceResult, InstanceSpec};
+use crate::engine::batch::{prepare, Batch, InstanceResult, InstanceSpec};
+use crate::engine::gpu::{AdapterPreference, GpuContext};
 use crate::error::Error;
-use crate::gpu::{AdapterPreference, GpuContext};
 use crate::output::Columns;
 use crate::params::{Param, ParamValues};
 use crate::scenario::{read_params_csv, Scenario};
@@ -151,8 +151,8 @@ pub fn run_batch(
 ) -> Result<RunOutput, Error> {
     let start = std::time::Instant::now();
     let results = match backend {
-        Backend::Cpu => crate::reference::run_batch(&batch, progress),
-        Backend::Gpu(ctx) => crate::gpu::engine::run_batch(ctx, &batch, progress)?,
+        Backend::Cpu => crate::engine::reference::run_batch(&batch, progress),
+        Backend::Gpu(ctx) => crate::engine::gpu::runner::run_batch(ctx, &batch, progress)?,
     };
     Ok(RunOutput {
         batch,
@@ -195,7 +195,7 @@ pub struct StreamSummary {
     pub wall_seconds: f64,
 }
 
-/// Runs a plan in batches of [`STREAM_CHUNK`] at one step `dt` (from [`crate::batch::choose_dt`]),
+/// Runs a plan in batches of [`STREAM_CHUNK`] at one step `dt` (from [`crate::engine::batch::choose_dt`]),
 /// writing each batch's rows as it finishes. `progress` gets instance-steps done.
 pub fn run_streaming<W: std::io::Write>(
     scenario: &Scenario,
@@ -213,7 +213,7 @@ pub fn run_streaming<W: std::io::Write>(
         wall_seconds: 0.0,
     };
     for chunk in plan.instances.chunks(STREAM_CHUNK) {
-        let batch = crate::batch::build_batch(chunk, &scenario.timing, dt)?;
+        let batch = crate::engine::batch::build_batch(chunk, &scenario.timing, dt)?;
         let before = summary.instance_steps;
         summary.instance_steps += batch.instance_steps();
         let out = run_batch(batch, backend, &|d| progress(before + d))?;
@@ -221,7 +221,7 @@ pub fn run_streaming<W: std::io::Write>(
         summary.diverged += out
             .results
             .iter()
-            .filter(|r| r.status != crate::metrics::Status::Ok)
+            .filter(|r| r.status != crate::model::metrics::Status::Ok)
             .count();
         summary.wall_seconds += out.wall_seconds;
         writer

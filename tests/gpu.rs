@@ -6,11 +6,13 @@
 mod common;
 
 use common::{backends, gpu, metric, spec, Which};
-use frictionmap::batch::{build_batch, prepare, step_limits, InstanceSpec, StepChoice, Timing};
+use frictionmap::engine::batch::{
+    build_batch, prepare, step_limits, InstanceSpec, StepChoice, Timing,
+};
+use frictionmap::engine::gpu::layout::{validate_shader, DispatchParams};
 use frictionmap::explore::design::SplitMix64;
-use frictionmap::gpu::layout::{validate_shader, DispatchParams, GpuState, GpuSums};
-use frictionmap::metrics::{Metric, Status};
 use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
+use frictionmap::model::metrics::{Metric, Status};
 use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
 use frictionmap::params::{Param, ParamValues, ValueKind, PARAMS};
 use std::mem::{offset_of, size_of};
@@ -49,43 +51,65 @@ fn assert_layout(module: &naga::Module, wgsl: &str, rust: &[(&str, usize)], rust
     assert_eq!(size as usize, rust_size, "size of {wgsl}");
 }
 
-#[test]
-fn shader_module_validates_and_structs_match_their_rust_twins() {
-    let module = validate_shader().expect("WGSL validates");
-    for entry in ["integrate", "init_ring"] {
-        assert!(
-            module.entry_points.iter().any(|e| e.name == entry),
-            "entry point {entry}"
-        );
+/// The value of a `const NAME: u32` of a module.
+fn wgsl_const(module: &naga::Module, name: &str) -> usize {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no const {name}"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(x)) => x as usize,
+        ref e => panic!("{name}: {e:?}"),
     }
-    assert_layout(
-        &module,
-        "Coeffs",
-        &gpu_coeff_offsets(),
-        size_of::<GpuCoeffs>(),
-    );
+}
+
+#[test]
+fn every_model_module_validates_and_its_structs_match_their_rust_twins() {
+    use frictionmap::engine::gpu::layout::{rings, state_words, sum_vec4s};
     macro_rules! offsets {
         ($ty:ty; $($f:ident),*) => { [$((stringify!($f), offset_of!($ty, $f))),*] };
     }
-    assert_layout(
-        &module,
-        "InstanceState",
-        &offsets!(GpuState; car, hyd, road, status, diverged_step),
-        size_of::<GpuState>(),
-    );
-    assert_layout(
-        &module,
-        "Sums",
-        &offsets!(GpuSums; count, active_samples, accel_sq, accel_abs_max, accel_max, accel_min, road_sq,
-            road_acc_sq, ws_sq, ws_abs_max, tyre_sq, pa_rel, pa_max, friction_power, hydraulic_power, pa_cos, pa_sin),
-        size_of::<GpuSums>(),
-    );
-    assert_layout(
-        &module,
-        "DispatchParams",
-        &offsets!(DispatchParams; k0, n_steps, n_instances, ring_len, dt, row_width, one, _pad1),
-        size_of::<DispatchParams>(),
-    );
+    for model in ModelKind::ALL.iter().copied() {
+        let module =
+            validate_shader(model).unwrap_or_else(|e| panic!("{} WGSL: {e}", model.name()));
+        for entry in ["integrate", "init"] {
+            assert!(
+                module.entry_points.iter().any(|e| e.name == entry),
+                "{}: entry point {entry}",
+                model.name()
+            );
+        }
+        assert_layout(
+            &module,
+            "Coeffs",
+            &gpu_coeff_offsets(),
+            size_of::<GpuCoeffs>(),
+        );
+        assert_layout(
+            &module,
+            "DispatchParams",
+            &offsets!(DispatchParams; k0, n_steps, n_instances, ring_len, dt, row_width, one, _pad1),
+            size_of::<DispatchParams>(),
+        );
+        // The model's partial sums hold its sums record, four slots per vec4.
+        let (members, size) = wgsl_layout(&module, "Partial");
+        assert_eq!(members.len(), sum_vec4s(model), "{}: Partial", model.name());
+        assert_eq!(size as usize, 16 * sum_vec4s(model));
+        assert_eq!(wgsl_const(&module, "N_SUM_VEC4"), sum_vec4s(model));
+        assert_eq!(
+            wgsl_const(&module, "STATE_WORDS"),
+            state_words(model),
+            "{}",
+            model.name()
+        );
+        assert_eq!(
+            wgsl_const(&module, "N_RINGS"),
+            rings(model),
+            "{}",
+            model.name()
+        );
+    }
 }
 
 /// A random instance over the whole parameter box: every parameter uniform between its bounds,
@@ -140,9 +164,12 @@ fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> 
 const RELATIVE_TOLERANCE: f64 = 0.005;
 
 /// Absolute floor for metrics that can be near zero, in units of a scale of the same instance.
-fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
-    let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
-    use Metric::*;
+fn absolute_floor(
+    m: Metric,
+    cpu: &frictionmap::engine::batch::InstanceResult,
+    p: &ParamValues,
+) -> f64 {
+    let get = |m: Metric| cpu.metrics[m.index()].unwrap_or(0.0).abs();
     // Absolute floors far below anything that matters for ride comfort or travel: 1e-4 m/s² of
     // body acceleration and 10 nm of working space. They only bite where a suspension locked by
     // its residual friction moves by nanometres, below the f32 resolution of x₁ − x₂.
@@ -150,45 +177,57 @@ fn absolute_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
     const TRAVEL_FLOOR: f64 = 1e-8;
     match m {
         // Signed extremes cross zero: 1e-4 of the peak.
-        BodyAccelRms | BodyAccelPeak | BodyAccelMax | BodyAccelMin => {
-            1e-4 * get(BodyAccelPeak) + ACCEL_FLOOR
+        Metric::BodyAccelRms
+        | Metric::BodyAccelPeak
+        | Metric::BodyAccelMax
+        | Metric::BodyAccelMin => 1e-4 * get(Metric::BodyAccelPeak) + ACCEL_FLOOR,
+        Metric::WorkingSpaceRms | Metric::WorkingSpacePeak => {
+            1e-4 * get(Metric::WorkingSpacePeak) + TRAVEL_FLOOR
         }
-        WorkingSpaceRms | WorkingSpacePeak => 1e-4 * get(WorkingSpacePeak) + TRAVEL_FLOOR,
         // Pressures: 1e-4 of the supply scale (the cracking pressure), i.e. f32 rounding of P_s.
-        ActuatorPressureMean | ActuatorPressurePeak | PressureAmplitude => {
+        Metric::ActuatorPressureMean | Metric::ActuatorPressurePeak | Metric::PressureAmplitude => {
             1e-4 * p[Param::CrackingPressure]
         }
-        PressureGain => 1e-4 * p[Param::CrackingPressure] / p[Param::DemandAmplitude].max(1e-30),
+        Metric::PressureGain => {
+            1e-4 * p[Param::CrackingPressure] / p[Param::DemandAmplitude].max(1e-30)
+        }
         // The phase of a fundamental is defined to within its amplitude's noise: 0.05° plus the
         // angle the amplitude floor subtends.
-        PressurePhaseDeg => {
-            0.05 + (1e-4 * p[Param::CrackingPressure] / get(PressureAmplitude).max(1e-30))
+        Metric::PressurePhaseDeg => {
+            0.05 + (1e-4 * p[Param::CrackingPressure] / get(Metric::PressureAmplitude).max(1e-30))
                 .min(180.0)
                 .to_degrees()
         }
         // A switching sample can fall either side of x·ẋ = 0 in f32: 0.2 % of the window. Where
         // the suspension is locked (working space below 1 µm) the sign of x·ẋ is rounding noise
         // and the fraction is not comparable.
-        ControlActiveFraction if get(WorkingSpacePeak) < 1e-6 => 1.0,
-        ControlActiveFraction => 2e-3,
+        Metric::ControlActiveFraction if get(Metric::WorkingSpacePeak) < 1e-6 => 1.0,
+        Metric::ControlActiveFraction => 2e-3,
         // Powers: the supply's pumped power scale P_c·Q_p times 1e-4.
-        FrictionPowerMean | HydraulicPowerMean => {
+        Metric::FrictionPowerMean | Metric::HydraulicPowerMean => {
             1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
         }
-        RoadAccelRms | RoadDisplacementRms | Transmissibility | TyreForceRms => 0.0,
+        Metric::RoadAccelRms
+        | Metric::RoadDisplacementRms
+        | Metric::Transmissibility
+        | Metric::TyreForceRms => 0.0,
         _ => full_car_floor(m, cpu, p),
     }
 }
 
 /// The same floors for the full car's per-corner and body metrics.
-fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &ParamValues) -> f64 {
-    use frictionmap::metrics::{FullCarQuantity as Q, FullCarSlot};
+fn full_car_floor(
+    m: Metric,
+    cpu: &frictionmap::engine::batch::InstanceResult,
+    p: &ParamValues,
+) -> f64 {
+    use frictionmap::model::metrics::{FullCarQuantity as Q, FullCarSlot};
     // The quarter car's floors (absolute_floor), per corner, with the acceleration floor at
     // 1e-3 m/s² (0.1 mg, still far below what a ride-comfort figure resolves): the 38-state
     // f32 integration leaves a few 1e-4 m/s² of noise on the peaks of nearly still bodies.
     const ACCEL_FLOOR: f64 = 1e-3;
     const TRAVEL_FLOOR: f64 = 1e-8;
-    let get = |m: Metric| cpu.metrics[m as usize].unwrap_or(0.0).abs();
+    let get = |m: Metric| cpu.metrics[m.index()].unwrap_or(0.0).abs();
     let peak_accel = (0..4)
         .map(|i| get(Metric::at_corner(Q::BodyAccelPeak, i)))
         .fold(0.0, f64::max);
@@ -221,7 +260,7 @@ fn full_car_floor(m: Metric, cpu: &frictionmap::batch::InstanceResult, p: &Param
 /// stiffness on both backends, prints the worst and 99th-percentile differences per metric and
 /// asserts them.
 fn check_parity(
-    ctx: &'static frictionmap::gpu::GpuContext,
+    ctx: &'static frictionmap::engine::gpu::GpuContext,
     full_car: bool,
     count: usize,
     min_dt: f64,
@@ -269,21 +308,21 @@ fn check_parity(
             }
             compared += 1;
             for &m in Metric::ALL {
-                if let (Some(x), Some(y)) = (c.metrics[m as usize], g.metrics[m as usize]) {
+                if let (Some(x), Some(y)) = (c.metrics[m.index()], g.metrics[m.index()]) {
                     let floor = absolute_floor(m, c, &instances[i].params);
                     let rel = (x - y).abs() / (x.abs() + floor / RELATIVE_TOLERANCE);
                     let what = format!(
                         "{:?} {:?} dt={:e} cpu={x:e} gpu={y:e}",
                         instances[i].modes.model, instances[i].modes.road, batch.dt
                     );
-                    diffs[m as usize].push((rel, what));
+                    diffs[m.index()].push((rel, what));
                 }
             }
         }
     }
     let mut failures = Vec::new();
     for &m in Metric::ALL {
-        let mut d = diffs[m as usize].clone();
+        let mut d = diffs[m.index()].clone();
         if d.is_empty() {
             continue;
         }
@@ -465,26 +504,19 @@ fn split_batches_give_the_same_results() {
         })
         .collect();
     let batch = prepare(&instances, &common::timing(0.6, 0.2)).unwrap();
-    let whole = frictionmap::gpu::engine::run_batch(ctx, &batch, &|_| {}).unwrap();
-    let split = frictionmap::gpu::engine::run_batch_in_chunks(ctx, &batch, 7, &|_| {}).unwrap();
+    let whole = frictionmap::engine::gpu::runner::run_batch(ctx, &batch, &|_| {}).unwrap();
+    let split =
+        frictionmap::engine::gpu::runner::run_batch_in_chunks(ctx, &batch, 7, &|_| {}).unwrap();
     assert_eq!(whole, split);
     assert!(whole.iter().all(|r| r.status == Status::Ok));
 }
 
 #[test]
-fn full_car_module_validates_and_its_constants_match_rust() {
-    let module =
-        frictionmap::gpu::layout::validate_full_car_shader().expect("full-car WGSL validates");
-    for entry in ["integrate_full_car", "init_full_car"] {
-        assert!(
-            module.entry_points.iter().any(|e| e.name == entry),
-            "entry point {entry}"
-        );
-    }
-    use frictionmap::metrics as m;
+fn full_car_module_constants_match_rust() {
+    let module = validate_shader(ModelKind::FullCar).expect("full-car WGSL validates");
     use frictionmap::model::vehicle as v;
     let expected: &[(&str, usize)] = &[
-        ("NF", v::N_FULL_STATES),
+        ("STATE_WORDS", v::N_FULL_STATES),
         ("QD0", v::QD0),
         ("HYD0", v::HYD0),
         ("ROAD0", v::ROAD0),
@@ -496,24 +528,9 @@ fn full_car_module_validates_and_its_constants_match_rust() {
         ("M_C0", v::C0),
         ("M_SPRING", v::SPRING),
         ("MAT_STRIDE", v::MAT_STRIDE),
-        ("SUMS_STRIDE", m::FULL_SUMS_STRIDE),
-        ("FS_COUNT", m::FS_COUNT),
-        ("FS_CORNER", m::FS_CORNER),
-        ("FS_DAMPER", m::FS_DAMPER),
-        ("FS_BOUNCE_SQ", m::FS_BOUNCE_SQ),
-        ("FS_ROAD_SQ", m::FS_ROAD_SQ),
-        ("FS_ROAD_ACC_SQ", m::FS_ROAD_ACC_SQ),
+        ("N_SUM_VEC4", v::FULL_SUMS_LEN / 4),
     ];
     for (name, value) in expected {
-        let (_, c) = module
-            .constants
-            .iter()
-            .find(|(_, c)| c.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no const {name}"));
-        let got = match module.global_expressions[c.init] {
-            naga::Expression::Literal(naga::Literal::U32(x)) => x as usize,
-            ref e => panic!("{name}: {e:?}"),
-        };
-        assert_eq!(got, *value, "WGSL const {name}");
+        assert_eq!(wgsl_const(&module, name), *value, "WGSL const {name}");
     }
 }

@@ -5,16 +5,16 @@
 mod common;
 
 use common::{metric, params, passive_transfer, run_cpu, run_cpu_at, spec, timing};
-use frictionmap::batch::{build_batch, InstanceSpec};
-use frictionmap::metrics::{Metric, Status};
+use frictionmap::engine::batch::{build_batch, InstanceSpec};
+use frictionmap::engine::reference::integrate;
 use frictionmap::model::coeffs::{build, iso8608_gd0, metrics_window, ISO_N0};
 use frictionmap::model::equilibrium::initial_state;
 use frictionmap::model::friction::balance_demand;
 use frictionmap::model::hydraulics::{static_pressure, valve_command};
-use frictionmap::model::rhs::{quarter_car_rhs, PA, PS, V1};
+use frictionmap::model::metrics::{Metric, Status};
+use frictionmap::model::quarter_car::{quarter_car_rhs, PA, PS, V1};
 use frictionmap::model::{Control, Demand, Modes, Road};
 use frictionmap::params::Param;
-use frictionmap::reference::integrate;
 use std::f64::consts::PI;
 
 #[test]
@@ -130,7 +130,7 @@ fn zero_demand_gives_the_residual_pressure() {
     );
     assert!((y0[PS] - 60.8e5).abs() < 0.1e5, "supply {} Pa", y0[PS]);
     // No pressure gain without a demand amplitude: an empty cell, not a division by zero.
-    assert_eq!(r.metrics[Metric::PressureGain as usize], None);
+    assert_eq!(r.metrics[Metric::PressureGain.index()], None);
 }
 
 fn drive_gain(f: f64, volume: f64) -> f64 {
@@ -228,7 +228,7 @@ fn halving_dt_changes_no_semi_active_metric_by_more_than_0_1_percent() {
     let mut worst = (0.0, "");
     for (k, (a, b)) in coarse.iter().zip(&fine).enumerate() {
         for &m in Metric::ALL {
-            if let (Some(x), Some(y)) = (a.metrics[m as usize], b.metrics[m as usize]) {
+            if let (Some(x), Some(y)) = (a.metrics[m.index()], b.metrics[m.index()]) {
                 let rel = (x - y).abs() / y.abs().max(1e-12);
                 if rel > worst.0 {
                     worst = (rel, m.name());
@@ -339,7 +339,7 @@ fn random_road_rms_equals_road_rms() {
         "road displacement RMS {rms} m over 60 s"
     );
     // White-noise roads have no finite road acceleration: those cells are empty.
-    assert_eq!(r.metrics[Metric::Transmissibility as usize], None);
+    assert_eq!(r.metrics[Metric::Transmissibility.index()], None);
 }
 
 #[test]
@@ -358,11 +358,17 @@ fn iso8608_road_psd_has_slope_minus_two_and_the_class_level() {
     let c = batch.coeffs[0];
     // Record z₀ at 1 kHz (every 10th step): the f⁻² spectrum leaves little to alias.
     let mut z0 = Vec::with_capacity((n_steps / 10) as usize);
-    let (_, status) = integrate(&c, dt, batch.ring_len, &batch.initial[0], |k, _, obs| {
-        if k % 10 == 0 {
-            z0.push(obs.z0);
-        }
-    });
+    let (_, status) = integrate(
+        &c,
+        dt,
+        batch.ring_len,
+        &batch.initial_state::<frictionmap::model::quarter_car::QuarterCar>(0),
+        |k, _, obs| {
+            if k % 10 == 0 {
+                z0.push(obs.z0);
+            }
+        },
+    );
     assert_eq!(status, Status::Ok);
     // Welch estimate (Hann, 4096 samples, 50 % overlap) at the bins in 1–10 Hz.
     let fs = 1000.0;

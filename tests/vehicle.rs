@@ -4,14 +4,14 @@
 
 mod common;
 
-use frictionmap::batch::{build_batch, prepare, InstanceSpec, StepChoice, Timing};
-use frictionmap::metrics::{FullCarQuantity as Q, Metric, Status};
+use frictionmap::engine::batch::{build_batch, prepare, InstanceSpec, StepChoice, Timing};
+use frictionmap::engine::reference::{integrate_full_car, run_batch};
 use frictionmap::model::coeffs::{build, metrics_window};
 use frictionmap::model::full_car::{modes, steady_state, RR};
+use frictionmap::model::metrics::{FullCarQuantity as Q, Metric, Status};
 use frictionmap::model::vehicle::{flatten, full_car_initial_state, matrices};
 use frictionmap::model::{Modes, Road};
 use frictionmap::params::{Param, ParamValues};
-use frictionmap::reference::{integrate_full_car, run_batch};
 use std::process::Command;
 
 fn passive(p: &[(Param, f64)], road: Road) -> InstanceSpec {
@@ -103,8 +103,8 @@ fn one_wheel_sine_amplitudes_equal_the_complex_linear_solve() {
             // Body corner rr is z4 (row 3), its wheel end z8 (row 7).
             let accel_rms = a * w * w * pz(3).norm() / 2f64.sqrt();
             let ws_rms = a * (pz(3) - pz(7)).norm() / 2f64.sqrt();
-            let got_a = r.metrics[Metric::at_corner(Q::BodyAccelRms, RR) as usize].unwrap();
-            let got_w = r.metrics[Metric::at_corner(Q::WorkingSpaceRms, RR) as usize].unwrap();
+            let got_a = r.metrics[Metric::at_corner(Q::BodyAccelRms, RR).index()].unwrap();
+            let got_w = r.metrics[Metric::at_corner(Q::WorkingSpaceRms, RR).index()].unwrap();
             assert!(
                 (got_a - accel_rms).abs() / accel_rms < 0.003,
                 "{f} Hz: body accel rms {got_a} vs {accel_rms}"
@@ -139,27 +139,27 @@ fn symmetric_car_on_a_symmetric_road_does_not_roll() {
     let batch = prepare(&instances, &timing).unwrap();
     for r in common::backends().into_iter().flat_map(|b| b.run(&batch)) {
         assert_eq!(r.status, Status::Ok);
-        let roll = r.metrics[Metric::RollAccelRms as usize].unwrap();
+        let roll = r.metrics[Metric::RollAccelRms.index()].unwrap();
         assert!(roll < 1e-12, "roll acceleration RMS {roll}");
         let (l, rt) = (
-            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 2) as usize].unwrap(),
-            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 3) as usize].unwrap(),
+            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 2).index()].unwrap(),
+            r.metrics[Metric::at_corner(Q::WorkingSpaceRms, 3).index()].unwrap(),
         );
         assert!(
             (l - rt).abs() <= 1e-12 * l,
             "rear working spaces {l} and {rt}"
         );
         assert!(
-            r.metrics[Metric::BounceAccelRms as usize].unwrap() > 0.1,
+            r.metrics[Metric::BounceAccelRms.index()].unwrap() > 0.1,
             "the bump moves the car"
         );
     }
     // A friction damper at one rear corner only breaks the symmetry: the body rolls.
     let one = build_batch(&[bump(0b1000)], &timing, batch.dt).unwrap();
     let r = &run_batch(&one, &|_| {})[0];
-    assert!(r.metrics[Metric::RollAccelRms as usize].unwrap() > 1e-3);
+    assert!(r.metrics[Metric::RollAccelRms.index()].unwrap() > 1e-3);
     // The friction metrics exist at that corner only.
-    let pa = |corner| r.metrics[Metric::at_corner(Q::ActuatorPressureMean, corner) as usize];
+    let pa = |corner| r.metrics[Metric::at_corner(Q::ActuatorPressureMean, corner).index()];
     assert!(pa(3).is_some() && pa(0).is_none() && pa(2).is_none());
     let window = metrics_window(instances[0].modes, &instances[0].params, batch.dt, 0.2, 2.0);
     assert!(window.1 > window.0);

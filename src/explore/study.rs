@@ -3,9 +3,9 @@
 //! through the engine in batches, for sensitivity indices and robustness maps.
 
 use super::design::map_unit;
-use crate::batch::{build_batch, choose_dt, InstanceSpec};
+use crate::engine::batch::{build_batch, choose_dt, InstanceSpec};
 use crate::error::Error;
-use crate::metrics::Metric;
+use crate::model::metrics::Metric;
 use crate::params::ParamValues;
 use crate::scenario::{Range, Scenario};
 use crate::simulate::Backend;
@@ -181,7 +181,7 @@ pub fn evaluate(
         let instances = objective.instances(scenario, chunk);
         let batch = build_batch(&instances, &scenario.timing, dt)?;
         let run = crate::simulate::run_batch(batch, backend, &|_| {})?;
-        let m = objective.metric as usize;
+        let m = objective.metric.index();
         for j in 0..chunk.len() {
             let case_metric = run.results[j].metrics[m];
             let baseline_metric = (n_cases == 2)

@@ -3,6 +3,7 @@
 //! [`Coeffs`]; the GPU reads its f32 twin [`GpuCoeffs`], a `#[repr(C)]` record whose layout is
 //! checked against `struct Coeffs` in `shaders/types.wgsl` by a test.
 
+use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
 use std::f64::consts::PI;
 
@@ -122,6 +123,15 @@ macro_rules! coefficient_record {
             }
         }
 
+        /// The WGSL twin of [`GpuCoeffs`], generated from the same list so the two cannot differ.
+        pub fn wgsl_coeffs_struct() -> String {
+            let mut s = String::from("// Per-instance coefficients: generated from GpuCoeffs (src/model/coeffs.rs).\nstruct Coeffs {\n");
+            $( s.push_str(&format!("    {}: u32,\n", stringify!($iname))); )*
+            $( s.push_str(&format!("    {}: f32,\n", stringify!($fname))); )*
+            s.push_str("}\n");
+            s
+        }
+
         /// (field name, byte offset) of every member of [`GpuCoeffs`], in declaration order
         /// (for the layout test against the WGSL struct).
         pub fn gpu_coeff_offsets() -> Vec<(&'static str, usize)> {
@@ -146,6 +156,11 @@ coefficient_record! {
         input_wheel: "full car: corner of a one-wheel sine (0 = fl … 3 = rr)",
         friction_mask: "full car: bit i = a friction damper at corner i",
         rear_delay_steps: "full car: steps by which the rear wheels see the front road (wheelbase / speed)",
+        road_phase_hi: "sine road: road_frequency·dt as a 64-bit fraction of a cycle, high word",
+        road_phase_lo: "sine road: the same, low word",
+        demand_phase_hi: "hydraulic drive: demand_frequency·dt as a 64-bit fraction, high word",
+        demand_phase_lo: "hydraulic drive: the same, low word",
+        delay_whole: "frictional memory: whole steps of T/dt (GPU; the fraction is delay_frac)",
     }
     reals {
         m1: "sprung mass M₁ [kg]",
@@ -156,6 +171,7 @@ coefficient_record! {
         mu: "friction coefficient",
         b: "balance-law gain",
         delay_steps: "frictional memory T/dt [steps]",
+        delay_frac: "frictional memory: fractional part of T/dt (GPU; exact in f32 where T/dt is not)",
         v_eps: "sgn smoothing velocity [m/s]",
         a_p: "piston area [m²]",
         q_p: "pump flow [m³/s]",
@@ -172,7 +188,6 @@ coefficient_record! {
         w_n: "spool natural frequency [rad/s]",
         xi_v: "spool damping ratio",
         road_amp: "sine road amplitude [m]",
-        road_cycles_per_step: "road_frequency·dt",
         road_omega: "2π road_frequency [rad/s]",
         bump_h: "bump height [m]",
         bump_cycles_per_step: "bump_frequency·dt",
@@ -184,7 +199,6 @@ coefficient_record! {
         iso_b: "ISO 8608 noise gain π n₀ √(2 G_d(n₀) V)",
         demand_mean: "mean pressure demand [Pa]",
         demand_amp: "pressure demand amplitude [Pa]",
-        demand_cycles_per_step: "demand_frequency·dt",
         spool_mean: "mean spool command [m]",
         spool_amp: "spool command amplitude [m]",
         p_ref: "initial P_A [Pa]: pressures are summed relative to it (set with the initial state)",
@@ -282,6 +296,19 @@ pub fn metrics_window(
     (k_start, (t_end / dt).round() as u64)
 }
 
+/// Steps by which the rear wheels see the front road (wheelbase / speed), rounded; bounded so
+/// that it always fits a u32 (f64 → u32 `as` saturates, and the bounds keep it far below).
+fn rear_delay_steps(p: &ParamValues, dt: f64) -> u32 {
+    let steps = ((p[Param::CgToFrontAxle] + p[Param::CgToRearAxle])
+        / (p[Param::VehicleSpeed] * dt))
+        .round();
+    if steps.is_finite() && steps >= 0.0 && steps <= u32::MAX as f64 {
+        steps as u32
+    } else {
+        u32::MAX
+    }
+}
+
 /// Builds the coefficients of one instance for a run at step `dt`.
 pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coeffs {
     let m1 = p[Param::SprungMass];
@@ -289,6 +316,11 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
     let omega1 = (k_s / m1).sqrt();
     let wc = 2.0 * PI * p[Param::RoadCutoff];
     let speed = p[Param::VehicleSpeed];
+    let (road_phase_hi, road_phase_lo) =
+        phase::split(phase::cycles_per_step_fixed(p[Param::RoadFrequency] * dt));
+    let (demand_phase_hi, demand_phase_lo) =
+        phase::split(phase::cycles_per_step_fixed(p[Param::DemandFrequency] * dt));
+    let delay_steps = p[Param::FrictionDelay] / dt;
     Coeffs {
         model: modes.model as u32,
         control: modes.control as u32,
@@ -296,12 +328,18 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         supply: modes.supply as u32,
         demand: modes.demand as u32,
         road_seed: p[Param::RoadSeed] as u32,
-        k_start: window.0 as u32,
-        k_end: window.1 as u32,
+        // The plan refuses windows beyond MAX_STEPS before building; saturate, never wrap.
+        k_start: u32::try_from(window.0).unwrap_or(u32::MAX),
+        k_end: u32::try_from(window.1).unwrap_or(u32::MAX),
         input_wheel: modes.input_wheel as u32,
         friction_mask: modes.friction_mask as u32,
-        rear_delay_steps: ((p[Param::CgToFrontAxle] + p[Param::CgToRearAxle]) / (speed * dt))
-            .round() as u32,
+        rear_delay_steps: rear_delay_steps(p, dt),
+        road_phase_hi,
+        road_phase_lo,
+        demand_phase_hi,
+        demand_phase_lo,
+        // The plan bounds T/dt far below u32::MAX before building.
+        delay_whole: u32::try_from(delay_steps.floor() as u64).unwrap_or(u32::MAX),
         m1,
         m2: p[Param::UnsprungMass],
         k_s,
@@ -309,7 +347,8 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         k_t: p[Param::TyreStiffness],
         mu: p[Param::Mu],
         b: p[Param::B],
-        delay_steps: p[Param::FrictionDelay] / dt,
+        delay_steps,
+        delay_frac: delay_steps - delay_steps.floor(),
         v_eps: p[Param::FrictionVelocityScale],
         a_p: p[Param::PistonArea],
         q_p: p[Param::PumpFlow],
@@ -326,7 +365,6 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         w_n: 2.0 * PI * p[Param::SpoolFrequency],
         xi_v: p[Param::SpoolDamping],
         road_amp: p[Param::RoadAmplitude],
-        road_cycles_per_step: p[Param::RoadFrequency] * dt,
         road_omega: 2.0 * PI * p[Param::RoadFrequency],
         bump_h: p[Param::BumpHeight],
         bump_cycles_per_step: p[Param::BumpFrequency] * dt,
@@ -338,7 +376,6 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         iso_b: PI * ISO_N0 * (2.0 * iso8608_gd0(p[Param::RoadClass]) * speed).sqrt(),
         demand_mean: p[Param::DemandMean],
         demand_amp: p[Param::DemandAmplitude],
-        demand_cycles_per_step: p[Param::DemandFrequency] * dt,
         spool_mean: p[Param::SpoolMean],
         spool_amp: p[Param::SpoolAmplitude],
         p_ref: 0.0,

@@ -7,7 +7,7 @@ use super::coeffs::{Coeffs, Control, Demand, ModelKind};
 use super::hydraulics::{
     max_supply_pressure, orifice_flow, relief_flow, valve_areas, valve_command,
 };
-use super::rhs::{State, N_STATES, PA, PS, Z};
+use super::quarter_car::{State, N_STATES, PA, PS, Z};
 
 /// Root of a function with a sign change on [lo, hi] by the Illinois variant of regula falsi
 /// (superlinear, never leaves the bracket).

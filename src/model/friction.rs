@@ -43,7 +43,6 @@ pub fn balance_demand_with(c: &Coeffs, k_s: f64, x: f64, xd: f64) -> f64 {
 /// t = 0 and the newest sample (step k) for queries later than it (MODEL.md §2.5). The integer and
 /// fractional parts are kept apart so that f32 on the GPU keeps the fraction exact at large k.
 pub fn delayed_normal_force(history: &[f64], k: u64, stage: f64, delay_steps: f64) -> f64 {
-    let len = history.len() as i64;
     let offset = stage - delay_steps;
     let whole = offset.floor();
     let mut frac = offset - whole;
@@ -57,9 +56,15 @@ pub fn delayed_normal_force(history: &[f64], k: u64, stage: f64, delay_steps: f6
         frac = 0.0;
     }
     let next = (j + 1).min(k as i64);
-    let h0 = history[j.rem_euclid(len) as usize];
-    let h1 = history[next.rem_euclid(len) as usize];
+    let h0 = history[ring_slot(j as u64, history.len())];
+    let h1 = history[ring_slot(next as u64, history.len())];
     h0 + (h1 - h0) * frac
+}
+
+/// The ring slot that holds the sample of step k (k ≥ 0): slot = k mod ring length. The one
+/// ring rule of the CPU driver; `ring_slot` in `shaders/driver.wgsl` is its twin.
+pub fn ring_slot(k: u64, ring_len: usize) -> usize {
+    (k % ring_len as u64) as usize
 }
 
 /// Ring length that holds every sample a delay of `max_delay_steps` can reach (MODEL.md §2.5).

@@ -82,15 +82,24 @@ fn ratio_to_opening(k_ls: f64, u: f64, r: f64) -> f64 {
 
 /// Inverse static characteristic Z(P; P_s) (MODEL.md §2.2, §2.4): the spool command that holds a
 /// blocked actuator at `p_demand`, saturating at ∓u outside (P_ss(−u), P_ss(u)).
+///
+/// Never panics and never returns NaN for a finite state: the bounds are applied with max/min
+/// (an `f64::clamp` panics when a diverging P_s makes them cross or NaN), and a supply at or
+/// below the tank (a dead pump, P_s ≤ P_t) can hold no pressure, so any demand saturates at −u
+/// instead of forming 0/0.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN P_s must take the early return
 pub fn valve_command(c: &Coeffs, p_demand: f64, p_s: f64) -> f64 {
+    if !(p_s > c.p_t) {
+        return -c.u;
+    }
     let p_lo = static_pressure(c, -c.u, p_s);
     let p_hi = static_pressure(c, c.u, p_s);
-    let p = p_demand.clamp(p_lo, p_hi);
+    let p = p_demand.max(p_lo).min(p_hi);
     let r = ((p - c.p_t) / (p_s - p)).sqrt();
     let z_pos = ratio_to_opening(c.k_ls, c.u, r);
     let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
     let z = if r >= 1.0 { z_pos } else { z_neg };
-    z.clamp(-c.u, c.u)
+    z.max(-c.u).min(c.u)
 }
 
 /// Highest supply pressure a run can reach: the pump's whole flow through the relief valve.

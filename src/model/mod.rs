@@ -1,25 +1,126 @@
-//! The physics of MODEL.md §2–§4, written once in f64 for the CPU reference. Each function has a
+//! The physics of MODEL.md §2–§7, written once in f64 for the CPU reference. Each function has a
 //! WGSL twin of the same name in `shaders/` with the same order of operations.
 //!
-//! - [`coeffs`]: per-instance coefficients derived from the parameter table, the flat record
-//!   that both backends read (and its f32 GPU twin).
-//! - [`hydraulics`]: valve, orifice law, actuator chamber, supply and the static characteristic
-//!   (eqs. 7–16).
+//! A model (quarter car with its drive, hydraulic drive alone, seven-DOF car) is described once
+//! by the [`Model`] trait: its state, its right-hand side with the observables the metrics need,
+//! its frictional-memory rings, its stiff modes (for the step limit), its sums record and how the
+//! sums become metrics. The integrators in `engine/` are generic over it and know no model.
+//!
+//! - [`coeffs`]: per-instance coefficients derived from the parameter table (and the f32 GPU twin).
+//! - [`hydraulics`]: valve, orifice law, actuator chamber, supply, static characteristic (eqs. 7–16).
 //! - [`friction`]: friction force with frictional memory and the balance control law (eqs. 3, 18).
 //! - [`road`]: road and demand inputs, the counter-based white noise.
-//! - [`rhs`]: the right-hand sides of the quarter car (eq. 1) and the hydraulic drive alone.
+//! - [`quarter_car`], [`hydraulic_drive`], [`vehicle`]: the three models.
 //! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (MODEL.md §3).
-//! - [`full_car`]: the seven-DOF ride model of eq. 4 (matrices, modes, linear response).
-//! - [`vehicle`]: the seven-DOF vehicle with friction dampers, flattened for both backends.
+//! - [`full_car`]: the linear seven-DOF ride model of eq. 4 (matrices, modes, linear response).
+//! - [`metrics`]: metric names, units and when they apply; the run status.
 
 pub mod coeffs;
 pub mod equilibrium;
 pub mod friction;
 pub mod full_car;
+pub mod hydraulic_drive;
 pub mod hydraulics;
-pub mod rhs;
+pub mod metrics;
+pub mod modes;
+pub mod quarter_car;
 pub mod road;
 pub mod vehicle;
 
 pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply};
-pub use rhs::{rhs, Observables, State, N_STATES};
+pub use metrics::{Metric, MetricValues, Status};
+
+use crate::params::ParamValues;
+
+/// How a slot of a sums record combines samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reduce {
+    Sum,
+    Max,
+    Min,
+}
+
+impl Reduce {
+    /// The value of an empty slot.
+    pub fn empty(self) -> f64 {
+        match self {
+            Reduce::Sum => 0.0,
+            Reduce::Max => f64::NEG_INFINITY,
+            Reduce::Min => f64::INFINITY,
+        }
+    }
+}
+
+/// Most frictional-memory rings a model has (one per friction damper).
+pub const MAX_RINGS: usize = 4;
+
+/// Delayed normal forces F_n(t − T), one per ring (unused entries 0).
+pub type Forces = [f64; MAX_RINGS];
+
+/// A linearised mode: what it is, and its eigenvalue λ = re + j·im [1/s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mode {
+    pub name: &'static str,
+    pub re: f64,
+    pub im: f64,
+}
+
+impl Mode {
+    pub fn new(name: &'static str, re: f64, im: f64) -> Mode {
+        Mode { name, re, im }
+    }
+}
+
+/// One model, as both integrators see it. Every method is a function of one instance only.
+pub trait Model {
+    /// The state vector.
+    type State: Copy + Send + Sync + AsRef<[f64]> + AsMut<[f64]> + std::fmt::Debug;
+    /// What the metrics need at a step boundary, from the right-hand side.
+    type Obs: Copy;
+    /// What is drawn once per step and held over its four stages (the white noise).
+    type Inputs: Copy;
+    const KIND: ModelKind;
+    /// Frictional-memory rings (0 where nothing is delayed).
+    const N_RINGS: usize;
+    /// The sums record: how each slot combines samples. The GPU keeps the same slots.
+    const SUMS: &'static [Reduce];
+    /// Per-instance data words besides the coefficients (the full car's matrices).
+    const DATA_STRIDE: usize;
+
+    /// The all-zero state.
+    fn zero_state() -> Self::State;
+    /// Per-instance data (flattened, `DATA_STRIDE` words).
+    fn instance_data(modes: Modes, p: &ParamValues) -> Vec<f64>;
+    /// The state at t = 0 (MODEL.md §3).
+    fn initial_state(c: &Coeffs, data: &[f64]) -> Self::State;
+    /// The pressure the sums are taken relative to (the initial P_A), so they stay small.
+    fn reference_pressure(c: &Coeffs, y0: &Self::State) -> f64;
+    /// The modes that bound the step (MODEL.md §3).
+    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode>;
+    /// The step's inputs (white noise), held over its stages.
+    fn step_inputs(c: &Coeffs, k: u64) -> Self::Inputs;
+    /// The right-hand side at stage time t_k + stage·dt, with the observables.
+    #[allow(clippy::too_many_arguments)]
+    fn rhs(
+        c: &Coeffs,
+        data: &[f64],
+        y: &Self::State,
+        k: u64,
+        stage: f64,
+        inputs: &Self::Inputs,
+        f_n: &Forces,
+    ) -> (Self::State, Self::Obs);
+    /// The normal forces recorded into the rings at a step boundary.
+    fn recorded_normal_forces(c: &Coeffs, y: &Self::State) -> Forces;
+    /// The run-time divergence test of MODEL.md §3 (the driver also tests finiteness).
+    fn out_of_bounds(c: &Coeffs, y: &Self::State, obs: &Self::Obs) -> bool;
+    /// Adds the sample at step k to the sums record.
+    fn accumulate(s: &mut [f64], c: &Coeffs, y: &Self::State, obs: &Self::Obs, k: u64);
+    /// Turns the sums of an instance into metric values.
+    fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues;
+}
+
+/// An empty sums record of a model.
+pub fn empty_sums(reduce: &[Reduce]) -> Vec<f64> {
+    reduce.iter().map(|r| r.empty()).collect()
+}

@@ -2,6 +2,7 @@
 //! roads. The noise is integer arithmetic on 32-bit words, identical on every backend.
 
 use super::coeffs::{Coeffs, Road};
+use crate::numerics::phase;
 use std::f64::consts::PI;
 
 /// 32-bit integer hash (the "lowbias32" finaliser by C. Wellons): full avalanche, cheap in WGSL.
@@ -31,11 +32,30 @@ pub fn white_noise(seed: u32, stream: u32, step: u32) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
 }
 
-/// Fractional part of `cycles_per_step·(k + stage)`, the phase of a periodic input in cycles.
-/// Time is k·dt from the integer step (MODEL.md §3): the product is formed from k, not accumulated.
-pub fn input_phase(cycles_per_step: f64, k: u64, stage: f64) -> f64 {
-    let cycles = cycles_per_step * (k as f64 + stage);
-    cycles - cycles.floor()
+/// The sine road's rate in fixed point (cycles per step as a 64-bit fraction).
+pub fn road_phase_rate(c: &Coeffs) -> u64 {
+    ((c.road_phase_hi as u64) << 32) | c.road_phase_lo as u64
+}
+
+/// The demand's rate in fixed point.
+pub fn demand_phase_rate(c: &Coeffs) -> u64 {
+    ((c.demand_phase_hi as u64) << 32) | c.demand_phase_lo as u64
+}
+
+/// cos(2π f_demand t_k) at step boundary k (the Fourier sums of the hydraulic drive).
+pub fn demand_phase_cos(c: &Coeffs, k: u64) -> f64 {
+    phase::cos_at(demand_phase_rate(c), k, 0.0)
+}
+
+/// sin(2π f_demand t_k) at step boundary k.
+pub fn demand_phase_sin(c: &Coeffs, k: u64) -> f64 {
+    phase::sin_at(demand_phase_rate(c), k, 0.0)
+}
+
+/// Steps since the bump started (the window's first step, plus `delay_steps` for a rear wheel),
+/// formed in integers so that it is exact at any k.
+pub fn bump_steps_in(c: &Coeffs, k: u64, delay_steps: u64) -> f64 {
+    (k as i64 - c.k_start as i64 - delay_steps as i64) as f64
 }
 
 /// Road displacement z₀, its acceleration z̈₀ and the rates of the two road-filter states.
@@ -52,12 +72,12 @@ pub struct RoadSample {
 pub fn road_input(c: &Coeffs, k: u64, stage: f64, noise: f64, r0: f64, r1: f64) -> RoadSample {
     let mut out = RoadSample::default();
     if c.road == Road::Sine as u32 {
-        let s = (2.0 * PI * input_phase(c.road_cycles_per_step, k, stage)).sin();
+        let s = phase::sin_at(road_phase_rate(c), k, stage);
         out.z0 = c.road_amp * s;
         out.z0_acc = -c.road_amp * c.road_omega * c.road_omega * s;
     } else if c.road == Road::Bump as u32 {
         // z₀ = h sin²(π f (t − t_b)) over one bump length 1/f from t_b = the window start.
-        let steps_in = (k as f64 - c.k_start as f64) + stage;
+        let steps_in = bump_steps_in(c, k, 0) + stage;
         let phase = steps_in * c.bump_cycles_per_step;
         if (0.0..=1.0).contains(&phase) {
             let s = (PI * phase).sin();
@@ -82,6 +102,6 @@ pub fn road_input(c: &Coeffs, k: u64, stage: f64, noise: f64, r0: f64, r1: f64) 
 }
 
 /// Sinusoidal demand of the hydraulic drive alone: mean + amplitude·sin(2π f t).
-pub fn demand_sine(mean: f64, amplitude: f64, cycles_per_step: f64, k: u64, stage: f64) -> f64 {
-    mean + amplitude * (2.0 * PI * input_phase(cycles_per_step, k, stage)).sin()
+pub fn demand_sine(c: &Coeffs, mean: f64, amplitude: f64, k: u64, stage: f64) -> f64 {
+    mean + amplitude * phase::sin_at(demand_phase_rate(c), k, stage)
 }

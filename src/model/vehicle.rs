@@ -4,11 +4,16 @@
 //! passive viscous dampers elsewhere, and road inputs at all four wheels. Twin of
 //! `shaders/full_car.wgsl`: same function names, same loops over the flattened matrices.
 
-use super::coeffs::{Coeffs, Road};
+use super::coeffs::{Coeffs, Modes, Road};
 use super::friction::{balance_demand_with, friction_force, normal_force};
 use super::full_car::{assemble, FullCarParams, Matrices};
-use super::hydraulics::{hydraulic_rates, spool_accel, valve_command};
-use super::road::{input_phase, white_noise};
+use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
+use super::metrics::{CornerQuantity, FullCarSlot, Metric, MetricValues, Status, N_METRICS};
+use super::modes::{hydraulic_modes, road_modes};
+use super::quarter_car::pressures_out_of_bounds;
+use super::road::{bump_steps_in, road_phase_rate, white_noise};
+use super::{Forces, Mode, Model, Reduce};
+use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
 use std::f64::consts::PI;
 
@@ -128,18 +133,17 @@ pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, noise: &[f64; 4], r: &[f64]
         let mut acc = 0.0;
         if c.road == Road::Sine as u32 {
             if i == c.input_wheel as usize {
-                let ph = 2.0 * PI * input_phase(c.road_cycles_per_step, k, stage);
-                out.z0[i] = c.road_amp * ph.sin();
-                out.z0d[i] = c.road_amp * c.road_omega * ph.cos();
-                acc = -c.road_amp * c.road_omega * c.road_omega * ph.sin();
+                let (sin, cos) = (
+                    phase::sin_at(road_phase_rate(c), k, stage),
+                    phase::cos_at(road_phase_rate(c), k, stage),
+                );
+                out.z0[i] = c.road_amp * sin;
+                out.z0d[i] = c.road_amp * c.road_omega * cos;
+                acc = -c.road_amp * c.road_omega * c.road_omega * sin;
             }
         } else if c.road == Road::Bump as u32 {
-            let delay = if i >= 2 {
-                c.rear_delay_steps as f64
-            } else {
-                0.0
-            };
-            let phase = ((k as f64 - c.k_start as f64 - delay) + stage) * c.bump_cycles_per_step;
+            let delay = if i >= 2 { c.rear_delay_steps as u64 } else { 0 };
+            let phase = (bump_steps_in(c, k, delay) + stage) * c.bump_cycles_per_step;
             if (0.0..=1.0).contains(&phase) {
                 let s = (PI * phase).sin();
                 out.z0[i] = c.bump_h * s * s;
@@ -174,7 +178,9 @@ pub struct FullObservables {
     pub corner_accel: [f64; 4],
     pub working_space: [f64; 4],
     pub working_rate: [f64; 4],
-    /// Tyre force k_t (z_w − z₀) + c₀ (ż_w − ż₀) at each wheel.
+    /// The tyre's elastic force k_t (z_w − z₀) at each wheel. The tyre damping c₀(ż_w − ż₀) acts in
+    /// the dynamics but is left out of the metric: on a white-noise road ż₀ is white and its RMS
+    /// grows as 1/√dt, so a metric including it would not converge.
     pub tyre_force: [f64; 4],
     /// z_w − z₀ at each wheel.
     pub tyre_deflection: [f64; 4],
@@ -228,8 +234,7 @@ pub fn full_car_rhs(
         obs.working_space[i] = ws;
         obs.working_rate[i] = wsd;
         obs.tyre_deflection[i] = z[i + 4] - road.z0[i];
-        obs.tyre_force[i] = m[K0 + (i + 4) * 4 + i] * obs.tyre_deflection[i]
-            + m[C0 + (i + 4) * 4 + i] * (zd[i + 4] - road.z0d[i]);
+        obs.tyre_force[i] = m[K0 + (i + 4) * 4 + i] * obs.tyre_deflection[i];
         if c.friction_mask & (1 << i) != 0 {
             let h = HYD0 + 4 * i;
             let f_f = friction_force(c, f_n_delayed[i], wsd);
@@ -270,7 +275,7 @@ pub fn full_car_rhs(
 }
 
 /// Normal forces recorded into the four frictional-memory histories.
-pub fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> [f64; 4] {
+pub fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
     [0, 1, 2, 3].map(|i| normal_force(c, y[HYD0 + 4 * i + 2]))
 }
 
@@ -292,19 +297,199 @@ pub fn full_car_initial_state(c: &Coeffs) -> FullState {
     y
 }
 
-/// The divergence test of MODEL.md §3 at every corner: a non-finite state, a working space or a
+/// The bounds of the divergence test of MODEL.md §3 at every corner: a working space or a
 /// tyre deflection beyond 1 m, a pressure outside [−P_c, 10 P_c].
-pub fn full_car_diverged(c: &Coeffs, y: &FullState, obs: &FullObservables) -> bool {
-    if y.iter().any(|v| !v.is_finite()) {
-        return true;
-    }
+pub fn full_car_out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) -> bool {
     (0..4).any(|i| {
         let h = HYD0 + 4 * i;
-        obs.working_space[i].abs() > 1.0
-            || obs.tyre_deflection[i].abs() > 1.0
-            || y[h + 2] < -c.p_c
-            || y[h + 2] > 10.0 * c.p_c
-            || y[h + 3] < -c.p_c
-            || y[h + 3] > 10.0 * c.p_c
+        !(obs.working_space[i].abs() <= 1.0 && obs.tyre_deflection[i].abs() <= 1.0)
+            || pressures_out_of_bounds(c, y[h + 2], y[h + 3])
     })
+}
+
+// The sums record, one quantity for the four corners (fl, fr, rl, rr) in each group of four
+// slots, so the GPU keeps each group in one vec4: accel², |accel| max, ws², |ws| max, tyre²,
+// P_A − p_ref, P_A max, friction power, hydraulic power, active samples; then (bounce², pitch²,
+// roll², count) and (z₀², z̈₀² of the reference wheel, unused, unused).
+pub const FULL_SUMS_LEN: usize = 48;
+pub const FS_ACCEL_SQ: usize = 0;
+pub const FS_ACCEL_ABS_MAX: usize = 4;
+pub const FS_WS_SQ: usize = 8;
+pub const FS_WS_ABS_MAX: usize = 12;
+pub const FS_TYRE_SQ: usize = 16;
+pub const FS_PA_REL: usize = 20;
+pub const FS_PA_MAX: usize = 24;
+pub const FS_FRICTION_POWER: usize = 28;
+pub const FS_HYDRAULIC_POWER: usize = 32;
+pub const FS_ACTIVE: usize = 36;
+/// Bounce², pitch², roll² at 40, 41, 42.
+pub const FS_BODY_SQ: usize = 40;
+pub const FS_COUNT: usize = 43;
+pub const FS_ROAD_SQ: usize = 44;
+pub const FS_ROAD_ACC_SQ: usize = 45;
+
+const fn full_sums() -> [Reduce; FULL_SUMS_LEN] {
+    let mut r = [Reduce::Sum; FULL_SUMS_LEN];
+    let mut i = 0;
+    while i < 4 {
+        r[FS_ACCEL_ABS_MAX + i] = Reduce::Max;
+        r[FS_WS_ABS_MAX + i] = Reduce::Max;
+        r[FS_PA_MAX + i] = Reduce::Max;
+        i += 1;
+    }
+    r
+}
+const FULL_SUMS: [Reduce; FULL_SUMS_LEN] = full_sums();
+
+/// The seven-DOF vehicle with friction dampers at the corners of its friction mask.
+pub struct FullCar;
+
+impl Model for FullCar {
+    type State = FullState;
+    type Obs = FullObservables;
+    type Inputs = [f64; 4];
+    const KIND: super::ModelKind = super::ModelKind::FullCar;
+    const N_RINGS: usize = 4;
+    const SUMS: &'static [Reduce] = &FULL_SUMS;
+    const DATA_STRIDE: usize = MAT_STRIDE;
+
+    fn zero_state() -> FullState {
+        [0.0; N_FULL_STATES]
+    }
+    fn instance_data(modes: Modes, p: &ParamValues) -> Vec<f64> {
+        flatten(&matrices(p, modes.friction_mask), p)
+    }
+    fn initial_state(c: &Coeffs, _: &[f64]) -> FullState {
+        full_car_initial_state(c)
+    }
+    fn reference_pressure(c: &Coeffs, y0: &FullState) -> f64 {
+        (0..4)
+            .find(|&i| c.friction_mask & (1 << i) != 0)
+            .map(|i| y0[HYD0 + 4 * i + 2])
+            .unwrap_or(0.0)
+    }
+    /// The eigenvalues of the linear vehicle's state matrix [[0, I], [−M⁻¹PᵀKP, −M⁻¹PᵀCP]]
+    /// (nalgebra), the friction slope of each friction corner acting on that corner's
+    /// working-space inverse mass (W M⁻¹ Wᵀ)ᵢᵢ, the road filter and the hydraulics.
+    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode> {
+        use nalgebra::SMatrix;
+        let m = matrices(p, modes.friction_mask);
+        let minv = m.mass_inverse();
+        let mut a = SMatrix::<f64, 14, 14>::zeros();
+        let ak = -(minv * m.stiffness());
+        let ac = -(minv * m.damping());
+        for i in 0..7 {
+            a[(i, 7 + i)] = 1.0;
+            for j in 0..7 {
+                a[(7 + i, j)] = ak[(i, j)];
+                a[(7 + i, 7 + j)] = ac[(i, j)];
+            }
+        }
+        let mut out: Vec<Mode> = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| Mode::new("vehicle", l.re, l.im))
+            .collect();
+        let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
+        for i in 0..4 {
+            if c.friction_mask & (1 << i) != 0 {
+                let inv_mass: f64 = (0..7)
+                    .map(|j| (m.p[(i, j)] - m.p[(i + 4, j)]).powi(2) * minv[(j, j)])
+                    .sum();
+                out.push(Mode::new("friction slope", -slope * inv_mass, 0.0));
+            }
+        }
+        out.extend(road_modes(c));
+        if c.friction_mask != 0 {
+            out.extend(hydraulic_modes(c));
+        }
+        out
+    }
+    fn step_inputs(c: &Coeffs, k: u64) -> [f64; 4] {
+        if c.road == Road::Random as u32 || c.road == Road::Iso8608 as u32 {
+            corner_noise(c, k)
+        } else {
+            [0.0; 4]
+        }
+    }
+    fn rhs(
+        c: &Coeffs,
+        data: &[f64],
+        y: &FullState,
+        k: u64,
+        stage: f64,
+        noise: &[f64; 4],
+        f_n: &Forces,
+    ) -> (FullState, FullObservables) {
+        full_car_rhs(c, data, y, k, stage, noise, f_n)
+    }
+    fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
+        recorded_normal_forces(c, y)
+    }
+    fn out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) -> bool {
+        full_car_out_of_bounds(c, y, obs)
+    }
+    fn accumulate(s: &mut [f64], c: &Coeffs, y: &FullState, obs: &FullObservables, _k: u64) {
+        s[FS_COUNT] += 1.0;
+        for i in 0..4 {
+            let a = obs.corner_accel[i];
+            let ws = obs.working_space[i];
+            s[FS_ACCEL_SQ + i] += a * a;
+            s[FS_ACCEL_ABS_MAX + i] = s[FS_ACCEL_ABS_MAX + i].max(a.abs());
+            s[FS_WS_SQ + i] += ws * ws;
+            s[FS_WS_ABS_MAX + i] = s[FS_WS_ABS_MAX + i].max(ws.abs());
+            s[FS_TYRE_SQ + i] += obs.tyre_force[i] * obs.tyre_force[i];
+            let h = HYD0 + 4 * i;
+            s[FS_PA_REL + i] += y[h + 2] - c.p_ref;
+            s[FS_PA_MAX + i] = s[FS_PA_MAX + i].max(y[h + 2]);
+            s[FS_FRICTION_POWER + i] += -obs.friction_force[i] * obs.working_rate[i];
+            s[FS_HYDRAULIC_POWER + i] += y[h + 3] * obs.q1[i];
+            s[FS_ACTIVE + i] += if obs.demand_active[i] { 1.0 } else { 0.0 };
+        }
+        for j in 0..3 {
+            s[FS_BODY_SQ + j] += obs.qdd[j] * obs.qdd[j];
+        }
+        s[FS_ROAD_SQ] += obs.z0_ref * obs.z0_ref;
+        s[FS_ROAD_ACC_SQ] += obs.z0_acc_ref * obs.z0_acc_ref;
+    }
+    fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues {
+        let mut out: MetricValues = [None; N_METRICS];
+        let n = s[FS_COUNT];
+        if status != Status::Ok || n == 0.0 {
+            return out;
+        }
+        let modes = c.modes();
+        let rms = |v: f64| (v / n).sqrt();
+        let road_acc = rms(s[FS_ROAD_ACC_SQ]);
+        for &m in Metric::ALL {
+            if !m.applies(modes) {
+                continue;
+            }
+            let v = match m.full_car_slot() {
+                Some(FullCarSlot::Corner(q, i)) => match q {
+                    CornerQuantity::BodyAccelRms => Some(rms(s[FS_ACCEL_SQ + i])),
+                    CornerQuantity::BodyAccelPeak => Some(s[FS_ACCEL_ABS_MAX + i]),
+                    CornerQuantity::WorkingSpaceRms => Some(rms(s[FS_WS_SQ + i])),
+                    CornerQuantity::WorkingSpacePeak => Some(s[FS_WS_ABS_MAX + i]),
+                    CornerQuantity::TyreForceRms => Some(rms(s[FS_TYRE_SQ + i])),
+                    CornerQuantity::Transmissibility => {
+                        (road_acc > 0.0).then(|| rms(s[FS_ACCEL_SQ + i]) / road_acc)
+                    }
+                    CornerQuantity::ActuatorPressureMean => Some(c.p_ref + s[FS_PA_REL + i] / n),
+                    CornerQuantity::ActuatorPressurePeak => Some(s[FS_PA_MAX + i]),
+                    CornerQuantity::FrictionPowerMean => Some(s[FS_FRICTION_POWER + i] / n),
+                    CornerQuantity::HydraulicPowerMean => Some(s[FS_HYDRAULIC_POWER + i] / n),
+                    CornerQuantity::ControlActiveFraction => Some(s[FS_ACTIVE + i] / n),
+                },
+                Some(FullCarSlot::Body(j)) => Some(rms(s[FS_BODY_SQ + j])),
+                None => match m {
+                    Metric::RoadDisplacementRms => Some(rms(s[FS_ROAD_SQ])),
+                    Metric::RoadAccelRms => Some(road_acc),
+                    _ => None,
+                },
+            };
+            out[m.index()] = v.filter(|x| x.is_finite());
+        }
+        out
+    }
 }

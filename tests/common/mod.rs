@@ -1,8 +1,10 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use frictionmap::batch::{build_batch, prepare, InstanceResult, InstanceSpec, StepChoice, Timing};
-use frictionmap::metrics::Metric;
+use frictionmap::engine::batch::{
+    build_batch, prepare, InstanceResult, InstanceSpec, StepChoice, Timing,
+};
+use frictionmap::model::metrics::Metric;
 use frictionmap::model::Modes;
 use frictionmap::params::{Param, ParamValues};
 
@@ -34,21 +36,21 @@ pub fn timing(duration: f64, settle_time: f64) -> Timing {
 /// Runs instances on the CPU reference with the automatic step.
 pub fn run_cpu(instances: &[InstanceSpec], timing: &Timing) -> Vec<InstanceResult> {
     let batch = prepare(instances, timing).expect("valid batch");
-    frictionmap::reference::run_batch(&batch, &|_| {})
+    frictionmap::engine::reference::run_batch(&batch, &|_| {})
 }
 
 /// Runs instances on the CPU reference at a given step, without the stability check.
 pub fn run_cpu_at(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Vec<InstanceResult> {
     let batch = build_batch(instances, timing, dt).expect("valid batch");
-    frictionmap::reference::run_batch(&batch, &|_| {})
+    frictionmap::engine::reference::run_batch(&batch, &|_| {})
 }
 
 pub fn metric(r: &InstanceResult, m: Metric) -> f64 {
-    r.metrics[m as usize].unwrap_or_else(|| panic!("{} is empty (status {:?})", m.name(), r.status))
+    r.metrics[m.index()].unwrap_or_else(|| panic!("{} is empty (status {:?})", m.name(), r.status))
 }
 
-use frictionmap::batch::Batch;
-use frictionmap::gpu::{AdapterPreference, GpuContext};
+use frictionmap::engine::batch::Batch;
+use frictionmap::engine::gpu::{AdapterPreference, GpuContext};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -88,9 +90,9 @@ impl Which {
     }
     pub fn run(self, batch: &Batch) -> Vec<InstanceResult> {
         match self {
-            Which::Cpu => frictionmap::reference::run_batch(batch, &|_| {}),
+            Which::Cpu => frictionmap::engine::reference::run_batch(batch, &|_| {}),
             Which::Gpu(ctx) => {
-                frictionmap::gpu::engine::run_batch(ctx, batch, &|_| {}).expect("gpu run")
+                frictionmap::engine::gpu::runner::run_batch(ctx, batch, &|_| {}).expect("gpu run")
             }
         }
     }

@@ -1,14 +1,14 @@
-//! Runs a batch on the GPU: uploads coefficients and initial states, fills the frictional-memory
-//! rings, integrates in dispatches of a bounded number of steps (many dispatches per submit),
-//! reads states and metric sums back once, and reduces them to metrics on the CPU with the same
-//! `finish` as the reference. Batches larger than the device's buffer or dispatch limits are
-//! split into chunks transparently.
+//! The one GPU chunk runner, for every model: uploads coefficients, initial states and model
+//! data, fills the frictional-memory rings, integrates in dispatches of a bounded number of steps
+//! (many dispatches per submit), reads the metric sums back once, and reduces them to metrics on
+//! the CPU with the model's own `finish`, the same as the reference. Batches larger than the
+//! device's buffer or dispatch limits are split into chunks transparently.
 
 use super::context::GpuContext;
-use super::layout::{DispatchParams, GpuCoeffs, GpuState, GpuSums};
-use crate::batch::{Batch, InstanceResult};
+use super::layout::{rings, state_words, sum_vec4s, DispatchParams, GpuCoeffs, SUM_BLOCK};
+use crate::engine::batch::{finish, Batch, InstanceResult};
 use crate::error::Error;
-use crate::metrics::{finish, Status};
+use crate::model::Status;
 use wgpu::util::DeviceExt;
 
 /// Instance-steps per dispatch to aim for: long enough to hide dispatch overhead, short enough
@@ -19,39 +19,44 @@ const STEPS_PER_SUBMIT_BUDGET: u64 = 1 << 28;
 /// Largest chunk, to bound host and device memory whatever the limits.
 const MAX_CHUNK: usize = 1 << 21;
 
+/// Bytes of each per-instance buffer of a batch (coefficients, state with compensation, sums
+/// with compensation, rings, model data, status).
+fn per_instance_bytes(batch: &Batch, model: crate::model::ModelKind) -> [u64; 6] {
+    [
+        std::mem::size_of::<GpuCoeffs>() as u64,
+        8 * state_words(model) as u64,
+        32 * sum_vec4s(model) as u64,
+        4 * (rings(model) * batch.ring_len) as u64,
+        4 * batch.data_len as u64,
+        8,
+    ]
+}
+
 /// How many instances of a batch fit one chunk on this device.
 pub fn chunk_capacity(ctx: &GpuContext, batch: &Batch) -> usize {
     let limit = ctx
         .limits
         .max_storage_buffer_binding_size
         .min(ctx.limits.max_buffer_size);
-    let ring_len = batch.ring_len as u64;
-    let per_instance: Vec<u64> = if batch.vehicle.is_some() {
-        vec![
-            std::mem::size_of::<GpuCoeffs>() as u64,
-            4 * crate::model::vehicle::N_FULL_STATES as u64,
-            4 * crate::metrics::FULL_SUMS_STRIDE as u64,
-            4 * 4 * ring_len,
-            4 * crate::model::vehicle::MAT_STRIDE as u64,
-        ]
-    } else {
-        vec![
-            std::mem::size_of::<GpuCoeffs>() as u64,
-            std::mem::size_of::<GpuState>() as u64,
-            std::mem::size_of::<GpuSums>() as u64,
-            4 * ring_len,
-        ]
-    };
-    let by_buffers = per_instance.iter().map(|b| limit / b).min().unwrap_or(0) as usize;
+    let by_buffers = (0..batch.len())
+        .map(|i| batch.model(i))
+        .collect::<std::collections::HashSet<_>>()
+        .into_iter()
+        .flat_map(|m| per_instance_bytes(batch, m))
+        .filter(|&b| b > 0)
+        .map(|b| limit / b)
+        .min()
+        .unwrap_or(0) as usize;
     let wg = ctx.workgroup_size as u64;
     let max_groups = ctx.limits.max_compute_workgroups_per_dimension as u64;
     let by_dispatch = (max_groups * max_groups * wg).min(u32::MAX as u64) as usize;
     by_buffers.min(by_dispatch).clamp(1, MAX_CHUNK)
 }
 
-/// Steps per dispatch for a chunk of `n` instances.
+/// Steps per dispatch for a chunk of `n` instances: a multiple of the sums' fold block.
 pub fn steps_per_dispatch(n: usize) -> u32 {
-    (STEPS_PER_DISPATCH_BUDGET / n.max(1) as u64).clamp(64, 4096) as u32
+    let steps = (STEPS_PER_DISPATCH_BUDGET / n.max(1) as u64).clamp(256, 4096) as u32;
+    steps / SUM_BLOCK * SUM_BLOCK
 }
 
 /// Runs every instance of `batch`; `progress` gets the instance-steps done so far.
@@ -76,11 +81,23 @@ pub fn run_batch_in_chunks(
     let mut start = 0;
     while start < batch.len() {
         let end = (start + capacity).min(batch.len());
-        let chunk_results = if batch.vehicle.is_some() {
-            run_full_car_chunk(ctx, batch, start..end, &|d| progress(done_before + d))?
-        } else {
-            run_chunk(ctx, batch, start..end, &|d| progress(done_before + d))?
-        };
+        // Each model's instances of the chunk run with that model's pipelines.
+        let mut chunk_results = vec![None; end - start];
+        let mut done_in_chunk = 0u64;
+        for model in crate::model::ModelKind::ALL {
+            let idx: Vec<usize> = (start..end).filter(|&i| batch.model(i) == *model).collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let sub = batch.subset(&idx);
+            let before = done_before + done_in_chunk;
+            let results = run_chunk(ctx, &sub, *model, &|d| progress(before + d))?;
+            done_in_chunk += sub.instance_steps();
+            for (&i, r) in idx.iter().zip(results) {
+                chunk_results[i - start] = Some(r);
+            }
+        }
+        let chunk_results: Vec<InstanceResult> = chunk_results.into_iter().flatten().collect();
         done_before += batch.coeffs[start..end]
             .iter()
             .map(|c| c.k_end as u64)
@@ -91,7 +108,15 @@ pub fn run_batch_in_chunks(
     Ok(results)
 }
 
+/// A storage buffer holding `contents` (at least 4 bytes: wgpu refuses empty bindings).
 fn storage_buffer(ctx: &GpuContext, label: &str, contents: &[u8]) -> wgpu::Buffer {
+    let padded;
+    let contents = if contents.is_empty() {
+        padded = [0u8; 4];
+        &padded[..]
+    } else {
+        contents
+    };
     ctx.device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),
@@ -277,58 +302,56 @@ impl DispatchPlan {
     }
 }
 
-/// Runs a chunk of a full-car batch with the seven-DOF kernel (`shaders/full_car.wgsl`).
-fn run_full_car_chunk(
+/// Runs every instance of a batch of one model with that model's pipelines.
+fn run_chunk(
     ctx: &GpuContext,
     batch: &Batch,
-    range: std::ops::Range<usize>,
+    model: crate::model::ModelKind,
     progress: &dyn Fn(u64),
 ) -> Result<Vec<InstanceResult>, Error> {
-    use crate::metrics::{full_car_finish, FullSums, FULL_SUMS_LEN, FULL_SUMS_STRIDE};
-    use crate::model::vehicle::MAT_STRIDE;
-    let pipelines = ctx.full_car_pipelines()?;
-    let vehicle = batch.vehicle.as_ref().expect("full-car batch");
+    let pipelines = ctx.pipelines(model)?;
+    let range = 0..batch.len();
     let coeffs = &batch.coeffs[range.clone()];
     let n = coeffs.len();
-    if coeffs.iter().any(|c| c.k_end >= 1 << 24) {
-        return Err(Error::input(
-            "the GPU's full-car sums count samples in f32, exact to 2^24 steps; shorten the run or raise dt",
-        ));
-    }
+    let words = state_words(model);
     let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
-    let states: Vec<f32> = vehicle.initial[range.clone()]
-        .iter()
-        .flat_map(|y| y.iter().map(|&v| v as f32))
-        .collect();
-    let matrices: Vec<f32> = vehicle.matrices[range.start * MAT_STRIDE..range.end * MAT_STRIDE]
+    // Each instance's state, then its (zero) compensation.
+    let mut states = vec![0.0f32; n * 2 * words];
+    for (j, i) in range.clone().enumerate() {
+        for w in 0..words {
+            states[j * 2 * words + w] = batch.initial[i * batch.state_len + w] as f32;
+        }
+    }
+    let data: Vec<f32> = batch.data[range.start * batch.data_len..range.end * batch.data_len]
         .iter()
         .map(|&v| v as f32)
         .collect();
-    let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
-    let state_buf = storage_buffer(ctx, "full-car states", bytemuck::cast_slice(&states));
-    let car_buf = storage_buffer(ctx, "full-car matrices", bytemuck::cast_slice(&matrices));
     let zeros = |label: &str, bytes: usize| {
         ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: bytes as u64,
+            size: bytes.max(4) as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         })
     };
-    let sums_buf = zeros("full-car sums", n * FULL_SUMS_STRIDE * 4);
-    let ring_buf = zeros("full-car rings", n * 4 * batch.ring_len * 4);
-    let status_buf = zeros("full-car status", n * 2 * 4);
+    let n_vec4 = sum_vec4s(model);
+    let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
+    let state_buf = storage_buffer(ctx, "states", bytemuck::cast_slice(&states));
+    let data_buf = storage_buffer(ctx, "model data", bytemuck::cast_slice(&data));
+    let sums_buf = zeros("sums", n * 2 * n_vec4 * 16);
+    let ring_buf = zeros("rings", n * rings(model) * batch.ring_len * 4);
+    let status_buf = zeros("status", n * 2 * 4);
     let plan = DispatchPlan::new(ctx, coeffs, batch);
     let bind_group = plan.bind_group(
         ctx,
-        &pipelines.layout,
-        "full-car batch",
+        &ctx.layout,
+        model.name(),
         &[
             (0, &coeff_buf),
             (1, &state_buf),
             (2, &sums_buf),
             (3, &ring_buf),
-            (5, &car_buf),
+            (5, &data_buf),
             (6, &status_buf),
         ],
     );
@@ -342,6 +365,7 @@ fn run_full_car_chunk(
     )?;
     let sums: Vec<f32> = read_back(ctx, &sums_buf)?;
     let status: Vec<u32> = read_back(ctx, &status_buf)?;
+    let slots = 4 * n_vec4;
     Ok(coeffs
         .iter()
         .enumerate()
@@ -353,89 +377,14 @@ fn run_full_car_chunk(
                     step: status[2 * i + 1] as u64,
                 }
             };
-            let mut s: FullSums = [0.0; FULL_SUMS_LEN];
-            for (j, v) in s.iter_mut().enumerate() {
-                *v = sums[i * FULL_SUMS_STRIDE + j] as f64;
-            }
+            // The running sum is total − compensation (Kahan), formed in f64.
+            let base = i * 2 * slots;
+            let s: Vec<f64> = (0..slots)
+                .map(|j| sums[base + j] as f64 - sums[base + slots + j] as f64)
+                .collect();
             InstanceResult {
                 status: st,
-                metrics: full_car_finish(c, &s, st),
-            }
-        })
-        .collect())
-}
-
-fn run_chunk(
-    ctx: &GpuContext,
-    batch: &Batch,
-    range: std::ops::Range<usize>,
-    progress: &dyn Fn(u64),
-) -> Result<Vec<InstanceResult>, Error> {
-    let coeffs = &batch.coeffs[range.clone()];
-    let n = coeffs.len();
-    let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
-    let states: Vec<GpuState> = batch.initial[range]
-        .iter()
-        .map(|y| GpuState {
-            car: [y[0] as f32, y[1] as f32, y[2] as f32, y[3] as f32],
-            hyd: [y[4] as f32, y[5] as f32, y[6] as f32, y[7] as f32],
-            road: [y[8] as f32, y[9] as f32],
-            status: 0,
-            diverged_step: 0,
-        })
-        .collect();
-    let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
-    let state_buf = storage_buffer(ctx, "states", bytemuck::cast_slice(&states));
-    let sums_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("sums"),
-        size: (n * std::mem::size_of::<GpuSums>()) as u64,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let ring_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("ring"),
-        size: (n * batch.ring_len * 4) as u64,
-        usage: wgpu::BufferUsages::STORAGE,
-        mapped_at_creation: false,
-    });
-
-    let plan = DispatchPlan::new(ctx, coeffs, batch);
-    let bind_group = plan.bind_group(
-        ctx,
-        &ctx.layout,
-        "batch",
-        &[
-            (0, &coeff_buf),
-            (1, &state_buf),
-            (2, &sums_buf),
-            (3, &ring_buf),
-        ],
-    );
-    plan.run(
-        ctx,
-        &ctx.init_ring,
-        &ctx.integrate,
-        &bind_group,
-        coeffs,
-        progress,
-    )?;
-
-    let states: Vec<GpuState> = read_back(ctx, &state_buf)?;
-    let sums: Vec<GpuSums> = read_back(ctx, &sums_buf)?;
-    Ok(coeffs
-        .iter()
-        .zip(states.iter().zip(&sums))
-        .map(|(c, (st, s))| {
-            let status = if st.status == 0 {
-                Status::Ok
-            } else {
-                Status::Diverged {
-                    step: st.diverged_step as u64,
-                }
-            };
-            InstanceResult {
-                status,
-                metrics: finish(c, &s.to_sums(), status),
+                metrics: finish(model, c, &s, st),
             }
         })
         .collect())

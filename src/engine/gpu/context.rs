@@ -1,8 +1,9 @@
 //! Adapter choice and the GPU context: device, queue, pipelines and bind-group layout, created
 //! once and reused for every batch (tests hand one context to many runs).
 
-use super::layout::{shader_source, DispatchParams};
+use super::layout::{shader_source, validate_shader, DispatchParams};
 use crate::error::Error;
+use crate::model::ModelKind;
 
 /// Which adapters `GpuContext::new` may take.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,19 +20,29 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
+    /// The one bind-group layout of every model's driver.
     pub(crate) layout: wgpu::BindGroupLayout,
-    pub(crate) integrate: wgpu::ComputePipeline,
-    pub(crate) init_ring: wgpu::ComputePipeline,
+    pipeline_layout: wgpu::PipelineLayout,
     pub workgroup_size: u32,
-    full_car: std::sync::OnceLock<Result<FullCarPipelines, Error>>,
+    /// Each model's pipelines, built on first use (most runs need one model).
+    pipelines: [std::sync::OnceLock<Result<Pipelines, Error>>; 3],
 }
 
-/// The seven-DOF vehicle's bind-group layout and pipelines.
-pub(crate) struct FullCarPipelines {
-    pub(crate) layout: wgpu::BindGroupLayout,
-    pub(crate) integrate: wgpu::ComputePipeline,
+/// A model's (init, integrate) pipelines.
+pub(crate) struct Pipelines {
     pub(crate) init: wgpu::ComputePipeline,
+    pub(crate) integrate: wgpu::ComputePipeline,
 }
+
+/// The driver's bindings: (binding, read-only) storage buffers; 4 is the dynamic-offset uniform.
+const STORAGE_BINDINGS: [(u32, bool); 6] = [
+    (0, true),
+    (1, false),
+    (2, false),
+    (3, false),
+    (5, true),
+    (6, false),
+];
 
 /// The default workgroup size, chosen by measurement (benches/README.md).
 pub const DEFAULT_WORKGROUP_SIZE: u32 = 64;
@@ -136,77 +147,71 @@ impl GpuContext {
         }))
         .map_err(|e| Error::gpu(format!("cannot open a device on {}: {e}", info.name)))?;
 
-        // Validate with naga first so a shader error is a message, not a panic in wgpu's handler.
-        super::layout::validate_shader()
-            .map_err(|e| Error::gpu(format!("the WGSL model does not validate: {e}")))?;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (layout, init_ring, integrate) = build_kernels(
-            &device,
-            "frictionmap model",
-            shader_source(),
-            &[(0, true), (1, false), (2, false), (3, false)],
-            ("init_ring", "integrate"),
-            workgroup_size,
-        );
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::gpu(format!(
-                "building the pipelines on {}: {e}",
-                info.name
-            )));
-        }
-        Ok(GpuContext {
+        let layout = bind_group_layout(&device);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("frictionmap driver"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let ctx = GpuContext {
             device,
             queue,
             info,
             limits,
             layout,
-            integrate,
-            init_ring,
+            pipeline_layout,
             workgroup_size,
-            full_car: std::sync::OnceLock::new(),
-        })
+            pipelines: Default::default(),
+        };
+        // Build the quarter car's pipelines now so that a broken driver fails at open.
+        ctx.pipelines(ModelKind::QuarterCar)?;
+        Ok(ctx)
     }
 
-    /// The full car's pipelines, built on first use (its kernel is large and most runs do not
-    /// need it).
-    pub(crate) fn full_car_pipelines(&self) -> Result<&FullCarPipelines, Error> {
-        self.full_car
-            .get_or_init(|| self.build_full_car_pipelines())
+    /// A model's pipelines, built on first use.
+    pub(crate) fn pipelines(&self, model: ModelKind) -> Result<&Pipelines, Error> {
+        self.pipelines[model as usize]
+            .get_or_init(|| self.build_pipelines(model))
             .as_ref()
             .map_err(|e| e.clone())
     }
 
-    fn build_full_car_pipelines(&self) -> Result<FullCarPipelines, Error> {
-        super::layout::validate_full_car_shader()
-            .map_err(|e| Error::gpu(format!("the full-car WGSL does not validate: {e}")))?;
+    fn build_pipelines(&self, model: ModelKind) -> Result<Pipelines, Error> {
+        // Validate with naga first so a shader error is a message, not a panic in wgpu's handler.
+        validate_shader(model)
+            .map_err(|e| Error::gpu(format!("the {} WGSL does not validate: {e}", model.name())))?;
         let device = &self.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (layout, init, integrate) = build_kernels(
-            device,
-            "frictionmap full car",
-            super::layout::full_car_shader_source(),
-            &[
-                (0, true),
-                (1, false),
-                (2, false),
-                (3, false),
-                (5, true),
-                (6, false),
-            ],
-            ("init_full_car", "integrate_full_car"),
-            self.workgroup_size,
-        );
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(model.name()),
+            source: wgpu::ShaderSource::Wgsl(shader_source(model).into()),
+        });
+        let constants = [("workgroup_size", self.workgroup_size as f64)];
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&self.pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                cache: None,
+            })
+        };
+        let pipelines = Pipelines {
+            init: pipeline("init"),
+            integrate: pipeline("integrate"),
+        };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::gpu(format!(
-                "building the full-car pipelines on {}: {e}",
+                "building the {} pipelines on {}: {e}",
+                model.name(),
                 self.info.name
             )));
         }
-        Ok(FullCarPipelines {
-            layout,
-            integrate,
-            init,
-        })
+        Ok(pipelines)
     }
 
     /// "name (device type, backend, driver driver_info)" for messages and metadata.
@@ -222,26 +227,9 @@ impl GpuContext {
     }
 }
 
-/// Compiles a WGSL module and builds its bind-group layout (binding 4 is the dynamic-offset
-/// DispatchParams, `storage` lists the storage buffers as (binding, read-only)) and its (init,
-/// integrate) pipelines with the workgroup size as a pipeline constant.
-fn build_kernels(
-    device: &wgpu::Device,
-    label: &str,
-    source: String,
-    storage: &[(u32, bool)],
-    entries: (&str, &str),
-    workgroup_size: u32,
-) -> (
-    wgpu::BindGroupLayout,
-    wgpu::ComputePipeline,
-    wgpu::ComputePipeline,
-) {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let mut layout_entries: Vec<wgpu::BindGroupLayoutEntry> = storage
+/// The driver's bind-group layout: the storage buffers and the dynamic-offset DispatchParams.
+fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let mut entries: Vec<wgpu::BindGroupLayoutEntry> = STORAGE_BINDINGS
         .iter()
         .map(|&(binding, read_only)| wgpu::BindGroupLayoutEntry {
             binding,
@@ -254,7 +242,7 @@ fn build_kernels(
             count: None,
         })
         .collect();
-    layout_entries.push(wgpu::BindGroupLayoutEntry {
+    entries.push(wgpu::BindGroupLayoutEntry {
         binding: 4,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
@@ -264,30 +252,8 @@ fn build_kernels(
         },
         count: None,
     });
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries: &layout_entries,
-    });
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(label),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let constants = [("workgroup_size", workgroup_size as f64)];
-    let pipeline = |entry: &str| {
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants,
-                ..Default::default()
-            },
-            cache: None,
-        })
-    };
-    let init = pipeline(entries.0);
-    let integrate = pipeline(entries.1);
-    (layout, init, integrate)
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("frictionmap driver"),
+        entries: &entries,
+    })
 }

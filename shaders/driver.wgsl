@@ -1,0 +1,202 @@
+// The batch driver, written once for every model (twin of src/engine/reference.rs): one
+// invocation per instance, a bounded number of classical RK4 steps per dispatch with the time
+// loop inside the kernel, the frictional-memory rings in global memory, the compensated state
+// update, the metric sums and the divergence test. The model's module (quarter_car.wgsl,
+// hydraulic_drive.wgsl, full_car.wgsl) supplies State, Obs, Partial and the functions
+// load_state, store_state, zero_state, state_axpy, state_scale, state_finite, step_inputs,
+// model_rhs, recorded_normal_forces, out_of_bounds and accumulate; the sums' empty_partial,
+// fold_partial and init_sums and the RK4 tableau are generated from the Rust tables.
+//
+// Nothing here depends on how many instances share the batch or how the steps are cut into
+// dispatches: the state's compensation and the sums (with their compensation) live in global
+// memory between dispatches, and the sums are folded at absolute step multiples of SUM_BLOCK,
+// which every dispatch boundary is.
+
+@group(0) @binding(0) var<storage, read> coeffs: array<Coeffs>;
+// Per instance: the state (STATE_WORDS), then its Kahan compensation (STATE_WORDS).
+@group(0) @binding(1) var<storage, read_write> states: array<f32>;
+// Per instance: the sums record (N_SUM_VEC4 vec4), then their compensation.
+@group(0) @binding(2) var<storage, read_write> sums: array<vec4<f32>>;
+// Slot s of ring `which` of instance i at ring[(s · N_RINGS + which) · n_instances + i].
+@group(0) @binding(3) var<storage, read_write> ring: array<f32>;
+@group(0) @binding(4) var<uniform> dispatch: DispatchParams;
+// The model's per-instance data (the full car's matrices).
+@group(0) @binding(5) var<storage, read> data: array<f32>;
+// Per instance: status (0 running or ok, 1 diverged) and the step it diverged at.
+@group(0) @binding(6) var<storage, read_write> status: array<u32>;
+
+override workgroup_size: u32 = 64u;
+
+fn instance_index(gid: vec3<u32>) -> u32 {
+    return gid.y * dispatch.row_width + gid.x;
+}
+
+// The ring slot that holds the sample of step k (ring_slot of friction.rs).
+fn ring_slot(k: u32) -> u32 {
+    return k % dispatch.ring_len;
+}
+
+fn ring_at(i: u32, slot: u32, which: u32) -> u32 {
+    return (slot * N_RINGS + which) * dispatch.n_instances + i;
+}
+
+// F_n(t_k + stage·dt − T) of every ring (delayed_normal_force of friction.rs): linear
+// interpolation between step samples, F_n(0) before t = 0, the newest sample (step k) for later
+// queries. T/dt comes split into whole steps and a fraction so the fraction is exact in f32.
+fn delayed_forces(i: u32, k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
+    if N_RINGS == 0u {
+        return vec4<f32>(0.0);
+    }
+    let offset = stage - c.delay_frac;
+    let whole = floor(offset);
+    let j_raw = i32(k) - i32(c.delay_whole) + i32(whole);
+    let before_start = j_raw < 0;
+    let after_newest = j_raw >= i32(k);
+    let j = select(select(j_raw, i32(k), after_newest), 0, before_start);
+    let frac = select(offset - whole, 0.0, before_start || after_newest);
+    let next = min(j + 1, i32(k));
+    let s0 = ring_slot(u32(j));
+    let s1 = ring_slot(u32(next));
+    if N_RINGS == 1u {
+        let h0 = ring[ring_at(i, s0, 0u)];
+        let h1 = ring[ring_at(i, s1, 0u)];
+        return vec4<f32>(h0 + (h1 - h0) * frac, 0.0, 0.0, 0.0);
+    }
+    let h0 = vec4<f32>(ring[ring_at(i, s0, 0u)], ring[ring_at(i, s0, 1u)], ring[ring_at(i, s0, 2u)], ring[ring_at(i, s0, 3u)]);
+    let h1 = vec4<f32>(ring[ring_at(i, s1, 0u)], ring[ring_at(i, s1, 1u)], ring[ring_at(i, s1, 2u)], ring[ring_at(i, s1, 3u)]);
+    return h0 + (h1 - h0) * frac;
+}
+
+fn record_forces(i: u32, k: u32, f: vec4<f32>) {
+    let slot = ring_slot(k);
+    if N_RINGS >= 1u {
+        ring[ring_at(i, slot, 0u)] = f.x;
+    }
+    if N_RINGS == 4u {
+        ring[ring_at(i, slot, 1u)] = f.y;
+        ring[ring_at(i, slot, 2u)] = f.z;
+        ring[ring_at(i, slot, 3u)] = f.w;
+    }
+}
+
+// One Kahan step of a vec4 of sums: returns (new total, new compensation); the true sum is
+// total − compensation. `one` is the opaque 1.0 that keeps the compiler from folding it away.
+fn kahan_total(total: vec4<f32>, comp: vec4<f32>, v: vec4<f32>, one: f32) -> vec4<f32> {
+    return total + (v - comp);
+}
+
+fn kahan_comp(total: vec4<f32>, comp: vec4<f32>, v: vec4<f32>, one: f32) -> vec4<f32> {
+    let yc = v - comp;
+    let t = total + yc;
+    return (t * one - total) - yc;
+}
+
+// Max, min or compensated sum of a vec4 of the sums record, lane by lane (kind 0 sum, 1 max,
+// 2 min), written back to global memory.
+fn fold4(at: u32, v: vec4<f32>, kind: vec4<u32>) {
+    let total = sums[at];
+    let comp = sums[at + N_SUM_VEC4];
+    let one = dispatch.one;
+    let is_sum = kind == vec4<u32>(0u);
+    let extreme = select(min(total, v), max(total, v), kind == vec4<u32>(1u));
+    sums[at] = select(extreme, kahan_total(total, comp, v, one), is_sum);
+    sums[at + N_SUM_VEC4] = select(comp, kahan_comp(total, comp, v, one), is_sum);
+}
+
+// Fills every ring slot with F_n(0) (MODEL.md §2.5: F_n(0) before t = 0), empties the sums and
+// zeroes the state's compensation. One flat loop over the slots: on lavapipe a nested loop
+// over rings × slots left slots unwritten once it passed ~8·10⁴ iterations.
+@compute @workgroup_size(workgroup_size)
+fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = instance_index(gid);
+    if i >= dispatch.n_instances {
+        return;
+    }
+    let base = i * 2u * STATE_WORDS;
+    let f0 = recorded_normal_forces(coeffs[i], load_state(base));
+    let n = dispatch.n_instances;
+    for (var s = 0u; s < dispatch.ring_len * N_RINGS; s++) {
+        let which = s % max(N_RINGS, 1u);
+        let f = select(select(select(f0.x, f0.y, which == 1u), f0.z, which == 2u), f0.w, which == 3u);
+        ring[s * n + i] = f;
+    }
+    store_state(base + STATE_WORDS, zero_state());
+    init_sums(i * 2u * N_SUM_VEC4);
+    status[2u * i] = 0u;
+    status[2u * i + 1u] = 0u;
+}
+
+// Steps k0 .. k0 + n_steps (stopping at the instance's own k_end) of classical RK4.
+@compute @workgroup_size(workgroup_size)
+fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = instance_index(gid);
+    if i >= dispatch.n_instances {
+        return;
+    }
+    if status[2u * i] != 0u {
+        return;
+    }
+    let c = coeffs[i];
+    let dt = dispatch.dt;
+    let one = dispatch.one;
+    let base = i * 2u * STATE_WORDS;
+    let sums_at = i * 2u * N_SUM_VEC4;
+    var y = load_state(base);
+    var comp = load_state(base + STATE_WORDS);
+    var part = empty_partial();
+    var diverged = false;
+    var diverged_step = 0u;
+    let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
+    for (var k = dispatch.k0; k < k_stop; k++) {
+        if !state_finite(y) {
+            diverged = true;
+            diverged_step = k;
+            break;
+        }
+        let inputs = step_inputs(c, k);
+        // Stages 2 and 3 read the memory at the same time.
+        let f_n0 = delayed_forces(i, k, 0.0, c);
+        let f_nh = delayed_forces(i, k, RK4_C1, c);
+        let f_n1 = delayed_forces(i, k, RK4_C3, c);
+        let r1 = model_rhs(c, i, y, k, 0.0, inputs, f_n0);
+        if out_of_bounds(c, y, r1.obs) {
+            diverged = true;
+            diverged_step = k;
+            break;
+        }
+        if k >= c.k_start {
+            accumulate(&part, c, y, r1.obs, k);
+        }
+        let k1 = r1.dy;
+        let k2 = model_rhs(c, i, state_axpy(y, RK4_C1 * dt, k1), k, RK4_C1, inputs, f_nh).dy;
+        let k3 = model_rhs(c, i, state_axpy(y, RK4_C2 * dt, k2), k, RK4_C2, inputs, f_nh).dy;
+        let k4 = model_rhs(c, i, state_axpy(y, RK4_C3 * dt, k3), k, RK4_C3, inputs, f_n1).dy;
+        let w1 = dt * RK4_B0;
+        let w2 = dt * RK4_B1;
+        let incr = state_axpy(state_axpy(state_axpy(state_scale(k1, w1), w2, k2), w2, k3), w1, k4);
+        // Compensated (Kahan) update: where dt is small an f32 increment can fall below half an
+        // ulp of the state (a pressure of 5e7 Pa has an ulp of 4 Pa) and would be lost. The f64
+        // reference needs no compensation.
+        let yc = state_axpy(incr, -1.0, comp);
+        let t = state_axpy(y, 1.0, yc);
+        comp = state_axpy(state_axpy(state_scale(t, one), -1.0, y), -1.0, yc);
+        y = t;
+        record_forces(i, k + 1u, recorded_normal_forces(c, y));
+        if ((k + 1u) % SUM_BLOCK) == 0u {
+            fold_partial(sums_at, part);
+            part = empty_partial();
+        }
+    }
+    // The rest of a block is folded where the instance ends or diverges; a dispatch that ends
+    // on a block boundary has folded already (an extra fold of an empty block would move the
+    // compensation between total and remainder and so depend on where dispatches are cut).
+    if k_stop > dispatch.k0 && ((k_stop % SUM_BLOCK) != 0u || diverged) {
+        fold_partial(sums_at, part);
+    }
+    store_state(base, y);
+    store_state(base + STATE_WORDS, comp);
+    if diverged {
+        status[2u * i] = 1u;
+        status[2u * i + 1u] = diverged_step;
+    }
+}

@@ -1,0 +1,72 @@
+// The quarter car with the friction damper (eq. 1 with eqs. 2–18), or the passive car: the
+// model functions the driver composes (twin of src/model/quarter_car.rs).
+
+const N_RINGS: u32 = 1u;
+
+fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, noise: f32, f_n_delayed: f32) -> RhsOut {
+    var dy = zero_state();
+    let road = road_input(c, k, stage, noise, y.road.x, y.road.y);
+    let x = y.car.x - y.car.z;
+    let xd = y.car.y - y.car.w;
+    var f_f = 0.0;
+    var q1 = 0.0;
+    var f_demand = 0.0;
+    if c.control == CONTROL_BALANCE {
+        f_f = friction_force(c, f_n_delayed, xd);
+        f_demand = balance_demand(c, x, xd);
+        let z_cmd = valve_command(c, f_demand / c.a_p, y.hyd.w);
+        let rates = hydraulic_rates(c, y.hyd.x, y.hyd.z, y.hyd.w);
+        dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);
+        q1 = rates.z;
+    }
+    let suspension = f_f - c.c * xd - c.k_s * x;
+    let a1 = suspension / c.m1;
+    let a2 = (-suspension - c.k_t * (y.car.z - road.x)) / c.m2;
+    dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
+    dy.road = road.zw;
+    let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
+    return RhsOut(dy, obs);
+}
+
+// One standard normal per step, held over the four stages (random and ISO roads only).
+fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
+    return vec4<f32>(select(0.0, white_noise(c.road_seed, 0u, k), c.road >= ROAD_RANDOM), 0.0, 0.0, 0.0);
+}
+
+fn model_rhs(c: Coeffs, i: u32, y: State, k: u32, stage: f32, inputs: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
+    return quarter_car_rhs(c, y, k, stage, inputs.x, f_n.x);
+}
+
+fn recorded_normal_forces(c: Coeffs, y: State) -> vec4<f32> {
+    return vec4<f32>(normal_force(c, y.hyd.z), 0.0, 0.0, 0.0);
+}
+
+fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
+    return !(abs(y.car.x - y.car.z) <= 1.0 && abs(y.car.z - obs.z0) <= 1.0)
+        || pressures_out_of_bounds(c, y.hyd.z, y.hyd.w);
+}
+
+// The sums record of quarter_car.rs, four slots a vec4: v0 = (count, accel², |accel| max,
+// accel max), v1 = (accel min, z₀², z̈₀², ws²), v2 = (|ws| max, tyre², P_A − p_ref, P_A max),
+// v3 = (friction power, hydraulic power, active samples, unused).
+struct Partial {
+    v0: vec4<f32>,
+    v1: vec4<f32>,
+    v2: vec4<f32>,
+    v3: vec4<f32>,
+}
+
+fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
+    let a = obs.body_accel;
+    let ws = y.car.x - y.car.z;
+    let tyre = c.k_t * (y.car.z - obs.z0);
+    (*s).v0 = vec4<f32>((*s).v0.x + 1.0, (*s).v0.y + a * a, max((*s).v0.z, abs(a)), max((*s).v0.w, a));
+    (*s).v1 = vec4<f32>(min((*s).v1.x, a), (*s).v1.y + obs.z0 * obs.z0, (*s).v1.z + obs.z0_acc * obs.z0_acc, (*s).v1.w + ws * ws);
+    (*s).v2 = vec4<f32>(max((*s).v2.x, abs(ws)), (*s).v2.y + tyre * tyre, (*s).v2.z + (y.hyd.z - c.p_ref), max((*s).v2.w, y.hyd.z));
+    (*s).v3 = vec4<f32>(
+        (*s).v3.x - obs.friction_force * (y.car.y - y.car.w),
+        (*s).v3.y + y.hyd.w * obs.q1,
+        (*s).v3.z + select(0.0, 1.0, obs.demand_active),
+        0.0,
+    );
+}

@@ -1,0 +1,333 @@
+//! A batch: every instance of a run laid out flat for either backend. Built from the instances
+//! of a scenario by choosing (or checking) the step, computing each instance's coefficients,
+//! its model's per-instance data and its initial state.
+
+// Comparisons are written `!(x >= limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::plan::{check_windows, MAX_STEPS};
+use super::stability::{auto_dt, step_limit, StepLimit, DT_MAX, DT_MIN};
+use crate::error::Error;
+use crate::model::coeffs::{self, Coeffs, Modes};
+use crate::model::friction::history_len;
+use crate::model::hydraulic_drive::HydraulicDrive;
+use crate::model::quarter_car::QuarterCar;
+use crate::model::vehicle::FullCar;
+use crate::model::{MetricValues, Model, ModelKind, Status};
+use crate::params::{Param, ParamValues};
+use rayon::prelude::*;
+
+/// One instance to simulate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceSpec {
+    /// Name of the `[[case]]` it came from, or empty.
+    pub case: String,
+    pub modes: Modes,
+    pub params: ParamValues,
+}
+
+/// How the step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepChoice {
+    /// The largest DT_MAX/n stable for every instance.
+    Auto,
+    /// This step; refused if some instance is not stable at it.
+    Fixed(f64),
+}
+
+/// Time settings shared by every instance of a batch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    pub step: StepChoice,
+    pub duration: f64,
+    pub settle_time: f64,
+}
+
+/// Every instance of a run in flat arrays (the layout the GPU buffers copy). Instances of
+/// different models may share a batch (each instance's coefficients name its model); the GPU
+/// runs each model's instances with its own pipelines.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    pub dt: f64,
+    pub duration: f64,
+    pub settle_time: f64,
+    /// Length of every instance's frictional-memory rings.
+    pub ring_len: usize,
+    pub coeffs: Vec<Coeffs>,
+    /// Initial states, `state_len` words per instance (the largest state of the batch's models;
+    /// shorter states are padded with zeros).
+    pub initial: Vec<f64>,
+    pub state_len: usize,
+    /// The models' per-instance data (the full car's matrices), `data_len` words per instance.
+    pub data: Vec<f64>,
+    pub data_len: usize,
+}
+
+/// What a run returns for one instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InstanceResult {
+    pub status: Status,
+    pub metrics: MetricValues,
+}
+
+impl Batch {
+    pub fn len(&self) -> usize {
+        self.coeffs.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.coeffs.is_empty()
+    }
+    /// Total instance-steps of the batch (each instance stops at the end of its window).
+    pub fn instance_steps(&self) -> u64 {
+        self.coeffs.iter().map(|c| c.k_end as u64).sum()
+    }
+    /// The longest instance, in steps.
+    pub fn max_steps(&self) -> u64 {
+        self.coeffs
+            .iter()
+            .map(|c| c.k_end as u64)
+            .max()
+            .unwrap_or(0)
+    }
+    /// Instance i's model.
+    pub fn model(&self, i: usize) -> ModelKind {
+        ModelKind::ALL[self.coeffs[i].model as usize]
+    }
+    /// Instance i's initial state as its model's state vector.
+    pub fn initial_state<M: Model>(&self, i: usize) -> M::State {
+        let mut y = M::zero_state();
+        let n = y.as_ref().len();
+        y.as_mut()
+            .copy_from_slice(&self.initial[i * self.state_len..i * self.state_len + n]);
+        y
+    }
+    /// Instance i's model data.
+    pub fn data(&self, i: usize) -> &[f64] {
+        &self.data[i * self.data_len..(i + 1) * self.data_len]
+    }
+    /// The sub-batch of the instances `indices`, in that order (same step and ring length).
+    pub fn subset(&self, indices: &[usize]) -> Batch {
+        let (s, d) = (self.state_len, self.data_len);
+        Batch {
+            dt: self.dt,
+            duration: self.duration,
+            settle_time: self.settle_time,
+            ring_len: self.ring_len,
+            coeffs: indices.iter().map(|&i| self.coeffs[i]).collect(),
+            initial: indices
+                .iter()
+                .flat_map(|&i| self.initial[i * s..(i + 1) * s].iter().copied())
+                .collect(),
+            state_len: s,
+            data: indices
+                .iter()
+                .flat_map(|&i| self.data[i * d..(i + 1) * d].iter().copied())
+                .collect(),
+            data_len: d,
+        }
+    }
+}
+
+/// The modes that bound one instance's step, from its model.
+pub fn instance_modes(s: &InstanceSpec, c: &Coeffs) -> Vec<crate::model::Mode> {
+    match s.modes.model {
+        ModelKind::QuarterCar => QuarterCar::modes(c, s.modes, &s.params),
+        ModelKind::HydraulicDrive => HydraulicDrive::modes(c, s.modes, &s.params),
+        ModelKind::FullCar => FullCar::modes(c, s.modes, &s.params),
+    }
+}
+
+/// The step limit of every instance (dt-independent).
+pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit> {
+    instances
+        .par_iter()
+        .map(|s| {
+            let window = coeffs::metrics_window(
+                s.modes,
+                &s.params,
+                DT_MAX,
+                timing.settle_time,
+                timing.duration,
+            );
+            let c = coeffs::build(s.modes, &s.params, DT_MAX, window);
+            step_limit(&instance_modes(s, &c))
+        })
+        .collect()
+}
+
+/// Chooses or checks the step, then builds the batch.
+pub fn prepare(instances: &[InstanceSpec], timing: &Timing) -> Result<Batch, Error> {
+    let dt = choose_dt(instances, timing)?;
+    build_batch(instances, timing, dt)
+}
+
+/// The step for a run: `Auto` takes the largest DT_MAX/n stable for every instance; a fixed
+/// step is refused, with the offending instances named, if some instance is not stable at it.
+/// No step below [`DT_MIN`] is ever used: a plan that would need one is refused, naming the
+/// binding instance and mode.
+pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Error> {
+    if instances.is_empty() {
+        return Err(Error::input("the run has no instances"));
+    }
+    let limits = step_limits(instances, timing);
+    let (tightest_i, tightest) =
+        limits
+            .iter()
+            .enumerate()
+            .fold((0, f64::INFINITY), |best, (i, l)| {
+                // NaN limits (a model that cannot be linearised) count as the tightest.
+                if !(l.dt_max >= best.1) {
+                    (i, l.dt_max)
+                } else {
+                    best
+                }
+            });
+    if !(tightest >= DT_MIN) {
+        let l = &limits[tightest_i];
+        return Err(Error::input(format!(
+            "instance {tightest_i} needs dt ≤ {:.3e} s ({} mode, |λ| = {:.3e} 1/s), below the floor of {DT_MIN:e} s \
+             (10⁷ steps per simulated second; no suspension study needs less): {}",
+            l.dt_max,
+            l.mode,
+            l.rate,
+            describe(&instances[tightest_i].params)
+        )));
+    }
+    match timing.step {
+        StepChoice::Auto => Ok(auto_dt(tightest)),
+        StepChoice::Fixed(dt) => {
+            if !(dt >= DT_MIN) {
+                return Err(Error::input(format!(
+                    "dt = {dt:e} s is below the floor of {DT_MIN:e} s (10⁷ steps per simulated second; \
+                     no suspension study needs less)"
+                )));
+            }
+            let bad: Vec<usize> = (0..limits.len())
+                .filter(|&i| !(limits[i].dt_max >= dt))
+                .collect();
+            if bad.is_empty() {
+                return Ok(dt);
+            }
+            let mut msg = format!(
+                "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}); \
+                 the batch needs dt ≤ {tightest:.3e} s, or use dt = \"auto\"",
+                bad.len(),
+                limits.len(),
+                super::stability::MARGIN
+            );
+            for &i in bad.iter().take(5) {
+                let l = &limits[i];
+                msg.push_str(&format!(
+                    "\n  instance {i}: {} mode |λ| = {:.3e} 1/s needs dt ≤ {:.3e} s ({})",
+                    l.mode,
+                    l.rate,
+                    l.dt_max,
+                    describe(&instances[i].params)
+                ));
+            }
+            if bad.len() > 5 {
+                msg.push_str(&format!("\n  … and {} more", bad.len() - 5));
+            }
+            Err(Error::input(msg))
+        }
+    }
+}
+
+/// One instance's model data, initial state and reference pressure (which it stores in `c`).
+fn lay_out<M: Model>(s: &InstanceSpec, c: &mut Coeffs) -> (Vec<f64>, Vec<f64>) {
+    let data = M::instance_data(s.modes, &s.params);
+    let y = M::initial_state(c, &data);
+    c.p_ref = M::reference_pressure(c, &y);
+    (y.as_ref().to_vec(), data)
+}
+
+/// State words and data words of a model.
+fn sizes(model: ModelKind) -> (usize, usize) {
+    match model {
+        ModelKind::QuarterCar => (QuarterCar::zero_state().len(), QuarterCar::DATA_STRIDE),
+        ModelKind::HydraulicDrive => (
+            HydraulicDrive::zero_state().len(),
+            HydraulicDrive::DATA_STRIDE,
+        ),
+        ModelKind::FullCar => (FullCar::zero_state().len(), FullCar::DATA_STRIDE),
+    }
+}
+
+/// Builds a batch at a given step without the stability check (tests of the integrator itself).
+/// Step counts and ring lengths are checked against [`MAX_STEPS`] before anything is allocated.
+pub fn build_batch(instances: &[InstanceSpec], timing: &Timing, dt: f64) -> Result<Batch, Error> {
+    if instances.is_empty() {
+        return Err(Error::input("the run has no instances"));
+    }
+    let windows = check_windows(instances, timing, dt)?;
+    let max_delay = instances
+        .iter()
+        .map(|s| s.params[Param::FrictionDelay])
+        .fold(0.0, f64::max);
+    let ring_len = history_len(max_delay / dt);
+    if ring_len as u64 > MAX_STEPS {
+        return Err(Error::input(format!(
+            "friction_delay = {max_delay} s at dt = {dt:e} s needs a frictional-memory ring of {ring_len} samples \
+             per instance, more than {MAX_STEPS}; raise dt"
+        )));
+    }
+    let mut coeffs: Vec<Coeffs> = instances
+        .iter()
+        .zip(&windows)
+        .map(|(s, &w)| coeffs::build(s.modes, &s.params, dt, w))
+        .collect();
+    let (state_len, data_len) = instances
+        .iter()
+        .map(|s| sizes(s.modes.model))
+        .fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+    let laid: Vec<(Vec<f64>, Vec<f64>)> = instances
+        .par_iter()
+        .zip(coeffs.par_iter_mut())
+        .map(|(s, c)| match s.modes.model {
+            ModelKind::QuarterCar => lay_out::<QuarterCar>(s, c),
+            ModelKind::HydraulicDrive => lay_out::<HydraulicDrive>(s, c),
+            ModelKind::FullCar => lay_out::<FullCar>(s, c),
+        })
+        .collect();
+    let mut initial = vec![0.0; instances.len() * state_len];
+    let mut data = vec![0.0; instances.len() * data_len];
+    for (i, (y, d)) in laid.iter().enumerate() {
+        initial[i * state_len..i * state_len + y.len()].copy_from_slice(y);
+        data[i * data_len..i * data_len + d.len()].copy_from_slice(d);
+    }
+    Ok(Batch {
+        dt,
+        duration: timing.duration,
+        settle_time: timing.settle_time,
+        ring_len,
+        coeffs,
+        initial,
+        state_len,
+        data,
+        data_len,
+    })
+}
+
+/// A short description of the parameters that differ from the defaults, for messages.
+pub fn describe(p: &ParamValues) -> String {
+    let d = ParamValues::default();
+    let parts: Vec<String> = crate::params::PARAMS
+        .iter()
+        .filter(|s| p[s.id] != d[s.id])
+        .map(|s| format!("{} = {}", s.name, p[s.id]))
+        .collect();
+    if parts.is_empty() {
+        "all defaults".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// Turns an instance's sums into metric values with its model's `finish`.
+pub fn finish(model: ModelKind, c: &Coeffs, sums: &[f64], status: Status) -> MetricValues {
+    match model {
+        ModelKind::QuarterCar => QuarterCar::finish(c, sums, status),
+        ModelKind::HydraulicDrive => HydraulicDrive::finish(c, sums, status),
+        ModelKind::FullCar => FullCar::finish(c, sums, status),
+    }
+}

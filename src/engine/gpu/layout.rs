@@ -1,0 +1,193 @@
+//! The GPU's records and modules: `#[repr(C)]` twins of the WGSL structs, and the WGSL module of
+//! each model composed from the shared files, the model's file and the driver, with the parts
+//! that have a single source in Rust generated here (the `Coeffs` struct, the RK4 tableau, the
+//! sums record's empty values and fold). Layouts are checked against the WGSL by naga's layouter
+//! in `tests/gpu.rs`.
+
+use crate::model::hydraulic_drive::HydraulicDrive;
+use crate::model::quarter_car::QuarterCar;
+use crate::model::vehicle::FullCar;
+use crate::model::{Model, ModelKind, Reduce};
+
+pub use crate::model::coeffs::GpuCoeffs;
+
+/// Twin of `struct DispatchParams`; one per dispatch at the uniform offset alignment.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DispatchParams {
+    pub k0: u32,
+    pub n_steps: u32,
+    pub n_instances: u32,
+    pub ring_len: u32,
+    pub dt: f32,
+    /// Invocations per row of the 2-D dispatch grid (workgroups in x × workgroup size).
+    pub row_width: u32,
+    /// Always 1.0: an opaque factor that keeps the compensated sums from being folded.
+    pub one: f32,
+    pub _pad1: u32,
+}
+
+/// Samples summed in registers before they are folded, compensated, into the running sums.
+/// Every dispatch starts and ends on a multiple of it, so results do not depend on how steps
+/// are cut into dispatches.
+pub const SUM_BLOCK: u32 = 256;
+
+const TYPES: (&str, &str) = ("types.wgsl", include_str!("../../../shaders/types.wgsl"));
+const HYDRAULICS: (&str, &str) = (
+    "hydraulics.wgsl",
+    include_str!("../../../shaders/hydraulics.wgsl"),
+);
+const FRICTION: (&str, &str) = (
+    "friction.wgsl",
+    include_str!("../../../shaders/friction.wgsl"),
+);
+const ROAD: (&str, &str) = ("road.wgsl", include_str!("../../../shaders/road.wgsl"));
+const QUARTER_CAR_STATE: (&str, &str) = (
+    "quarter_car_state.wgsl",
+    include_str!("../../../shaders/quarter_car_state.wgsl"),
+);
+const QUARTER_CAR: (&str, &str) = (
+    "quarter_car.wgsl",
+    include_str!("../../../shaders/quarter_car.wgsl"),
+);
+const HYDRAULIC_DRIVE: (&str, &str) = (
+    "hydraulic_drive.wgsl",
+    include_str!("../../../shaders/hydraulic_drive.wgsl"),
+);
+const FULL_CAR: (&str, &str) = (
+    "full_car.wgsl",
+    include_str!("../../../shaders/full_car.wgsl"),
+);
+const DRIVER: (&str, &str) = ("driver.wgsl", include_str!("../../../shaders/driver.wgsl"));
+
+/// The WGSL files of a model's module, in the order they are joined (the driver last).
+pub fn shader_files(model: ModelKind) -> Vec<(&'static str, &'static str)> {
+    match model {
+        ModelKind::QuarterCar => vec![
+            TYPES,
+            HYDRAULICS,
+            FRICTION,
+            ROAD,
+            QUARTER_CAR_STATE,
+            QUARTER_CAR,
+            DRIVER,
+        ],
+        ModelKind::HydraulicDrive => vec![
+            TYPES,
+            HYDRAULICS,
+            ROAD,
+            QUARTER_CAR_STATE,
+            HYDRAULIC_DRIVE,
+            DRIVER,
+        ],
+        ModelKind::FullCar => vec![TYPES, HYDRAULICS, FRICTION, ROAD, FULL_CAR, DRIVER],
+    }
+}
+
+/// The sums record's slot kinds of a model.
+pub fn sums_layout(model: ModelKind) -> &'static [Reduce] {
+    match model {
+        ModelKind::QuarterCar => QuarterCar::SUMS,
+        ModelKind::HydraulicDrive => HydraulicDrive::SUMS,
+        ModelKind::FullCar => FullCar::SUMS,
+    }
+}
+
+/// vec4 groups of a model's sums record on the GPU.
+pub fn sum_vec4s(model: ModelKind) -> usize {
+    sums_layout(model).len().div_ceil(4)
+}
+
+/// Words of a model's state.
+pub fn state_words(model: ModelKind) -> usize {
+    match model {
+        ModelKind::QuarterCar => QuarterCar::zero_state().len(),
+        ModelKind::HydraulicDrive => HydraulicDrive::zero_state().len(),
+        ModelKind::FullCar => FullCar::zero_state().len(),
+    }
+}
+
+/// Frictional-memory rings of a model.
+pub fn rings(model: ModelKind) -> usize {
+    match model {
+        ModelKind::QuarterCar => QuarterCar::N_RINGS,
+        ModelKind::HydraulicDrive => HydraulicDrive::N_RINGS,
+        ModelKind::FullCar => FullCar::N_RINGS,
+    }
+}
+
+/// The WGSL generated from the sums record: its size, the empty partial sums, the fold of a
+/// block into the running sums, and their initial values.
+fn sums_wgsl(kinds: &[Reduce]) -> String {
+    let n = kinds.len().div_ceil(4);
+    let lane = |j: usize| kinds.get(j).copied().unwrap_or(Reduce::Sum);
+    let empty = |r: Reduce| match r {
+        Reduce::Sum => "0.0",
+        Reduce::Max => "-BIG",
+        Reduce::Min => "BIG",
+    };
+    let code = |r: Reduce| match r {
+        Reduce::Sum => "0u",
+        Reduce::Max => "1u",
+        Reduce::Min => "2u",
+    };
+    let group = |v: usize, f: &dyn Fn(Reduce) -> &'static str| {
+        (0..4)
+            .map(|l| f(lane(4 * v + l)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut s = format!(
+        "// Generated from the model's sums record (Model::SUMS in Rust).\nconst N_SUM_VEC4: u32 = {n}u;\nconst SUM_BLOCK: u32 = {SUM_BLOCK}u;\n\n"
+    );
+    s.push_str("fn empty_partial() -> Partial {\n    return Partial(\n");
+    for v in 0..n {
+        s.push_str(&format!("        vec4<f32>({}),\n", group(v, &empty)));
+    }
+    s.push_str("    );\n}\n\nfn fold_partial(at: u32, p: Partial) {\n");
+    for v in 0..n {
+        s.push_str(&format!(
+            "    fold4(at + {v}u, p.v{v}, vec4<u32>({}));\n",
+            group(v, &code)
+        ));
+    }
+    s.push_str("}\n\nfn init_sums(at: u32) {\n");
+    for v in 0..n {
+        s.push_str(&format!(
+            "    sums[at + {v}u] = vec4<f32>({});\n    sums[at + N_SUM_VEC4 + {v}u] = vec4<f32>(0.0);\n",
+            group(v, &empty)
+        ));
+    }
+    s.push_str("}\n");
+    s
+}
+
+/// A model's whole WGSL module.
+pub fn shader_source(model: ModelKind) -> String {
+    let mut s = String::new();
+    s.push_str("// ---- generated: Coeffs ----\n");
+    s.push_str(&crate::model::coeffs::wgsl_coeffs_struct());
+    s.push_str("// ---- generated: RK4 tableau (src/numerics/rk4.rs) ----\n");
+    s.push_str(&crate::numerics::rk4::wgsl_constants());
+    for (name, text) in shader_files(model) {
+        s.push_str(&format!("// ---- {name} ----\n"));
+        s.push_str(text);
+        s.push('\n');
+    }
+    s.push_str("// ---- generated: sums record ----\n");
+    s.push_str(&sums_wgsl(sums_layout(model)));
+    s
+}
+
+/// Parses and validates a model's module with naga (no GPU needed).
+pub fn validate_shader(model: ModelKind) -> Result<naga::Module, String> {
+    let source = shader_source(model);
+    let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.emit_to_string(&source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| format!("{e:?}"))?;
+    Ok(module)
+}

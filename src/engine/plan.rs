@@ -1,0 +1,146 @@
+//! The cost of a plan, computed before anything is allocated or run: the steps of every
+//! instance (checked against [`MAX_STEPS`]), the memory of the rings and buffers, and the
+//! estimated time on the chosen backend. A plan that cannot finish is refused with a message
+//! naming the cause.
+
+// Comparisons are written `!(x >= limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::batch::{InstanceSpec, Timing};
+use crate::error::Error;
+use crate::model::coeffs::metrics_window;
+use crate::model::{MetricValues, ModelKind};
+use crate::params::Param;
+
+/// Most steps one instance may take: every step index and ring slot fits an i32 on the GPU
+/// (the delayed-force interpolation forms k + ⌊stage − T/dt⌋ signed) and a u32 in the records.
+pub const MAX_STEPS: u64 = i32::MAX as u64;
+
+/// Most instance-steps one plan may take (about a day on a data-centre GPU at 10¹⁰/s).
+pub const MAX_INSTANCE_STEPS: u64 = 1_000_000_000_000_000;
+
+/// The metrics window of every instance at step `dt`, each checked: it must hold samples (for
+/// a sine input, a whole period) and fit [`MAX_STEPS`].
+pub fn check_windows(
+    instances: &[InstanceSpec],
+    timing: &Timing,
+    dt: f64,
+) -> Result<Vec<(u64, u64)>, Error> {
+    let mut out = Vec::with_capacity(instances.len());
+    for (i, s) in instances.iter().enumerate() {
+        let (k_start, k_end) =
+            metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
+        if k_end > MAX_STEPS || !(timing.duration / dt < MAX_STEPS as f64) {
+            return Err(Error::input(format!(
+                "instance {i}: duration = {} s at dt = {dt:e} s is {:.3e} steps, more than the {MAX_STEPS} one \
+                 instance may take; shorten the run or raise dt",
+                timing.duration,
+                timing.duration / dt
+            )));
+        }
+        if k_end <= k_start {
+            return Err(Error::input(format!(
+                "instance {i}: the metrics window [settle_time, duration) holds no whole input period ({}); make \
+                 duration − settle_time at least one period",
+                super::batch::describe(&s.params)
+            )));
+        }
+        out.push((k_start, k_end));
+    }
+    Ok(out)
+}
+
+/// What a plan costs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cost {
+    pub instances: u64,
+    pub instance_steps: u64,
+    /// Samples in each instance's frictional-memory ring.
+    pub ring_len: u64,
+    /// Bytes the engine holds at once (host and device, the largest streamed batch).
+    pub peak_bytes: u64,
+}
+
+/// Words one instance needs on the host and the device (coefficients, state, compensation,
+/// sums and their compensation, model data, rings), at `ring_len` samples per ring.
+fn bytes_per_instance(model: ModelKind, ring_len: u64) -> u64 {
+    let (state, sums, data, rings) = match model {
+        ModelKind::QuarterCar => (10, 20, 0, 1),
+        ModelKind::HydraulicDrive => (10, 8, 0, 0),
+        ModelKind::FullCar => (38, 48, crate::model::vehicle::MAT_STRIDE as u64, 4),
+    };
+    let coeffs = std::mem::size_of::<crate::model::Coeffs>() as u64;
+    let host = coeffs + 8 * (state + data) + std::mem::size_of::<MetricValues>() as u64;
+    let device = coeffs / 2 + 4 * (2 * state + 2 * sums + data + 2) + 4 * rings * ring_len;
+    host + device
+}
+
+/// The cost of running `instances` at step `dt`, streamed in batches of at most `batch`
+/// instances; refused where the steps overflow or the memory exceeds `memory_limit` bytes.
+pub fn cost(
+    instances: &[InstanceSpec],
+    timing: &Timing,
+    dt: f64,
+    batch: usize,
+    memory_limit: u64,
+) -> Result<Cost, Error> {
+    let windows = check_windows(instances, timing, dt)?;
+    let instance_steps = windows
+        .iter()
+        .try_fold(0u64, |acc, w| acc.checked_add(w.1))
+        .filter(|&t| t <= MAX_INSTANCE_STEPS)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "the plan is more than {MAX_INSTANCE_STEPS:e} instance-steps ({} instances); split it or raise dt",
+                instances.len()
+            ))
+        })?;
+    let max_delay = instances
+        .iter()
+        .map(|s| s.params[Param::FrictionDelay])
+        .fold(0.0, f64::max);
+    let ring_len = (max_delay / dt).ceil() + 2.0;
+    if !(ring_len <= MAX_STEPS as f64) {
+        return Err(Error::input(format!(
+            "friction_delay = {max_delay} s at dt = {dt:e} s needs a frictional-memory ring of {ring_len:e} samples \
+             per instance; raise dt"
+        )));
+    }
+    let ring_len = ring_len as u64;
+    let model = instances
+        .first()
+        .map(|s| s.modes.model)
+        .unwrap_or(ModelKind::QuarterCar);
+    let per = bytes_per_instance(model, ring_len);
+    let peak_bytes = per.saturating_mul(batch.min(instances.len()).max(1) as u64);
+    if peak_bytes > memory_limit {
+        return Err(Error::input(format!(
+            "the run needs about {:.1} GiB at once ({} instances per batch × {:.1} KiB, rings of {ring_len} samples), \
+             more than the {:.1} GiB available; raise dt, shorten friction_delay or run fewer instances",
+            peak_bytes as f64 / (1u64 << 30) as f64,
+            batch.min(instances.len()),
+            per as f64 / 1024.0,
+            memory_limit as f64 / (1u64 << 30) as f64
+        )));
+    }
+    Ok(Cost {
+        instances: instances.len() as u64,
+        instance_steps,
+        ring_len,
+        peak_bytes,
+    })
+}
+
+/// Memory a run may use: what the machine reports available (Linux `MemAvailable`), else 8 GiB.
+pub fn available_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u64>().ok())
+        })
+        .map(|kb| kb * 1024)
+        .unwrap_or(8 << 30)
+}

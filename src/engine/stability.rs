@@ -1,0 +1,88 @@
+//! Step-size limit of each instance (MODEL.md §3). The model lists the modes of its right-hand
+//! side linearised at the operating points a run can reach; each mode's eigenvalue λ bounds the
+//! step by RK4's stability region along λ's ray ([`crate::numerics::rk4::step_limit_along`]). A
+//! margin of [`MARGIN`] covers what the linearisation leaves out (the controller's switching,
+//! the delay loop).
+
+// Comparisons are written `!(x >= limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::model::Mode;
+use crate::numerics::rk4::step_limit_along;
+
+/// Fraction of RK4's stability limit a step may use.
+pub const MARGIN: f64 = 0.8;
+
+/// The default and largest step [s].
+pub const DT_MAX: f64 = 1.0e-4;
+
+/// The smallest step any plan may use [s]: 10⁷ steps per simulated second. A model whose modes
+/// need less is refused rather than run for hours.
+pub const DT_MIN: f64 = 1.0e-7;
+
+/// The stiffest mode of an instance and the step it allows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepLimit {
+    /// Largest stable step times [`MARGIN`] [s].
+    pub dt_max: f64,
+    /// |λ| of the binding mode [1/s].
+    pub rate: f64,
+    /// What that mode is.
+    pub mode: &'static str,
+}
+
+/// The binding mode of a list and the step it allows.
+pub fn step_limit(modes: &[Mode]) -> StepLimit {
+    let mut best = StepLimit {
+        dt_max: f64::INFINITY,
+        rate: 0.0,
+        mode: "none",
+    };
+    for m in modes {
+        let h = MARGIN * step_limit_along(m.re, m.im);
+        // A mode that is not finite binds (h = 0 or NaN): the plan refuses it below DT_MIN.
+        if !(h >= best.dt_max) {
+            best = StepLimit {
+                dt_max: if h.is_nan() { 0.0 } else { h },
+                rate: (m.re * m.re + m.im * m.im).sqrt(),
+                mode: m.name,
+            };
+        }
+    }
+    best
+}
+
+/// The `dt = "auto"` choice for a batch whose tightest limit is `dt_limit`: the largest
+/// DT_MAX/n (n = 1, 2, …) not above it, so steps stay round numbers.
+pub fn auto_dt(dt_limit: f64) -> f64 {
+    if dt_limit >= DT_MAX {
+        return DT_MAX;
+    }
+    let n = (DT_MAX / dt_limit).ceil();
+    let mut dt = DT_MAX / n;
+    if dt > dt_limit {
+        dt = DT_MAX / (n + 1.0);
+    }
+    dt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_dt_is_a_round_fraction_not_above_the_limit() {
+        assert_eq!(auto_dt(1.0), DT_MAX);
+        let dt = auto_dt(6.1e-5);
+        assert!(dt <= 6.1e-5 && (dt - 5e-5).abs() < 1e-18, "{dt}");
+        let dt = auto_dt(3.0e-5);
+        assert!(dt <= 3.0e-5 && dt > 2.4e-5, "{dt}");
+    }
+
+    #[test]
+    fn a_non_finite_mode_binds() {
+        let l = step_limit(&[Mode::new("ok", -10.0, 0.0), Mode::new("bad", f64::NAN, 0.0)]);
+        assert_eq!(l.mode, "bad");
+        assert_eq!(l.dt_max, 0.0);
+    }
+}

@@ -1,0 +1,265 @@
+//! The quarter car with the friction damper and its hydraulic drive (eq. 1 with eqs. 2–18), or
+//! the conventional car (`control = "passive"`): state, right-hand side, stiff modes, the sums
+//! record and its metrics. Twin of `shaders/quarter_car.wgsl`.
+
+use super::coeffs::{Coeffs, Control, Modes, Road};
+use super::friction::{balance_demand, friction_force, normal_force};
+use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
+use super::metrics::{Metric, MetricValues, Status, N_METRICS};
+use super::modes::{hydraulic_modes, road_modes, second_order_modes};
+use super::road::{road_input, white_noise};
+use super::{Forces, Mode, Model, Reduce};
+use crate::params::ParamValues;
+
+/// State vector, shared with the hydraulic drive alone (unused entries stay 0):
+/// x₁, ẋ₁, x₂, ẋ₂ (car), z, ż (spool), P_A, P_s (pressures), r₀, r₁ (road filter).
+pub const N_STATES: usize = 10;
+pub type State = [f64; N_STATES];
+
+pub const X1: usize = 0;
+pub const V1: usize = 1;
+pub const X2: usize = 2;
+pub const V2: usize = 3;
+pub const Z: usize = 4;
+pub const ZD: usize = 5;
+pub const PA: usize = 6;
+pub const PS: usize = 7;
+pub const R0: usize = 8;
+pub const R1: usize = 9;
+
+/// What the metrics need at a step boundary, evaluated with the right-hand side (the quarter
+/// car and the hydraulic drive alone).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Observables {
+    pub body_accel: f64,
+    pub z0: f64,
+    pub z0_acc: f64,
+    pub friction_force: f64,
+    pub q1: f64,
+    pub demand_active: bool,
+    /// Pressure demand (hydraulic drive) or 0.
+    pub p_demand: f64,
+}
+
+/// Quarter car (eq. 1): M₁ẍ₁ = F_f − cẋ − k_s x, M₂ẍ₂ = −F_f + cẋ + k_s x − k_t(x₂ − z₀).
+pub fn quarter_car_rhs(
+    c: &Coeffs,
+    y: &State,
+    k: u64,
+    stage: f64,
+    noise: f64,
+    f_n_delayed: f64,
+) -> (State, Observables) {
+    let mut dy = [0.0; N_STATES];
+    let road = road_input(c, k, stage, noise, y[R0], y[R1]);
+    let x = y[X1] - y[X2];
+    let xd = y[V1] - y[V2];
+    let mut f_f = 0.0;
+    let mut q1 = 0.0;
+    let mut f_demand = 0.0;
+    if c.control == Control::Balance as u32 {
+        f_f = friction_force(c, f_n_delayed, xd);
+        // Balance logic (eq. 18) through the inverse static characteristic (§2.2).
+        f_demand = balance_demand(c, x, xd);
+        let z_cmd = valve_command(c, f_demand / c.a_p, y[PS]);
+        let (dp_a, dp_s, q) = hydraulic_rates(c, y[Z], y[PA], y[PS]);
+        dy[Z] = y[ZD];
+        dy[ZD] = spool_accel(c, z_cmd, y[Z], y[ZD]);
+        dy[PA] = dp_a;
+        dy[PS] = dp_s;
+        q1 = q;
+    }
+    let suspension = f_f - c.c * xd - c.k_s * x;
+    let a1 = suspension / c.m1;
+    let a2 = (-suspension - c.k_t * (y[X2] - road.z0)) / c.m2;
+    dy[X1] = y[V1];
+    dy[V1] = a1;
+    dy[X2] = y[V2];
+    dy[V2] = a2;
+    dy[R0] = road.dr0;
+    dy[R1] = road.dr1;
+    let obs = Observables {
+        body_accel: a1,
+        z0: road.z0,
+        z0_acc: road.z0_acc,
+        friction_force: f_f,
+        q1,
+        demand_active: f_demand > 0.0,
+        p_demand: 0.0,
+    };
+    (dy, obs)
+}
+
+/// Normal force recorded into the frictional-memory history at a step boundary.
+pub fn recorded_normal_force(c: &Coeffs, y: &State) -> f64 {
+    normal_force(c, y[PA])
+}
+
+/// The pressure bounds of the divergence test (MODEL.md §3), shared with the hydraulic drive.
+pub fn pressures_out_of_bounds(c: &Coeffs, p_a: f64, p_s: f64) -> bool {
+    !(p_a >= -c.p_c && p_a <= 10.0 * c.p_c && p_s >= -c.p_c && p_s <= 10.0 * c.p_c)
+}
+
+// The sums record: slot indices and how each slot combines samples.
+pub const S_COUNT: usize = 0;
+pub const S_ACCEL_SQ: usize = 1;
+pub const S_ACCEL_ABS_MAX: usize = 2;
+pub const S_ACCEL_MAX: usize = 3;
+pub const S_ACCEL_MIN: usize = 4;
+pub const S_ROAD_SQ: usize = 5;
+pub const S_ROAD_ACC_SQ: usize = 6;
+pub const S_WS_SQ: usize = 7;
+pub const S_WS_ABS_MAX: usize = 8;
+pub const S_TYRE_SQ: usize = 9;
+/// P_A − p_ref.
+pub const S_PA_REL: usize = 10;
+pub const S_PA_MAX: usize = 11;
+pub const S_FRICTION_POWER: usize = 12;
+pub const S_HYDRAULIC_POWER: usize = 13;
+pub const S_ACTIVE: usize = 14;
+pub const QUARTER_CAR_SUMS: &[Reduce] = &[
+    Reduce::Sum,
+    Reduce::Sum,
+    Reduce::Max,
+    Reduce::Max,
+    Reduce::Min,
+    Reduce::Sum,
+    Reduce::Sum,
+    Reduce::Sum,
+    Reduce::Max,
+    Reduce::Sum,
+    Reduce::Sum,
+    Reduce::Max,
+    Reduce::Sum,
+    Reduce::Sum,
+    Reduce::Sum,
+];
+
+/// The quarter car.
+pub struct QuarterCar;
+
+impl Model for QuarterCar {
+    type State = State;
+    type Obs = Observables;
+    type Inputs = f64;
+    const KIND: super::ModelKind = super::ModelKind::QuarterCar;
+    const N_RINGS: usize = 1;
+    const SUMS: &'static [Reduce] = QUARTER_CAR_SUMS;
+    const DATA_STRIDE: usize = 0;
+
+    fn zero_state() -> State {
+        [0.0; N_STATES]
+    }
+    fn instance_data(_: Modes, _: &ParamValues) -> Vec<f64> {
+        Vec::new()
+    }
+    fn initial_state(c: &Coeffs, _: &[f64]) -> State {
+        super::equilibrium::initial_state(c)
+    }
+    fn reference_pressure(_: &Coeffs, y0: &State) -> f64 {
+        y0[PA]
+    }
+    fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<Mode> {
+        let mut modes = Vec::new();
+        for (re, im) in second_order_modes(c.m1, c.c, c.k_s) {
+            modes.push(Mode::new("body bounce", re, im));
+        }
+        for (re, im) in second_order_modes(c.m2, c.c, c.k_s + c.k_t) {
+            modes.push(Mode::new("wheel hop", re, im));
+        }
+        let balance = c.control == Control::Balance as u32;
+        if balance {
+            // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
+            let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);
+            let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
+            modes.push(Mode::new("friction slope", -slope / m_rel, 0.0));
+        }
+        modes.extend(road_modes(c));
+        if balance {
+            modes.extend(hydraulic_modes(c));
+        }
+        modes
+    }
+    fn step_inputs(c: &Coeffs, k: u64) -> f64 {
+        // One standard normal per step, held over all four stages (MODEL.md §4).
+        if c.road == Road::Random as u32 || c.road == Road::Iso8608 as u32 {
+            white_noise(c.road_seed, 0, k as u32)
+        } else {
+            0.0
+        }
+    }
+    fn rhs(
+        c: &Coeffs,
+        _: &[f64],
+        y: &State,
+        k: u64,
+        stage: f64,
+        noise: &f64,
+        f_n: &Forces,
+    ) -> (State, Observables) {
+        quarter_car_rhs(c, y, k, stage, *noise, f_n[0])
+    }
+    fn recorded_normal_forces(c: &Coeffs, y: &State) -> Forces {
+        [recorded_normal_force(c, y), 0.0, 0.0, 0.0]
+    }
+    fn out_of_bounds(c: &Coeffs, y: &State, obs: &Observables) -> bool {
+        !((y[X1] - y[X2]).abs() <= 1.0 && (y[X2] - obs.z0).abs() <= 1.0)
+            || pressures_out_of_bounds(c, y[PA], y[PS])
+    }
+    fn accumulate(s: &mut [f64], c: &Coeffs, y: &State, obs: &Observables, _k: u64) {
+        let a = obs.body_accel;
+        let ws = y[X1] - y[X2];
+        let tyre = c.k_t * (y[X2] - obs.z0);
+        s[S_COUNT] += 1.0;
+        s[S_ACCEL_SQ] += a * a;
+        s[S_ACCEL_ABS_MAX] = s[S_ACCEL_ABS_MAX].max(a.abs());
+        s[S_ACCEL_MAX] = s[S_ACCEL_MAX].max(a);
+        s[S_ACCEL_MIN] = s[S_ACCEL_MIN].min(a);
+        s[S_ROAD_SQ] += obs.z0 * obs.z0;
+        s[S_ROAD_ACC_SQ] += obs.z0_acc * obs.z0_acc;
+        s[S_WS_SQ] += ws * ws;
+        s[S_WS_ABS_MAX] = s[S_WS_ABS_MAX].max(ws.abs());
+        s[S_TYRE_SQ] += tyre * tyre;
+        s[S_PA_REL] += y[PA] - c.p_ref;
+        s[S_PA_MAX] = s[S_PA_MAX].max(y[PA]);
+        s[S_FRICTION_POWER] += -obs.friction_force * (y[V1] - y[V2]);
+        s[S_HYDRAULIC_POWER] += y[PS] * obs.q1;
+        s[S_ACTIVE] += if obs.demand_active { 1.0 } else { 0.0 };
+    }
+    fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues {
+        let mut out: MetricValues = [None; N_METRICS];
+        let n = s[S_COUNT];
+        if status != Status::Ok || n == 0.0 {
+            return out;
+        }
+        let modes = c.modes();
+        let rms = |v: f64| (v / n).sqrt();
+        let body_rms = rms(s[S_ACCEL_SQ]);
+        let road_acc_rms = rms(s[S_ROAD_ACC_SQ]);
+        for &m in Metric::ALL {
+            if !m.applies(modes) {
+                continue;
+            }
+            let v = match m {
+                Metric::BodyAccelRms => Some(body_rms),
+                Metric::BodyAccelPeak => Some(s[S_ACCEL_ABS_MAX]),
+                Metric::BodyAccelMax => Some(s[S_ACCEL_MAX]),
+                Metric::BodyAccelMin => Some(s[S_ACCEL_MIN]),
+                Metric::RoadAccelRms => Some(road_acc_rms),
+                Metric::RoadDisplacementRms => Some(rms(s[S_ROAD_SQ])),
+                Metric::Transmissibility => (road_acc_rms > 0.0).then(|| body_rms / road_acc_rms),
+                Metric::WorkingSpaceRms => Some(rms(s[S_WS_SQ])),
+                Metric::WorkingSpacePeak => Some(s[S_WS_ABS_MAX]),
+                Metric::TyreForceRms => Some(rms(s[S_TYRE_SQ])),
+                Metric::ActuatorPressureMean => Some(c.p_ref + s[S_PA_REL] / n),
+                Metric::ActuatorPressurePeak => Some(s[S_PA_MAX]),
+                Metric::FrictionPowerMean => Some(s[S_FRICTION_POWER] / n),
+                Metric::HydraulicPowerMean => Some(s[S_HYDRAULIC_POWER] / n),
+                Metric::ControlActiveFraction => Some(s[S_ACTIVE] / n),
+                _ => None,
+            };
+            out[m.index()] = v.filter(|x| x.is_finite());
+        }
+        out
+    }
+}

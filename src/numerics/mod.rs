@@ -1,0 +1,6 @@
+//! Integrator mathematics shared by every model and both backends, independent of the physics:
+//! the classical RK4 tableau and its stability region ([`rk4`]), and the exact integer phase of
+//! periodic inputs ([`phase`]).
+
+pub mod phase;
+pub mod rk4;
