@@ -1,0 +1,66 @@
+//! Pictures from computed data: heat maps with an iso-line, curves, and grouped bars with
+//! confidence intervals, drawn with `plotters`.
+//!
+//! The module only knows plain numbers and strings; it does not look at scenarios or results.
+//!
+//! Output convention: every drawing function takes an output *stem*, a path without extension,
+//! and writes the same picture twice, `<stem>.png` (900×650 px bitmap) and `<stem>.svg`
+//! (vector, same layout). The extensions are appended to the stem as given (`out/map` gives
+//! `out/map.png` and `out/map.svg`; `out/map.v2` gives `out/map.v2.png`); a stem that already
+//! ends in `.png` or `.svg` is refused as bad input so that `map.png.png` can not happen. The
+//! folder must exist.
+//!
+//! Text is drawn with DejaVu Sans embedded in the binary (`assets/DejaVuSans.ttf`, licence in
+//! `assets/DejaVuSans.LICENSE`), so the bitmaps do not depend on fonts installed on the
+//! machine. The SVG files name the family `sans-serif` and leave the glyphs to the viewer.
+//!
+//! Errors: inconsistent or unusable data gives [`Error::input`](crate::Error::input) naming
+//! what is wrong; a failed write gives [`Error::io`](crate::Error::io) naming the file.
+//!
+//! Files: `scale.rs` (axis ranges and ticks), `style.rs` (sizes, colours, fonts, markers),
+//! `render.rs` (writing a figure to PNG and SVG), `legend.rs` and `frame.rs` (the furniture
+//! every figure shares), `contour.rs` (iso-lines), and one file per kind of figure:
+//! `heatmap.rs`, `lines.rs`, `bars.rs`.
+
+mod bars;
+mod contour;
+mod frame;
+mod heatmap;
+mod legend;
+mod lines;
+mod render;
+mod scale;
+mod style;
+#[cfg(test)]
+mod tests;
+
+pub use bars::{index_bars, IndexGroup};
+pub use contour::contour_segments;
+pub use heatmap::heatmap;
+pub use lines::lines;
+
+/// One axis of a picture.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Axis {
+    /// Axis title including the unit, e.g. `"actuator_volume [m³]"`.
+    pub label: String,
+    /// Logarithmic (base 10) axis; every value on it must then be positive.
+    pub log: bool,
+}
+
+impl Axis {
+    /// A linear axis.
+    pub fn linear(label: impl Into<String>) -> Axis {
+        Axis {
+            label: label.into(),
+            log: false,
+        }
+    }
+    /// A logarithmic (base 10) axis.
+    pub fn log(label: impl Into<String>) -> Axis {
+        Axis {
+            label: label.into(),
+            log: true,
+        }
+    }
+}

@@ -1,0 +1,59 @@
+//! Writing a figure: the [`Figure`] trait and the `<stem>.png` + `<stem>.svg` pair.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::style::{font_registered, HEIGHT, WIDTH};
+use crate::error::Error;
+
+pub(super) type DrawResult<T, DB> =
+    Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// A picture that can be drawn on any plotters backend.
+pub(super) trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<(), DB>;
+}
+
+fn output_paths(stem: &Path) -> Result<(PathBuf, PathBuf), Error> {
+    if stem.as_os_str().is_empty() || stem.file_name().is_none() {
+        return Err(Error::input(format!(
+            "picture output \"{}\" must name a file stem (e.g. out/map, giving out/map.png and out/map.svg)",
+            stem.display()
+        )));
+    }
+    if let Some(ext) = stem.extension().and_then(|e| e.to_str()) {
+        if ext.eq_ignore_ascii_case("png") || ext.eq_ignore_ascii_case("svg") {
+            return Err(Error::input(format!(
+                "picture output \"{}\" must be given without extension: .png and .svg are appended",
+                stem.display()
+            )));
+        }
+    }
+    let with = |ext: &str| {
+        let mut s = stem.as_os_str().to_owned();
+        s.push(ext);
+        PathBuf::from(s)
+    };
+    Ok((with(".png"), with(".svg")))
+}
+
+/// Draws `fig` into `<stem>.png` and `<stem>.svg`.
+pub(super) fn render<F: Figure>(stem: &Path, fig: &F) -> Result<(), Error> {
+    let (png, svg) = output_paths(stem)?;
+    if !font_registered() {
+        return Err(Error::io(&png, "the embedded font could not be loaded"));
+    }
+    {
+        let root = BitMapBackend::new(&png, (WIDTH, HEIGHT)).into_drawing_area();
+        fig.draw(&root).map_err(|e| Error::io(&png, e))?;
+        root.present().map_err(|e| Error::io(&png, e))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, (WIDTH, HEIGHT)).into_drawing_area();
+        fig.draw(&root).map_err(|e| Error::io(&svg, e))?;
+        root.present().map_err(|e| Error::io(&svg, e))?;
+    }
+    Ok(())
+}

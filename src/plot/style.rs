@@ -1,0 +1,178 @@
+//! The look shared by every figure: picture size, font sizes, colours, the series palette and
+//! markers, viridis, and the embedded font.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::register_font;
+
+use super::render::DrawResult;
+use super::scale::Scale;
+
+pub(super) const WIDTH: u32 = 900;
+pub(super) const HEIGHT: u32 = 650;
+const FONT_FAMILY: &str = "sans-serif";
+/// Font sizes in plotters units: the pixel height of a line of DejaVu Sans in the PNG (the em
+/// is 0.86 of it, so tick labels at 20 have a 17 px em); the SVG writes `font-size` = size / 1.24
+/// (16 px for the tick labels).
+pub(super) const TITLE_SIZE: f64 = 27.0;
+pub(super) const DESC_SIZE: f64 = 23.0;
+pub(super) const TICK_SIZE: f64 = 20.0;
+pub(super) const LEGEND_SIZE: f64 = 20.0;
+pub(super) const TICK_MARK: i32 = 6;
+pub(super) const MINOR_TICK_MARK: i32 = 3;
+/// Cells without a finite value.
+pub(super) const NO_VALUE_GREY: RGBColor = RGBColor(150, 150, 150);
+pub(super) const FRAME: RGBColor = RGBColor(40, 40, 40);
+/// Tableau 10: distinct, colour-blind tolerant series colours.
+pub(super) const PALETTE: [RGBColor; 10] = [
+    RGBColor(78, 121, 167),
+    RGBColor(242, 142, 43),
+    RGBColor(225, 87, 89),
+    RGBColor(118, 183, 178),
+    RGBColor(89, 161, 79),
+    RGBColor(237, 201, 72),
+    RGBColor(176, 122, 161),
+    RGBColor(255, 157, 167),
+    RGBColor(156, 117, 95),
+    RGBColor(186, 176, 172),
+];
+const MARKER_KINDS: usize = 4;
+
+/// Viridis (matplotlib's default map) sampled at t = 0, 0.1, …, 1.
+const VIRIDIS: [(u8, u8, u8); 11] = [
+    (68, 1, 84),
+    (72, 37, 118),
+    (65, 68, 135),
+    (53, 96, 141),
+    (42, 120, 142),
+    (33, 144, 140),
+    (34, 168, 132),
+    (67, 191, 113),
+    (122, 209, 81),
+    (187, 223, 39),
+    (253, 231, 37),
+];
+
+/// Viridis colour at `t` in [0, 1] (clamped), linear between the table entries.
+pub(super) fn viridis(t: f64) -> RGBColor {
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let s = t * (VIRIDIS.len() - 1) as f64;
+    let i = (s.floor() as usize).min(VIRIDIS.len() - 2);
+    let f = s - i as f64;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let mix = |p: u8, q: u8| (p as f64 + f * (q as f64 - p as f64)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+pub(super) fn font(size: f64) -> TextStyle<'static> {
+    TextStyle::from(FontDesc::new(
+        FontFamily::Name(FONT_FAMILY),
+        size,
+        FontStyle::Normal,
+    ))
+}
+
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT_ONCE: Once = Once::new();
+static FONT_OK: AtomicBool = AtomicBool::new(false);
+
+/// Registers the embedded font with plotters (once per process); false if it could not be parsed.
+pub(super) fn font_registered() -> bool {
+    FONT_ONCE.call_once(|| {
+        let ok = register_font(FONT_FAMILY, FontStyle::Normal, FONT_BYTES).is_ok();
+        FONT_OK.store(ok, Ordering::SeqCst);
+    });
+    FONT_OK.load(Ordering::SeqCst)
+}
+
+pub(super) fn text_width<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    text: &str,
+    size: f64,
+) -> u32 {
+    if text.is_empty() {
+        return 0;
+    }
+    root.estimate_text_size(text, &font(size))
+        .map(|s| s.0)
+        .unwrap_or((text.chars().count() as f64 * size * 0.55) as u32)
+}
+
+/// A marker of `kind` centred on `c`.
+pub(super) fn marker<'a, DB: DrawingBackend + 'a, C: Clone + 'a>(
+    c: C,
+    kind: usize,
+    color: RGBColor,
+) -> DynElement<'a, DB, C> {
+    let fill = color.filled();
+    let edge = WHITE.stroke_width(1);
+    match kind % MARKER_KINDS {
+        0 => (EmptyElement::at(c) + Circle::new((0, 0), 5, fill) + Circle::new((0, 0), 5, edge))
+            .into_dyn(),
+        1 => (EmptyElement::at(c)
+            + Rectangle::new([(-4, -4), (4, 4)], fill)
+            + Rectangle::new([(-4, -4), (4, 4)], edge))
+        .into_dyn(),
+        2 => (EmptyElement::at(c) + Polygon::new(vec![(0, -6), (6, 4), (-6, 4)], fill)).into_dyn(),
+        _ => (EmptyElement::at(c) + Polygon::new(vec![(0, -6), (6, 0), (0, 6), (-6, 0)], fill))
+            .into_dyn(),
+    }
+}
+
+/// The markers of [`marker`] at data points (concrete element types: plotters' series need
+/// elements that live as long as the backend).
+pub(super) fn draw_markers<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, Cartesian2d<Scale, Scale>>,
+    points: &[(f64, f64)],
+    kind: usize,
+    color: RGBColor,
+) -> DrawResult<(), DB> {
+    let fill = color.filled();
+    let edge = WHITE.stroke_width(1);
+    let at = points.iter().copied();
+    match kind % MARKER_KINDS {
+        0 => {
+            chart.draw_series(at.map(|p| {
+                EmptyElement::at(p) + Circle::new((0, 0), 5, fill) + Circle::new((0, 0), 5, edge)
+            }))?;
+        }
+        1 => {
+            chart.draw_series(at.map(|p| {
+                EmptyElement::at(p)
+                    + Rectangle::new([(-4, -4), (4, 4)], fill)
+                    + Rectangle::new([(-4, -4), (4, 4)], edge)
+            }))?;
+        }
+        2 => {
+            chart.draw_series(at.map(|p| {
+                EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 4), (-6, 4)], fill)
+            }))?;
+        }
+        _ => {
+            chart.draw_series(at.map(|p| {
+                EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 0), (0, 6), (-6, 0)], fill)
+            }))?;
+        }
+    }
+    Ok(())
+}
+
+/// The two-tone iso-line style: a wide dark line under a narrow light one.
+pub(super) fn contour_styles() -> (ShapeStyle, ShapeStyle) {
+    (BLACK.stroke_width(6), WHITE.stroke_width(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viridis_ends() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(f64::NAN), RGBColor(68, 1, 84));
+    }
+}
