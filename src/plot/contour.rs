@@ -1,16 +1,19 @@
-//! Iso-lines of a gridded map by marching squares, in data coordinates.
+//! Iso-lines of a gridded map in data coordinates: the `contour` crate's marching squares,
+//! placed on the (possibly uneven or logarithmic) grid.
 
-use std::collections::HashMap;
+/// A connected piece of an iso-line, in data coordinates.
+pub(super) type Polyline = Vec<(f64, f64)>;
 
 /// The iso-line `z = level` of the grid `z[iy][ix]` over `x` × `y` by marching squares, as
 /// segments in data coordinates.
 ///
 /// Crossing points are interpolated linearly along the cell edges in each axis' own scale
 /// (in ln x on a log x axis, ln y on a log y axis). A node counts as above the level when
-/// `z >= level`; saddle cells are resolved with the mean of their four corners. Cells with a
-/// non-finite corner, or a non-positive coordinate on a log axis, are skipped; zero-length
-/// segments are left out. Shapes that do not match (`z.len() != y.len()` or a row with
-/// `len() != x.len()`) give no segments; [`heatmap`](super::heatmap()) checks them and reports the mismatch.
+/// `z >= level`; in a saddle cell the two corners above the level are kept apart (the
+/// `contour` crate's rule, from d3-contour). Cells with a non-finite corner, or a non-positive
+/// coordinate on a log axis, are skipped; zero-length segments are left out. Shapes that do
+/// not match (`z.len() != y.len()` or a row with `len() != x.len()`) give no segments;
+/// [`heatmap`](super::heatmap()) checks them and reports the mismatch.
 ///
 /// A crossing on an edge shared by two cells is computed once from the same two nodes, so
 /// the segments of a line meet at bit-identical points.
@@ -22,11 +25,60 @@ pub fn contour_segments(
     log_x: bool,
     log_y: bool,
 ) -> Vec<[(f64, f64); 2]> {
-    let mut out = Vec::new();
-    if z.len() != y.len() || z.iter().any(|row| row.len() != x.len()) || !level.is_finite() {
-        return out;
+    contour_lines(x, y, z, level, log_x, log_y)
+        .iter()
+        .flat_map(|line| line.windows(2).map(|w| [w[0], w[1]]))
+        .collect()
+}
+
+/// The iso-line of [`contour_segments`] as polylines: the segments joined where they meet.
+pub(super) fn contour_lines(
+    x: &[f64],
+    y: &[f64],
+    z: &[Vec<f64>],
+    level: f64,
+    log_x: bool,
+    log_y: bool,
+) -> Vec<Polyline> {
+    let (nx, ny) = (x.len(), y.len());
+    if nx < 2
+        || ny < 2
+        || z.len() != ny
+        || z.iter().any(|row| row.len() != nx)
+        || !level.is_finite()
+    {
+        return Vec::new();
     }
+    // The crate takes the grid row-major, row iy holding z[iy][..]. It sees a NaN node as
+    // below the level and draws around it; such cells are dropped below.
+    let values: Vec<f64> = z.iter().flatten().copied().collect();
+    let Ok(rings) = contour::contour_rings(&values, level, nx, ny) else {
+        return Vec::new();
+    };
+
+    // The crate's rings are in its own grid coordinates: node (ix, iy) sits at (ix + 0.5,
+    // iy + 0.5), and each point is the midpoint of the cell edge the line crosses. It frames
+    // the grid with a margin of nodes below the level, so that every line closes into a ring;
+    // the parts in that margin are not part of the map and are cut off here.
     let usable = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+    // Whether the crate's segment p–q lies in a cell of the map that can be contoured: one
+    // with four finite corners and coordinates usable on their axes.
+    let in_map = |p: contour::Pt, q: contour::Pt| {
+        // The cell's lower-left node; the segment joins midpoints of that cell's edges.
+        let ix = (p.x.min(q.x) - 0.5).floor();
+        let iy = (p.y.min(q.y) - 0.5).floor();
+        if ix < 0.0 || iy < 0.0 || ix as usize + 1 >= nx || iy as usize + 1 >= ny {
+            return false;
+        }
+        let (ix, iy) = (ix as usize, iy as usize);
+        usable(x[ix], log_x)
+            && usable(x[ix + 1], log_x)
+            && usable(y[iy], log_y)
+            && usable(y[iy + 1], log_y)
+            && [z[iy][ix], z[iy][ix + 1], z[iy + 1][ix], z[iy + 1][ix + 1]]
+                .iter()
+                .all(|v| v.is_finite())
+    };
     // Point between a (t = 0) and b (t = 1) on an axis.
     let lerp = |a: f64, b: f64, t: f64, log: bool| {
         if t <= 0.0 {
@@ -39,109 +91,57 @@ pub fn contour_segments(
             a + t * (b - a)
         }
     };
-    for iy in 0..y.len().saturating_sub(1) {
-        let (y0, y1) = (y[iy], y[iy + 1]);
-        if !usable(y0, log_y) || !usable(y1, log_y) {
-            continue;
+    let t = |za: f64, zb: f64| (level - za) / (zb - za);
+    // The crossing on the edge whose midpoint is p, in data coordinates, always interpolated
+    // from the lower-index node. The crate's own smoothing does the same interpolation, but
+    // only on an evenly spaced linear grid.
+    let crossing = |p: contour::Pt| -> (f64, f64) {
+        if p.x.fract() == 0.0 {
+            // Between nodes (ix, iy) and (ix + 1, iy).
+            let (ix, iy) = (p.x as usize - 1, (p.y - 0.5) as usize);
+            let tx = t(z[iy][ix], z[iy][ix + 1]);
+            (lerp(x[ix], x[ix + 1], tx, log_x), y[iy])
+        } else {
+            // Between nodes (ix, iy) and (ix, iy + 1).
+            let (ix, iy) = ((p.x - 0.5) as usize, p.y as usize - 1);
+            let ty = t(z[iy][ix], z[iy + 1][ix]);
+            (x[ix], lerp(y[iy], y[iy + 1], ty, log_y))
         }
-        for ix in 0..x.len().saturating_sub(1) {
-            let (x0, x1) = (x[ix], x[ix + 1]);
-            if !usable(x0, log_x) || !usable(x1, log_x) {
-                continue;
-            }
-            // Corners counter-clockwise from (ix, iy).
-            let c = [z[iy][ix], z[iy][ix + 1], z[iy + 1][ix + 1], z[iy + 1][ix]];
-            if c.iter().any(|v| !v.is_finite()) {
-                continue;
-            }
-            let above = |v: f64| v >= level;
-            let case = (above(c[0]) as u8)
-                | (above(c[1]) as u8) << 1
-                | (above(c[2]) as u8) << 2
-                | (above(c[3]) as u8) << 3;
-            // Crossing on an edge, always interpolated from the lower-index node.
-            let t = |za: f64, zb: f64| (level - za) / (zb - za);
-            let edge = |e: u8| -> (f64, f64) {
-                match e {
-                    0 => (lerp(x0, x1, t(c[0], c[1]), log_x), y0), // bottom
-                    1 => (x1, lerp(y0, y1, t(c[1], c[2]), log_y)), // right
-                    2 => (lerp(x0, x1, t(c[3], c[2]), log_x), y1), // top
-                    _ => (x0, lerp(y0, y1, t(c[0], c[3]), log_y)), // left
-                }
-            };
-            let centre_above = above(0.25 * (c[0] + c[1] + c[2] + c[3]));
-            let pairs: &[(u8, u8)] = match case {
-                0 | 15 => &[],
-                1 | 14 => &[(3, 0)],
-                2 | 13 => &[(0, 1)],
-                3 | 12 => &[(3, 1)],
-                4 | 11 => &[(1, 2)],
-                6 | 9 => &[(0, 2)],
-                7 | 8 => &[(2, 3)],
-                5 => {
-                    if centre_above {
-                        &[(0, 1), (2, 3)]
-                    } else {
-                        &[(3, 0), (1, 2)]
-                    }
-                }
-                _ => {
-                    // 10
-                    if centre_above {
-                        &[(3, 0), (1, 2)]
-                    } else {
-                        &[(0, 1), (2, 3)]
-                    }
-                }
-            };
-            for &(a, b) in pairs {
-                let (p, q) = (edge(a), edge(b));
-                if p != q {
-                    out.push([p, q]);
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Joins segments that share end points into polylines.
-pub(super) fn chain_segments(segments: &[[(f64, f64); 2]]) -> Vec<Polyline> {
-    let key = |p: (f64, f64)| (p.0.to_bits(), p.1.to_bits());
-    let mut at: HashMap<(u64, u64), Vec<usize>> = HashMap::new();
-    for (i, s) in segments.iter().enumerate() {
-        at.entry(key(s[0])).or_default().push(i);
-        at.entry(key(s[1])).or_default().push(i);
-    }
-    let mut used = vec![false; segments.len()];
-    let mut lines = Vec::new();
-    let next = |p: (f64, f64), used: &mut Vec<bool>| -> Option<(f64, f64)> {
-        let i = *at.get(&key(p))?.iter().find(|&&i| !used[i])?;
-        used[i] = true;
-        let s = segments[i];
-        Some(if key(s[0]) == key(p) { s[1] } else { s[0] })
     };
-    for i in 0..segments.len() {
-        if used[i] {
-            continue;
+
+    let mut lines = Vec::new();
+    for ring in rings {
+        let n = ring.len().saturating_sub(1);
+        let keep: Vec<bool> = (0..n).map(|k| in_map(ring[k], ring[k + 1])).collect();
+        // Walk a closed ring from just after a dropped segment, so that no line is cut in two
+        // where the ring happens to start.
+        let closed = n > 0 && ring[0] == ring[n];
+        let start = match keep.iter().position(|&k| !k) {
+            Some(k) if closed => k + 1,
+            _ => 0,
+        };
+        let mut line: Polyline = Vec::new();
+        for k in (0..n).map(|k| (start + k) % n) {
+            if keep[k] {
+                let (p, q) = (crossing(ring[k]), crossing(ring[k + 1]));
+                if line.is_empty() {
+                    line.push(p);
+                }
+                if line.last() != Some(&q) {
+                    line.push(q);
+                }
+            } else if line.len() > 1 {
+                lines.push(std::mem::take(&mut line));
+            } else {
+                line.clear();
+            }
         }
-        used[i] = true;
-        let mut line = vec![segments[i][0], segments[i][1]];
-        while let Some(p) = next(*line.last().expect("non-empty"), &mut used) {
-            line.push(p);
+        if line.len() > 1 {
+            lines.push(line);
         }
-        let mut back = Vec::new();
-        while let Some(p) = next(*back.last().unwrap_or(&line[0]), &mut used) {
-            back.push(p);
-        }
-        back.reverse();
-        back.extend(line);
-        lines.push(back);
     }
     lines
 }
-
-pub(super) type Polyline = Vec<(f64, f64)>;
 
 #[cfg(test)]
 mod tests {
@@ -164,7 +164,7 @@ mod tests {
             }
         }
         // The line crosses the whole grid: one polyline.
-        assert_eq!(chain_segments(&segs).len(), 1);
+        assert_eq!(contour_lines(&x, &y, &z, 1.0, false, false).len(), 1);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::contour::{chain_segments, contour_segments, Polyline};
+use super::contour::{contour_lines, Polyline};
 use super::frame::{frame_and_minor_ticks, y_label_area, X_LABEL_AREA};
 use super::legend::{draw_head, Swatch};
 use super::render::{render, DrawResult, Figure};
@@ -88,7 +88,7 @@ struct Heatmap<'a> {
 /// largest finite z; non-finite z (NaN: not computed, failed) is drawn grey and listed in the
 /// legend. `x` and `y` must be finite and strictly monotonic (increasing or decreasing), and
 /// positive on log axes; at least one z must be finite. With `contour_level = Some(c)` the
-/// iso-line z = c ([`contour_segments`]) is drawn as a black-edged white line, marked on the
+/// iso-line z = c ([`contour_segments`](super::contour_segments())) is drawn as a black-edged white line, marked on the
 /// colour bar, and listed in the legend as "break-even (z = c)".
 #[allow(clippy::too_many_arguments)]
 pub fn heatmap(
@@ -152,10 +152,7 @@ pub fn heatmap(
             padded_range([lo].into_iter(), false, 0.0)
         }
     };
-    let contour = contour_level.map(|c| {
-        let segs = contour_segments(x, y, z, c, x_axis.log, y_axis.log);
-        (c, chain_segments(&segs))
-    });
+    let contour = contour_level.map(|c| (c, contour_lines(x, y, z, c, x_axis.log, y_axis.log)));
     let fig = Heatmap {
         title,
         x_axis,
