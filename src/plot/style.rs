@@ -1,5 +1,5 @@
 //! The look shared by every figure: picture size, font sizes, colours, the series palette and
-//! markers, viridis, and the embedded font.
+//! markers, the colour map, and the embedded font.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
@@ -41,30 +41,11 @@ pub(super) const PALETTE: [RGBColor; 10] = [
 ];
 const MARKER_KINDS: usize = 4;
 
-/// Viridis (matplotlib's default map) sampled at t = 0, 0.1, …, 1.
-const VIRIDIS: [(u8, u8, u8); 11] = [
-    (68, 1, 84),
-    (72, 37, 118),
-    (65, 68, 135),
-    (53, 96, 141),
-    (42, 120, 142),
-    (33, 144, 140),
-    (34, 168, 132),
-    (67, 191, 113),
-    (122, 209, 81),
-    (187, 223, 39),
-    (253, 231, 37),
-];
-
-/// Viridis colour at `t` in [0, 1] (clamped), linear between the table entries.
+/// Viridis colour at `t` in [0, 1] (clamped; NaN gives the low end), from plotters' colormap.
 pub(super) fn viridis(t: f64) -> RGBColor {
+    // Clamped here: plotters' own clamp lets NaN through and then panics on it.
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    let s = t * (VIRIDIS.len() - 1) as f64;
-    let i = (s.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = s - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let mix = |p: u8, q: u8| (p as f64 + f * (q as f64 - p as f64)).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    ViridisRGB.get_color(t)
 }
 
 pub(super) fn font(size: f64) -> TextStyle<'static> {
@@ -172,7 +153,11 @@ mod tests {
     #[test]
     fn viridis_ends() {
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
-        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        // plotters' table ends one step brighter in red and green than matplotlib's
+        // (0.993, 0.906, 0.144), which rounds to (253, 231, 37).
+        assert_eq!(viridis(1.0), RGBColor(254, 232, 37));
+        assert_eq!(viridis(-0.5), viridis(0.0));
+        assert_eq!(viridis(1.5), viridis(1.0));
         assert_eq!(viridis(f64::NAN), RGBColor(68, 1, 84));
     }
 }
