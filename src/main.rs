@@ -573,71 +573,7 @@ fn plot_csv(
     log_x: bool,
     log_y: bool,
 ) -> Result<(), Error> {
-    let where_ = csv_path.display().to_string();
-    let mut reader = csv::Reader::from_path(csv_path)
-        .map_err(|e| Error::input(format!("{where_}: cannot read: {e}")))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| Error::input(format!("{where_}: {e}")))?
-        .clone();
-    let col = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            let hint = frictionmap::params::suggest(name, headers.iter())
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            Error::input(format!(
-                "{where_}: no column `{name}`{hint}; columns: {}",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ))
-        })
-    };
-    let (ix, iy) = (col(x)?, col(y)?);
-    let icase = headers.iter().position(|h| h == "case");
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for (n, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| Error::input(format!("{where_}: row {}: {e}", n + 1)))?;
-        let case = icase.map(|i| rec[i].to_string()).unwrap_or_default();
-        let num = |i: usize| rec[i].parse::<f64>().unwrap_or(f64::NAN);
-        let (xv, yv) = (num(ix), num(iy));
-        match series.iter_mut().find(|s| s.0 == case) {
-            Some(s) => s.1.push((xv, yv)),
-            None => series.push((case, vec![(xv, yv)])),
-        }
-    }
-    for s in &mut series {
-        s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if s.0.is_empty() {
-            s.0 = y.to_string();
-        }
-    }
-    let label = |name: &str| {
-        let unit = frictionmap::params::Param::from_name(name)
-            .map(|p| p.spec().unit)
-            .or_else(|| frictionmap::metrics::Metric::from_name(name).map(|m| m.unit()));
-        match unit {
-            Some(u) => format!("{name} [{u}]"),
-            None => name.to_string(),
-        }
-    };
-    let stem = out.unwrap_or_else(|| {
-        csv_path.with_file_name(format!(
-            "{}-{y}",
-            csv_path.file_stem().unwrap_or_default().to_string_lossy()
-        ))
-    });
-    frictionmap::plot::lines(
-        &stem,
-        &series,
-        &frictionmap::plot::Axis {
-            label: label(x),
-            log: log_x,
-        },
-        &frictionmap::plot::Axis {
-            label: label(y),
-            log: log_y,
-        },
-        &format!("{y} against {x}"),
-    )?;
+    let stem = frictionmap::plot::plot_csv(csv_path, x, y, out.as_deref(), log_x, log_y)?;
     eprintln!("wrote {0}.png and {0}.svg", stem.display());
     Ok(())
 }

@@ -1,6 +1,7 @@
-//! Line plots: curves with markers, one colour and marker shape per series.
+//! Line plots: curves with markers, one colour and marker shape per series, from numbers or
+//! from a `simulate` CSV.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -12,6 +13,8 @@ use super::scale::{padded_range, Scale};
 use super::style::{draw_markers, font, DESC_SIZE, FRAME, PALETTE, TICK_MARK, TICK_SIZE};
 use super::Axis;
 use crate::error::Error;
+use crate::metrics::Metric;
+use crate::params::{self, Param};
 
 struct Lines<'a> {
     title: &'a str,
@@ -74,6 +77,91 @@ pub fn lines(
         ys: Scale::numeric(y_lo, y_hi, y_axis.log, 6),
     };
     render(out_stem, &fig)
+}
+
+/// `frictionmap plot`: column `y` against column `x` of the CSV at `csv_path` (as `simulate`
+/// writes it), one line per value of its `case` column, drawn by [`lines`]; returns the stem
+/// written (`<stem>.png`, `<stem>.svg`).
+///
+/// The stem is `out`, else the CSV's path with its name changed to `<csv name>-<y>`. Each
+/// line is sorted by x; a cell that is not a number becomes a gap. Without a `case` column
+/// all rows form one line, named `y`. Axis titles carry the unit of a known parameter or
+/// metric. A missing column or an unreadable file is bad input, naming the file; a missing
+/// column also lists the columns there are and suggests the nearest name.
+pub fn plot_csv(
+    csv_path: &Path,
+    x: &str,
+    y: &str,
+    out: Option<&Path>,
+    log_x: bool,
+    log_y: bool,
+) -> Result<PathBuf, Error> {
+    let where_ = csv_path.display().to_string();
+    let mut reader = csv::Reader::from_path(csv_path)
+        .map_err(|e| Error::input(format!("{where_}: cannot read: {e}")))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| Error::input(format!("{where_}: {e}")))?
+        .clone();
+    let col = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| {
+            let hint = params::suggest(name, headers.iter())
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            Error::input(format!(
+                "{where_}: no column `{name}`{hint}; columns: {}",
+                headers.iter().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    };
+    let (ix, iy) = (col(x)?, col(y)?);
+    let icase = headers.iter().position(|h| h == "case");
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (n, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| Error::input(format!("{where_}: row {}: {e}", n + 1)))?;
+        let case = icase.map(|i| rec[i].to_string()).unwrap_or_default();
+        let num = |i: usize| rec[i].parse::<f64>().unwrap_or(f64::NAN);
+        let (xv, yv) = (num(ix), num(iy));
+        match series.iter_mut().find(|s| s.0 == case) {
+            Some(s) => s.1.push((xv, yv)),
+            None => series.push((case, vec![(xv, yv)])),
+        }
+    }
+    for s in &mut series {
+        s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if s.0.is_empty() {
+            s.0 = y.to_string();
+        }
+    }
+    let label = |name: &str| {
+        let unit = Param::from_name(name)
+            .map(|p| p.spec().unit)
+            .or_else(|| Metric::from_name(name).map(|m| m.unit()));
+        match unit {
+            Some(u) => format!("{name} [{u}]"),
+            None => name.to_string(),
+        }
+    };
+    let stem = out.map(Path::to_path_buf).unwrap_or_else(|| {
+        csv_path.with_file_name(format!(
+            "{}-{y}",
+            csv_path.file_stem().unwrap_or_default().to_string_lossy()
+        ))
+    });
+    lines(
+        &stem,
+        &series,
+        &Axis {
+            label: label(x),
+            log: log_x,
+        },
+        &Axis {
+            label: label(y),
+            log: log_y,
+        },
+        &format!("{y} against {x}"),
+    )?;
+    Ok(stem)
 }
 
 impl Figure for Lines<'_> {
@@ -151,5 +239,69 @@ mod tests {
         .unwrap();
         check_files(&stem, &["frequency [Hz]", "transmissibility [-]", "case 2"]);
         std::fs::remove_dir_all(stem.parent().unwrap()).unwrap();
+    }
+
+    #[test]
+    fn plot_csv_draws_one_line_per_case_and_names_the_units() {
+        let d = out_dir("csv");
+        let csv = d.join("runs.csv");
+        std::fs::write(
+            &csv,
+            "instance,case,road_frequency,transmissibility\n\
+             0,soft,2.0,1.5\n1,soft,1.0,1.2\n2,hard,1.0,0.9\n3,hard,2.0,\n4,hard,3.0,0.7\n",
+        )
+        .unwrap();
+        let stem = plot_csv(
+            &csv,
+            "road_frequency",
+            "transmissibility",
+            None,
+            false,
+            true,
+        )
+        .unwrap();
+        assert_eq!(stem, d.join("runs-transmissibility"));
+        check_files(
+            &stem,
+            &[
+                "road_frequency [Hz]",
+                "transmissibility [–]",
+                "soft",
+                "hard",
+                "transmissibility against road_frequency",
+            ],
+        );
+        let given = d.join("given");
+        let stem = plot_csv(
+            &csv,
+            "road_frequency",
+            "transmissibility",
+            Some(&given),
+            false,
+            false,
+        );
+        assert_eq!(stem.unwrap(), given);
+        check_files(&given, &["soft"]);
+
+        let e = plot_csv(
+            &csv,
+            "road_frequncy",
+            "transmissibility",
+            None,
+            false,
+            false,
+        )
+        .unwrap_err();
+        assert_eq!(e.kind, crate::error::ErrorKind::Input);
+        assert!(
+            e.message.contains("runs.csv")
+                && e.message.contains("no column `road_frequncy`")
+                && e.message.contains("did you mean `road_frequency`?"),
+            "{}",
+            e.message
+        );
+        let e = plot_csv(&d.join("missing.csv"), "a", "b", None, false, false).unwrap_err();
+        assert_eq!(e.kind, crate::error::ErrorKind::Input);
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

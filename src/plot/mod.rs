@@ -1,7 +1,9 @@
 //! Pictures from computed data: heat maps with an iso-line, curves, and grouped bars with
 //! confidence intervals, drawn with `plotters`.
 //!
-//! The module only knows plain numbers and strings; it does not look at scenarios or results.
+//! The figures only know plain numbers and strings; they do not look at scenarios or results.
+//! [`plot_csv`] is the one entry that reads a file: a `simulate` CSV, with the units of the
+//! parameters and metrics it names.
 //!
 //! Output convention: every drawing function takes an output *stem*, a path without extension,
 //! and writes the same picture twice, `<stem>.png` (900×650 px bitmap) and `<stem>.svg`
@@ -37,7 +39,7 @@ mod tests;
 pub use bars::{index_bars, IndexGroup};
 pub use contour::contour_segments;
 pub use heatmap::heatmap;
-pub use lines::lines;
+pub use lines::{lines, plot_csv};
 
 /// One axis of a picture.
 #[derive(Clone, Debug, PartialEq, Eq)]
