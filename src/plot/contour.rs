@@ -1,6 +1,9 @@
 //! Iso-lines of a gridded map in data coordinates: the `contour` crate's marching squares,
 //! placed on the (possibly uneven or logarithmic) grid.
 
+// The leading `::` names the crate, not this module.
+use ::contour::{contour_rings, Pt};
+
 /// A connected piece of an iso-line, in data coordinates.
 pub(super) type Polyline = Vec<(f64, f64)>;
 
@@ -52,7 +55,7 @@ pub(super) fn contour_lines(
     // The crate takes the grid row-major, row iy holding z[iy][..]. It sees a NaN node as
     // below the level and draws around it; such cells are dropped below.
     let values: Vec<f64> = z.iter().flatten().copied().collect();
-    let Ok(rings) = contour::contour_rings(&values, level, nx, ny) else {
+    let Ok(rings) = contour_rings(&values, level, nx, ny) else {
         return Vec::new();
     };
 
@@ -63,7 +66,7 @@ pub(super) fn contour_lines(
     let usable = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
     // Whether the crate's segment p–q lies in a cell of the map that can be contoured: one
     // with four finite corners and coordinates usable on their axes.
-    let in_map = |p: contour::Pt, q: contour::Pt| {
+    let in_map = |p: Pt, q: Pt| {
         // The cell's lower-left node; the segment joins midpoints of that cell's edges.
         let ix = (p.x.min(q.x) - 0.5).floor();
         let iy = (p.y.min(q.y) - 0.5).floor();
@@ -95,7 +98,7 @@ pub(super) fn contour_lines(
     // The crossing on the edge whose midpoint is p, in data coordinates, always interpolated
     // from the lower-index node. The crate's own smoothing does the same interpolation, but
     // only on an evenly spaced linear grid.
-    let crossing = |p: contour::Pt| -> (f64, f64) {
+    let crossing = |p: Pt| -> (f64, f64) {
         if p.x.fract() == 0.0 {
             // Between nodes (ix, iy) and (ix + 1, iy).
             let (ix, iy) = (p.x as usize - 1, (p.y - 0.5) as usize);
