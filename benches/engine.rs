@@ -2,9 +2,9 @@
 //! on the GPU (where an adapter opens), throughput in instance-steps (`cargo bench --bench engine`).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use frictionmap::bench::{semi_active_batch, DT};
 use frictionmap::gpu::{AdapterPreference, GpuContext};
-use frictionmap::simulate::{run_batch, Backend};
+use frictionmap::run::bench::{semi_active_batch, DT};
+use frictionmap::run::{run_batch, Backend};
 
 fn engine(c: &mut Criterion) {
     let mut backends = vec![("cpu", Backend::Cpu)];

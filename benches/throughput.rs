@@ -2,9 +2,9 @@
 //! CPU reference and, where an adapter opens, the GPU (`cargo bench --bench throughput`). One
 //! run each; figures in benches/README.md.
 
-use frictionmap::bench::{measure, semi_active_batch};
 use frictionmap::gpu::{AdapterPreference, GpuContext};
-use frictionmap::simulate::Backend;
+use frictionmap::run::bench::{measure, semi_active_batch};
+use frictionmap::run::Backend;
 
 fn main() {
     let mut backends = vec![Backend::Cpu];

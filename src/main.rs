@@ -1,28 +1,48 @@
-//! The `frictionmap` command line: parse, call the library, print errors, exit with a code
-//! (2 for bad input, 1 for run-time failures).
+//! The `frictionmap` command line: parse the arguments, call the library, print what it returns
+//! and map errors to exit codes (2 for bad input, 1 for run-time failures). Every error is
+//! printed as one line that says what is wrong.
 
 use clap::{Parser, Subcommand};
+use frictionmap::command;
+use frictionmap::explore::sensitivity::{IndexRow, Method, Settings};
 use frictionmap::explore::study::Objective;
-use frictionmap::output::{
-    json_string, metadata_json, metadata_path, write_atomically, PendingFile, ResultWriter,
-};
+use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
+use frictionmap::run::bench::{open_gpu, run_bench, BenchPlan, BenchRow};
+use frictionmap::run::{Backend, BackendChoice};
 use frictionmap::scenario::Scenario;
-use frictionmap::simulate::{run_streaming, Backend, BackendChoice};
 use frictionmap::Error;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Explore the design space of a hydraulically servo-controlled friction damper in a
-/// semi-active quarter-car suspension (Edge & Guglielmino 2004).
-///
-/// A scenario file (TOML, see scenarios/) says what to simulate: the model (quarter_car or
-/// hydraulic_drive), the control (balance or passive), the road, fixed parameters, a sweep and
-/// named cases. Each instance is integrated with RK4 and reduced to one CSV row of metrics.
+/// semi-active car suspension (Edge & Guglielmino 2004).
 #[derive(Parser)]
-#[command(name = "frictionmap", version, about, long_about)]
+#[command(name = "frictionmap", version, about, long_about = long_about())]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+/// The top-level help, with the names the scenario keys take, from the model's own tables.
+fn long_about() -> String {
+    format!(
+        "Explore the design space of a hydraulically servo-controlled friction damper in a \
+         semi-active car suspension (Edge & Guglielmino 2004).\n\n\
+         A scenario file (TOML, see scenarios/) says what to simulate: the model, the control, \
+         the road, the supply, fixed parameters, a sweep and named cases. Each instance is \
+         integrated with RK4 and reduced to one CSV row of metrics.\n\n\
+         models:   {}\n\
+         controls: {} (quarter_car)\n\
+         roads:    {}\n\
+         supplies: {}\n\
+         demands:  {} (hydraulic_drive)\n\n\
+         `frictionmap params` lists the parameters.",
+        ModelKind::names(),
+        Control::names(),
+        Road::names(),
+        Supply::names(),
+        Demand::names()
+    )
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -43,17 +63,6 @@ impl BackendArg {
             BackendArg::Cpu => BackendChoice::Cpu,
         }
     }
-}
-
-/// Opens the backend and says on standard error which one runs.
-fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
-    let mut note = None;
-    let backend = Backend::open(arg.choice(), &mut note)?;
-    if let Some(why) = note {
-        eprintln!("no GPU adapter ({why}); using the CPU reference");
-    }
-    eprintln!("backend: {}", backend.describe());
-    Ok(backend)
 }
 
 #[derive(Subcommand)]
@@ -87,7 +96,9 @@ enum Command {
     ///   frictionmap sensitivity scenarios/sensitivity_hydraulics.toml --method sobol \
     ///       --metric body_accel_rms --baseline passive --samples 256 --out-dir sens
     Sensitivity {
+        /// Scenario file (TOML) with a [space] table.
         scenario: PathBuf,
+        /// Sobol' indices (Saltelli design) or Morris elementary effects.
         #[arg(long, value_enum)]
         method: MethodArg,
         /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
@@ -99,19 +110,23 @@ enum Command {
         /// The [[case]] whose metric is studied (needed when there are several).
         #[arg(long)]
         case: Option<String>,
-        /// Sobol': base sample N, a power of two (N·(d + 2) runs). Morris: trajectories r.
+        /// Sobol': base sample N, a power of two from 2 to 65536 (N·(d + 2) runs; default
+        /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
         #[arg(long)]
         samples: Option<usize>,
-        /// Morris grid levels (even).
+        /// Morris grid levels p (even, 2 to 1000).
         #[arg(long, default_value_t = 4)]
         levels: usize,
+        /// Seed of the design and of the bootstrap.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Bootstrap resamples for the confidence intervals.
+        /// Bootstrap resamples for the confidence intervals (1 to 100000).
         #[arg(long, default_value_t = 1000)]
         bootstrap: usize,
+        /// Integrator.
         #[arg(long, value_enum, default_value = "auto")]
         backend: BackendArg,
+        /// Folder for indices.csv, samples.csv and the chart (created if missing).
         #[arg(long, default_value = "sensitivity")]
         out_dir: PathBuf,
     },
@@ -122,22 +137,31 @@ enum Command {
     ///   frictionmap map scenarios/map_mu_b.toml --x mu --y b --metric body_accel_rms \
     ///       --baseline passive --steps 24 --out-dir map_mu_b
     Map {
+        /// Scenario file (TOML) with a [space] table.
         scenario: PathBuf,
+        /// Parameter on the horizontal axis (a range of the [space]).
         #[arg(long)]
         x: String,
+        /// Parameter on the vertical axis (a range of the [space]).
         #[arg(long)]
         y: String,
+        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
         #[arg(long)]
         metric: String,
+        /// Divide by the same metric of this [[case]] at the same point (the map then shows the
+        /// break-even contour, ratio = 1).
         #[arg(long)]
         baseline: Option<String>,
+        /// The [[case]] whose metric is mapped (needed when there are several).
         #[arg(long)]
         case: Option<String>,
-        /// Grid points per axis.
+        /// Grid points per axis (2 to 1000).
         #[arg(long, default_value_t = 20)]
         steps: usize,
+        /// Integrator.
         #[arg(long, value_enum, default_value = "auto")]
         backend: BackendArg,
+        /// Folder for map.csv and the pictures (created if missing).
         #[arg(long, default_value = "map")]
         out_dir: PathBuf,
     },
@@ -157,21 +181,24 @@ enum Command {
         /// Output file stem: STEM.png and STEM.svg (default: the CSV's name with the y column).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Logarithmic horizontal axis.
         #[arg(long)]
         log_x: bool,
+        /// Logarithmic vertical axis.
         #[arg(long)]
         log_y: bool,
     },
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each
     /// backend, for several batch sizes, and print the GPU/CPU ratio.
     Bench {
-        /// Batch sizes.
+        /// Batch sizes (1 to 2^24 instances each).
         #[arg(long, value_delimiter = ',', default_value = "1024,16384,131072")]
         sizes: Vec<usize>,
         /// Also run N = 1 048 576 (needs ≈ 2 GiB of memory).
         #[arg(long)]
         large: bool,
-        /// RK4 steps per instance (default: about 3·10⁷ instance-steps per size, 200 to 20 000).
+        /// RK4 steps per instance, 200 to 10^7 (default: about 3·10⁷ instance-steps per size,
+        /// 200 to 20 000).
         #[arg(long)]
         steps: Option<u64>,
         /// Backends to measure.
@@ -191,66 +218,89 @@ enum Command {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum MethodArg {
+    /// First-order and total Sobol' indices.
     Sobol,
+    /// Morris elementary-effects screening (μ, μ*, σ).
     Morris,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum BenchBackend {
+    /// The f64 CPU reference.
     Cpu,
+    /// Any Vulkan adapter.
     Gpu,
 }
 
-fn bench(
-    sizes: &[usize],
-    steps: Option<u64>,
-    backends: &[BenchBackend],
-    workgroup_size: u32,
-) -> Result<(), Error> {
-    use frictionmap::bench::{measure, semi_active_batch, DT};
-    use frictionmap::gpu::{AdapterPreference, GpuContext};
-    let gpu = if backends.contains(&BenchBackend::Gpu) {
-        let ctx = GpuContext::with_workgroup_size(AdapterPreference::Any, workgroup_size)?;
-        eprintln!("gpu adapter: {}", ctx.describe());
-        Some(Backend::Gpu(Box::new(ctx)))
-    } else {
-        None
+fn main() {
+    let code = {
+        // Dropped (and removed) before the process exits.
+        let _runtime_dir = runtime_dir();
+        match Cli::try_parse() {
+            Ok(cli) => match run(cli) {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("error: {}", e.message);
+                    e.exit_code()
+                }
+            },
+            Err(e) if !e.use_stderr() => {
+                // --help and --version.
+                let _ = e.print();
+                0
+            }
+            Err(e) => {
+                eprintln!("{}", one_line(&e.render().to_string()));
+                2
+            }
+        }
     };
-    println!(
-        "{:>9} {:>7} {:>14} {:>14} {:>9}",
-        "N", "steps", "cpu steps/s", "gpu steps/s", "gpu/cpu"
-    );
-    for &n in sizes {
-        let steps = steps.unwrap_or(((1u64 << 25) / n.max(1) as u64).clamp(200, 20_000));
-        let duration = steps as f64 * DT;
-        let mut cpu_rate = None;
-        let mut gpu_rate = None;
-        if backends.contains(&BenchBackend::Cpu) {
-            cpu_rate = Some(measure(semi_active_batch(n, duration)?, &Backend::Cpu)?.per_second());
-        }
-        if let Some(g) = &gpu {
-            gpu_rate = Some(measure(semi_active_batch(n, duration)?, g)?.per_second());
-        }
-        let fmt = |r: Option<f64>| r.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into());
-        let ratio = match (cpu_rate, gpu_rate) {
-            (Some(c), Some(g)) => format!("{:.2}", g / c),
-            _ => "–".into(),
-        };
-        println!(
-            "{n:>9} {steps:>7} {:>14} {:>14} {ratio:>9}",
-            fmt(cpu_rate),
-            fmt(gpu_rate)
-        );
-    }
-    Ok(())
+    std::process::exit(code);
 }
 
-fn main() {
-    let cli = Cli::parse();
-    if let Err(e) = run(cli) {
-        eprintln!("error: {e}");
-        std::process::exit(e.exit_code());
+/// A clap error in one line: its message and details, without the usage block.
+fn one_line(rendered: &str) -> String {
+    rendered
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Mesa's Vulkan loader prints "error: XDG_RUNTIME_DIR is invalid or not set" when the variable
+/// is missing or not an absolute folder; give the process a private one (mode 0700) before any
+/// thread or GPU instance starts.
+fn runtime_dir() -> Option<tempfile::TempDir> {
+    let valid = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(PathBuf::from)
+        .is_some_and(|d| d.is_absolute() && d.is_dir());
+    if valid {
+        return None;
     }
+    let mut builder = tempfile::Builder::new();
+    builder.prefix("frictionmap-runtime-");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o700));
+    }
+    let dir = builder.tempdir().ok()?;
+    // SAFETY: no other thread exists yet.
+    std::env::set_var("XDG_RUNTIME_DIR", dir.path());
+    Some(dir)
+}
+
+/// Opens the backend and says on standard error which one runs.
+fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
+    let mut note = None;
+    let backend = Backend::open(arg.choice(), &mut note)?;
+    if let Some(why) = note {
+        eprintln!("no GPU adapter ({why}); using the CPU reference");
+    }
+    eprintln!("backend: {}", backend.describe());
+    Ok(backend)
 }
 
 fn progress_bar(total: u64) -> indicatif::ProgressBar {
@@ -267,6 +317,20 @@ fn progress_bar(total: u64) -> indicatif::ProgressBar {
     bar
 }
 
+fn update(bar: &indicatif::ProgressBar, done: usize, total: usize) {
+    bar.set_length(total as u64);
+    bar.set_position(done as u64);
+}
+
+fn written(paths: &[PathBuf]) -> String {
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Params { markdown } => {
@@ -278,24 +342,86 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Bench {
-            sizes,
+            mut sizes,
             large,
             steps,
             backends,
             workgroup_size,
         } => {
-            let mut sizes = sizes;
             if large {
                 sizes.push(1 << 20);
             }
-            bench(&sizes, steps, &backends, workgroup_size)
+            let plan = BenchPlan {
+                sizes,
+                steps,
+                cpu: backends.contains(&BenchBackend::Cpu),
+                gpu: backends.contains(&BenchBackend::Gpu),
+            };
+            plan.check()?;
+            let gpu = if plan.gpu {
+                let g = open_gpu(workgroup_size)?;
+                eprintln!("gpu adapter: {}", g.describe());
+                Some(g)
+            } else {
+                None
+            };
+            println!(
+                "{:>9} {:>7} {:>14} {:>14} {:>9}",
+                "N", "steps", "cpu steps/s", "gpu steps/s", "gpu/cpu"
+            );
+            run_bench(&plan, gpu.as_ref(), &mut |r: BenchRow| {
+                let fmt =
+                    |r: Option<f64>| r.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into());
+                let ratio = r
+                    .ratio()
+                    .map(|v| format!("{v:.2}"))
+                    .unwrap_or_else(|| "–".into());
+                println!(
+                    "{:>9} {:>7} {:>14} {:>14} {ratio:>9}",
+                    r.instances,
+                    r.steps,
+                    fmt(r.cpu),
+                    fmt(r.gpu)
+                );
+            })
         }
         Command::Simulate {
             scenario,
             params,
             backend,
             out,
-        } => simulate(&scenario, params.as_deref(), backend, out),
+        } => {
+            let plan = command::simulate::prepare(&scenario, params.as_deref(), out.as_deref())?;
+            eprintln!(
+                "{} instances, dt = {:e} s, {} instance-steps",
+                plan.job.instances.len(),
+                plan.dt,
+                plan.instance_steps
+            );
+            if let Some(note) = &plan.note {
+                eprintln!("note: {note}");
+            }
+            let backend = open_backend(backend)?;
+            let bar = progress_bar(plan.instance_steps);
+            let report = command::simulate::run(plan, &backend, &|done| bar.set_position(done))?;
+            bar.finish_and_clear();
+            let s = report.summary;
+            eprintln!(
+                "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
+                s.wall_seconds,
+                backend.describe(),
+                s.instance_steps as f64 / s.wall_seconds,
+                if s.diverged > 0 {
+                    format!(", {} instances diverged", s.diverged)
+                } else {
+                    String::new()
+                }
+            );
+            if !report.written.is_empty() {
+                eprintln!("wrote {}", written(&report.written));
+            }
+            Ok(())
+        }
         Command::Sensitivity {
             scenario,
             method,
@@ -309,74 +435,36 @@ fn run(cli: Cli) -> Result<(), Error> {
             backend,
             out_dir,
         } => {
-            use frictionmap::explore::sensitivity::{run, Method, Settings};
-            let sc = Scenario::load(&scenario)?;
-            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
             let method = match method {
                 MethodArg::Sobol => Method::Sobol,
                 MethodArg::Morris => Method::Morris,
             };
-            let samples = samples.unwrap_or(match method {
-                Method::Sobol => 256,
-                Method::Morris => 20,
-            });
             let settings = Settings {
                 method,
-                samples,
+                samples: samples.unwrap_or(match method {
+                    Method::Sobol => 256,
+                    Method::Morris => 20,
+                }),
                 levels,
                 seed,
                 bootstrap,
             };
+            let sc = Scenario::load(&scenario)?;
+            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            settings.check()?;
             let backend = open_backend(backend)?;
-            let bar = points_bar();
-            let result = run(&sc, &objective, &settings, &backend, &|d, t| {
-                update(&bar, d, t)
-            })?;
-            bar.finish_and_clear();
-            std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
-            write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
-            write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
-            let names: Vec<String> = result
-                .axes
-                .iter()
-                .map(|a| a.param.name().to_string())
-                .collect();
-            let kinds: &[&str] = match method {
-                Method::Sobol => &["S1", "ST"],
-                Method::Morris => &["mu_star"],
-            };
-            let groups: Vec<frictionmap::plot::IndexGroup> = kinds
-                .iter()
-                .map(|k| {
-                    let rows: Vec<_> = result.indices.iter().filter(|r| r.index == *k).collect();
-                    let ci = rows
-                        .iter()
-                        .map(|r| r.ci.unwrap_or((f64::NAN, f64::NAN)))
-                        .collect();
-                    (k.to_string(), rows.iter().map(|r| r.value).collect(), ci)
-                })
-                .collect();
-            frictionmap::plot::index_bars(
-                &out_dir.join("indices"),
-                &names,
-                &groups,
-                if method == Method::Sobol {
-                    "Sobol' index"
-                } else {
-                    "Morris μ*"
-                },
-                &format!(
-                    "Sensitivity of {} ({} runs, dt = {:e} s)",
-                    result.objective,
-                    result.samples.len(),
-                    result.dt
-                ),
+            let bar = progress_bar(0);
+            let (result, files) = command::explore::sensitivity(
+                &sc,
+                &objective,
+                &settings,
+                &backend,
+                &out_dir,
+                &|d, t| update(&bar, d, t),
             )?;
+            bar.finish_and_clear();
             print_indices(&result.indices);
-            eprintln!(
-                "wrote {0}/indices.csv, {0}/samples.csv, {0}/indices.png and {0}/indices.svg",
-                out_dir.display()
-            );
+            eprintln!("wrote {}", written(&files));
             Ok(())
         }
         Command::Map {
@@ -392,43 +480,23 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            frictionmap::explore::map::check_steps(steps)?;
             let backend = open_backend(backend)?;
-            let bar = points_bar();
-            let map = frictionmap::explore::map::run(
+            let bar = progress_bar(0);
+            let files = command::explore::map(
                 &sc,
                 &objective,
-                &x,
-                &y,
-                steps,
+                &command::explore::MapArgs {
+                    x: &x,
+                    y: &y,
+                    steps,
+                },
                 &backend,
+                &out_dir,
                 &|d, t| update(&bar, d, t),
             )?;
             bar.finish_and_clear();
-            std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
-            write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
-            let axis = |r: &frictionmap::scenario::Range| frictionmap::plot::Axis {
-                label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
-                log: r.log,
-            };
-            let z_label = match &objective.baseline {
-                Some(b) => format!("{} / {b}", objective.metric.name()),
-                None => format!("{} [{}]", objective.metric.name(), objective.metric.unit()),
-            };
-            frictionmap::plot::heatmap(
-                &out_dir.join("map"),
-                &map.xs,
-                &map.ys,
-                &map.values(),
-                &axis(&map.x),
-                &axis(&map.y),
-                &z_label,
-                objective.baseline.as_ref().map(|_| 1.0),
-                &format!("{} of {}", objective.label(), sc.source),
-            )?;
-            eprintln!(
-                "wrote {0}/map.csv, {0}/map.png and {0}/map.svg",
-                out_dir.display()
-            );
+            eprintln!("wrote {}", written(&files));
             Ok(())
         }
         Command::Plot {
@@ -438,20 +506,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             log_x,
             log_y,
-        } => plot_csv(&csv, &x, &y, out, log_x, log_y),
+        } => {
+            let stem = command::plot_csv::plot_csv(&csv, &x, &y, out, log_x, log_y)?;
+            eprintln!("wrote {0}.png and {0}.svg", stem.display());
+            Ok(())
+        }
     }
 }
 
-fn points_bar() -> indicatif::ProgressBar {
-    progress_bar(0)
-}
-
-fn update(bar: &indicatif::ProgressBar, done: usize, total: usize) {
-    bar.set_length(total as u64);
-    bar.set_position(done as u64);
-}
-
-fn print_indices(rows: &[frictionmap::explore::sensitivity::IndexRow]) {
+fn print_indices(rows: &[IndexRow]) {
     for r in rows {
         match r.ci {
             Some((lo, hi)) => eprintln!(
@@ -461,183 +524,4 @@ fn print_indices(rows: &[frictionmap::explore::sensitivity::IndexRow]) {
             None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
         }
     }
-}
-
-fn simulate(
-    scenario: &std::path::Path,
-    params: Option<&std::path::Path>,
-    backend: BackendArg,
-    out: Option<PathBuf>,
-) -> Result<(), Error> {
-    let sc = Scenario::load(scenario)?;
-    let plan = frictionmap::simulate::plan(&sc, params)?;
-    let dt = frictionmap::batch::choose_dt(&plan.instances, &sc.timing)?;
-    let total_steps = frictionmap::simulate::plan_instance_steps(&sc, &plan, dt);
-    eprintln!(
-        "{} instances, dt = {dt:e} s, {total_steps} instance-steps",
-        plan.instances.len()
-    );
-    if sc.modes.model == frictionmap::model::ModelKind::FullCar {
-        eprintln!(
-            "note: the Table 1 CG distances give a {:.2} m wheelbase (implausible for a small saloon), kept as given",
-            sc.fixed[frictionmap::params::Param::CgToFrontAxle] + sc.fixed[frictionmap::params::Param::CgToRearAxle]
-        );
-    }
-    let backend = open_backend(backend)?;
-    let columns = frictionmap::simulate::columns(&sc, &plan);
-    let bar = progress_bar(total_steps);
-    let progress = |done: u64| bar.set_position(done);
-    let csv_err = |e: csv::Error| Error::input(format!("writing results: {e}"));
-    let summary = match &out {
-        None => {
-            let stdout = std::io::stdout();
-            let mut writer = ResultWriter::new(std::io::BufWriter::new(stdout.lock()), &columns)
-                .map_err(csv_err)?;
-            let summary = run_streaming(&sc, &plan, dt, &backend, &mut writer, &progress)?;
-            writer.finish().map_err(csv_err)?;
-            summary
-        }
-        Some(path) => {
-            let (pending, file) = PendingFile::create(path)?;
-            let mut writer =
-                ResultWriter::new(std::io::BufWriter::new(file), &columns).map_err(csv_err)?;
-            let summary = run_streaming(&sc, &plan, dt, &backend, &mut writer, &progress)?;
-            writer
-                .finish()
-                .map_err(csv_err)?
-                .into_inner()
-                .map_err(|e| Error::io(path, e.error()))?
-                .sync_all()
-                .map_err(|e| Error::io(path, e))?;
-            pending.commit()?;
-            summary
-        }
-    };
-    bar.finish_and_clear();
-    eprintln!(
-        "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
-        summary.wall_seconds,
-        backend.describe(),
-        summary.instance_steps as f64 / summary.wall_seconds,
-        if summary.diverged > 0 {
-            format!(", {} instances diverged", summary.diverged)
-        } else {
-            String::new()
-        }
-    );
-    if let Some(path) = out {
-        let mut fields = vec![
-            (
-                "frictionmap_version",
-                json_string(env!("CARGO_PKG_VERSION")),
-            ),
-            ("scenario", json_string(&sc.source)),
-            ("model", json_string(sc.modes.model.name())),
-            ("supply", json_string(sc.modes.supply.name())),
-        ];
-        fields.extend(backend.metadata());
-        if sc.modes.model == frictionmap::model::ModelKind::FullCar {
-            fields.push((
-                "note",
-                json_string(
-                    "full_car: the Table 1 CG distances (1.025 m, 3.204 m) give a 4.2 m wheelbase, implausible for \
-                     a small saloon; they are kept as given, as the parameters cg_to_front_axle and cg_to_rear_axle",
-                ),
-            ));
-        }
-        fields.extend([
-            ("dt", format!("{dt:e}")),
-            ("duration", format!("{:?}", sc.timing.duration)),
-            ("settle_time", format!("{:?}", sc.timing.settle_time)),
-            ("instances", summary.instances.to_string()),
-            ("instance_steps", summary.instance_steps.to_string()),
-            ("diverged", summary.diverged.to_string()),
-            ("wall_time_s", format!("{:.3}", summary.wall_seconds)),
-        ]);
-        write_atomically(&metadata_path(&path), metadata_json(&fields).as_bytes())?;
-        eprintln!(
-            "wrote {} and {}",
-            path.display(),
-            metadata_path(&path).display()
-        );
-    }
-    Ok(())
-}
-
-/// `frictionmap plot`: one line per case of `y` against `x`.
-fn plot_csv(
-    csv_path: &std::path::Path,
-    x: &str,
-    y: &str,
-    out: Option<PathBuf>,
-    log_x: bool,
-    log_y: bool,
-) -> Result<(), Error> {
-    let where_ = csv_path.display().to_string();
-    let mut reader = csv::Reader::from_path(csv_path)
-        .map_err(|e| Error::input(format!("{where_}: cannot read: {e}")))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| Error::input(format!("{where_}: {e}")))?
-        .clone();
-    let col = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            let hint = frictionmap::params::suggest(name, headers.iter())
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            Error::input(format!(
-                "{where_}: no column `{name}`{hint}; columns: {}",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ))
-        })
-    };
-    let (ix, iy) = (col(x)?, col(y)?);
-    let icase = headers.iter().position(|h| h == "case");
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for (n, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| Error::input(format!("{where_}: row {}: {e}", n + 1)))?;
-        let case = icase.map(|i| rec[i].to_string()).unwrap_or_default();
-        let num = |i: usize| rec[i].parse::<f64>().unwrap_or(f64::NAN);
-        let (xv, yv) = (num(ix), num(iy));
-        match series.iter_mut().find(|s| s.0 == case) {
-            Some(s) => s.1.push((xv, yv)),
-            None => series.push((case, vec![(xv, yv)])),
-        }
-    }
-    for s in &mut series {
-        s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if s.0.is_empty() {
-            s.0 = y.to_string();
-        }
-    }
-    let label = |name: &str| {
-        let unit = frictionmap::params::Param::from_name(name)
-            .map(|p| p.spec().unit)
-            .or_else(|| frictionmap::metrics::Metric::from_name(name).map(|m| m.unit()));
-        match unit {
-            Some(u) => format!("{name} [{u}]"),
-            None => name.to_string(),
-        }
-    };
-    let stem = out.unwrap_or_else(|| {
-        csv_path.with_file_name(format!(
-            "{}-{y}",
-            csv_path.file_stem().unwrap_or_default().to_string_lossy()
-        ))
-    });
-    frictionmap::plot::lines(
-        &stem,
-        &series,
-        &frictionmap::plot::Axis {
-            label: label(x),
-            log: log_x,
-        },
-        &frictionmap::plot::Axis {
-            label: label(y),
-            log: log_y,
-        },
-        &format!("{y} against {x}"),
-    )?;
-    eprintln!("wrote {0}.png and {0}.svg", stem.display());
-    Ok(())
 }

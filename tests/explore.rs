@@ -7,8 +7,8 @@ use frictionmap::explore::sensitivity::{self, Method, Settings};
 use frictionmap::explore::sobol_analyze;
 use frictionmap::explore::study::{evaluate, Objective};
 use frictionmap::plot::contour_segments;
+use frictionmap::run::Backend;
 use frictionmap::scenario::Scenario;
-use frictionmap::simulate::Backend;
 use std::process::Command;
 
 const PASSIVE_SPACE: &str = r#"

@@ -5,10 +5,10 @@
 
 use super::study::{evaluate, Evaluation, Objective};
 use crate::error::Error;
-use crate::output::format_value;
 use crate::params::{Param, ParamValues};
+use crate::run::output::format_value;
+use crate::run::Backend;
 use crate::scenario::{spaced, Range, Scenario};
-use crate::simulate::Backend;
 
 /// A computed map.
 #[derive(Clone, Debug)]
@@ -39,6 +39,19 @@ fn axis(scenario: &Scenario, p: &str, flag: &str) -> Result<Range, Error> {
     })
 }
 
+/// Grid points per axis a map may have.
+pub const MAX_STEPS: usize = 1000;
+
+/// Refuses a grid size before anything is built.
+pub fn check_steps(steps: usize) -> Result<(), Error> {
+    if !(2..=MAX_STEPS).contains(&steps) {
+        return Err(Error::input(format!(
+            "--steps = {steps} is not allowed; expected 2 ≤ steps ≤ {MAX_STEPS}"
+        )));
+    }
+    Ok(())
+}
+
 /// Computes a map on a `steps` × `steps` grid.
 pub fn run(
     scenario: &Scenario,
@@ -56,11 +69,7 @@ pub fn run(
             "--x and --y are both `{x}`; a map needs two parameters"
         )));
     }
-    if !(2..=1000).contains(&steps) {
-        return Err(Error::input(format!(
-            "--steps = {steps} is not allowed; expected 2 ≤ steps ≤ 1000"
-        )));
-    }
+    check_steps(steps)?;
     let xs = spaced(xr.from, xr.to, steps, xr.log);
     let ys = spaced(yr.from, yr.to, steps, yr.log);
     let mut points: Vec<ParamValues> = Vec::with_capacity(steps * steps);

@@ -3,13 +3,14 @@
 //! Morris elementary-effects screening ([`morris`](mod@morris)) work on plain points and output
 //! values, so they apply to any function of the sample (and are tested on analytic ones). The
 //! studies built on the batch engine: [`study`] (evaluate an output of interest at many points),
-//! [`sensitivity`] and [`map`](mod@map).
+//! [`sensitivity`] and [`map`](mod@map); [`space`] samples a scenario's `[space]`.
 
 pub mod design;
 pub mod map;
 pub mod morris;
 pub mod sensitivity;
 pub mod sobol_indices;
+pub mod space;
 pub mod study;
 
 pub use design::{

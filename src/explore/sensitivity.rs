@@ -8,10 +8,10 @@ use super::morris::{morris, morris_analyze};
 use super::sobol_indices::sobol_analyze;
 use super::study::{evaluate, points_from_unit, Objective};
 use crate::error::Error;
-use crate::output::format_value;
 use crate::params::ParamValues;
+use crate::run::output::format_value;
+use crate::run::Backend;
 use crate::scenario::{Range, Scenario};
-use crate::simulate::Backend;
 
 /// The sensitivity methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,6 +33,52 @@ pub struct Settings {
     pub seed: u64,
     /// Bootstrap resamples for the confidence intervals.
     pub bootstrap: usize,
+}
+
+/// Sobol' base samples N (a power of two; N (d + 2) runs), as many as the sequence provides.
+pub const MAX_SOBOL_SAMPLES: usize = super::design::SOBOL_MAX_POINTS;
+/// Morris trajectories r (r (d + 1) runs).
+pub const MAX_TRAJECTORIES: usize = 100_000;
+/// Morris grid levels p.
+pub const MAX_LEVELS: usize = 1000;
+/// Bootstrap resamples of the confidence intervals.
+pub const MAX_BOOTSTRAP: usize = 100_000;
+
+impl Settings {
+    /// Refuses sizes that cannot give indices or would not fit in memory, before anything is
+    /// sampled; the message names the option, the value and the allowed range.
+    pub fn check(&self) -> Result<(), Error> {
+        let n = self.samples;
+        match self.method {
+            Method::Sobol => {
+                if !(2..=MAX_SOBOL_SAMPLES).contains(&n) || !n.is_power_of_two() {
+                    return Err(Error::input(format!(
+                        "--samples = {n} is not allowed; Sobol' needs a power of two with 2 ≤ N ≤ {MAX_SOBOL_SAMPLES}"
+                    )));
+                }
+            }
+            Method::Morris => {
+                if !(2..=MAX_TRAJECTORIES).contains(&n) {
+                    return Err(Error::input(format!(
+                        "--samples = {n} is not allowed; Morris needs 2 ≤ trajectories ≤ {MAX_TRAJECTORIES}"
+                    )));
+                }
+                let p = self.levels;
+                if !(2..=MAX_LEVELS).contains(&p) || !p.is_multiple_of(2) {
+                    return Err(Error::input(format!(
+                        "--levels = {p} is not allowed; expected an even number with 2 ≤ levels ≤ {MAX_LEVELS}"
+                    )));
+                }
+            }
+        }
+        if !(1..=MAX_BOOTSTRAP).contains(&self.bootstrap) {
+            return Err(Error::input(format!(
+                "--bootstrap = {} is not allowed; expected 1 ≤ bootstrap ≤ {MAX_BOOTSTRAP}",
+                self.bootstrap
+            )));
+        }
+        Ok(())
+    }
 }
 
 /// One row of `indices.csv`.
@@ -92,6 +138,7 @@ pub fn run(
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Sensitivity, Error> {
+    settings.check()?;
     let axes = space(scenario)?;
     let d = axes.len();
     let names: Vec<String> = axes.iter().map(|a| a.param.name().to_string()).collect();

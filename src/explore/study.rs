@@ -2,13 +2,14 @@
 //! a baseline case at the same point) at many points of a scenario's `[space]`, streamed
 //! through the engine in batches, for sensitivity indices and robustness maps.
 
-use super::design::map_unit;
 use crate::batch::{build_batch, choose_dt, InstanceSpec};
 use crate::error::Error;
 use crate::metrics::Metric;
 use crate::params::ParamValues;
-use crate::scenario::{Range, Scenario};
-use crate::simulate::Backend;
+use crate::run::{run_batch, Backend};
+use crate::scenario::Scenario;
+
+pub use super::space::points_from_unit;
 
 /// Points per engine batch: large enough to fill a GPU, small enough to bound memory.
 pub const POINTS_PER_BATCH: usize = 1 << 16;
@@ -141,23 +142,6 @@ pub struct Evaluation {
     pub baseline_metric: Option<f64>,
 }
 
-/// Maps unit-cube points onto the scenario's fixed values with the `[space]` axes varied.
-pub fn points_from_unit(
-    scenario: &Scenario,
-    axes: &[Range],
-    unit: &[Vec<f64>],
-) -> Vec<ParamValues> {
-    unit.iter()
-        .map(|u| {
-            let mut p = scenario.fixed;
-            for (axis, &x) in axes.iter().zip(u) {
-                p[axis.param] = map_unit(x, axis.from, axis.to, axis.log);
-            }
-            p
-        })
-        .collect()
-}
-
 /// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], with one step
 /// for all of them (chosen or checked over every instance first). `progress(done, total)` is
 /// called after each batch with points done.
@@ -180,7 +164,7 @@ pub fn evaluate(
     for chunk in points.chunks(POINTS_PER_BATCH) {
         let instances = objective.instances(scenario, chunk);
         let batch = build_batch(&instances, &scenario.timing, dt)?;
-        let run = crate::simulate::run_batch(batch, backend, &|_| {})?;
+        let run = run_batch(batch, backend, &|_| {})?;
         let m = objective.metric as usize;
         for j in 0..chunk.len() {
             let case_metric = run.results[j].metrics[m];

@@ -1,13 +1,12 @@
-//! Results as CSV (one row per instance, in input order) and the sidecar metadata file. Files
-//! are written to a temporary name beside the target and renamed at the end, so a failed run
-//! never leaves a half-written result.
+//! The result table as CSV: one row per instance, in run order, with the columns a job
+//! chooses; values written with the digits the backend's arithmetic carries.
 
 use crate::batch::{InstanceResult, InstanceSpec};
-use crate::error::Error;
+use crate::error::{Error, ErrorKind};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{Param, PARAMS};
+use crate::run::backend::Precision;
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// The columns of a result table.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,7 +24,16 @@ impl Columns {
     /// Parameters that vary between instances or were given explicitly (`extra`), in table
     /// order; every metric that applies to some instance.
     pub fn choose(instances: &[InstanceSpec], extra: &[Param]) -> Columns {
-        let first = &instances[0];
+        let Some(first) = instances.first() else {
+            return Columns {
+                params: extra.to_vec(),
+                metrics: vec![],
+                road: false,
+                supply: false,
+                demand: false,
+                full_car: false,
+            };
+        };
         let params = PARAMS
             .iter()
             .map(|s| s.id)
@@ -79,21 +87,45 @@ pub fn format_value(v: f64) -> String {
     format!("{v:?}")
 }
 
+/// Formats a computed value with the digits its arithmetic carries: the shortest form that
+/// reads back to the same f64, or for f32 results to the same f32 (`234183.33`, not
+/// `234183.328125`).
+pub fn format_result(v: f64, precision: Precision) -> String {
+    match precision {
+        Precision::F64 => format_value(v),
+        Precision::F32 => format!("{:?}", v as f32),
+    }
+}
+
+/// A failure to write the result table (a full disk, a closed pipe): a run-time error.
+pub fn write_error(e: csv::Error) -> Error {
+    Error {
+        kind: ErrorKind::Io,
+        message: format!("writing the results: {e}"),
+    }
+}
+
 /// Writes the result table row by row, so long runs stream to disk batch by batch.
 pub struct ResultWriter<W: Write> {
     out: csv::Writer<W>,
     columns: Columns,
+    precision: Precision,
     next_row: usize,
 }
 
 impl<W: Write> ResultWriter<W> {
-    /// Starts the table with its header.
-    pub fn new(w: W, columns: &Columns) -> Result<ResultWriter<W>, csv::Error> {
+    /// Starts the table with its header; metrics are written with the digits of `precision`.
+    pub fn new(
+        w: W,
+        columns: &Columns,
+        precision: Precision,
+    ) -> Result<ResultWriter<W>, csv::Error> {
         let mut out = csv::Writer::from_writer(w);
         out.write_record(columns.header())?;
         Ok(ResultWriter {
             out,
             columns: columns.clone(),
+            precision,
             next_row: 0,
         })
     }
@@ -106,6 +138,7 @@ impl<W: Write> ResultWriter<W> {
     ) -> Result<(), csv::Error> {
         debug_assert_eq!(N_METRICS, Metric::ALL.len());
         let columns = &self.columns;
+        let precision = self.precision;
         for (inst, res) in instances.iter().zip(results) {
             let mut row = vec![self.next_row.to_string(), inst.case.clone()];
             self.next_row += 1;
@@ -141,7 +174,7 @@ impl<W: Write> ResultWriter<W> {
             }));
             row.extend(columns.metrics.iter().map(|&m| {
                 res.metrics[m as usize]
-                    .map(format_value)
+                    .map(|v| format_result(v, precision))
                     .unwrap_or_default()
             }));
             row.push(res.status.name().into());
@@ -156,102 +189,4 @@ impl<W: Write> ResultWriter<W> {
             .into_inner()
             .map_err(|e| csv::Error::from(e.into_error()))
     }
-}
-
-/// Writes a whole result table.
-pub fn write_csv<W: Write>(
-    w: W,
-    columns: &Columns,
-    instances: &[InstanceSpec],
-    results: &[InstanceResult],
-) -> Result<(), csv::Error> {
-    let mut writer = ResultWriter::new(w, columns)?;
-    writer.write(instances, results)?;
-    writer.finish()?;
-    Ok(())
-}
-
-/// A file written under a temporary name beside `path` and renamed onto it by
-/// [`PendingFile::commit`]; dropped without a commit, it is removed.
-pub struct PendingFile {
-    path: PathBuf,
-    tmp: PathBuf,
-    committed: bool,
-}
-
-impl PendingFile {
-    pub fn create(path: &Path) -> Result<(PendingFile, std::fs::File), Error> {
-        let tmp = temp_name(path);
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
-        Ok((
-            PendingFile {
-                path: path.to_path_buf(),
-                tmp,
-                committed: false,
-            },
-            f,
-        ))
-    }
-    pub fn commit(mut self) -> Result<(), Error> {
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))?;
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for PendingFile {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let tmp = temp_name(path);
-    let result = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
-}
-
-fn temp_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
-}
-
-/// The sidecar metadata of a result file: `results.csv` → `results.meta.json`.
-pub fn metadata_path(csv_path: &Path) -> PathBuf {
-    csv_path.with_extension("meta.json")
-}
-
-/// Minimal JSON string escaping.
-pub fn json_string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for ch in s.chars() {
-        match ch {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
-/// Metadata as `key: value` pairs of already-encoded JSON values.
-pub fn metadata_json(fields: &[(&str, String)]) -> String {
-    let body: Vec<String> = fields
-        .iter()
-        .map(|(k, v)| format!("  {}: {}", json_string(k), v))
-        .collect();
-    format!("{{\n{}\n}}\n", body.join(",\n"))
 }

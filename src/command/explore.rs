@@ -1,0 +1,117 @@
+//! `frictionmap sensitivity` and `frictionmap map`: a study over a scenario's `[space]`, its
+//! tables written to the output folder and drawn. The folder is checked before anything runs.
+
+use crate::error::Error;
+use crate::explore::map::Map;
+use crate::explore::sensitivity::{Method, Sensitivity, Settings};
+use crate::explore::study::Objective;
+use crate::plot::{Axis, IndexGroup};
+use crate::run::output::{prepare_dir, write_atomically};
+use crate::run::Backend;
+use crate::scenario::{Range, Scenario};
+use std::path::{Path, PathBuf};
+
+/// Runs a sensitivity study and writes `indices.csv`, `samples.csv` and `indices.png`/`.svg`
+/// to `out_dir`; returns the study and the files written.
+pub fn sensitivity(
+    sc: &Scenario,
+    objective: &Objective,
+    settings: &Settings,
+    backend: &Backend,
+    out_dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
+    settings.check()?;
+    prepare_dir(out_dir, "--out-dir")?;
+    let result = crate::explore::sensitivity::run(sc, objective, settings, backend, progress)?;
+    write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
+    write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
+    let names: Vec<String> = result
+        .axes
+        .iter()
+        .map(|a| a.param.name().to_string())
+        .collect();
+    let kinds: &[&str] = match settings.method {
+        Method::Sobol => &["S1", "ST"],
+        Method::Morris => &["mu_star"],
+    };
+    let groups: Vec<IndexGroup> = kinds
+        .iter()
+        .map(|k| {
+            let rows: Vec<_> = result.indices.iter().filter(|r| r.index == *k).collect();
+            let ci = rows
+                .iter()
+                .map(|r| r.ci.unwrap_or((f64::NAN, f64::NAN)))
+                .collect();
+            (k.to_string(), rows.iter().map(|r| r.value).collect(), ci)
+        })
+        .collect();
+    crate::plot::index_bars(
+        &out_dir.join("indices"),
+        &names,
+        &groups,
+        match settings.method {
+            Method::Sobol => "Sobol' index",
+            Method::Morris => "Morris μ*",
+        },
+        &format!(
+            "Sensitivity of {} ({} runs, dt = {:e} s)",
+            result.objective,
+            result.samples.len(),
+            result.dt
+        ),
+    )?;
+    let written = ["indices.csv", "samples.csv", "indices.png", "indices.svg"]
+        .iter()
+        .map(|f| out_dir.join(f))
+        .collect();
+    Ok((result, written))
+}
+
+/// The arguments of a map.
+pub struct MapArgs<'a> {
+    pub x: &'a str,
+    pub y: &'a str,
+    /// Grid points per axis.
+    pub steps: usize,
+}
+
+/// Computes a map and writes `map.csv` and `map.png`/`.svg` to `out_dir`; returns the files
+/// written.
+pub fn map(
+    sc: &Scenario,
+    objective: &Objective,
+    args: &MapArgs,
+    backend: &Backend,
+    out_dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Vec<PathBuf>, Error> {
+    crate::explore::map::check_steps(args.steps)?;
+    prepare_dir(out_dir, "--out-dir")?;
+    let map: Map =
+        crate::explore::map::run(sc, objective, args.x, args.y, args.steps, backend, progress)?;
+    write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
+    let axis = |r: &Range| Axis {
+        label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
+        log: r.log,
+    };
+    let z_label = match &objective.baseline {
+        Some(b) => format!("{} / {b}", objective.metric.name()),
+        None => format!("{} [{}]", objective.metric.name(), objective.metric.unit()),
+    };
+    crate::plot::heatmap(
+        &out_dir.join("map"),
+        &map.xs,
+        &map.ys,
+        &map.values(),
+        &axis(&map.x),
+        &axis(&map.y),
+        &z_label,
+        objective.baseline.as_ref().map(|_| 1.0),
+        &format!("{} of {}", objective.label(), sc.source),
+    )?;
+    Ok(["map.csv", "map.png", "map.svg"]
+        .iter()
+        .map(|f| out_dir.join(f))
+        .collect())
+}

@@ -1,0 +1,53 @@
+//! A scenario's `[space]` sampled: unit-cube designs mapped onto the space's ranges over the
+//! fixed values, and the `[design]` that `simulate` runs instead of a sweep.
+
+use super::design::{self, map_unit};
+use crate::error::Error;
+use crate::params::ParamValues;
+use crate::run::Job;
+use crate::scenario::{check_consistency, DesignMethod, DesignSpec, Range, Scenario};
+
+/// Maps unit-cube points onto the scenario's fixed values with the `[space]` axes varied.
+pub fn points_from_unit(
+    scenario: &Scenario,
+    axes: &[Range],
+    unit: &[Vec<f64>],
+) -> Vec<ParamValues> {
+    unit.iter()
+        .map(|u| {
+            let mut p = scenario.fixed;
+            for (axis, &x) in axes.iter().zip(u) {
+                p[axis.param] = map_unit(x, axis.from, axis.to, axis.log);
+            }
+            p
+        })
+        .collect()
+}
+
+/// The points of a `[design]` over the `[space]` (its size was checked when it was parsed).
+pub fn design_points(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<ParamValues>, Error> {
+    let dims = scenario.space.len();
+    let unit = match d.method {
+        DesignMethod::Grid => design::grid(d.samples, dims)?,
+        DesignMethod::Random => design::random(d.samples, dims, d.seed),
+        DesignMethod::Lhs => design::lhs(d.samples, dims, d.seed),
+        DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)?,
+    };
+    let points = points_from_unit(scenario, &scenario.space, &unit);
+    for (i, p) in points.iter().enumerate() {
+        check_consistency(p).map_err(|e| e.context(format!("design point {i}")))?;
+    }
+    Ok(points)
+}
+
+/// The run of a scenario: its `[design]`'s points (when it has one and no `--params` CSV
+/// replaces them), else its sweep or CSV rows.
+pub fn simulate_job(
+    scenario: &Scenario,
+    params_csv: Option<&std::path::Path>,
+) -> Result<Job, Error> {
+    match (&scenario.design, params_csv) {
+        (Some(d), None) => Ok(scenario.job_at(design_points(scenario, d)?, vec![])),
+        _ => scenario.job(params_csv),
+    }
+}

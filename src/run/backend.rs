@@ -1,0 +1,112 @@
+//! The integrator a run uses: the f64 CPU reference or a GPU context, opened once and reused
+//! across batches, and how it is named on standard error and in the metadata sidecar.
+
+use crate::error::Error;
+use crate::gpu::{AdapterPreference, GpuContext};
+use serde_json::{json, Value};
+
+/// Which integrator the user asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// A hardware GPU, else a software adapter (lavapipe), else the CPU reference.
+    Auto,
+    /// Any GPU adapter (hardware or software); an error where there is none.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+impl BackendChoice {
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Cpu => "cpu",
+        }
+    }
+}
+
+/// The arithmetic a backend's results were computed in, which decides how many digits of
+/// them mean something.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    F64,
+    F32,
+}
+
+/// An opened backend, reusable across batches.
+pub enum Backend {
+    Cpu,
+    Gpu(Box<GpuContext>),
+}
+
+impl Backend {
+    /// Opens the backend a choice names. For `Auto`, `fallback_note` receives why the GPU was
+    /// not used when it falls back to the CPU.
+    pub fn open(
+        choice: BackendChoice,
+        fallback_note: &mut Option<String>,
+    ) -> Result<Backend, Error> {
+        match choice {
+            BackendChoice::Cpu => Ok(Backend::Cpu),
+            BackendChoice::Gpu => Ok(Backend::Gpu(Box::new(GpuContext::new(
+                AdapterPreference::Any,
+            )?))),
+            BackendChoice::Auto => match GpuContext::new(AdapterPreference::Any) {
+                Ok(ctx) => Ok(Backend::Gpu(Box::new(ctx))),
+                Err(e) => {
+                    *fallback_note = Some(e.message);
+                    Ok(Backend::Cpu)
+                }
+            },
+        }
+    }
+
+    /// The arithmetic of the results: the GPU integrates in f32.
+    pub fn precision(&self) -> Precision {
+        match self {
+            Backend::Cpu => Precision::F64,
+            Backend::Gpu(_) => Precision::F32,
+        }
+    }
+
+    /// Metadata fields naming the integrator and adapter.
+    pub fn metadata(&self) -> Vec<(&'static str, Value)> {
+        match self {
+            Backend::Cpu => vec![
+                ("backend", json!("cpu")),
+                ("adapter", json!(cpu_description())),
+            ],
+            Backend::Gpu(ctx) => vec![
+                ("backend", json!("gpu")),
+                ("adapter", json!(ctx.info.name)),
+                ("adapter_type", json!(format!("{:?}", ctx.info.device_type))),
+                ("graphics_api", json!(format!("{:?}", ctx.info.backend))),
+                (
+                    "driver",
+                    json!(format!("{} {}", ctx.info.driver, ctx.info.driver_info)),
+                ),
+                ("workgroup_size", json!(ctx.workgroup_size)),
+            ],
+        }
+    }
+
+    /// Names the integrator and adapter (name, device type, backend, driver).
+    pub fn describe(&self) -> String {
+        match self {
+            Backend::Cpu => cpu_description(),
+            Backend::Gpu(ctx) => format!(
+                "gpu: {} (f32 RK4, workgroup {})",
+                ctx.describe(),
+                ctx.workgroup_size
+            ),
+        }
+    }
+}
+
+fn cpu_description() -> String {
+    format!(
+        "cpu reference (f64 RK4, {} threads)",
+        rayon::current_num_threads()
+    )
+}

@@ -1,0 +1,177 @@
+//! Throughput measurement shared by `frictionmap bench` and `benches/`: the same semi-active
+//! batch on each backend, reported in instance-steps per second.
+
+use crate::batch::{prepare, Batch, InstanceSpec, StepChoice, Timing};
+use crate::error::Error;
+use crate::gpu::{AdapterPreference, GpuContext};
+use crate::model::{Control, Modes, Road};
+use crate::params::{Param, ParamValues};
+use crate::run::backend::Backend;
+use crate::run::simulate::run_batch;
+
+/// The step of the benchmark batch [s] (the default semi-active car's automatic step).
+pub const DT: f64 = 5e-5;
+
+/// `n` semi-active quarter cars (friction damper replacing the viscous one, b = 2) on 7 mm sine
+/// roads spread over 4.2 Hz from 0.8 Hz (or from 1/duration, so that every window holds a whole
+/// period), simulated for `duration` seconds at dt = 5e-5 s.
+pub fn semi_active_batch(n: usize, duration: f64) -> Result<Batch, Error> {
+    let f_lo = (1.0 / duration).max(0.8);
+    let modes = Modes::quarter_car(Control::Balance, Road::Sine);
+    let instances: Vec<InstanceSpec> = (0..n)
+        .map(|i| {
+            let mut p = ParamValues::default();
+            p[Param::DampingRatio] = 0.0;
+            p[Param::RoadFrequency] = f_lo + 4.2 * (i as f64 + 0.5) / n as f64;
+            InstanceSpec {
+                case: String::new(),
+                modes,
+                params: p,
+            }
+        })
+        .collect();
+    let timing = Timing {
+        step: StepChoice::Fixed(DT),
+        duration,
+        settle_time: 0.0,
+    };
+    prepare(&instances, &timing)
+}
+
+/// One measurement.
+#[derive(Clone, Debug)]
+pub struct Throughput {
+    pub backend: String,
+    pub instances: usize,
+    pub instance_steps: u64,
+    pub seconds: f64,
+}
+
+impl Throughput {
+    pub fn per_second(&self) -> f64 {
+        self.instance_steps as f64 / self.seconds
+    }
+}
+
+/// Runs `batch` once on `backend` and times it (preparation excluded).
+pub fn measure(batch: Batch, backend: &Backend) -> Result<Throughput, Error> {
+    let instances = batch.len();
+    let steps = batch.instance_steps();
+    let out = run_batch(batch, backend, &|_| {})?;
+    Ok(Throughput {
+        backend: out.backend,
+        instances,
+        instance_steps: steps,
+        seconds: out.wall_seconds,
+    })
+}
+
+/// The largest batch `bench` builds (2^24 instances, ≈ 8 GiB of coefficients).
+pub const MAX_INSTANCES: usize = 1 << 24;
+/// Steps per instance: at least 200 (so every window holds a whole road period), at most 10^7.
+pub const MIN_STEPS: u64 = 200;
+pub const MAX_STEPS: u64 = 10_000_000;
+/// Instance-steps of one measurement (≈ a day on the CPU reference).
+pub const MAX_INSTANCE_STEPS: u64 = 1_000_000_000_000;
+
+/// What `frictionmap bench` measures.
+#[derive(Clone, Debug)]
+pub struct BenchPlan {
+    pub sizes: Vec<usize>,
+    /// Steps per instance (default: about 3·10⁷ instance-steps per size, 200 to 20 000).
+    pub steps: Option<u64>,
+    pub cpu: bool,
+    pub gpu: bool,
+}
+
+/// One line of the benchmark table.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchRow {
+    pub instances: usize,
+    pub steps: u64,
+    pub cpu: Option<f64>,
+    pub gpu: Option<f64>,
+}
+
+impl BenchRow {
+    /// GPU over CPU throughput, where both were measured.
+    pub fn ratio(&self) -> Option<f64> {
+        Some(self.gpu? / self.cpu?)
+    }
+}
+
+impl BenchPlan {
+    /// The steps for a batch of `n` instances.
+    pub fn steps_for(&self, n: usize) -> u64 {
+        self.steps
+            .unwrap_or(((1u64 << 25) / n.max(1) as u64).clamp(MIN_STEPS, 20_000))
+    }
+
+    /// Refuses sizes and steps that cannot run (or would not end), before anything is built.
+    pub fn check(&self) -> Result<(), Error> {
+        if self.sizes.is_empty() {
+            return Err(Error::input(
+                "--sizes is empty; give at least one batch size",
+            ));
+        }
+        if let Some(s) = self.steps {
+            if !(MIN_STEPS..=MAX_STEPS).contains(&s) {
+                return Err(Error::input(format!(
+                    "--steps = {s} is not allowed; expected {MIN_STEPS} ≤ steps ≤ {MAX_STEPS}"
+                )));
+            }
+        }
+        for &n in &self.sizes {
+            if !(1..=MAX_INSTANCES).contains(&n) {
+                return Err(Error::input(format!(
+                    "--sizes: {n} instances is not allowed; expected 1 ≤ size ≤ {MAX_INSTANCES} (2^24)"
+                )));
+            }
+            let total = (n as u64).saturating_mul(self.steps_for(n));
+            if total > MAX_INSTANCE_STEPS {
+                return Err(Error::input(format!(
+                    "--sizes {n} with --steps {} gives {total:.3e} instance-steps; expected at most {:.0e}",
+                    self.steps_for(n),
+                    MAX_INSTANCE_STEPS as f64
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Opens the GPU for a benchmark with a given workgroup size.
+pub fn open_gpu(workgroup_size: u32) -> Result<Backend, Error> {
+    let ctx = GpuContext::with_workgroup_size(AdapterPreference::Any, workgroup_size)?;
+    Ok(Backend::Gpu(Box::new(ctx)))
+}
+
+/// Measures every size on the CPU (if asked) and on `gpu` (if given); `row` receives each line
+/// as it is measured.
+pub fn run_bench(
+    plan: &BenchPlan,
+    gpu: Option<&Backend>,
+    row: &mut dyn FnMut(BenchRow),
+) -> Result<(), Error> {
+    plan.check()?;
+    for &n in &plan.sizes {
+        let steps = plan.steps_for(n);
+        let duration = steps as f64 * DT;
+        let cpu = if plan.cpu {
+            Some(measure(semi_active_batch(n, duration)?, &Backend::Cpu)?.per_second())
+        } else {
+            None
+        };
+        let gpu = match gpu {
+            Some(g) => Some(measure(semi_active_batch(n, duration)?, g)?.per_second()),
+            None => None,
+        };
+        row(BenchRow {
+            instances: n,
+            steps,
+            cpu,
+            gpu,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,14 @@
+//! Running: a job's instances through a backend (the CPU reference or the GPU), rows out. This
+//! layer knows the engine below it and nothing above: the scenario layer hands it instances,
+//! their timing and the table's columns.
+
+pub mod backend;
+pub mod bench;
+pub mod output;
+pub mod simulate;
+
+pub use backend::{Backend, BackendChoice, Precision};
+pub use simulate::{
+    choose_step, run_batch, run_streaming, InstanceSource, Job, RunOutput, StreamSummary,
+    STREAM_CHUNK,
+};

@@ -1,0 +1,281 @@
+//! Output files. A regular file is written to a temporary file beside its target, synced and
+//! renamed onto it at the end, so that a refused, failed or interrupted run never leaves a
+//! half-written result; a special file (`/dev/null`, a FIFO) is written directly, never
+//! replaced. The target is checked and the temporary file created before any work starts, so a
+//! bad path is an input error (exit 2) that costs nothing. SIGINT, SIGTERM and SIGHUP remove
+//! the temporary files; those a SIGKILL leaves behind are removed by the next run that writes
+//! the same name, once their process is gone.
+
+use crate::error::Error;
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
+use tempfile::NamedTempFile;
+
+/// An output file being written.
+pub struct OutputFile {
+    /// As the user wrote it (for messages).
+    shown: PathBuf,
+    /// Where it ends up (symbolic links resolved).
+    target: PathBuf,
+    /// Taken by [`OutputFile::commit`].
+    sink: Option<Sink>,
+}
+
+enum Sink {
+    Temp(NamedTempFile),
+    Direct(File),
+}
+
+fn refused(what: &str, path: &Path, problem: impl std::fmt::Display) -> Error {
+    Error::input(format!("{what} {} {problem}", path.display()))
+}
+
+impl OutputFile {
+    /// Checks `path` and opens the file that will become it. `what` names the path in messages
+    /// (`--out`, `the metadata file`).
+    pub fn create(path: &Path, what: &str) -> Result<OutputFile, Error> {
+        let name = match path.file_name() {
+            Some(n) => n.to_string_lossy().into_owned(),
+            None => return Err(refused(what, path, "is not a file name")),
+        };
+        match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => {
+                return Err(refused(
+                    what,
+                    path,
+                    "is a folder; give the name of a file to write",
+                ))
+            }
+            Ok(m) if !m.is_file() => {
+                // A device, FIFO or socket: write to it, never rename over it.
+                let file = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(|e| {
+                        refused(what, path, format!("cannot be written: {}", short(&e)))
+                    })?;
+                return Ok(OutputFile {
+                    shown: path.to_path_buf(),
+                    target: path.to_path_buf(),
+                    sink: Some(Sink::Direct(file)),
+                });
+            }
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => {
+                return Err(refused(
+                    what,
+                    path,
+                    format!("cannot be written: {}", short(&e)),
+                ))
+            }
+        }
+        // A link to a regular file: replace the file it points to, not the link.
+        let target = if path.is_symlink() && path.is_file() {
+            std::fs::canonicalize(path).map_err(|e| refused(what, path, short(&e)))?
+        } else {
+            path.to_path_buf()
+        };
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !parent.is_dir() {
+            let problem = if parent.exists() {
+                format!("cannot be created: {} is not a folder", parent.display())
+            } else {
+                format!(
+                    "cannot be created: the folder {} does not exist",
+                    parent.display()
+                )
+            };
+            return Err(refused(what, path, problem));
+        }
+        remove_stale(&parent, &name);
+        let prefix = format!(".{name}.partial-{}-", std::process::id());
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            // As `File::create`: the process's umask decides.
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let temp = builder.tempfile_in(&parent).map_err(|e| {
+            refused(
+                what,
+                path,
+                format!("cannot be created in {}: {}", parent.display(), short(&e)),
+            )
+        })?;
+        pending().register(temp.path());
+        Ok(OutputFile {
+            shown: path.to_path_buf(),
+            target,
+            sink: Some(Sink::Temp(temp)),
+        })
+    }
+
+    /// False when the target is a special file written directly (no sidecar belongs there).
+    pub fn is_regular(&self) -> bool {
+        matches!(self.sink, Some(Sink::Temp(_)))
+    }
+
+    /// The path as given.
+    pub fn path(&self) -> &Path {
+        &self.shown
+    }
+
+    /// The file to write to.
+    pub fn file(&mut self) -> &mut File {
+        match self.sink.as_mut().expect("not committed") {
+            Sink::Temp(t) => t.as_file_mut(),
+            Sink::Direct(f) => f,
+        }
+    }
+
+    /// Flushes, syncs and moves the file into place.
+    pub fn commit(mut self) -> Result<(), Error> {
+        let io = |e: std::io::Error| Error::io(&self.shown, e);
+        match self.sink.take().expect("committed once") {
+            Sink::Direct(mut f) => f.flush().map_err(io),
+            Sink::Temp(mut t) => {
+                t.as_file_mut().flush().map_err(io)?;
+                t.as_file().sync_all().map_err(io)?;
+                let temp_path = t.path().to_path_buf();
+                // Something else may have appeared there meanwhile: never rename over it.
+                if let Ok(m) = std::fs::metadata(&self.target) {
+                    if !m.is_file() {
+                        pending().unregister(&temp_path);
+                        return Err(Error::io(
+                            &self.shown,
+                            "is no longer a regular file; the results were not written",
+                        ));
+                    }
+                }
+                let result = t.persist(&self.target);
+                pending().unregister(&temp_path);
+                result
+                    .map(|_| ())
+                    .map_err(|e| Error::io(&self.shown, e.error))
+            }
+        }
+    }
+}
+
+impl Drop for OutputFile {
+    fn drop(&mut self) {
+        if let Some(Sink::Temp(t)) = &self.sink {
+            // `NamedTempFile` removes the file itself.
+            pending().unregister(t.path());
+        }
+    }
+}
+
+/// Writes `bytes` to `path` (through a temporary file when it is a regular file).
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let mut out = OutputFile::create(path, "output file")?;
+    out.file()
+        .write_all(bytes)
+        .map_err(|e| Error::io(path, e))?;
+    out.commit()
+}
+
+/// Checks an output folder (`--out-dir`) and creates it if it is missing.
+pub fn prepare_dir(dir: &Path, what: &str) -> Result<(), Error> {
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(refused(what, dir, "is a file, not a folder")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::create_dir_all(dir)
+            .map_err(|e| refused(what, dir, format!("cannot be created: {}", short(&e)))),
+        Err(e) => Err(refused(what, dir, short(&e))),
+    }
+}
+
+/// An I/O error without the temporary path that `tempfile` appends.
+fn short(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" at path ") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
+
+/// Removes `.NAME.partial-PID…` files in `dir` whose process no longer runs.
+fn remove_stale(dir: &Path, name: &str) {
+    let prefix = format!(".{name}.partial-");
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let file = file.to_string_lossy();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        if let Ok(pid) = digits.parse::<u32>() {
+            if pid != std::process::id() && !process_alive(pid) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+}
+
+/// Whether a process runs (where this cannot be known, it is assumed to run).
+fn process_alive(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// The temporary files of this process, removed when a termination signal arrives.
+struct Pending(Mutex<Vec<PathBuf>>);
+
+impl Pending {
+    fn register(&self, p: &Path) {
+        self.0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(p.to_path_buf());
+    }
+    fn unregister(&self, p: &Path) {
+        self.0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .retain(|q| q != p);
+    }
+}
+
+fn pending() -> &'static Pending {
+    static PENDING: OnceLock<Pending> = OnceLock::new();
+    PENDING.get_or_init(|| {
+        install_signal_cleanup();
+        Pending(Mutex::new(Vec::new()))
+    })
+}
+
+#[cfg(unix)]
+fn install_signal_cleanup() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            for p in pending().0.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+                let _ = std::fs::remove_file(p);
+            }
+            // Die of the signal as if it had not been caught.
+            let _ = signal_hook::low_level::emulate_default_handler(sig);
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+fn install_signal_cleanup() {}

@@ -1,0 +1,161 @@
+//! `[[case]]` tables: named variants (modes and parameter overrides) that are crossed with the
+//! sweep's grid, the rows of a `--params` CSV or a design's points.
+
+use super::keys::{
+    as_choice, as_number, checked_param, corner_index, corner_mask, full_car_only, param_names,
+};
+use crate::batch::InstanceSpec;
+use crate::error::Error;
+use crate::model::coeffs::{Control, Demand, ModelKind, Modes, Road, Supply};
+use crate::params::{suggest, Param, ParamValues};
+use toml::{Table, Value};
+
+const CASE_KEYS: &[&str] = &[
+    "name",
+    "control",
+    "road",
+    "supply",
+    "demand",
+    "input_wheel",
+    "friction_dampers",
+];
+
+/// A named variant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    pub name: String,
+    pub control: Option<Control>,
+    pub road: Option<Road>,
+    pub supply: Option<Supply>,
+    pub demand: Option<Demand>,
+    pub input_wheel: Option<u8>,
+    pub friction_mask: Option<u8>,
+    pub overrides: Vec<(Param, f64)>,
+}
+
+impl Case {
+    /// The case of a scenario without `[[case]]` tables: no name, nothing changed.
+    pub fn unnamed() -> Case {
+        Case {
+            name: String::new(),
+            control: None,
+            road: None,
+            supply: None,
+            demand: None,
+            input_wheel: None,
+            friction_mask: None,
+            overrides: vec![],
+        }
+    }
+
+    /// The scenario's modes with this case's changes.
+    pub fn modes(&self, base: Modes) -> Modes {
+        Modes {
+            control: self.control.unwrap_or(base.control),
+            road: self.road.unwrap_or(base.road),
+            supply: self.supply.unwrap_or(base.supply),
+            demand: self.demand.unwrap_or(base.demand),
+            input_wheel: self.input_wheel.unwrap_or(base.input_wheel),
+            friction_mask: self.friction_mask.unwrap_or(base.friction_mask),
+            ..base
+        }
+    }
+
+    /// The instance of this case at a parameter point (the case's overrides win).
+    pub fn instance(&self, modes: Modes, point: &ParamValues) -> InstanceSpec {
+        let mut params = *point;
+        for &(k, v) in &self.overrides {
+            params[k] = v;
+        }
+        InstanceSpec {
+            case: self.name.clone(),
+            modes,
+            params,
+        }
+    }
+}
+
+/// Parses `[[case]]` table number `n` (from 0).
+pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, Error> {
+    let at = |k: &str| format!("case[{}].{k}", n + 1);
+    let name = match t.get("name") {
+        Some(Value::String(s)) if !s.is_empty() => s.clone(),
+        Some(v) => {
+            return Err(Error::input(format!(
+                "`{}` = {v} must be a non-empty string",
+                at("name")
+            )))
+        }
+        None => {
+            return Err(Error::input(format!(
+                "`[[case]]` #{} needs a `name`",
+                n + 1
+            )))
+        }
+    };
+    let mut case = Case {
+        name,
+        ..Case::unnamed()
+    };
+    for (k, v) in t {
+        match k.as_str() {
+            "name" => {}
+            "control" if model != ModelKind::QuarterCar => {
+                return Err(Error::input(format!(
+                    "`{}` applies to model = \"quarter_car\" only",
+                    at(k)
+                )))
+            }
+            "road" if model == ModelKind::HydraulicDrive => {
+                return Err(Error::input(format!(
+                    "`{}` does not apply to model = \"hydraulic_drive\"",
+                    at(k)
+                )))
+            }
+            "input_wheel" => {
+                full_car_only(model, &at(k))?;
+                case.input_wheel = Some(corner_index(&at(k), v)?);
+            }
+            "friction_dampers" => {
+                full_car_only(model, &at(k))?;
+                case.friction_mask = Some(corner_mask(&at(k), v)?);
+            }
+            "demand" if model != ModelKind::HydraulicDrive => {
+                return Err(Error::input(format!(
+                    "`{}` applies to model = \"hydraulic_drive\" only",
+                    at(k)
+                )))
+            }
+            "control" => {
+                case.control = Some(as_choice(&at(k), v, Control::from_name, &Control::names())?)
+            }
+            "road" => case.road = Some(as_choice(&at(k), v, Road::from_name, &Road::names())?),
+            "supply" => {
+                case.supply = Some(as_choice(&at(k), v, Supply::from_name, &Supply::names())?)
+            }
+            "demand" => {
+                case.demand = Some(as_choice(&at(k), v, Demand::from_name, &Demand::names())?)
+            }
+            _ => {
+                let p = match Param::from_name(k) {
+                    Some(p) => p,
+                    None => {
+                        let mut allowed: Vec<&str> = CASE_KEYS.to_vec();
+                        allowed.extend(param_names());
+                        let hint = suggest(k, allowed.iter().copied())
+                            .map(|s| format!(" (did you mean `{s}`?)"))
+                            .unwrap_or_default();
+                        return Err(Error::input(format!(
+                            "unknown key `{}`{hint}; a case takes name, control, road, supply, demand and parameter names",
+                            at(k)
+                        )));
+                    }
+                };
+                let key = at(k);
+                case.overrides
+                    .push((p, checked_param(&key, p, as_number(&key, v)?)?));
+            }
+        }
+    }
+    Ok(case)
+}

@@ -1,0 +1,151 @@
+//! Scenario files (TOML): what to simulate, fixed parameter overrides, a cartesian sweep and
+//! named cases, validated completely before anything runs, then expanded into instances.
+//!
+//! ```toml
+//! [simulation]
+//! model = "quarter_car"      # or "hydraulic_drive"
+//! control = "balance"        # or "passive"   (quarter_car only)
+//! road = "sine"              # sine | bump | random | iso8608   (quarter_car only)
+//! dt = "auto"                # or seconds
+//! duration = 8.0             # s
+//! settle_time = 4.0          # s, start of the metrics window
+//! [parameters]               # fixed overrides of the defaults, canonical names only
+//! damping_ratio = 0.0
+//! [sweep]                    # cartesian grid of lists or {from, to, steps[, scale = "log"]}
+//! road_frequency = { from = 0.8, to = 5.0, steps = 43 }
+//! [[case]]                   # named variants crossed with the sweep
+//! name = "passive"
+//! control = "passive"
+//! damping_ratio = 0.25
+//! ```
+//!
+//! Files: [`parse`](mod@parse) (TOML to validated values), [`keys`](mod@keys) (reading one
+//! value), [`sweep`], [`cases`], [`space`] (`[space]` and `[design]`), [`params_csv`]
+//! (`--params`), [`expand`] (a scenario as a run's job: its instances by index range).
+
+mod cases;
+mod expand;
+mod keys;
+mod params_csv;
+mod parse;
+mod space;
+mod sweep;
+
+pub use cases::Case;
+pub use expand::Crossed;
+pub use params_csv::read_params_csv;
+pub use space::{DesignMethod, DesignSpec, Range, MAX_DESIGN_POINTS};
+pub use sweep::{spaced, Axis, MAX_AXIS_STEPS, MAX_INSTANCES};
+
+use crate::batch::{InstanceSpec, Timing};
+use crate::error::Error;
+use crate::model::coeffs::Modes;
+use crate::params::{Param, ParamValues};
+use crate::run::{InstanceSource, Job};
+use std::path::Path;
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Where it was read from (for messages and the metadata file).
+    pub source: String,
+    pub modes: Modes,
+    pub timing: Timing,
+    pub fixed: ParamValues,
+    /// Parameters set in `[parameters]`.
+    pub overridden: Vec<Param>,
+    pub sweep: Vec<Axis>,
+    pub cases: Vec<Case>,
+    pub space: Vec<Range>,
+    pub design: Option<DesignSpec>,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file. Every error names the file.
+    pub fn load(path: &Path) -> Result<Scenario, Error> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::input(format!("{source}: cannot read the scenario: {e}")))?;
+        let doc = parse::toml_document(&text, &source)?;
+        parse::document(&doc, &source).map_err(|e| e.context(&source))
+    }
+
+    /// Parses and validates scenario text (`source` names it in a TOML syntax error and in
+    /// the metadata).
+    pub fn parse(text: &str, source: &str) -> Result<Scenario, Error> {
+        parse::document(&parse::toml_document(text, source)?, source)
+    }
+
+    /// The instances of a sweep scenario: cases (outer) × the sweep's cartesian grid (first
+    /// axis slowest). A `[design]`'s instances come from the exploration layer, which samples
+    /// the `[space]`.
+    pub fn instances(&self) -> Result<Vec<InstanceSpec>, Error> {
+        let crossed = Crossed::sweep(self)?;
+        crossed.instances(0..crossed.len())
+    }
+
+    /// Crosses the cases with a list of parameter points (a sweep, a `--params` CSV, a design).
+    pub fn instances_from_points(&self, points: &[ParamValues]) -> Vec<InstanceSpec> {
+        let mut out = Vec::with_capacity(self.case_list().len() * points.len());
+        for case in self.case_list() {
+            let modes = case.modes(self.modes);
+            out.extend(points.iter().map(|p| case.instance(modes, p)));
+        }
+        out
+    }
+
+    /// The cases, or the one unnamed case of a scenario without `[[case]]` tables.
+    pub fn case_list(&self) -> Vec<Case> {
+        if self.cases.is_empty() {
+            vec![Case::unnamed()]
+        } else {
+            self.cases.clone()
+        }
+    }
+
+    /// Parameters set by a case.
+    pub fn case_params(&self) -> Vec<Param> {
+        self.cases
+            .iter()
+            .flat_map(|c| c.overrides.iter().map(|(p, _)| *p))
+            .collect()
+    }
+
+    /// The run of a scenario: its sweep, or its cases crossed with the rows of a `--params`
+    /// CSV (which replaces the sweep). A `[design]` scenario without `--params` is sampled by
+    /// the exploration layer, which hands the points to [`Scenario::job_at`].
+    pub fn job(&self, params_csv: Option<&Path>) -> Result<Job, Error> {
+        match params_csv {
+            Some(path) => {
+                let (columns, rows) = read_params_csv(path, &self.fixed)?;
+                Ok(self.job_at(rows, columns))
+            }
+            None if self.design.is_some() => Err(Error::input(format!(
+                "{}: a [design] scenario's points are sampled from its [space]; run it with `frictionmap simulate`",
+                self.source
+            ))),
+            None => {
+                let crossed = Crossed::sweep(self)?;
+                Ok(expand::job(self, crossed, vec![]))
+            }
+        }
+    }
+
+    /// The run of the cases crossed with given points; `explicit` parameters are always
+    /// columns of the result table.
+    pub fn job_at(&self, points: Vec<ParamValues>, explicit: Vec<Param>) -> Job {
+        expand::job(self, Crossed::points(self, points), explicit)
+    }
+}
+
+/// Checks between parameters that single bounds cannot express.
+pub fn check_consistency(p: &ParamValues) -> Result<(), Error> {
+    if p[Param::ReturnPressure] >= p[Param::CrackingPressure] {
+        return Err(Error::input(format!(
+            "`return_pressure` = {} must be below `cracking_pressure` = {}",
+            p[Param::ReturnPressure],
+            p[Param::CrackingPressure]
+        )));
+    }
+    Ok(())
+}
