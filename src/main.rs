@@ -8,6 +8,7 @@ use frictionmap::explore::sensitivity::{IndexRow, Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
 use frictionmap::run::bench::{open_gpu, run_bench, BenchPlan, BenchRow};
+use frictionmap::run::output::prepare_dir;
 use frictionmap::run::{Backend, BackendChoice};
 use frictionmap::scenario::Scenario;
 use frictionmap::Error;
@@ -452,6 +453,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
             settings.check()?;
+            prepare_dir(&out_dir, "--out-dir")?;
             let backend = open_backend(backend)?;
             let bar = progress_bar(0);
             let (result, files) = command::explore::sensitivity(
@@ -481,6 +483,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
             frictionmap::explore::map::check_steps(steps)?;
+            prepare_dir(&out_dir, "--out-dir")?;
             let backend = open_backend(backend)?;
             let bar = progress_bar(0);
             let files = command::explore::map(

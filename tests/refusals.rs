@@ -1,0 +1,290 @@
+//! Inputs that would crash, hang or mislead are refused before anything is allocated or run:
+//! exit code 2 and one line that names the key or option, the value and the allowed range.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "frictionmap-refusals-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const BASE: &str = "[simulation]\nmodel = \"quarter_car\"\nduration = 1.0\nsettle_time = 0.5\n";
+
+const SPACE: &str = "[simulation]\ncontrol = \"passive\"\nduration = 1.0\nsettle_time = 0.5\n\
+                     [space]\ndamping_ratio = { from = 0.1, to = 0.5 }\nspring_rate = { from = 8000.0, to = 20000.0 }\n";
+
+/// Runs `frictionmap ARGS` (with `{}` in an argument replaced by a scenario file holding
+/// `scenario`) and expects exit code 2 and one line holding every needle.
+fn refused(name: &str, scenario: &str, args: &[&str], needles: &[&str]) -> String {
+    let dir = scratch(name);
+    let sc = dir.join("scenario.toml");
+    std::fs::write(&sc, scenario).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .args(args.iter().map(|a| {
+            a.replace("{}", sc.to_str().unwrap())
+                .replace("{out}", out.to_str().unwrap())
+        }))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{name}: exit code; stderr: {err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{name}: one line: {err}");
+    assert!(lines[0].starts_with("error: "), "{name}: {err}");
+    for n in needles {
+        assert!(lines[0].contains(n), "{name}: message lacks {n:?}: {err}");
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f != "scenario.toml")
+        .collect();
+    assert!(left.is_empty(), "{name}: files left behind: {left:?}");
+    err
+}
+
+#[test]
+fn absurd_sweeps_are_refused_before_anything_is_generated() {
+    for steps in ["1000000000", "9223372036854775807", "1e300"] {
+        refused(
+            "sweep-steps",
+            &format!("{BASE}[sweep]\nmu = {{ from = 0.1, to = 0.5, steps = {steps} }}\n"),
+            &["simulate", "{}", "--out", "{out}"],
+            &["sweep.mu.steps", "1 ≤ steps ≤ 1000000"],
+        );
+    }
+    // Past i64, TOML itself refuses the number, on one line that says where.
+    refused(
+        "sweep-u64",
+        &format!("{BASE}[sweep]\nmu = {{ from = 0.1, to = 0.5, steps = 18446744073709551615 }}\n"),
+        &["simulate", "{}", "--out", "{out}"],
+        &["scenario.toml:6:", "invalid TOML", "too large"],
+    );
+    // A bound outside the parameter's range is refused before 10⁵ values are made.
+    refused(
+        "sweep-from",
+        &format!("{BASE}[sweep]\nmu = {{ from = -1.0, to = 0.5, steps = 100000 }}\n"),
+        &["simulate", "{}", "--out", "{out}"],
+        &["sweep.mu.from", "-1", "0 ≤ mu ≤ 2"],
+    );
+    refused(
+        "sweep-count",
+        &format!(
+            "{BASE}[sweep]\nmu = {{ from = 0.1, to = 0.5, steps = 100000 }}\nb = {{ from = 1.0, to = 3.0, steps = 100000 }}\n"
+        ),
+        &["simulate", "{}", "--out", "{out}"],
+        &["[sweep]", "100000 × mu × 100000 × b", "1000000000 allowed"],
+    );
+    refused(
+        "design-samples",
+        &format!("{SPACE}[design]\nmethod = \"lhs\"\nsamples = 1000000000\n"),
+        &["simulate", "{}", "--out", "{out}"],
+        &["design.samples", "1000000000", "at most 10000000"],
+    );
+}
+
+#[test]
+fn bench_sizes_and_steps_are_bounded() {
+    let bench = |name: &str, args: &[&str], needles: &[&str]| {
+        let mut a = vec!["bench", "--backends", "cpu"];
+        a.extend(args);
+        refused(name, "", &a, needles);
+    };
+    bench(
+        "bench-steps0",
+        &["--steps", "0"],
+        &["--steps = 0", "200 ≤ steps ≤ 10000000"],
+    );
+    bench(
+        "bench-size0",
+        &["--sizes", "0"],
+        &["--sizes", "0 instances", "1 ≤ size ≤ 16777216"],
+    );
+    bench(
+        "bench-size-huge",
+        &["--sizes", "18446744073709551615"],
+        &["--sizes", "18446744073709551615", "1 ≤ size ≤ 16777216"],
+    );
+    bench(
+        "bench-work",
+        &["--sizes", "16777216", "--steps", "10000000"],
+        &["--sizes 16777216", "--steps 10000000", "at most 1e12"],
+    );
+}
+
+#[test]
+fn study_sizes_are_bounded() {
+    let sens = |name: &str, method: &str, args: &[&str], needles: &[&str]| {
+        let mut a = vec![
+            "sensitivity",
+            "{}",
+            "--method",
+            method,
+            "--metric",
+            "body_accel_rms",
+            "--backend",
+            "cpu",
+            "--out-dir",
+            "{out}",
+        ];
+        a.extend(args);
+        refused(name, SPACE, &a, needles);
+    };
+    sens(
+        "morris-samples",
+        "morris",
+        &["--samples", "1000000000"],
+        &["--samples = 1000000000", "2 ≤ trajectories ≤ 100000"],
+    );
+    sens(
+        "morris-levels",
+        "morris",
+        &["--levels", "3"],
+        &["--levels = 3", "even", "2 ≤ levels ≤ 1000"],
+    );
+    sens(
+        "sobol-samples",
+        "sobol",
+        &["--samples", "1048576"],
+        &["--samples = 1048576", "power of two", "2 ≤ N ≤ 65536"],
+    );
+    for b in ["0", "1000000000000"] {
+        sens(
+            "bootstrap",
+            "sobol",
+            &["--samples", "8", "--bootstrap", b],
+            &[&format!("--bootstrap = {b}"), "1 ≤ bootstrap ≤ 100000"],
+        );
+    }
+    refused(
+        "map-steps",
+        SPACE,
+        &[
+            "map",
+            "{}",
+            "--x",
+            "damping_ratio",
+            "--y",
+            "spring_rate",
+            "--metric",
+            "body_accel_rms",
+            "--steps",
+            "1000000000",
+            "--out-dir",
+            "{out}",
+        ],
+        &["--steps = 1000000000", "2 ≤ steps ≤ 1000"],
+    );
+}
+
+#[test]
+fn toml_and_usage_errors_are_one_line_that_says_what_is_wrong() {
+    let err = refused(
+        "toml",
+        "[simulation]\nmodel \"quarter_car\"\n",
+        &["simulate", "{}", "--out", "{out}"],
+        &["scenario.toml:2:7: invalid TOML: "],
+    );
+    assert!(
+        err.len() > "error: scenario.toml:2:7: invalid TOML: ".len() + 20,
+        "{err}"
+    );
+    refused(
+        "usage",
+        "",
+        &["simulate", "{}", "--frobnicate"],
+        &["unexpected argument '--frobnicate'"],
+    );
+    refused(
+        "usage-missing",
+        SPACE,
+        &["sensitivity", "{}", "--metric", "body_accel_rms"],
+        &["required", "--method"],
+    );
+}
+
+#[test]
+fn a_fixed_step_error_says_what_is_wrong_on_its_first_line() {
+    let dir = scratch("dt");
+    let sc = dir.join("scenario.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "{}[sweep]\nbulk_modulus = [5e7, 1.6e9]\nactuator_volume = [1e-4, 1e-5]\n",
+            BASE.replace("model", "dt = 1e-4\nmodel")
+        ),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .arg("simulate")
+        .arg(&sc)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let first = err.lines().next().unwrap();
+    for n in [
+        "error: ",
+        "dt = 1e-4 s is too large",
+        "of 4 instances",
+        "dt ≤",
+    ] {
+        assert!(first.contains(n), "first line lacks {n:?}: {err}");
+    }
+}
+
+#[test]
+fn help_lists_every_model_control_road_supply_and_demand_and_every_option_has_a_line() {
+    let help = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let top = help(&["--help"]);
+    use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
+    let names: Vec<&str> = ModelKind::ALL
+        .iter()
+        .map(|m| m.name())
+        .chain(Control::ALL.iter().map(|c| c.name()))
+        .chain(Road::ALL.iter().map(|r| r.name()))
+        .chain(Supply::ALL.iter().map(|s| s.name()))
+        .chain(Demand::ALL.iter().map(|d| d.name()))
+        .collect();
+    for n in names {
+        assert!(top.contains(n), "--help lacks {n}: {top}");
+    }
+    for cmd in ["simulate", "sensitivity", "map", "plot", "bench", "params"] {
+        let text = help(&[cmd, "--help"]);
+        // `--help` puts an option's help after it on the same line or on the lines below,
+        // indented further.
+        let lines: Vec<&str> = text.lines().collect();
+        let indent = |l: &str| l.len() - l.trim_start().len();
+        for (i, line) in lines.iter().enumerate() {
+            let t = line.trim_start();
+            let is_arg = t.starts_with("--")
+                || t.starts_with('<')
+                || (t.starts_with('-') && t.chars().nth(2) == Some(','));
+            if !is_arg || indent(line) > 6 {
+                continue;
+            }
+            let same_line = line.trim().split_once("  ").is_some();
+            let below = lines
+                .get(i + 1)
+                .is_some_and(|n| !n.trim().is_empty() && indent(n) > indent(line));
+            assert!(
+                same_line || below,
+                "`{cmd} --help`: option without a help line: {line}"
+            );
+        }
+    }
+}
