@@ -209,6 +209,19 @@ enum Command {
         #[arg(long, default_value_t = frictionmap::gpu::context::DEFAULT_WORKGROUP_SIZE)]
         workgroup_size: u32,
     },
+    /// Print the metric table: name, unit, meaning.
+    Metrics {
+        /// Print as a Markdown table.
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// Rewrite the README's generated sections (parameter and metric tables) from the tables
+    /// in the code.
+    Docs {
+        /// The README to update.
+        #[arg(long, default_value = "README.md")]
+        readme: PathBuf,
+    },
     /// Print the parameter table: canonical name, default, unit, physical bounds, meaning.
     Params {
         /// Print as a Markdown table.
@@ -340,6 +353,27 @@ fn run(cli: Cli) -> Result<(), Error> {
             } else {
                 print!("{}", frictionmap::params::table_text());
             }
+            Ok(())
+        }
+        Command::Metrics { markdown } => {
+            if markdown {
+                print!("{}", command::docs::metrics_markdown());
+            } else {
+                print!("{}", command::docs::metrics_text());
+            }
+            Ok(())
+        }
+        Command::Docs { readme } => {
+            let text = std::fs::read_to_string(&readme)
+                .map_err(|e| Error::input(format!("--readme {}: {e}", readme.display())))?;
+            let new = command::docs::regenerate_readme(&text).ok_or_else(|| {
+                Error::input(format!(
+                    "--readme {}: lacks the <!-- params:begin … --> / <!-- metrics:begin … --> markers",
+                    readme.display()
+                ))
+            })?;
+            frictionmap::run::output::write_atomically(&readme, new.as_bytes())?;
+            eprintln!("wrote {}", readme.display());
             Ok(())
         }
         Command::Bench {

@@ -163,3 +163,43 @@ pub fn geometry_note(sample: &[InstanceSpec]) -> Option<String> {
             })
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::coeffs::{Control, Demand, Modes, Road, Supply};
+    use crate::params::ParamValues;
+
+    fn car(a: f64, b: f64, model: ModelKind) -> InstanceSpec {
+        let mut params = ParamValues::default();
+        params[Param::CgToFrontAxle] = a;
+        params[Param::CgToRearAxle] = b;
+        InstanceSpec {
+            case: String::new(),
+            modes: Modes {
+                model,
+                control: Control::Balance,
+                road: Road::Sine,
+                supply: Supply::Paper,
+                demand: Demand::Pressure,
+                input_wheel: 3,
+                friction_mask: 8,
+            },
+            params,
+        }
+    }
+
+    #[test]
+    fn the_geometry_note_appears_only_for_an_implausible_full_car() {
+        let note = geometry_note(&[car(1.025, 3.204, ModelKind::FullCar)]).unwrap();
+        assert!(note.contains("4.23 m wheelbase"), "{note}");
+        // Plausible: a 2.7 m wheelbase with 56 % on the front axle.
+        assert_eq!(geometry_note(&[car(1.2, 1.5, ModelKind::FullCar)]), None);
+        // A plausible wheelbase with nearly all the load on one axle.
+        assert!(geometry_note(&[car(0.3, 2.5, ModelKind::FullCar)]).is_some());
+        assert_eq!(
+            geometry_note(&[car(1.025, 3.204, ModelKind::QuarterCar)]),
+            None
+        );
+    }
+}

@@ -190,3 +190,22 @@ impl<W: Write> ResultWriter<W> {
             .map_err(|e| csv::Error::from(e.into_error()))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_carry_the_digits_of_their_arithmetic() {
+        // An f32 result widened to f64 prints past its seventh digit as noise.
+        let gpu = 234183.33_f32 as f64;
+        assert_eq!(format_value(gpu), "234183.328125");
+        assert_eq!(format_result(gpu, Precision::F32), "234183.33");
+        assert_eq!(format_result(0.1, Precision::F64), "0.1");
+        let cpu = 234183.328125_f64 + 1e-9;
+        assert_eq!(
+            format_result(cpu, Precision::F64).parse::<f64>().unwrap(),
+            cpu
+        );
+    }
+}
