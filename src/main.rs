@@ -301,8 +301,10 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
         builder.permissions(std::fs::Permissions::from_mode(0o700));
     }
     let dir = builder.tempdir().ok()?;
-    // SAFETY: no other thread exists yet.
+    // No other thread exists yet.
     std::env::set_var("XDG_RUNTIME_DIR", dir.path());
+    // Removed at exit by the guard, or by the signal handler on SIGINT/SIGTERM/SIGHUP.
+    frictionmap::run::output::file::remove_on_signal(dir.path());
     Some(dir)
 }
 

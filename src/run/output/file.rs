@@ -233,6 +233,17 @@ fn process_alive(pid: u32) -> bool {
     }
 }
 
+/// Removes `path` (a file or a folder of this process's own) if a termination signal arrives
+/// before [`forget_on_signal`]. Starts the thread that waits for the signals.
+pub fn remove_on_signal(path: &Path) {
+    pending().register(path);
+}
+
+/// Undoes [`remove_on_signal`].
+pub fn forget_on_signal(path: &Path) {
+    pending().unregister(path);
+}
+
 /// The temporary files of this process, removed when a termination signal arrives.
 struct Pending(Mutex<Vec<PathBuf>>);
 
@@ -268,7 +279,11 @@ fn install_signal_cleanup() {
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             for p in pending().0.lock().unwrap_or_else(|e| e.into_inner()).iter() {
-                let _ = std::fs::remove_file(p);
+                if p.is_dir() {
+                    let _ = std::fs::remove_dir_all(p);
+                } else {
+                    let _ = std::fs::remove_file(p);
+                }
             }
             // Die of the signal as if it had not been caught.
             let _ = signal_hook::low_level::emulate_default_handler(sig);
