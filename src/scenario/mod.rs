@@ -80,6 +80,12 @@ impl Scenario {
     /// axis slowest). A `[design]`'s instances come from the exploration layer, which samples
     /// the `[space]`.
     pub fn instances(&self) -> Result<Vec<InstanceSpec>, Error> {
+        if self.design.is_some() {
+            return Err(Error::input(format!(
+                "{}: a [design] scenario's instances are its design's points (explore::space::simulate_job)",
+                self.source
+            )));
+        }
         let crossed = Crossed::sweep(self)?;
         crossed.instances(0..crossed.len())
     }
