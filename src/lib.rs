@@ -1,27 +1,28 @@
 //! frictionmap: design-space exploration of a semi-active quarter-car suspension with a
 //! hydraulically servo-controlled dry-friction damper (Edge & Guglielmino 2004).
 //!
-//! Layout:
-//! - [`params`]: the one parameter table (MODEL.md §1).
-//! - [`model`]: the physics (MODEL.md §2–§4) in f64, twin of the WGSL in `shaders/`.
-//! - [`metrics`]: metric names and the sums both backends reduce (MODEL.md §5).
-//! - [`stability`]: RK4 step limits from the linearised modes (MODEL.md §3).
-//! - [`batch`]: instances laid out flat for a run; step choice; initial equilibrium.
-//! - [`reference`]: the f64 CPU reference integrator (RK4, rayon).
-//! - [`scenario`]: TOML scenarios, sweeps, cases and `--params` CSVs.
-//! - [`simulate`]: from a scenario to results on a backend.
-//! - [`output`]: CSV and metadata writers.
+//! Layers, each using only those above it in this list:
+//! - [`params`], [`error`]: the one parameter table (MODEL.md §1); errors with data.
+//! - [`numerics`]: the RK4 tableau and stability region, the fixed-point phase of inputs.
+//! - [`model`]: the physics (MODEL.md §2–§7) in f64, twin of the WGSL in `shaders/`: the
+//!   `Model` interface and its three models, their sums records and metrics.
+//! - [`engine`]: a batch of one or more models' instances run by the one CPU RK4 driver
+//!   (`engine::reference`) or the one GPU chunk runner (`engine::gpu`), the step choice and
+//!   the plan's cost.
+//! - [`run`]: a job's instances through a backend, rows streamed to CSV and metadata files.
+//! - [`scenario`]: TOML scenarios, sweeps, cases and `--params` CSVs, as jobs for [`run`].
+//! - [`explore`]: designs, sensitivity studies and maps over a scenario's `[space]`.
+//! - [`plot`]: pictures; [`command`]: the work of each subcommand of the command line.
 
-pub mod bench;
+pub mod command;
 pub mod engine;
 pub mod error;
 pub mod explore;
 pub mod model;
 pub mod numerics;
-pub mod output;
 pub mod params;
 pub mod plot;
+pub mod run;
 pub mod scenario;
-pub mod simulate;
 
 pub use error::Error;

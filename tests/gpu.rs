@@ -534,3 +534,100 @@ fn full_car_module_constants_match_rust() {
         assert_eq!(wgsl_const(&module, name), *value, "WGSL const {name}");
     }
 }
+
+/// A GPU result depends on its instance alone: the same instance run alone and at position
+/// 54 321 of a batch of 100 000 others (so with other chunking and steps per dispatch) gives
+/// bit-identical metrics.
+#[test]
+fn one_instance_alone_and_inside_a_batch_of_100_000_is_bit_identical() {
+    let Some(ctx) = gpu() else { return };
+    let modes = Modes::quarter_car(Control::Balance, Road::Random);
+    let target = spec(
+        modes,
+        &[
+            (Param::DampingRatio, 0.0),
+            (Param::RoadSeed, 3.0),
+            (Param::Mu, 0.35),
+        ],
+    );
+    let t = Timing {
+        step: StepChoice::Fixed(5e-5),
+        duration: 0.06,
+        settle_time: 0.01,
+    };
+    let alone = build_batch(std::slice::from_ref(&target), &t, 5e-5).unwrap();
+    let alone = frictionmap::engine::gpu::runner::run_batch(ctx, &alone, &|_| {}).unwrap();
+    let n = 100_000;
+    let at = 54_321;
+    let many: Vec<InstanceSpec> = (0..n)
+        .map(|i| {
+            if i == at {
+                target.clone()
+            } else {
+                spec(
+                    modes,
+                    &[
+                        (Param::DampingRatio, 0.0),
+                        (Param::RoadSeed, (i % 97) as f64),
+                        (Param::Mu, 0.1 + 0.5 * (i as f64 / n as f64)),
+                    ],
+                )
+            }
+        })
+        .collect();
+    let batch = build_batch(&many, &t, 5e-5).unwrap();
+    let inside = frictionmap::engine::gpu::runner::run_batch(ctx, &batch, &|_| {}).unwrap();
+    assert_eq!(alone[0].status, Status::Ok);
+    for m in Metric::ALL {
+        let (a, b) = (alone[0].metrics[m.index()], inside[at].metrics[m.index()]);
+        assert_eq!(
+            a.map(f64::to_bits),
+            b.map(f64::to_bits),
+            "{}: alone {a:?}, inside {b:?}",
+            m.name()
+        );
+    }
+}
+
+/// A long run loses no resolution on the GPU: 1 000 s of a 2.5 Hz sine at dt = 2e-5 s
+/// (5·10⁷ steps, past 2²⁴ where an f32 step count or sum would fail) agrees with the f64
+/// reference within 1e-4 relative on the RMS metrics, as short runs do.
+#[test]
+fn a_1000_second_run_agrees_with_the_cpu_as_closely_as_a_short_one() {
+    let Some(ctx) = gpu() else { return };
+    let modes = Modes::quarter_car(Control::Balance, Road::Sine);
+    let instances: Vec<InstanceSpec> = [1.4, 2.5, 4.0]
+        .iter()
+        .map(|&f| {
+            spec(
+                modes,
+                &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, f)],
+            )
+        })
+        .collect();
+    let t = Timing {
+        step: StepChoice::Fixed(2e-5),
+        duration: 1000.0,
+        settle_time: 10.0,
+    };
+    let batch = build_batch(&instances, &t, 2e-5).unwrap();
+    let cpu = frictionmap::engine::reference::run_batch(&batch, &|_| {});
+    let gpu = frictionmap::engine::gpu::runner::run_batch(ctx, &batch, &|_| {}).unwrap();
+    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        for m in [
+            Metric::BodyAccelRms,
+            Metric::WorkingSpaceRms,
+            Metric::TyreForceRms,
+            Metric::FrictionPowerMean,
+            Metric::ActuatorPressureMean,
+        ] {
+            let (x, y) = (metric(c, m), metric(g, m));
+            let rel = (x - y).abs() / x.abs();
+            eprintln!(
+                "1000 s, instance {i}: {} cpu {x:.6e} gpu {y:.6e} rel {rel:.2e}",
+                m.name()
+            );
+            assert!(rel <= 1e-4, "{}: cpu {x}, gpu {y}, rel {rel:.2e}", m.name());
+        }
+    }
+}

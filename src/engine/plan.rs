@@ -91,7 +91,8 @@ pub fn cost(
         .filter(|&t| t <= MAX_INSTANCE_STEPS)
         .ok_or_else(|| {
             Error::input(format!(
-                "the plan is more than {MAX_INSTANCE_STEPS:e} instance-steps ({} instances); split it or raise dt",
+                "the plan is more than {:e} instance-steps ({} instances); split it or raise dt",
+                MAX_INSTANCE_STEPS as f64,
                 instances.len()
             ))
         })?;
