@@ -162,6 +162,8 @@ fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> 
 /// the state error grows to ~1e-4 relative, and the metric sums (reduced in f32 per dispatch of
 /// ≤ 4096 steps, then merged) add ~1e-5: 0.5 % leaves a wide margin for the nonlinear cases.
 const RELATIVE_TOLERANCE: f64 = 0.005;
+/// The 99th percentile of the same relative differences: a quarter of the tolerance.
+const P99_TOLERANCE: f64 = RELATIVE_TOLERANCE / 4.0;
 
 /// Absolute floor for metrics that can be near zero, in units of a scale of the same instance.
 fn absolute_floor(
@@ -337,7 +339,9 @@ fn check_parity(
             p99,
             worst.1
         );
-        if worst.0 > RELATIVE_TOLERANCE {
+        // The worst case within the tolerance, and 99 % of the instances within a quarter of
+        // it: a broad loss of precision fails even where no single instance crosses the line.
+        if worst.0 > RELATIVE_TOLERANCE || p99 > P99_TOLERANCE {
             failures.push(m.name());
         }
     }
@@ -348,7 +352,7 @@ fn check_parity(
     );
     assert!(
         failures.is_empty(),
-        "metrics beyond {RELATIVE_TOLERANCE} relative: {failures:?}"
+        "metrics beyond {RELATIVE_TOLERANCE} relative (worst) or {P99_TOLERANCE} (99th percentile): {failures:?}"
     );
 }
 
