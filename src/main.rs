@@ -546,7 +546,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             log_x,
             log_y,
         } => {
-            let stem = command::plot_csv::plot_csv(&csv, &x, &y, out, log_x, log_y)?;
+            let stem = frictionmap::plot::plot_csv(&csv, &x, &y, out.as_deref(), log_x, log_y)?;
             eprintln!("wrote {0}.png and {0}.svg", stem.display());
             Ok(())
         }

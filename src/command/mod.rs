@@ -3,5 +3,4 @@
 
 pub mod docs;
 pub mod explore;
-pub mod plot_csv;
 pub mod simulate;
