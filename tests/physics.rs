@@ -433,3 +433,56 @@ fn iso8608_road_psd_has_slope_minus_two_and_the_class_level() {
         "measured/ISO 8608 class D level = {ratio}"
     );
 }
+
+/// MODEL.md §6 on the 7 mm sine sweep: the friction damper's first resonance peak is smaller
+/// and higher (≈ 2.0 near 1.4 Hz) than the passive car's (≈ 2.5 near 1.2–1.3 Hz), and it wins
+/// at 0.8 Hz and, narrowly, at 1.8 Hz (1.126 against 1.142).
+#[test]
+fn first_resonance_peaks_and_the_0_8_and_1_8_hz_points_match_model_md() {
+    let fd = Modes::quarter_car(Control::Balance, Road::Sine);
+    let pa = Modes::quarter_car(Control::Passive, Road::Sine);
+    let freqs: Vec<f64> = (0..=16)
+        .map(|i| 1.0 + 0.05 * i as f64)
+        .chain([0.8])
+        .collect();
+    let mut instances = Vec::new();
+    for &f in &freqs {
+        instances.push(spec(
+            fd,
+            &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, f)],
+        ));
+        instances.push(spec(
+            pa,
+            &[(Param::DampingRatio, 0.25), (Param::RoadFrequency, f)],
+        ));
+    }
+    let r = run_cpu(&instances, &timing(8.0, 4.0));
+    let t = |i: usize| metric(&r[i], Metric::Transmissibility);
+    let peak = |offset: usize| {
+        (0..17)
+            .map(|j| (freqs[j], t(2 * j + offset)))
+            .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a })
+    };
+    let (f_semi, semi) = peak(0);
+    let (f_pass, pass) = peak(1);
+    eprintln!("first peak: friction damper {semi:.3} at {f_semi:.2} Hz, passive {pass:.3} at {f_pass:.2} Hz");
+    assert!(
+        (1.35..=1.45).contains(&f_semi) && (1.9..=2.1).contains(&semi),
+        "{semi} at {f_semi}"
+    );
+    assert!(
+        (1.2..=1.3).contains(&f_pass) && (2.4..=2.6).contains(&pass),
+        "{pass} at {f_pass}"
+    );
+    let at = |f: f64| freqs.iter().position(|&g| (g - f).abs() < 1e-9).unwrap();
+    for f in [0.8, 1.8] {
+        let (s, p) = (t(2 * at(f)), t(2 * at(f) + 1));
+        eprintln!("{f} Hz: transmissibility friction damper {s:.4}, passive {p:.4}");
+        assert!(s < p, "{f} Hz: {s} vs {p}");
+    }
+    let (s, p) = (t(2 * at(1.8)), t(2 * at(1.8) + 1));
+    assert!(
+        (s - 1.126).abs() < 0.005 && (p - 1.142).abs() < 0.005,
+        "1.8 Hz: {s}, {p}"
+    );
+}
