@@ -14,7 +14,7 @@ use frictionmap::explore::design::SplitMix64;
 use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
 use frictionmap::model::metrics::{Metric, Status};
 use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
-use frictionmap::params::{Param, ParamValues, ValueKind, PARAMS};
+use frictionmap::params::{Param, ParamValues};
 use std::mem::{offset_of, size_of};
 
 /// (name, offset) of every member of a WGSL struct, and its size, from naga's layouter.
@@ -117,17 +117,7 @@ fn every_model_module_validates_and_its_structs_match_their_rust_twins() {
 /// and demand. Two exceptions keep a 0.25 s metrics window meaningful: road and demand
 /// frequencies are log-uniform in 4–200 Hz (a whole period must fit the window).
 fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> InstanceSpec {
-    let mut p = ParamValues::default();
-    for s in PARAMS {
-        let u = rng.next_f64();
-        p[s.id] = match s.kind {
-            ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
-            ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
-                (s.min.ln() + u * (s.max / s.min).ln()).exp()
-            }
-            ValueKind::Real => s.min + u * (s.max - s.min),
-        };
-    }
+    let mut p = common::random_params(rng);
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
         p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
     }

@@ -15,7 +15,7 @@ use frictionmap::model::hydraulic_drive::HydraulicDrive;
 use frictionmap::model::quarter_car::QuarterCar;
 use frictionmap::model::vehicle::FullCar;
 use frictionmap::model::{Control, Demand, Model, Modes, Road, Status, Supply};
-use frictionmap::params::{Param, ParamValues, ValueKind, PARAMS};
+use frictionmap::params::{Param, ParamValues};
 
 /// A value from a distribution meant to break things: huge, tiny, signed, zero, NaN, ±inf.
 fn wild(rng: &mut SplitMix64) -> f64 {
@@ -34,17 +34,7 @@ fn wild(rng: &mut SplitMix64) -> f64 {
 
 /// Parameters drawn over the whole box (log-uniform where the bounds span two decades).
 fn random_params(rng: &mut SplitMix64) -> ParamValues {
-    let mut p = ParamValues::default();
-    for s in PARAMS {
-        let u = rng.next_f64();
-        p[s.id] = match s.kind {
-            ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
-            ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
-                (s.min.ln() + u * (s.max / s.min).ln()).exp()
-            }
-            ValueKind::Real => s.min + u * (s.max - s.min),
-        };
-    }
+    let mut p = common::random_params(rng);
     p[Param::ReturnPressure] = rng.next_f64() * 0.5 * p[Param::CrackingPressure];
     p
 }

@@ -127,3 +127,22 @@ pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
     let den = (a.0 - b.0, a.1 - b.1);
     ((num.0 * num.0 + num.1 * num.1) / (den.0 * den.0 + den.1 * den.1)).sqrt()
 }
+
+/// Every parameter drawn uniformly between its bounds, log-uniform where they span two
+/// decades or more (integers uniform over their whole values): the random box of the parity
+/// and robustness tests.
+pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> ParamValues {
+    use frictionmap::params::{ValueKind, PARAMS};
+    let mut p = ParamValues::default();
+    for s in PARAMS {
+        let u = rng.next_f64();
+        p[s.id] = match s.kind {
+            ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
+            ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
+                (s.min.ln() + u * (s.max / s.min).ln()).exp()
+            }
+            ValueKind::Real => s.min + u * (s.max - s.min),
+        };
+    }
+    p
+}
