@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 use frictionmap::command;
+use frictionmap::engine::plan::Cost;
 use frictionmap::explore::sensitivity::{IndexRow, Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
@@ -333,9 +334,33 @@ fn progress_bar(total: u64) -> indicatif::ProgressBar {
     bar
 }
 
-fn update(bar: &indicatif::ProgressBar, done: usize, total: usize) {
-    bar.set_length(total as u64);
-    bar.set_position(done as u64);
+/// A study's progress on standard error: the costed plan first, then a bar over its points.
+struct StudyProgress<'a> {
+    bar: indicatif::ProgressBar,
+    backend: &'a Backend,
+}
+
+impl frictionmap::run::Progress for StudyProgress<'_> {
+    fn planned(&self, cost: &Cost) {
+        self.bar
+            .suspend(|| eprintln!("{}", plan_line(cost, self.backend)));
+    }
+    fn advanced(&self, done: usize, total: usize) {
+        self.bar.set_length(total as u64);
+        self.bar.set_position(done as u64);
+    }
+}
+
+/// The plan in one line: instances, step, instance-steps, memory and the estimated time.
+fn plan_line(cost: &Cost, backend: &Backend) -> String {
+    format!(
+        "plan: {} instances, dt = {:e} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
+        cost.instances,
+        cost.dt,
+        cost.instance_steps,
+        cost.peak_bytes as f64 / (1u64 << 20) as f64,
+        backend.estimate(cost),
+    )
 }
 
 fn written(paths: &[PathBuf]) -> String {
@@ -429,17 +454,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
         } => {
             let plan = command::simulate::prepare(&scenario, params.as_deref(), out.as_deref())?;
-            eprintln!(
-                "{} instances, dt = {:e} s, {} instance-steps",
-                plan.job.instances.len(),
-                plan.dt,
-                plan.instance_steps
-            );
             if let Some(note) = &plan.note {
                 eprintln!("note: {note}");
             }
             let backend = open_backend(backend)?;
-            let bar = progress_bar(plan.instance_steps);
+            eprintln!("{}", plan_line(&plan.cost, &backend));
+            let bar = progress_bar(plan.cost.instance_steps);
             let report = command::simulate::run(plan, &backend, &|done| bar.set_position(done))?;
             bar.finish_and_clear();
             let s = report.summary;
@@ -491,16 +511,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             settings.check()?;
             prepare_dir(&out_dir, "--out-dir")?;
             let backend = open_backend(backend)?;
-            let bar = progress_bar(0);
+            let progress = StudyProgress {
+                bar: progress_bar(0),
+                backend: &backend,
+            };
             let (result, files) = command::explore::sensitivity(
-                &sc,
-                &objective,
-                &settings,
-                &backend,
-                &out_dir,
-                &|d, t| update(&bar, d, t),
+                &sc, &objective, &settings, &backend, &out_dir, &progress,
             )?;
-            bar.finish_and_clear();
+            progress.bar.finish_and_clear();
             print_indices(&result.indices);
             eprintln!("wrote {}", written(&files));
             Ok(())
@@ -521,7 +539,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             frictionmap::explore::map::check_steps(steps)?;
             prepare_dir(&out_dir, "--out-dir")?;
             let backend = open_backend(backend)?;
-            let bar = progress_bar(0);
+            let progress = StudyProgress {
+                bar: progress_bar(0),
+                backend: &backend,
+            };
             let files = command::explore::map(
                 &sc,
                 &objective,
@@ -532,9 +553,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                 },
                 &backend,
                 &out_dir,
-                &|d, t| update(&bar, d, t),
+                &progress,
             )?;
-            bar.finish_and_clear();
+            progress.bar.finish_and_clear();
             eprintln!("wrote {}", written(&files));
             Ok(())
         }

@@ -211,33 +211,22 @@ fn toml_and_usage_errors_are_one_line_that_says_what_is_wrong() {
 }
 
 #[test]
-fn a_fixed_step_error_says_what_is_wrong_on_its_first_line() {
-    let dir = scratch("dt");
-    let sc = dir.join("scenario.toml");
-    std::fs::write(
-        &sc,
-        format!(
+fn a_fixed_step_error_is_one_line_naming_the_binding_instance() {
+    refused(
+        "dt",
+        &format!(
             "{}[sweep]\nbulk_modulus = [5e7, 1.6e9]\nactuator_volume = [1e-4, 1e-5]\n",
             BASE.replace("model", "dt = 1e-4\nmodel")
         ),
-    )
-    .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
-        .arg("simulate")
-        .arg(&sc)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    let first = err.lines().next().unwrap();
-    for n in [
-        "error: ",
-        "dt = 1e-4 s is too large",
-        "of 4 instances",
-        "dt ≤",
-    ] {
-        assert!(first.contains(n), "first line lacks {n:?}: {err}");
-    }
+        &["simulate", "{}", "--out", "{out}"],
+        &[
+            "dt = 1e-4 s is too large",
+            "of 4 instances",
+            "use dt ≤",
+            "instance 3 binds",
+            "bulk_modulus = 1600000000",
+        ],
+    );
 }
 
 #[test]

@@ -19,7 +19,7 @@ pub fn sensitivity(
     settings: &Settings,
     backend: &Backend,
     out_dir: &Path,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn crate::run::Progress,
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
@@ -84,7 +84,7 @@ pub fn map(
     args: &MapArgs,
     backend: &Backend,
     out_dir: &Path,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn crate::run::Progress,
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;

@@ -3,6 +3,7 @@
 //! opened, before anything is computed.
 
 use crate::engine::batch::InstanceSpec;
+use crate::engine::plan::Cost;
 use crate::error::Error;
 use crate::explore::space::simulate_job;
 use crate::model::ModelKind;
@@ -18,8 +19,8 @@ use std::path::{Path, PathBuf};
 pub struct SimulatePlan {
     pub scenario: Scenario,
     pub job: Job,
-    pub dt: f64,
-    pub instance_steps: u64,
+    /// The step and the cost of the whole plan, known before anything runs.
+    pub cost: Cost,
     /// A remark on the input (kept in the metadata too).
     pub note: Option<String>,
     out: Option<Outputs>,
@@ -54,13 +55,12 @@ pub fn prepare(
             Some(Outputs { csv, meta })
         }
     };
-    let (dt, instance_steps) = choose_step(&job)?;
+    let cost = choose_step(&job)?;
     let note = geometry_note(&job.sample);
     Ok(SimulatePlan {
         scenario: sc,
         job,
-        dt,
-        instance_steps,
+        cost,
         note,
         out,
     })
@@ -87,7 +87,7 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(stdout.lock()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.dt, backend, &mut writer, progress)?;
+            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)?;
             writer
                 .finish()
                 .map_err(write_error)?
@@ -103,7 +103,7 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(csv.file()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.dt, backend, &mut writer, progress)?;
+            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)?;
             writer
                 .finish()
                 .map_err(write_error)?

@@ -208,27 +208,33 @@ pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Err
             if bad.is_empty() {
                 return Ok(dt);
             }
-            let mut msg = format!(
-                "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}); \
-                 the batch needs dt ≤ {tightest:.3e} s, or use dt = \"auto\"",
+            // One line: the count, the binding instance (the tightest one) with its mode and
+            // parameters, and the first few others by number.
+            let l = &limits[tightest_i];
+            let mut others: Vec<String> = bad
+                .iter()
+                .filter(|&&i| i != tightest_i)
+                .take(5)
+                .map(|i| i.to_string())
+                .collect();
+            if bad.len() > 6 {
+                others.push(format!("… {} more", bad.len() - 6));
+            }
+            let others = if others.is_empty() {
+                String::new()
+            } else {
+                format!("; also instances {}", others.join(", "))
+            };
+            Err(Error::input(format!(
+                "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}): use dt ≤ {tightest:.3e} s \
+                 or dt = \"auto\"; instance {tightest_i} binds ({} mode, |λ| = {:.3e} 1/s; {}){others}",
                 bad.len(),
                 limits.len(),
-                super::stability::MARGIN
-            );
-            for &i in bad.iter().take(5) {
-                let l = &limits[i];
-                msg.push_str(&format!(
-                    "\n  instance {i}: {} mode |λ| = {:.3e} 1/s needs dt ≤ {:.3e} s ({})",
-                    l.mode,
-                    l.rate,
-                    l.dt_max,
-                    describe(&instances[i].params)
-                ));
-            }
-            if bad.len() > 5 {
-                msg.push_str(&format!("\n  … and {} more", bad.len() - 5));
-            }
-            Err(Error::input(msg))
+                super::stability::MARGIN,
+                l.mode,
+                l.rate,
+                describe(&instances[tightest_i].params)
+            )))
         }
     }
 }

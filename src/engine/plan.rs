@@ -53,12 +53,72 @@ pub fn check_windows(
 /// What a plan costs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cost {
+    /// The step every instance takes.
+    pub dt: f64,
     pub instances: u64,
     pub instance_steps: u64,
+    /// The instance-steps weighted by each model's cost per step relative to the quarter car
+    /// ([`relative_step_cost`]): what a backend's quarter-car rate divides into a time.
+    pub work: f64,
     /// Samples in each instance's frictional-memory ring.
     pub ring_len: u64,
     /// Bytes the engine holds at once (host and device, the largest streamed batch).
     pub peak_bytes: u64,
+}
+
+/// The cost of one step of a model relative to one step of the quarter car, measured on the
+/// CPU reference and lavapipe (benches/README.md): the drive has no wheel, body or ring; the
+/// seven-DOF car has 38 states and four rings.
+pub fn relative_step_cost(model: ModelKind) -> f64 {
+    match model {
+        ModelKind::QuarterCar => 1.0,
+        ModelKind::HydraulicDrive => 0.6,
+        ModelKind::FullCar => 15.0,
+    }
+}
+
+impl Cost {
+    /// Nothing yet, at step `dt`.
+    pub fn empty(dt: f64) -> Cost {
+        Cost {
+            dt,
+            instances: 0,
+            instance_steps: 0,
+            work: 0.0,
+            ring_len: 0,
+            peak_bytes: 0,
+        }
+    }
+
+    /// The cost of this plan and another one run after it (streamed batches): steps add up,
+    /// memory is the larger of the two. Refused past [`MAX_INSTANCE_STEPS`].
+    pub fn then(self, other: Cost) -> Result<Cost, Error> {
+        let instance_steps = self
+            .instance_steps
+            .checked_add(other.instance_steps)
+            .filter(|&t| t <= MAX_INSTANCE_STEPS)
+            .ok_or_else(|| too_many_steps(self.instances + other.instances))?;
+        Ok(Cost {
+            dt: self.dt,
+            instances: self.instances + other.instances,
+            instance_steps,
+            work: self.work + other.work,
+            ring_len: self.ring_len.max(other.ring_len),
+            peak_bytes: self.peak_bytes.max(other.peak_bytes),
+        })
+    }
+
+    /// Seconds the plan takes at `rate` quarter-car instance-steps per second.
+    pub fn seconds_at(&self, rate: f64) -> f64 {
+        self.work / rate
+    }
+}
+
+fn too_many_steps(instances: u64) -> Error {
+    Error::input(format!(
+        "the plan is more than {:e} instance-steps ({instances} instances); split it or raise dt",
+        MAX_INSTANCE_STEPS as f64
+    ))
 }
 
 /// Words one instance needs on the host and the device (coefficients, state, compensation,
@@ -89,13 +149,12 @@ pub fn cost(
         .iter()
         .try_fold(0u64, |acc, w| acc.checked_add(w.1))
         .filter(|&t| t <= MAX_INSTANCE_STEPS)
-        .ok_or_else(|| {
-            Error::input(format!(
-                "the plan is more than {:e} instance-steps ({} instances); split it or raise dt",
-                MAX_INSTANCE_STEPS as f64,
-                instances.len()
-            ))
-        })?;
+        .ok_or_else(|| too_many_steps(instances.len() as u64))?;
+    let work = windows
+        .iter()
+        .zip(instances)
+        .map(|(w, s)| w.1 as f64 * relative_step_cost(s.modes.model))
+        .sum();
     let max_delay = instances
         .iter()
         .map(|s| s.params[Param::FrictionDelay])
@@ -125,8 +184,10 @@ pub fn cost(
         )));
     }
     Ok(Cost {
+        dt,
         instances: instances.len() as u64,
         instance_steps,
+        work,
         ring_len,
         peak_bytes,
     })

@@ -60,7 +60,7 @@ pub fn run(
     y: &str,
     steps: usize,
     backend: &Backend,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn crate::run::Progress,
 ) -> Result<Map, Error> {
     let xr = axis(scenario, x, "--x")?;
     let yr = axis(scenario, y, "--y")?;

@@ -136,7 +136,7 @@ pub fn run(
     objective: &Objective,
     settings: &Settings,
     backend: &Backend,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn crate::run::Progress,
 ) -> Result<Sensitivity, Error> {
     settings.check()?;
     let axes = space(scenario)?;

@@ -143,14 +143,14 @@ pub struct Evaluation {
 }
 
 /// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], with one step
-/// for all of them (chosen or checked over every instance first). `progress(done, total)` is
-/// called after each batch with points done.
+/// for all of them (chosen or checked over every instance first) and the plan costed;
+/// `progress` hears the cost first, then points done after each batch.
 pub fn evaluate(
     scenario: &Scenario,
     objective: &Objective,
     points: &[ParamValues],
     backend: &Backend,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, f64), Error> {
     let n_cases = objective.cases().len();
     let all = objective.instances(scenario, points);
@@ -159,7 +159,21 @@ pub fn evaluate(
             .map_err(|e| e.context(format!("point {}", i % points.len())))?;
     }
     let dt = choose_dt(&all, &scenario.timing)?;
+    // Cost the plan, batch by batch, before anything runs.
+    let memory = crate::engine::plan::available_memory();
+    let per_batch = POINTS_PER_BATCH * n_cases;
+    let mut cost = crate::engine::plan::Cost::empty(dt);
+    for chunk in all.chunks(per_batch) {
+        cost = cost.then(crate::engine::plan::cost(
+            chunk,
+            &scenario.timing,
+            dt,
+            per_batch,
+            memory,
+        )?)?;
+    }
     drop(all);
+    progress.planned(&cost);
     let mut out = Vec::with_capacity(points.len());
     for chunk in points.chunks(POINTS_PER_BATCH) {
         let instances = objective.instances(scenario, chunk);
@@ -182,7 +196,7 @@ pub fn evaluate(
                 baseline_metric,
             });
         }
-        progress(out.len(), points.len());
+        progress.advanced(out.len(), points.len());
     }
     Ok((out, dt))
 }

@@ -91,6 +91,41 @@ impl Backend {
         }
     }
 
+    /// Quarter-car instance-steps per second this backend sustains on a large batch, for the
+    /// time estimate printed before a run: the rates measured on the CPU reference and on
+    /// lavapipe per core (benches/README.md), and a nominal 10⁹ for a hardware GPU, whose
+    /// rate depends on the card. An estimate, not a promise.
+    pub fn nominal_rate(&self) -> f64 {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+        match self {
+            Backend::Cpu => 3.3e6 * rayon::current_num_threads() as f64,
+            Backend::Gpu(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu => 1.1e7 * cores,
+            Backend::Gpu(_) => 1e9,
+        }
+    }
+
+    /// The plan's estimated wall time on this backend, in words ("about 3 s", "about 2.1 h").
+    pub fn estimate(&self, cost: &crate::engine::plan::Cost) -> String {
+        let s = cost.seconds_at(self.nominal_rate());
+        if s < 0.1 {
+            return "under 0.1 s".into();
+        }
+        let (value, unit) = if s < 120.0 {
+            (s, "s")
+        } else if s < 7200.0 {
+            (s / 60.0, "min")
+        } else if s < 172_800.0 {
+            (s / 3600.0, "h")
+        } else {
+            (s / 86_400.0, "days")
+        };
+        if value < 10.0 {
+            format!("about {value:.1} {unit}")
+        } else {
+            format!("about {value:.0} {unit}")
+        }
+    }
+
     /// Names the integrator and adapter (name, device type, backend, driver).
     pub fn describe(&self) -> String {
         match self {

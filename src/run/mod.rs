@@ -5,9 +5,11 @@
 pub mod backend;
 pub mod bench;
 pub mod output;
+pub mod progress;
 pub mod simulate;
 
 pub use backend::{Backend, BackendChoice, Precision};
+pub use progress::Progress;
 pub use simulate::{
     choose_step, run_batch, run_streaming, InstanceSource, Job, RunOutput, StreamSummary,
     STREAM_CHUNK,

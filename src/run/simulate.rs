@@ -5,6 +5,7 @@
 use super::backend::Backend;
 use super::output::csv::{Columns, ResultWriter};
 use crate::engine::batch::{build_batch, choose_dt, Batch, InstanceResult, InstanceSpec, Timing};
+use crate::engine::plan::Cost;
 use crate::error::Error;
 use std::ops::Range;
 
@@ -75,8 +76,10 @@ fn chunks(n: usize) -> impl Iterator<Item = Range<usize>> {
 }
 
 /// The step of a job (the largest stable one for `auto`; a fixed step is checked against every
-/// instance) and its total instance-steps at that step, chunk by chunk.
-pub fn choose_step(job: &Job) -> Result<(f64, u64), Error> {
+/// instance) and the cost of the whole plan at that step, chunk by chunk, before anything runs:
+/// every window against the step ceiling, the rings and buffers of a streamed batch against
+/// the memory there is, the total steps.
+pub fn choose_step(job: &Job) -> Result<Cost, Error> {
     let n = job.instances.len();
     if n == 0 {
         return Err(Error::input("the run has no instances"));
@@ -96,24 +99,19 @@ pub fn choose_step(job: &Job) -> Result<(f64, u64), Error> {
         })?;
         dt = dt.min(chunk_dt);
     }
-    // Cost the whole plan before anything runs: every window against the step ceiling, the
-    // rings and buffers of a streamed batch against the memory there is, the total steps.
     let memory = crate::engine::plan::available_memory();
-    let mut steps = 0u64;
+    let mut total = Cost::empty(dt);
     for range in chunks(n) {
         let instances = job.instances.instances(range)?;
-        let cost = crate::engine::plan::cost(&instances, &job.timing, dt, STREAM_CHUNK, memory)?;
-        steps = steps
-            .checked_add(cost.instance_steps)
-            .filter(|&t| t <= crate::engine::plan::MAX_INSTANCE_STEPS)
-            .ok_or_else(|| {
-                Error::input(format!(
-                    "the plan is more than {:e} instance-steps ({n} instances); split it or raise dt",
-                    crate::engine::plan::MAX_INSTANCE_STEPS as f64
-                ))
-            })?;
+        total = total.then(crate::engine::plan::cost(
+            &instances,
+            &job.timing,
+            dt,
+            STREAM_CHUNK,
+            memory,
+        )?)?;
     }
-    Ok((dt, steps))
+    Ok(total)
 }
 
 /// What a streamed run reports.
