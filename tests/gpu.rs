@@ -14,7 +14,7 @@ use frictionmap::explore::design::SplitMix64;
 use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
 use frictionmap::model::metrics::{Metric, Status};
 use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
-use frictionmap::params::{Param, ParamValues};
+use frictionmap::params::Param;
 use std::mem::{offset_of, size_of};
 
 /// (name, offset) of every member of a WGSL struct, and its size, from naga's layouter.
