@@ -59,3 +59,49 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// Opens a file the user named as input (`what` is how the message names it: "--params",
+/// "the scenario"). Refuses a folder and a character or block device (`/dev/zero` and
+/// `/dev/full` never end; reading one would fill the memory); a FIFO or a pipe is read as it
+/// streams.
+pub fn open_input(path: &std::path::Path, what: &str) -> Result<std::fs::File, Error> {
+    let shown = path.display();
+    let meta = std::fs::metadata(path)
+        .map_err(|e| Error::input(format!("{what} {shown}: cannot read it: {e}")))?;
+    if meta.is_dir() {
+        return Err(Error::input(format!(
+            "{what} {shown}: is a folder, not a file"
+        )));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_char_device() || t.is_block_device() {
+            return Err(Error::input(format!(
+                "{what} {shown}: is a device, not a file"
+            )));
+        }
+    }
+    std::fs::File::open(path)
+        .map_err(|e| Error::input(format!("{what} {shown}: cannot read it: {e}")))
+}
+
+/// Reads a text file the user named as input, at most `limit` bytes (a scenario is a few
+/// kilobytes; a stream that goes on past the limit is refused rather than held in memory).
+pub fn read_input(path: &std::path::Path, what: &str, limit: u64) -> Result<String, Error> {
+    use std::io::Read;
+    let mut text = String::new();
+    open_input(path, what)?
+        .take(limit + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| Error::input(format!("{what} {}: cannot read it: {e}", path.display())))?;
+    if text.len() as u64 > limit {
+        return Err(Error::input(format!(
+            "{what} {}: longer than {} MiB; a scenario is a few kilobytes",
+            path.display(),
+            limit >> 20
+        )));
+    }
+    Ok(text)
+}

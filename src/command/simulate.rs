@@ -87,10 +87,11 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(stdout.lock()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)?;
+            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)
+                .map_err(|e| naming(e, Path::new("standard output")))?;
             writer
                 .finish()
-                .map_err(write_error)?
+                .map_err(|e| naming(write_error(e), Path::new("standard output")))?
                 .flush()
                 .map_err(|e| Error::io(Path::new("standard output"), e))?;
             Ok(SimulateReport {
@@ -103,10 +104,11 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(csv.file()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)?;
+            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)
+                .map_err(|e| naming(e, &shown))?;
             writer
                 .finish()
-                .map_err(write_error)?
+                .map_err(|e| naming(write_error(e), &shown))?
                 .flush()
                 .map_err(|e| Error::io(&shown, e))?;
             let mut written = vec![shown];
@@ -131,6 +133,15 @@ pub fn run(
             }
             Ok(SimulateReport { summary, written })
         }
+    }
+}
+
+/// An I/O error while writing the results, named by the file it was writing.
+fn naming(e: Error, path: &Path) -> Error {
+    if e.kind == crate::error::ErrorKind::Io {
+        e.context(path.display())
+    } else {
+        e
     }
 }
 

@@ -97,8 +97,7 @@ pub fn plot_csv(
     log_y: bool,
 ) -> Result<PathBuf, Error> {
     let where_ = csv_path.display().to_string();
-    let mut reader = csv::Reader::from_path(csv_path)
-        .map_err(|e| Error::input(format!("{where_}: cannot read: {e}")))?;
+    let mut reader = csv::Reader::from_reader(crate::error::open_input(csv_path, "the table")?);
     let headers = reader
         .headers()
         .map_err(|e| Error::input(format!("{where_}: {e}")))?

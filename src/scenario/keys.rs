@@ -66,6 +66,11 @@ pub(super) fn param_names() -> Vec<&'static str> {
 }
 pub(super) fn lookup_param(section: &str, key: &str) -> Result<Param, Error> {
     Param::from_name(key).ok_or_else(|| {
+        if super::parse::SIMULATION_KEYS.contains(&key) {
+            return Error::input(format!(
+                "`{section}{key}`: `{key}` is a [simulation] setting, not a parameter; set it there"
+            ));
+        }
         let hint = match suggest(key, param_names()) {
             Some(s) => format!(" (did you mean `{s}`?)"),
             None => String::new(),

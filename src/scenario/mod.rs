@@ -64,8 +64,7 @@ impl Scenario {
     /// Reads and validates a scenario file. Every error names the file.
     pub fn load(path: &Path) -> Result<Scenario, Error> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::input(format!("{source}: cannot read the scenario: {e}")))?;
+        let text = crate::error::read_input(path, "the scenario", 16 << 20)?;
         let doc = parse::toml_document(&text, &source)?;
         parse::document(&doc, &source).map_err(|e| e.context(&source))
     }

@@ -13,12 +13,7 @@ pub fn read_params_csv(
     path: &Path,
     base: &ParamValues,
 ) -> Result<(Vec<Param>, Vec<ParamValues>), Error> {
-    let file = std::fs::File::open(path).map_err(|e| {
-        Error::input(format!(
-            "{}: cannot read the instances: {e}",
-            path.display()
-        ))
-    })?;
+    let file = crate::error::open_input(path, "--params")?;
     let where_ = path.display().to_string();
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)

@@ -26,7 +26,7 @@ const SECTIONS: &[&str] = &[
     "space",
     "design",
 ];
-const SIMULATION_KEYS: &[&str] = &[
+pub(super) const SIMULATION_KEYS: &[&str] = &[
     "model",
     "control",
     "road",
