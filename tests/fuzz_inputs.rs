@@ -50,7 +50,7 @@ impl Tally {
                     self.broken
                         .push(format!("{what}: message not one line: {:?}", e.message));
                 } else {
-                    if self.refused % 400 == 0 {
+                    if self.refused.is_multiple_of(400) {
                         self.samples.push(e.message.clone());
                     }
                     self.refused += 1;
@@ -276,7 +276,7 @@ fn mutate(rng: &mut SplitMix64, doc: &Table) -> String {
                     "steps".into(),
                     Value::Integer(*pick(rng, &[0i64, 1, 2, 3, 50, 10_000, -4])),
                 );
-                if rng.next_u64() % 3 == 0 {
+                if rng.next_u64().is_multiple_of(3) {
                     axis.insert("scale".into(), hostile_value(rng));
                 }
                 let sweep = t
@@ -407,7 +407,7 @@ fn random_csv(rng: &mut SplitMix64) -> String {
     let cols: Vec<&frictionmap::params::ParamSpec> =
         (0..n_cols).map(|_| pick(rng, PARAMS)).collect();
     let mut header: Vec<String> = cols.iter().map(|s| s.name.to_string()).collect();
-    if rng.next_u64() % 20 == 0 {
+    if rng.next_u64().is_multiple_of(20) {
         header.push(pick(rng, &["colour", "", "mu ", "MU", "road_seed"]).to_string());
     }
     let mut out = header.join(",") + "\n";
@@ -583,7 +583,7 @@ fn absurd_options_are_refused_on_one_line() {
         }
         // The options a working call needs, most of the time, so that the mutated one is
         // what decides the outcome.
-        if *cmd == "bench" || rng.next_u64() % 4 != 0 {
+        if *cmd == "bench" || !rng.next_u64().is_multiple_of(4) {
             match *cmd {
                 "simulate" => args.extend(["--backend".into(), "cpu".into()]),
                 "map" => args.extend(
@@ -631,7 +631,7 @@ fn absurd_options_are_refused_on_one_line() {
             }
         }
         args.push(flag.clone());
-        if rng.next_u64() % 10 != 0 {
+        if !rng.next_u64().is_multiple_of(10) {
             let v = pick(&mut rng, &values).to_string();
             args.push(if flag == "--out" || flag == "--out-dir" {
                 if v.starts_with('/') {
