@@ -136,8 +136,8 @@ enum Command {
     /// ranges; writes map.csv and map.png / map.svg (with the break-even contour when a baseline
     /// is given).
     ///
-    ///   frictionmap map scenarios/map_mu_b.toml --x mu --y b --metric body_accel_rms \
-    ///       --baseline passive --steps 24 --out-dir map_mu_b
+    /// Example: frictionmap map scenarios/map_mu_b.toml --x mu --y b --metric body_accel_rms
+    /// --baseline passive --steps 24 --out-dir map_mu_b
     Map {
         /// Scenario file (TOML) with a [space] table.
         scenario: PathBuf,
@@ -354,9 +354,9 @@ impl frictionmap::run::Progress for StudyProgress<'_> {
 /// The plan in one line: instances, step, instance-steps, memory and the estimated time.
 fn plan_line(cost: &Cost, backend: &Backend) -> String {
     format!(
-        "plan: {} instances, dt = {:e} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
+        "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
         cost.instances,
-        cost.dt,
+        frictionmap::run::output::short_float(cost.dt),
         cost.instance_steps,
         cost.peak_bytes as f64 / (1u64 << 20) as f64,
         backend.estimate(cost),
@@ -536,6 +536,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            frictionmap::explore::map::axes(&sc, &x, &y)?;
             frictionmap::explore::map::check_steps(steps)?;
             prepare_dir(&out_dir, "--out-dir")?;
             let backend = open_backend(backend)?;

@@ -55,10 +55,10 @@ pub fn sensitivity(
             Method::Morris => "Morris μ*",
         },
         &format!(
-            "Sensitivity of {} ({} runs, dt = {:e} s)",
+            "Sensitivity of {} ({} runs, dt = {} s)",
             result.objective,
             result.samples.len(),
-            result.dt
+            crate::run::output::short_float(result.dt)
         ),
     )?;
     let written = ["indices.csv", "samples.csv", "indices.png", "indices.svg"]

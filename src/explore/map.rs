@@ -53,6 +53,18 @@ pub fn check_steps(steps: usize) -> Result<(), Error> {
 }
 
 /// Computes a map on a `steps` × `steps` grid.
+/// The two ranges of the `[space]` a map spans, checked (before any backend is opened).
+pub fn axes(scenario: &Scenario, x: &str, y: &str) -> Result<(Range, Range), Error> {
+    let xr = axis(scenario, x, "--x")?;
+    let yr = axis(scenario, y, "--y")?;
+    if xr.param == yr.param {
+        return Err(Error::input(format!(
+            "--x and --y are both `{x}`; a map needs two parameters"
+        )));
+    }
+    Ok((xr, yr))
+}
+
 pub fn run(
     scenario: &Scenario,
     objective: &Objective,
@@ -62,13 +74,7 @@ pub fn run(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<Map, Error> {
-    let xr = axis(scenario, x, "--x")?;
-    let yr = axis(scenario, y, "--y")?;
-    if xr.param == yr.param {
-        return Err(Error::input(format!(
-            "--x and --y are both `{x}`; a map needs two parameters"
-        )));
-    }
+    let (xr, yr) = axes(scenario, x, y)?;
     check_steps(steps)?;
     let xs = spaced(xr.from, xr.to, steps, xr.log);
     let ys = spaced(yr.from, yr.to, steps, yr.log);

@@ -34,12 +34,23 @@ impl Objective {
         baseline: Option<&str>,
     ) -> Result<Objective, Error> {
         let metric = Metric::from_name(metric).ok_or_else(|| {
-            let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+            // The metrics of this scenario's model (with the friction damper, so that the
+            // hydraulic ones are listed), not every model's.
+            let modes = crate::model::Modes {
+                control: crate::model::Control::Balance,
+                ..scenario.modes
+            };
+            let names: Vec<&str> = Metric::ALL
+                .iter()
+                .filter(|m| m.applies(modes))
+                .map(|m| m.name())
+                .collect();
             let hint = crate::params::suggest(metric, names.iter().copied())
                 .map(|s| format!(" (did you mean `{s}`?)"))
                 .unwrap_or_default();
             Error::input(format!(
-                "unknown metric `{metric}`{hint}; metrics: {}",
+                "unknown metric `{metric}`{hint}; the metrics of a {} on this road: {}",
+                scenario.modes.model.name(),
                 names.join(", ")
             ))
         })?;
