@@ -4,8 +4,10 @@
 
 use clap::{Parser, Subcommand};
 use frictionmap::command;
-use frictionmap::engine::plan::Cost;
-use frictionmap::explore::sensitivity::{IndexRow, Method, Settings};
+use frictionmap::command::terminal::{
+    self, plan_line, print_indices, progress_bar, written, StudyProgress,
+};
+use frictionmap::explore::sensitivity::{Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
 use frictionmap::run::bench::{open_gpu, run_bench, BenchPlan, BenchRow};
@@ -13,7 +15,6 @@ use frictionmap::run::output::prepare_dir;
 use frictionmap::run::{Backend, BackendChoice};
 use frictionmap::scenario::Scenario;
 use frictionmap::Error;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Explore the design space of a hydraulically servo-controlled friction damper in a
@@ -320,58 +321,6 @@ fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
     Ok(backend)
 }
 
-fn progress_bar(total: u64) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {percent:>3}% {human_pos}/{human_len} instance-steps, ETA {eta}",
-        )
-        .expect("valid template"),
-    );
-    bar
-}
-
-/// A study's progress on standard error: the costed plan first, then a bar over its points.
-struct StudyProgress<'a> {
-    bar: indicatif::ProgressBar,
-    backend: &'a Backend,
-}
-
-impl frictionmap::run::Progress for StudyProgress<'_> {
-    fn planned(&self, cost: &Cost) {
-        self.bar
-            .suspend(|| eprintln!("{}", plan_line(cost, self.backend)));
-    }
-    fn advanced(&self, done: usize, total: usize) {
-        self.bar.set_length(total as u64);
-        self.bar.set_position(done as u64);
-    }
-}
-
-/// The plan in one line: instances, step, instance-steps, memory and the estimated time.
-fn plan_line(cost: &Cost, backend: &Backend) -> String {
-    format!(
-        "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
-        cost.instances,
-        frictionmap::run::output::short_float(cost.dt),
-        cost.instance_steps,
-        cost.peak_bytes as f64 / (1u64 << 20) as f64,
-        backend.estimate(cost),
-    )
-}
-
-fn written(paths: &[PathBuf]) -> String {
-    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-    match names.split_last() {
-        Some((last, [])) => last.clone(),
-        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
-        None => String::new(),
-    }
-}
-
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Params { markdown } => {
@@ -391,8 +340,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Docs { readme } => {
-            let text = std::fs::read_to_string(&readme)
-                .map_err(|e| Error::input(format!("--readme {}: {e}", readme.display())))?;
+            let text = frictionmap::error::read_input(&readme, "--readme", 16 << 20)?;
             let new = command::docs::regenerate_readme(&text).ok_or_else(|| {
                 Error::input(format!(
                     "--readme {}: lacks the <!-- params:begin … --> / <!-- metrics:begin … --> markers",
@@ -427,24 +375,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             } else {
                 None
             };
-            println!(
-                "{:>9} {:>7} {:>14} {:>14} {:>9}",
-                "N", "steps", "cpu steps/s", "gpu steps/s", "gpu/cpu"
-            );
+            println!("{}", terminal::BENCH_HEADER);
             run_bench(&plan, gpu.as_ref(), &mut |r: BenchRow| {
-                let fmt =
-                    |r: Option<f64>| r.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into());
-                let ratio = r
-                    .ratio()
-                    .map(|v| format!("{v:.2}"))
-                    .unwrap_or_else(|| "–".into());
-                println!(
-                    "{:>9} {:>7} {:>14} {:>14} {ratio:>9}",
-                    r.instances,
-                    r.steps,
-                    fmt(r.cpu),
-                    fmt(r.gpu)
-                );
+                println!("{}", terminal::bench_row(&r))
             })
         }
         Command::Simulate {
@@ -571,18 +504,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             let stem = frictionmap::plot::plot_csv(&csv, &x, &y, out.as_deref(), log_x, log_y)?;
             eprintln!("wrote {0}.png and {0}.svg", stem.display());
             Ok(())
-        }
-    }
-}
-
-fn print_indices(rows: &[IndexRow]) {
-    for r in rows {
-        match r.ci {
-            Some((lo, hi)) => eprintln!(
-                "{:<26} {:<8} {:>9.4}  [{:.4}, {:.4}]",
-                r.parameter, r.index, r.value, lo, hi
-            ),
-            None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
         }
     }
 }

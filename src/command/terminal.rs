@@ -1,0 +1,94 @@
+//! The one place that writes to the terminal: the costed plan, progress bars (drawn only on
+//! a terminal), the list of files written, sensitivity indices and benchmark rows.
+
+use crate::engine::plan::Cost;
+use crate::explore::sensitivity::IndexRow;
+use crate::run::bench::BenchRow;
+use crate::run::Backend;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+pub fn progress_bar(total: u64) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {percent:>3}% {human_pos}/{human_len} instance-steps, ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
+
+/// A study's progress on standard error: the costed plan first, then a bar over its points.
+pub struct StudyProgress<'a> {
+    pub bar: indicatif::ProgressBar,
+    pub backend: &'a Backend,
+}
+
+impl crate::run::Progress for StudyProgress<'_> {
+    fn planned(&self, cost: &Cost) {
+        self.bar
+            .suspend(|| eprintln!("{}", plan_line(cost, self.backend)));
+    }
+    fn advanced(&self, done: usize, total: usize) {
+        self.bar.set_length(total as u64);
+        self.bar.set_position(done as u64);
+    }
+}
+
+/// The plan in one line: instances, step, instance-steps, memory and the estimated time.
+pub fn plan_line(cost: &Cost, backend: &Backend) -> String {
+    format!(
+        "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
+        cost.instances,
+        crate::run::output::short_float(cost.dt),
+        cost.instance_steps,
+        cost.peak_bytes as f64 / (1u64 << 20) as f64,
+        backend.estimate(cost),
+    )
+}
+
+/// File names as a list: "a", "a and b", "a, b and c".
+pub fn written(paths: &[PathBuf]) -> String {
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
+/// The header of `frictionmap bench`'s table.
+pub const BENCH_HEADER: &str = "        N   steps    cpu steps/s    gpu steps/s   gpu/cpu";
+
+/// One row of `frictionmap bench`'s table.
+pub fn bench_row(r: &BenchRow) -> String {
+    let fmt = |r: Option<f64>| r.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into());
+    let ratio = r
+        .ratio()
+        .map(|v| format!("{v:.2}"))
+        .unwrap_or_else(|| "–".into());
+    format!(
+        "{:>9} {:>7} {:>14} {:>14} {ratio:>9}",
+        r.instances,
+        r.steps,
+        fmt(r.cpu),
+        fmt(r.gpu)
+    )
+}
+
+/// Sensitivity indices, one per line, with their bootstrap interval where there is one.
+pub fn print_indices(rows: &[IndexRow]) {
+    for r in rows {
+        match r.ci {
+            Some((lo, hi)) => eprintln!(
+                "{:<26} {:<8} {:>9.4}  [{:.4}, {:.4}]",
+                r.parameter, r.index, r.value, lo, hi
+            ),
+            None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
+        }
+    }
+}
