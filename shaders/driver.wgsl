@@ -31,9 +31,23 @@ fn instance_index(gid: vec3<u32>) -> u32 {
     return gid.y * dispatch.row_width + gid.x;
 }
 
-// The ring slot that holds the sample of step k (ring_slot of friction.rs).
+// The ring slot that holds the sample of step k (ring_slot of friction.rs): k mod ring_len.
+// Computed once per dispatch; inside the time loop slots move by ±1 or by a few steps from the
+// current one, with a compare instead of an integer division (which 8-wide SIMD on a CPU
+// adapter does lane by lane).
 fn ring_slot(k: u32) -> u32 {
     return k % dispatch.ring_len;
+}
+
+// The slot of step j, from the slot of step k ≥ j, for k − j < ring_len.
+fn slot_before(slot_k: u32, k: u32, j: u32) -> u32 {
+    let s = i32(slot_k) - i32(k - j);
+    return u32(select(s, s + i32(dispatch.ring_len), s < 0));
+}
+
+// The slot after slot s.
+fn next_slot(s: u32) -> u32 {
+    return select(s + 1u, 0u, s + 1u == dispatch.ring_len);
 }
 
 fn ring_at(i: u32, slot: u32, which: u32) -> u32 {
@@ -43,7 +57,8 @@ fn ring_at(i: u32, slot: u32, which: u32) -> u32 {
 // F_n(t_k + stage·dt − T) of every ring (delayed_normal_force of friction.rs): linear
 // interpolation between step samples, F_n(0) before t = 0, the newest sample (step k) for later
 // queries. T/dt comes split into whole steps and a fraction so the fraction is exact in f32.
-fn delayed_forces(i: u32, k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
+// `slot_k` is the slot of step k; every sample read is at most ring_len − 1 steps older.
+fn delayed_forces(i: u32, k: u32, slot_k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
     if N_RINGS == 0u {
         return vec4<f32>(0.0);
     }
@@ -55,8 +70,8 @@ fn delayed_forces(i: u32, k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
     let j = select(select(j_raw, i32(k), after_newest), 0, before_start);
     let frac = select(offset - whole, 0.0, before_start || after_newest);
     let next = min(j + 1, i32(k));
-    let s0 = ring_slot(u32(j));
-    let s1 = ring_slot(u32(next));
+    let s0 = slot_before(slot_k, k, u32(j));
+    let s1 = slot_before(slot_k, k, u32(next));
     if N_RINGS == 1u {
         let h0 = ring[ring_at(i, s0, 0u)];
         let h1 = ring[ring_at(i, s1, 0u)];
@@ -67,8 +82,7 @@ fn delayed_forces(i: u32, k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
     return h0 + (h1 - h0) * frac;
 }
 
-fn record_forces(i: u32, k: u32, f: vec4<f32>) {
-    let slot = ring_slot(k);
+fn record_forces(i: u32, slot: u32, f: vec4<f32>) {
     if N_RINGS >= 1u {
         ring[ring_at(i, slot, 0u)] = f.x;
     }
@@ -113,7 +127,7 @@ fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let base = i * 2u * STATE_WORDS;
-    let f0 = recorded_normal_forces(coeffs[i], load_state(base));
+    let f0 = recorded_normal_forces(specialise(coeffs[i]), load_state(base));
     let n = dispatch.n_instances;
     for (var s = 0u; s < dispatch.ring_len * N_RINGS; s++) {
         let which = s % max(N_RINGS, 1u);
@@ -136,7 +150,8 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if status[2u * i] != 0u {
         return;
     }
-    let c = coeffs[i];
+    // What every instance of the batch shares is a constant of the pipeline (specialise).
+    let c = specialise(coeffs[i]);
     let dt = dispatch.dt;
     let one = dispatch.one;
     let base = i * 2u * STATE_WORDS;
@@ -147,6 +162,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var diverged = false;
     var diverged_step = 0u;
     let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
+    var slot_k = ring_slot(dispatch.k0);
     for (var k = dispatch.k0; k < k_stop; k++) {
         if !state_finite(y) {
             diverged = true;
@@ -155,9 +171,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let inputs = step_inputs(c, k);
         // Stages 2 and 3 read the memory at the same time.
-        let f_n0 = delayed_forces(i, k, 0.0, c);
-        let f_nh = delayed_forces(i, k, RK4_C1, c);
-        let f_n1 = delayed_forces(i, k, RK4_C3, c);
+        let f_n0 = delayed_forces(i, k, slot_k, 0.0, c);
+        let f_nh = delayed_forces(i, k, slot_k, RK4_C1, c);
+        let f_n1 = delayed_forces(i, k, slot_k, RK4_C3, c);
         let r1 = model_rhs(c, i, y, k, 0.0, inputs, f_n0);
         if out_of_bounds(c, y, r1.obs) {
             diverged = true;
@@ -181,7 +197,8 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let t = state_axpy(y, 1.0, yc);
         comp = state_axpy(state_axpy(state_scale(t, one), -1.0, y), -1.0, yc);
         y = t;
-        record_forces(i, k + 1u, recorded_normal_forces(c, y));
+        slot_k = next_slot(slot_k);
+        record_forces(i, slot_k, recorded_normal_forces(c, y));
         if ((k + 1u) % SUM_BLOCK) == 0u {
             fold_partial(sums_at, part);
             part = empty_partial();

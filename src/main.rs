@@ -7,6 +7,7 @@ use frictionmap::command;
 use frictionmap::command::terminal::{
     self, plan_line, print_indices, progress_bar, written, StudyProgress,
 };
+use frictionmap::engine::gpu::layout::Specialisation;
 use frictionmap::explore::sensitivity::{Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
@@ -58,6 +59,29 @@ enum BackendArg {
     Cpu,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SpecialiseArg {
+    /// Fold the modes and every coefficient a batch's instances share into its GPU pipeline
+    /// (fastest; a result then moves with what its batch shares by f32 rounding, ≤ 1e-5).
+    Full,
+    /// Fold only the modes (control, road, supply, demand): a result depends on its instance
+    /// alone, bit for bit, whatever batch it runs in.
+    Modes,
+    /// One pipeline per model, every coefficient loaded per instance.
+    Generic,
+}
+
+/// The integrator and, on a GPU, how its pipelines are specialised.
+#[derive(clap::Args, Clone, Copy)]
+struct BackendOpts {
+    /// Integrator.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
+    /// GPU only: what each batch's pipeline is specialised to.
+    #[arg(long, value_enum, default_value = "full")]
+    specialise: SpecialiseArg,
+}
+
 impl BackendArg {
     fn choice(self) -> BackendChoice {
         match self {
@@ -85,9 +109,8 @@ enum Command {
         /// defaults.
         #[arg(long, value_name = "FILE.csv")]
         params: Option<PathBuf>,
-        /// Integrator.
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: BackendArg,
+        #[command(flatten)]
+        backend: BackendOpts,
         /// Output CSV (default: standard output). A metadata file FILE.meta.json is written
         /// beside it.
         #[arg(long, value_name = "FILE.csv")]
@@ -126,9 +149,8 @@ enum Command {
         /// Bootstrap resamples for the confidence intervals (1 to 100000).
         #[arg(long, default_value_t = 1000)]
         bootstrap: usize,
-        /// Integrator.
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: BackendArg,
+        #[command(flatten)]
+        backend: BackendOpts,
         /// Folder for indices.csv, samples.csv and the chart (created if missing).
         #[arg(long, default_value = "sensitivity")]
         out_dir: PathBuf,
@@ -161,9 +183,8 @@ enum Command {
         /// Grid points per axis (2 to 1000).
         #[arg(long, default_value_t = 20)]
         steps: usize,
-        /// Integrator.
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: BackendArg,
+        #[command(flatten)]
+        backend: BackendOpts,
         /// Folder for map.csv and the pictures (created if missing).
         #[arg(long, default_value = "map")]
         out_dir: PathBuf,
@@ -311,9 +332,16 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
 }
 
 /// Opens the backend and says on standard error which one runs.
-fn open_backend(arg: BackendArg) -> Result<Backend, Error> {
+fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
     let mut note = None;
-    let backend = Backend::open(arg.choice(), &mut note)?;
+    let mut backend = Backend::open(opts.backend.choice(), &mut note)?;
+    if let Backend::Gpu(ctx) = &mut backend {
+        ctx.specialisation = match opts.specialise {
+            SpecialiseArg::Full => Specialisation::Full,
+            SpecialiseArg::Modes => Specialisation::Modes,
+            SpecialiseArg::Generic => Specialisation::Generic,
+        };
+    }
     if let Some(why) = note {
         eprintln!("no GPU adapter ({why}); using the CPU reference");
     }
@@ -378,7 +406,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             println!("{}", terminal::BENCH_HEADER);
             run_bench(&plan, gpu.as_ref(), &mut |r: BenchRow| {
                 println!("{}", terminal::bench_row(&r))
-            })
+            })?;
+            if let Some(Backend::Gpu(ctx)) = &gpu {
+                let (n, secs) = ctx.compile_stats();
+                eprintln!("compiled {n} GPU pipelines in {secs:.2} s (not in the rates above)");
+            }
+            Ok(())
         }
         Command::Simulate {
             scenario,

@@ -573,7 +573,8 @@ fn split_batches_give_the_same_results() {
     let batch = prepare(&instances, &common::timing(0.6, 0.2)).unwrap();
     let whole = frictionmap::engine::gpu::runner::run_batch(ctx, &batch, &|_| {}).unwrap();
     let split =
-        frictionmap::engine::gpu::runner::run_batch_in_chunks(ctx, &batch, 7, &|_| {}).unwrap();
+        frictionmap::engine::gpu::runner::run_batch_in_chunks(ctx, &batch, 7, None, &|_| {})
+            .unwrap();
     assert_eq!(whole, split);
     assert!(whole.iter().all(|r| r.status == Status::Ok));
 }
@@ -697,4 +698,140 @@ fn a_1000_second_run_agrees_with_the_cpu_as_closely_as_a_short_one() {
             assert!(rel <= 1e-4, "{}: cpu {x}, gpu {y}, rel {rel:.2e}", m.name());
         }
     }
+}
+
+/// Every specialisation a scenario can reach compiles: for every model, every combination of
+/// the modes its pipelines are keyed on, and (full specialisation) every corner layout and
+/// driven wheel of the full car, the composed module parses and validates with naga. No GPU
+/// needed.
+#[test]
+fn every_reachable_specialisation_validates() {
+    use frictionmap::engine::gpu::layout::{
+        specialise_fn, specialised_source, validate_source, Specialisation,
+    };
+    let mut checked = 0;
+    for model in ModelKind::ALL.iter().copied() {
+        for control in Control::ALL {
+            for road in Road::ALL {
+                for supply in Supply::ALL {
+                    for demand in Demand::ALL {
+                        for wheel in 0..4u8 {
+                            for mask in 0..16u8 {
+                                // The corners matter to the full car alone.
+                                if model != ModelKind::FullCar && (wheel > 0 || mask > 0) {
+                                    continue;
+                                }
+                                let modes = Modes {
+                                    model,
+                                    control: *control,
+                                    road: *road,
+                                    supply: *supply,
+                                    demand: *demand,
+                                    input_wheel: wheel,
+                                    friction_mask: mask,
+                                };
+                                let batch = build_batch(
+                                    &[spec(modes, &[])],
+                                    &Timing {
+                                        step: StepChoice::Auto,
+                                        duration: 1.0,
+                                        settle_time: 0.5,
+                                    },
+                                    2e-5,
+                                )
+                                .unwrap();
+                                let gpu: Vec<GpuCoeffs> =
+                                    batch.coeffs.iter().map(|c| c.to_gpu()).collect();
+                                let hows: &[Specialisation] = if wheel == 0 && mask < 2 {
+                                    &[Specialisation::Modes, Specialisation::Full]
+                                } else {
+                                    &[Specialisation::Full]
+                                };
+                                for &how in hows {
+                                    let source =
+                                        specialised_source(model, &specialise_fn(model, &gpu, how));
+                                    validate_source(&source)
+                                        .unwrap_or_else(|e| panic!("{modes:?} {how:?}: {e}"));
+                                    checked += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{checked} specialised modules validate");
+    assert!(checked > 1000);
+}
+
+/// A specialised pipeline is an optimisation, never another model: the same random batch run
+/// with the generic pipelines, with pipelines specialised to the modes and with pipelines
+/// specialised to everything the batch shares gives the same status everywhere and metrics
+/// within 1e-5 relative (f32 rounding of constants folded at compile time: the compiler may
+/// form a reciprocal once where the generic code divides).
+#[test]
+fn specialised_and_generic_pipelines_agree() {
+    use frictionmap::engine::gpu::layout::Specialisation;
+    use frictionmap::engine::gpu::runner::run_batch_specialised;
+    let Some(ctx) = gpu() else { return };
+    let mut rng = SplitMix64::new(77);
+    let t = Timing {
+        step: StepChoice::Auto,
+        duration: 0.3,
+        settle_time: 0.15,
+    };
+    // Groups sharing everything but two parameters, as a map's batch does, in every mode.
+    let mut worst = (0.0f64, String::new());
+    let mut compared = 0;
+    for full_car in [false, true] {
+        for _ in 0..6 {
+            let base = random_instance(&mut rng, full_car, 1.0 / 0.15);
+            let mut group = Vec::new();
+            for k in 0..64 {
+                let mut s = base.clone();
+                s.params[Param::Mu] *= 0.6 + 0.8 * (k as f64 / 63.0);
+                s.params[Param::B] *= 0.5 + (k % 8) as f64 / 8.0;
+                group.push(s);
+            }
+            let Ok(batch) = prepare(&group, &t) else {
+                continue;
+            };
+            if batch.dt < 2e-6 {
+                continue;
+            }
+            let run = |how| run_batch_specialised(ctx, &batch, Some(how), &|_| {}).unwrap();
+            let generic = run(Specialisation::Generic);
+            for how in [Specialisation::Modes, Specialisation::Full] {
+                let other = run(how);
+                for (i, (g, o)) in generic.iter().zip(&other).enumerate() {
+                    assert_eq!(g.status, o.status, "{how:?} #{i} {:?}", base.modes);
+                    for &m in Metric::ALL {
+                        if let (Some(x), Some(y)) = (g.metrics[m.index()], o.metrics[m.index()]) {
+                            let floor = absolute_floor(m, g, &group[i], batch.dt);
+                            let rel = (x - y).abs() / (x.abs() + floor);
+                            if rel > worst.0 {
+                                worst = (
+                                    rel,
+                                    format!("{how:?} {} {:?} {x:e} {y:e}", m.name(), base.modes),
+                                );
+                            }
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{compared} metric values compared; largest difference {:.2e} ({})",
+        worst.0, worst.1
+    );
+    assert!(compared > 1000);
+    assert!(
+        worst.0 <= 1e-5,
+        "specialised and generic differ by {:.2e}: {}",
+        worst.0,
+        worst.1
+    );
 }

@@ -132,6 +132,34 @@ macro_rules! coefficient_record {
             s
         }
 
+        /// The WGSL `specialise` function of a group of instances: every field in `fold` that
+        /// has the same value in every instance of `group` becomes a constant (its exact f32
+        /// bits), so the shader compiler folds it into the arithmetic and drops the branches
+        /// it decides. The fields left out still come from each instance's record.
+        pub fn wgsl_specialise(group: &[GpuCoeffs], fold: &dyn Fn(&str) -> bool) -> String {
+            let mut s = String::from("// Generated for this batch (src/model/coeffs.rs): what every instance shares is a constant.\nfn specialise(c_in: Coeffs) -> Coeffs {\n    var c = c_in;\n");
+            if let Some(first) = group.first() {
+                $(
+                    if fold(stringify!($iname)) && group.iter().all(|g| g.$iname == first.$iname) {
+                        s.push_str(&format!("    c.{} = {}u;\n", stringify!($iname), first.$iname));
+                    }
+                )*
+                $(
+                    if fold(stringify!($fname))
+                        && group.iter().all(|g| g.$fname.to_bits() == first.$fname.to_bits())
+                    {
+                        s.push_str(&format!(
+                            "    c.{} = bitcast<f32>({:#010x}u);\n",
+                            stringify!($fname),
+                            first.$fname.to_bits()
+                        ));
+                    }
+                )*
+            }
+            s.push_str("    return c;\n}\n");
+            s
+        }
+
         /// (field name, byte offset) of every member of [`GpuCoeffs`], in declaration order
         /// (for the layout test against the WGSL struct).
         pub fn gpu_coeff_offsets() -> Vec<(&'static str, usize)> {

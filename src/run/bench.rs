@@ -163,7 +163,12 @@ pub fn run_bench(
             None
         };
         let gpu = match gpu {
-            Some(g) => Some(measure(semi_active_batch(n, duration)?, g)?.per_second()),
+            Some(g) => {
+                // A small run of the same modes first, so that compiling the pipeline is not
+                // timed (it is reported on its own).
+                measure(semi_active_batch(n.min(64), MIN_STEPS as f64 * DT)?, g)?;
+                Some(measure(semi_active_batch(n, duration)?, g)?.per_second())
+            }
             None => None,
         };
         row(BenchRow {

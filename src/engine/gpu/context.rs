@@ -1,7 +1,7 @@
 //! Adapter choice and the GPU context: device, queue, pipelines and bind-group layout, created
 //! once and reused for every batch (tests hand one context to many runs).
 
-use super::layout::{shader_source, validate_shader, DispatchParams};
+use super::layout::{specialised_source, validate_source, DispatchParams, Specialisation, GENERIC};
 use crate::error::Error;
 use crate::model::ModelKind;
 
@@ -24,8 +24,21 @@ pub struct GpuContext {
     pub(crate) layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pub workgroup_size: u32,
-    /// Each model's pipelines, built on first use (most runs need one model).
-    pipelines: [std::sync::OnceLock<Result<Pipelines, Error>>; 3],
+    /// How batches are specialised by default ([`Specialisation::Modes`]: a result depends on
+    /// its instance alone, bit for bit; `Full` also folds what a batch's instances share, which
+    /// is faster and moves results by f32 rounding, ≤ 1e-5 relative).
+    pub specialisation: Specialisation,
+    /// Pipelines by (model, `specialise` function), built on first use and kept for the life
+    /// of the context: a sweep's batches share their specialisation and compile once.
+    cache: std::sync::Mutex<PipelineCache>,
+}
+
+#[derive(Default)]
+struct PipelineCache {
+    built: std::collections::HashMap<(ModelKind, String), std::sync::Arc<Pipelines>>,
+    /// Pipelines compiled so far and the seconds it took.
+    compiled: usize,
+    compile_seconds: f64,
 }
 
 /// A model's (init, integrate) pipelines.
@@ -161,30 +174,59 @@ impl GpuContext {
             layout,
             pipeline_layout,
             workgroup_size,
-            pipelines: Default::default(),
+            specialisation: Specialisation::Modes,
+            cache: Default::default(),
         };
         // Build the quarter car's pipelines now so that a broken driver fails at open.
         ctx.pipelines(ModelKind::QuarterCar)?;
         Ok(ctx)
     }
 
-    /// A model's pipelines, built on first use.
-    pub(crate) fn pipelines(&self, model: ModelKind) -> Result<&Pipelines, Error> {
-        self.pipelines[model as usize]
-            .get_or_init(|| self.build_pipelines(model))
-            .as_ref()
-            .map_err(|e| e.clone())
+    /// A model's generic pipelines, built on first use.
+    pub(crate) fn pipelines(&self, model: ModelKind) -> Result<std::sync::Arc<Pipelines>, Error> {
+        self.pipelines_for(model, GENERIC)
     }
 
-    fn build_pipelines(&self, model: ModelKind) -> Result<Pipelines, Error> {
+    /// A model's pipelines with a given `specialise` function, built on first use and cached.
+    pub(crate) fn pipelines_for(
+        &self,
+        model: ModelKind,
+        specialise: &str,
+    ) -> Result<std::sync::Arc<Pipelines>, Error> {
+        let key = (model, specialise.to_string());
+        if let Some(p) = self.lock_cache().built.get(&key) {
+            return Ok(p.clone());
+        }
+        let start = std::time::Instant::now();
+        let built = std::sync::Arc::new(self.build_pipelines(model, specialise)?);
+        let mut cache = self.lock_cache();
+        cache.compiled += 1;
+        cache.compile_seconds += start.elapsed().as_secs_f64();
+        cache.built.insert(key, built.clone());
+        Ok(built)
+    }
+
+    fn lock_cache(&self) -> std::sync::MutexGuard<'_, PipelineCache> {
+        // A panic while holding the lock leaves a cache that is still consistent.
+        self.cache.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Pipelines compiled by this context so far, and the seconds that took.
+    pub fn compile_stats(&self) -> (usize, f64) {
+        let c = self.lock_cache();
+        (c.compiled, c.compile_seconds)
+    }
+
+    fn build_pipelines(&self, model: ModelKind, specialise: &str) -> Result<Pipelines, Error> {
+        let source = specialised_source(model, specialise);
         // Validate with naga first so a shader error is a message, not a panic in wgpu's handler.
-        validate_shader(model)
+        validate_source(&source)
             .map_err(|e| Error::gpu(format!("the {} WGSL does not validate: {e}", model.name())))?;
         let device = &self.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(model.name()),
-            source: wgpu::ShaderSource::Wgsl(shader_source(model).into()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let constants = [("workgroup_size", self.workgroup_size as f64)];
         let pipeline = |entry: &str| {

@@ -162,11 +162,65 @@ fn sums_wgsl(kinds: &[Reduce]) -> String {
     s
 }
 
-/// A model's whole WGSL module.
+/// The `specialise` of the generic module: every coefficient comes from the instance's record.
+pub const GENERIC: &str = "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n";
+
+/// What a group of instances shares, folded into its pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Specialisation {
+    /// Nothing: one module per model, every coefficient loaded per instance.
+    Generic,
+    /// The modes (control, road, supply, demand, corners): each pipeline holds only the code
+    /// paths its instances take.
+    Modes,
+    /// The modes and every coefficient the instances share.
+    Full,
+}
+
+/// The modes a model's module branches on, which its pipelines are specialised to: the quarter
+/// car's control law, road and supply; the drive's demand and supply; the full car's road and
+/// supply (its corners' dampers and the driven wheel only under full specialisation, which
+/// would otherwise make up to 512 pipelines of one model).
+pub fn mode_fields(model: ModelKind) -> &'static [&'static str] {
+    match model {
+        ModelKind::QuarterCar => &["model", "control", "road", "supply"],
+        ModelKind::HydraulicDrive => &["model", "demand", "supply"],
+        ModelKind::FullCar => &["model", "road", "supply"],
+    }
+}
+
+/// The modes of an instance that choose its pipeline (see [`mode_fields`]).
+pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
+    match ModelKind::ALL[c.model as usize] {
+        ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, 0],
+        ModelKind::HydraulicDrive => [c.model, 0, 0, c.supply, c.demand],
+        ModelKind::FullCar => [c.model, 0, c.road, c.supply, 0],
+    }
+}
+
+/// The `specialise` function for a group of instances of one model and one [`mode_key`].
+pub fn specialise_fn(model: ModelKind, group: &[GpuCoeffs], how: Specialisation) -> String {
+    use crate::model::coeffs::wgsl_specialise;
+    match how {
+        Specialisation::Generic => GENERIC.to_string(),
+        Specialisation::Modes => wgsl_specialise(group, &|f| mode_fields(model).contains(&f)),
+        // k_start and k_end differ between instances of a sine sweep and change nothing in
+        // the arithmetic; p_ref is set from each initial state. All are folded where shared.
+        Specialisation::Full => wgsl_specialise(group, &|_| true),
+    }
+}
+
+/// A model's whole WGSL module (generic).
 pub fn shader_source(model: ModelKind) -> String {
+    specialised_source(model, GENERIC)
+}
+
+/// A model's whole WGSL module with a given `specialise` function.
+pub fn specialised_source(model: ModelKind, specialise: &str) -> String {
     let mut s = String::new();
     s.push_str("// ---- generated: Coeffs ----\n");
     s.push_str(&crate::model::coeffs::wgsl_coeffs_struct());
+    s.push_str(specialise);
     s.push_str("// ---- generated: RK4 tableau (src/numerics/rk4.rs) ----\n");
     s.push_str(&crate::numerics::rk4::wgsl_constants());
     for (name, text) in shader_files(model) {
@@ -179,9 +233,14 @@ pub fn shader_source(model: ModelKind) -> String {
     s
 }
 
-/// Parses and validates a model's module with naga (no GPU needed).
+/// Parses and validates a model's generic module with naga (no GPU needed).
 pub fn validate_shader(model: ModelKind) -> Result<naga::Module, String> {
-    let source = shader_source(model);
+    validate_source(&shader_source(model))
+}
+
+/// Parses and validates a composed module with naga.
+pub fn validate_source(source: &str) -> Result<naga::Module, String> {
+    let source = source.to_string();
     let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.emit_to_string(&source))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),

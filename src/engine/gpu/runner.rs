@@ -5,7 +5,10 @@
 //! device's buffer or dispatch limits are split into chunks transparently.
 
 use super::context::GpuContext;
-use super::layout::{rings, state_words, sum_vec4s, DispatchParams, GpuCoeffs, SUM_BLOCK};
+use super::layout::{
+    mode_key, rings, specialise_fn, state_words, sum_vec4s, DispatchParams, GpuCoeffs,
+    Specialisation, SUM_BLOCK,
+};
 use crate::engine::batch::{finish, Batch, InstanceResult};
 use crate::error::Error;
 use crate::model::Status;
@@ -65,14 +68,27 @@ pub fn run_batch(
     batch: &Batch,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
-    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch), progress)
+    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch), None, progress)
 }
 
-/// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity).
+/// [`run_batch`] with a given specialisation (None: the context's).
+pub fn run_batch_specialised(
+    ctx: &GpuContext,
+    batch: &Batch,
+    how: Option<Specialisation>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<InstanceResult>, Error> {
+    run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch), how, progress)
+}
+
+/// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity). Each
+/// chunk runs group by group: the instances of one model and one set of modes share a
+/// pipeline specialised to them.
 pub fn run_batch_in_chunks(
     ctx: &GpuContext,
     batch: &Batch,
     capacity: usize,
+    how: Option<Specialisation>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<InstanceResult>, Error> {
     let capacity = capacity.clamp(1, chunk_capacity(ctx, batch));
@@ -81,17 +97,21 @@ pub fn run_batch_in_chunks(
     let mut start = 0;
     while start < batch.len() {
         let end = (start + capacity).min(batch.len());
-        // Each model's instances of the chunk run with that model's pipelines.
+        let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
+        for i in start..end {
+            groups
+                .entry(mode_key(&batch.coeffs[i]))
+                .or_default()
+                .push(i);
+        }
         let mut chunk_results = vec![None; end - start];
         let mut done_in_chunk = 0u64;
-        for model in crate::model::ModelKind::ALL {
-            let idx: Vec<usize> = (start..end).filter(|&i| batch.model(i) == *model).collect();
-            if idx.is_empty() {
-                continue;
-            }
-            let sub = batch.subset(&idx);
+        for idx in groups.values() {
+            let sub = batch.subset(idx);
+            let model = sub.model(0);
+            let how = how.unwrap_or(ctx.specialisation);
             let before = done_before + done_in_chunk;
-            let results = run_chunk(ctx, &sub, *model, &|d| progress(before + d))?;
+            let results = run_chunk(ctx, &sub, model, how, &|d| progress(before + d))?;
             done_in_chunk += sub.instance_steps();
             for (&i, r) in idx.iter().zip(results) {
                 chunk_results[i - start] = Some(r);
@@ -302,19 +322,21 @@ impl DispatchPlan {
     }
 }
 
-/// Runs every instance of a batch of one model with that model's pipelines.
+/// Runs every instance of a batch of one model and one set of modes with a pipeline
+/// specialised to what they share.
 fn run_chunk(
     ctx: &GpuContext,
     batch: &Batch,
     model: crate::model::ModelKind,
+    how: Specialisation,
     progress: &dyn Fn(u64),
 ) -> Result<Vec<InstanceResult>, Error> {
-    let pipelines = ctx.pipelines(model)?;
     let range = 0..batch.len();
     let coeffs = &batch.coeffs[range.clone()];
     let n = coeffs.len();
     let words = state_words(model);
     let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
+    let pipelines = ctx.pipelines_for(model, &specialise_fn(model, &gpu_coeffs, how))?;
     // Each instance's state, then its (zero) compensation.
     let mut states = vec![0.0f32; n * 2 * words];
     for (j, i) in range.clone().enumerate() {
