@@ -12,6 +12,7 @@ use frictionmap::explore::sensitivity::{Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
 use frictionmap::run::bench::{open_gpu, run_bench, BenchPlan, BenchRow};
+use frictionmap::run::output::file::remove_if_new_and_empty;
 use frictionmap::run::output::prepare_dir;
 use frictionmap::run::{Backend, BackendChoice};
 use frictionmap::scenario::Scenario;
@@ -138,16 +139,16 @@ enum Command {
         case: Option<String>,
         /// Sobol': base sample N, a power of two from 2 to 65536 (N·(d + 2) runs; default
         /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         samples: Option<usize>,
         /// Morris grid levels p (even, 2 to 1000).
-        #[arg(long, default_value_t = 4)]
+        #[arg(long, default_value_t = 4, allow_negative_numbers = true)]
         levels: usize,
         /// Seed of the design and of the bootstrap.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
         /// Bootstrap resamples for the confidence intervals (1 to 100000).
-        #[arg(long, default_value_t = 1000)]
+        #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
         bootstrap: usize,
         #[command(flatten)]
         backend: BackendOpts,
@@ -181,7 +182,7 @@ enum Command {
         #[arg(long)]
         case: Option<String>,
         /// Grid points per axis (2 to 1000).
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
         steps: usize,
         #[command(flatten)]
         backend: BackendOpts,
@@ -216,20 +217,25 @@ enum Command {
     /// backend, for several batch sizes, and print the GPU/CPU ratio.
     Bench {
         /// Batch sizes (1 to 2^24 instances each).
-        #[arg(long, value_delimiter = ',', default_value = "1024,16384,131072")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "1024,16384,131072",
+            allow_negative_numbers = true
+        )]
         sizes: Vec<usize>,
         /// Also run N = 1 048 576 (needs ≈ 2 GiB of memory).
         #[arg(long)]
         large: bool,
         /// RK4 steps per instance, 200 to 10^7 (default: about 3·10⁷ instance-steps per size,
         /// 200 to 20 000).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         steps: Option<u64>,
         /// Backends to measure.
         #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
         backends: Vec<BenchBackend>,
         /// GPU workgroup size.
-        #[arg(long, default_value_t = frictionmap::engine::gpu::context::DEFAULT_WORKGROUP_SIZE)]
+        #[arg(long, default_value_t = frictionmap::engine::gpu::context::DEFAULT_WORKGROUP_SIZE, allow_negative_numbers = true)]
         workgroup_size: u32,
     },
     /// Print the metric table: name, unit, meaning.
@@ -475,19 +481,26 @@ fn run(cli: Cli) -> Result<(), Error> {
             let sc = Scenario::load(&scenario)?;
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
             settings.check()?;
-            prepare_dir(&out_dir, "--out-dir")?;
-            let backend = open_backend(backend)?;
-            let progress = StudyProgress {
-                bar: progress_bar(0),
-                backend: &backend,
-            };
-            let (result, files) = command::explore::sensitivity(
-                &sc, &objective, &settings, &backend, &out_dir, &progress,
-            )?;
-            progress.bar.finish_and_clear();
-            print_indices(&result.indices);
-            eprintln!("wrote {}", written(&files));
-            Ok(())
+            let existed = out_dir.exists();
+            let result = (|| {
+                prepare_dir(&out_dir, "--out-dir")?;
+                let backend = open_backend(backend)?;
+                let progress = StudyProgress {
+                    bar: progress_bar(0),
+                    backend: &backend,
+                };
+                let (result, files) = command::explore::sensitivity(
+                    &sc, &objective, &settings, &backend, &out_dir, &progress,
+                )?;
+                progress.bar.finish_and_clear();
+                print_indices(&result.indices);
+                eprintln!("wrote {}", written(&files));
+                Ok(())
+            })();
+            if result.is_err() {
+                remove_if_new_and_empty(&out_dir, existed);
+            }
+            result
         }
         Command::Map {
             scenario,
@@ -504,27 +517,34 @@ fn run(cli: Cli) -> Result<(), Error> {
             let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
             frictionmap::explore::map::axes(&sc, &x, &y)?;
             frictionmap::explore::map::check_steps(steps)?;
-            prepare_dir(&out_dir, "--out-dir")?;
-            let backend = open_backend(backend)?;
-            let progress = StudyProgress {
-                bar: progress_bar(0),
-                backend: &backend,
-            };
-            let files = command::explore::map(
-                &sc,
-                &objective,
-                &command::explore::MapArgs {
-                    x: &x,
-                    y: &y,
-                    steps,
-                },
-                &backend,
-                &out_dir,
-                &progress,
-            )?;
-            progress.bar.finish_and_clear();
-            eprintln!("wrote {}", written(&files));
-            Ok(())
+            let existed = out_dir.exists();
+            let result = (|| {
+                prepare_dir(&out_dir, "--out-dir")?;
+                let backend = open_backend(backend)?;
+                let progress = StudyProgress {
+                    bar: progress_bar(0),
+                    backend: &backend,
+                };
+                let files = command::explore::map(
+                    &sc,
+                    &objective,
+                    &command::explore::MapArgs {
+                        x: &x,
+                        y: &y,
+                        steps,
+                    },
+                    &backend,
+                    &out_dir,
+                    &progress,
+                )?;
+                progress.bar.finish_and_clear();
+                eprintln!("wrote {}", written(&files));
+                Ok(())
+            })();
+            if result.is_err() {
+                remove_if_new_and_empty(&out_dir, existed);
+            }
+            result
         }
         Command::Plot {
             csv,

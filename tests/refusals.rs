@@ -35,7 +35,11 @@ fn refused(name: &str, scenario: &str, args: &[&str], needles: &[&str]) -> Strin
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "{name}: exit code; stderr: {err}");
-    let lines: Vec<&str> = err.lines().collect();
+    // A refusal found after the backend opened follows its two report lines.
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("backend: ") && !l.starts_with("plan: "))
+        .collect();
     assert_eq!(lines.len(), 1, "{name}: one line: {err}");
     assert!(lines[0].starts_with("error: "), "{name}: {err}");
     for n in needles {
@@ -276,4 +280,128 @@ fn help_lists_every_model_control_road_supply_and_demand_and_every_option_has_a_
             );
         }
     }
+}
+
+/// What an attack with generated bad input found: each refusal is one line, names the cause,
+/// and leaves nothing behind (no output folder it created, no half-written tables).
+#[test]
+fn bad_outputs_and_values_found_by_generated_input_are_refused_cleanly() {
+    // A path that names a folder.
+    refused(
+        "out-slash",
+        BASE,
+        &["simulate", "{}", "--backend", "cpu", "--out", "{out}/"],
+        &["ends in a path separator", "names a folder"],
+    );
+    // A map whose axis is not in the [space]: the output folder is not created.
+    refused(
+        "map-axis",
+        SPACE,
+        &[
+            "map",
+            "{}",
+            "--x",
+            "mux",
+            "--y",
+            "spring_rate",
+            "--metric",
+            "body_accel_rms",
+            "--out-dir",
+            "{out}",
+        ],
+        &["--x `mux`", "did you mean `mu`"],
+    );
+    // A Sobol' study of a metric the space does not move: no NaN tables are written.
+    refused(
+        "sobol-constant",
+        SPACE,
+        &[
+            "sensitivity",
+            "{}",
+            "--method",
+            "sobol",
+            "--metric",
+            "road_accel_rms",
+            "--samples",
+            "4",
+            "--backend",
+            "cpu",
+            "--out-dir",
+            "{out}",
+        ],
+        &["road_accel_rms", "at every sample", "indices are undefined"],
+    );
+    // A TOML error names the line it is on.
+    refused(
+        "toml-duplicate",
+        "[simulation]\nduration = 1.0\nduration = 2.0\n",
+        &["simulate", "{}", "--out", "{out}"],
+        &["scenario.toml:3:1", "duplicate key", "duration = 2.0"],
+    );
+    // A value with a newline is echoed escaped, on one line.
+    refused(
+        "newline",
+        "[simulation]\nmodel = \"quarter_car\\n\"\n",
+        &["simulate", "{}", "--out", "{out}"],
+        &["simulation.model", "\\n"],
+    );
+    // A NaN range says what is allowed.
+    refused(
+        "nan-range",
+        "[simulation]\n[space]\nmu = { from = 0.1, to = nan }\n",
+        &[
+            "map",
+            "{}",
+            "--x",
+            "mu",
+            "--y",
+            "b",
+            "--metric",
+            "body_accel_rms",
+            "--out-dir",
+            "{out}",
+        ],
+        &["space.mu", "finite", "0 ≤ mu ≤ 2"],
+    );
+    // A negative count names its option.
+    refused(
+        "negative",
+        SPACE,
+        &[
+            "map",
+            "{}",
+            "--x",
+            "damping_ratio",
+            "--y",
+            "spring_rate",
+            "--metric",
+            "body_accel_rms",
+            "--steps",
+            "-1",
+            "--out-dir",
+            "{out}",
+        ],
+        &["--steps", "'-1'"],
+    );
+    // A picture in a folder that does not exist.
+    let dir = scratch("plot-missing");
+    let csv = dir.join("t.csv");
+    std::fs::write(&csv, "road_frequency,body_accel_rms\n1,0.5\n2,0.6\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .args([
+            "plot",
+            csv.to_str().unwrap(),
+            "--x",
+            "road_frequency",
+            "--y",
+            "body_accel_rms",
+            "--out",
+        ])
+        .arg(dir.join("missing").join("pl"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("pl.png") && err.contains("missing"), "{err}");
 }

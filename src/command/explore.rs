@@ -24,6 +24,29 @@ pub fn sensitivity(
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
     let result = crate::explore::sensitivity::run(sc, objective, settings, backend, progress)?;
+    // Nothing is written unless some index is defined.
+    if !result.indices.iter().any(|r| r.value.is_finite()) {
+        let values: Vec<f64> = result
+            .samples
+            .iter()
+            .map(|s| s.2)
+            .filter(|v| v.is_finite())
+            .collect();
+        let constant = values.windows(2).all(|w| w[0] == w[1]);
+        return Err(Error::input(if !values.is_empty() && constant {
+            format!(
+                "{} is {} at every sample: it does not depend on the [space] parameters, so their indices are undefined",
+                result.objective, values[0]
+            )
+        } else {
+            format!(
+                "every index of {} is undefined: {} of {} samples gave no finite value",
+                result.objective,
+                result.samples.len() - values.len(),
+                result.samples.len()
+            )
+        }));
+    }
     write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
     write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
     let names: Vec<String> = result

@@ -60,7 +60,7 @@ impl Objective {
                 Ok(n.to_string())
             } else {
                 Err(Error::input(format!(
-                    "--{what} \"{n}\" is not a [[case]] of the scenario (cases: {})",
+                    "--{what} {n:?} is not a [[case]] of the scenario (cases: {})",
                     if names.is_empty() {
                         "none".to_string()
                     } else {

@@ -126,6 +126,14 @@ pub fn plot_csv(
             None => series.push((case, vec![(xv, yv)])),
         }
     }
+    if !series
+        .iter()
+        .any(|s| s.1.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
+    {
+        return Err(Error::input(format!(
+            "{where_}: no row has numbers in both `{x}` and `{y}`; choose numeric columns"
+        )));
+    }
     for s in &mut series {
         s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
         if s.0.is_empty() {

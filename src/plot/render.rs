@@ -17,7 +17,13 @@ pub(super) trait Figure {
 }
 
 fn output_paths(stem: &Path) -> Result<(PathBuf, PathBuf), Error> {
-    if stem.as_os_str().is_empty() || stem.file_name().is_none() {
+    if stem.as_os_str().is_empty()
+        || stem.file_name().is_none()
+        || stem
+            .as_os_str()
+            .to_string_lossy()
+            .ends_with(std::path::MAIN_SEPARATOR)
+    {
         return Err(Error::input(format!(
             "picture output \"{}\" must name a file stem (e.g. out/map, giving out/map.png and out/map.svg)",
             stem.display()
@@ -42,6 +48,9 @@ fn output_paths(stem: &Path) -> Result<(PathBuf, PathBuf), Error> {
 /// Draws `fig` into `<stem>.png` and `<stem>.svg`.
 pub(super) fn render<F: Figure>(stem: &Path, fig: &F) -> Result<(), Error> {
     let (png, svg) = output_paths(stem)?;
+    for path in [&png, &svg] {
+        check_picture_path(path)?;
+    }
     if !font_registered() {
         return Err(Error::io(&png, "the embedded font could not be loaded"));
     }
@@ -56,4 +65,28 @@ pub(super) fn render<F: Figure>(stem: &Path, fig: &F) -> Result<(), Error> {
         root.present().map_err(|e| Error::io(&svg, e))?;
     }
     Ok(())
+}
+
+/// A picture is written to a regular file in a folder that exists: anything else is refused
+/// (exit 2) before drawing, with the reason, instead of the drawing library's internal error.
+fn check_picture_path(path: &Path) -> Result<(), Error> {
+    let refuse = |why: &str| Error::input(format!("picture {}: {why}", path.display()));
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(refuse("is a folder")),
+        Ok(m) if !m.is_file() => {
+            return Err(refuse(
+                "is not a regular file; pictures are written to files",
+            ))
+        }
+        _ => {}
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(parent) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(refuse(&format!("{} is not a folder", parent.display()))),
+        Err(e) => Err(refuse(&format!("its folder {}: {e}", parent.display()))),
+    }
 }

@@ -20,7 +20,7 @@ pub(super) fn corner_index(key: &str, v: &Value) -> Result<u8, Error> {
         .map(|i| i as u8)
         .ok_or_else(|| {
             Error::input(format!(
-                "`{key}` = \"{s}\" is not a corner; expected one of {allowed}"
+                "`{key}` = {s:?} is not a corner; expected one of {allowed}"
             ))
         })
 }
@@ -110,7 +110,7 @@ pub(super) fn as_choice<T>(
     })?;
     parse(s).ok_or_else(|| {
         Error::input(format!(
-            "`{key}` = \"{s}\" is not allowed; expected one of {allowed}"
+            "`{key}` = {s:?} is not allowed; expected one of {allowed}"
         ))
     })
 }
@@ -131,8 +131,20 @@ pub(super) fn parse_scale(key: &str, t: &Table) -> Result<bool, Error> {
 }
 pub(super) fn check_range(key: &str, from: f64, to: f64, log: bool) -> Result<(), Error> {
     if !from.is_finite() || !to.is_finite() {
+        let range = key
+            .rsplit('.')
+            .next()
+            .and_then(crate::params::Param::from_name)
+            .map(|p| {
+                let s = p.spec();
+                format!(
+                    " numbers within {} ≤ {} ≤ {} {}",
+                    s.min, s.name, s.max, s.unit
+                )
+            })
+            .unwrap_or_default();
         return Err(Error::input(format!(
-            "`{key}`: from = {from}, to = {to} must be finite"
+            "`{key}`: from = {from}, to = {to}; both must be finite{range}"
         )));
     }
     if from >= to {

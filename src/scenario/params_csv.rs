@@ -54,7 +54,7 @@ pub fn read_params_csv(
         for (field, &p) in record.iter().zip(&columns) {
             let v: f64 = field.parse().map_err(|_| {
                 Error::input(format!(
-                    "{where_}: row {row}: `{}` = \"{field}\" is not a number (allowed: {} ≤ {} ≤ {} {})",
+                    "{where_}: row {row}: `{}` = {field:?} is not a number (allowed: {} ≤ {} ≤ {} {})",
                     p.name(),
                     p.spec().min,
                     p.name(),

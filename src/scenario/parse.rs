@@ -48,16 +48,35 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("; ");
-    let place = match e.span() {
+    let (place, shown) = match e.span() {
         Some(span) => {
-            let before = &text[..span.start.min(text.len())];
+            let mut start = span.start.min(text.len());
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let before = &text[..start];
             let line = before.matches('\n').count() + 1;
             let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            format!("{source}:{line}:{column}")
+            // The offending line itself (which key a duplicate or an overflow is on), cut to
+            // 60 characters and escaped so the message stays one line.
+            let text_of_line: String = text
+                .lines()
+                .nth(line - 1)
+                .unwrap_or("")
+                .trim()
+                .chars()
+                .take(60)
+                .collect();
+            let shown = if text_of_line.is_empty() {
+                String::new()
+            } else {
+                format!(" (at {:?})", text_of_line)
+            };
+            (format!("{source}:{line}:{column}"), shown)
         }
-        None => source.to_string(),
+        None => (source.to_string(), String::new()),
     };
-    Error::input(format!("{place}: invalid TOML: {what}"))
+    Error::input(format!("{place}: invalid TOML: {what}{shown}"))
 }
 
 /// Parses TOML text; a syntax error is one line, `SOURCE:LINE:COLUMN: invalid TOML: …`.
@@ -227,7 +246,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
     names.sort();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
         return Err(Error::input(format!(
-            "two [[case]] tables are named \"{}\"",
+            "two [[case]] tables are named {:?}",
             w[0]
         )));
     }

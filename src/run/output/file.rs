@@ -36,6 +36,18 @@ impl OutputFile {
     /// Checks `path` and opens the file that will become it. `what` names the path in messages
     /// (`--out`, `the metadata file`).
     pub fn create(path: &Path, what: &str) -> Result<OutputFile, Error> {
+        // `out.csv/` names a folder; Path would quietly drop the slash.
+        if path
+            .as_os_str()
+            .to_string_lossy()
+            .ends_with(std::path::MAIN_SEPARATOR)
+        {
+            return Err(refused(
+                what,
+                path,
+                "ends in a path separator, so it names a folder; give the name of a file",
+            ));
+        }
         let name = match path.file_name() {
             Some(n) => n.to_string_lossy().into_owned(),
             None => return Err(refused(what, path, "is not a file name")),
@@ -186,11 +198,27 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// Checks an output folder (`--out-dir`) and creates it if it is missing.
 pub fn prepare_dir(dir: &Path, what: &str) -> Result<(), Error> {
     match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() => Ok(()),
-        Ok(_) => Err(refused(what, dir, "is a file, not a folder")),
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(refused(what, dir, "is a file, not a folder")),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::create_dir_all(dir)
-            .map_err(|e| refused(what, dir, format!("cannot be created: {}", short(&e)))),
-        Err(e) => Err(refused(what, dir, short(&e))),
+            .map_err(|e| refused(what, dir, format!("cannot be created: {}", short(&e))))?,
+        Err(e) => return Err(refused(what, dir, short(&e))),
+    }
+    // A folder that exists may still refuse files (/proc/self, a read-only mount): find out
+    // now, before anything runs, with a file that is removed at once.
+    tempfile::Builder::new()
+        .prefix(".frictionmap-probe-")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| refused(what, dir, format!("cannot hold new files: {}", short(&e))))
+}
+
+/// Removes `dir` if it is empty and did not exist before (`existed`): a refused or failed study
+/// leaves no folder it created behind.
+pub fn remove_if_new_and_empty(dir: &Path, existed: bool) {
+    if !existed {
+        // Fails, harmlessly, where the folder holds anything.
+        let _ = std::fs::remove_dir(dir);
     }
 }
 
