@@ -11,7 +11,7 @@ use frictionmap::engine::gpu::layout::Specialisation;
 use frictionmap::explore::sensitivity::{Method, Settings};
 use frictionmap::explore::study::Objective;
 use frictionmap::model::{Control, Demand, ModelKind, Road, Supply};
-use frictionmap::run::bench::{open_gpu, run_bench, BenchPlan, BenchRow};
+use frictionmap::run::bench::{open_gpu, run_bench, BenchCase, BenchPlan, BenchRow};
 use frictionmap::run::output::file::remove_if_new_and_empty;
 use frictionmap::run::output::prepare_dir;
 use frictionmap::run::{Backend, BackendChoice};
@@ -216,13 +216,18 @@ enum Command {
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each
     /// backend, for several batch sizes, and print the GPU/CPU ratio.
     Bench {
-        /// Batch sizes (1 to 2^24 instances each).
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "1024,16384,131072",
-            allow_negative_numbers = true
-        )]
+        /// Workloads: quarter_car_sine, quarter_car_random, hydraulic_drive, full_car.
+        #[arg(long, value_delimiter = ',', default_value = "quarter_car_sine")]
+        cases: Vec<String>,
+        /// Every workload at N = 10³, 10⁴, 10⁵ and 10⁶ (unless --sizes is given; the CPU
+        /// reference up to 10⁵).
+        #[arg(long)]
+        suite: bool,
+        /// Print the rows as JSON (one array) on standard output instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Batch sizes (1 to 2^24 instances each; default 1024,16384,131072).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
         sizes: Vec<usize>,
         /// Also run N = 1 048 576 (needs ≈ 2 GiB of memory).
         #[arg(long)]
@@ -237,6 +242,9 @@ enum Command {
         /// GPU workgroup size.
         #[arg(long, default_value_t = frictionmap::engine::gpu::context::DEFAULT_WORKGROUP_SIZE, allow_negative_numbers = true)]
         workgroup_size: u32,
+        /// GPU only: what each batch's pipeline is specialised to.
+        #[arg(long, value_enum, default_value = "full")]
+        specialise: SpecialiseArg,
     },
     /// Print the metric table: name, unit, meaning.
     Metrics {
@@ -337,16 +345,30 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
     Some(dir)
 }
 
+impl SpecialiseArg {
+    fn name(self) -> &'static str {
+        match self {
+            SpecialiseArg::Full => "full",
+            SpecialiseArg::Modes => "modes",
+            SpecialiseArg::Generic => "generic",
+        }
+    }
+}
+
+fn specialisation(arg: SpecialiseArg) -> Specialisation {
+    match arg {
+        SpecialiseArg::Full => Specialisation::Full,
+        SpecialiseArg::Modes => Specialisation::Modes,
+        SpecialiseArg::Generic => Specialisation::Generic,
+    }
+}
+
 /// Opens the backend and says on standard error which one runs.
 fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
     let mut note = None;
     let mut backend = Backend::open(opts.backend.choice(), &mut note)?;
     if let Backend::Gpu(ctx) = &mut backend {
-        ctx.specialisation = match opts.specialise {
-            SpecialiseArg::Full => Specialisation::Full,
-            SpecialiseArg::Modes => Specialisation::Modes,
-            SpecialiseArg::Generic => Specialisation::Generic,
-        };
+        ctx.specialisation = specialisation(opts.specialise);
     }
     if let Some(why) = note {
         eprintln!("no GPU adapter ({why}); using the CPU reference");
@@ -386,33 +408,84 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Bench {
+            cases,
+            suite,
+            json,
             mut sizes,
             large,
             steps,
             backends,
             workgroup_size,
+            specialise,
         } => {
+            let cases = if suite {
+                BenchCase::ALL.to_vec()
+            } else {
+                cases
+                    .iter()
+                    .map(|c| {
+                        BenchCase::from_name(c).ok_or_else(|| {
+                            Error::input(format!(
+                                "--cases: unknown case `{c}`; expected any of {}",
+                                BenchCase::ALL.map(|c| c.name()).join(", ")
+                            ))
+                        })
+                    })
+                    .collect::<Result<_, _>>()?
+            };
+            if sizes.is_empty() {
+                sizes = if suite {
+                    vec![1_000, 10_000, 100_000, 1_000_000]
+                } else {
+                    vec![1024, 16384, 131072]
+                };
+            }
             if large {
                 sizes.push(1 << 20);
             }
             let plan = BenchPlan {
+                cases,
                 sizes,
                 steps,
                 cpu: backends.contains(&BenchBackend::Cpu),
                 gpu: backends.contains(&BenchBackend::Gpu),
+                cpu_max_size: if suite { 100_000 } else { usize::MAX },
             };
             plan.check()?;
             let gpu = if plan.gpu {
-                let g = open_gpu(workgroup_size)?;
+                let mut g = open_gpu(workgroup_size)?;
+                if let Backend::Gpu(ctx) = &mut g {
+                    ctx.specialisation = specialisation(specialise);
+                }
                 eprintln!("gpu adapter: {}", g.describe());
                 Some(g)
             } else {
                 None
             };
-            println!("{}", terminal::BENCH_HEADER);
+            let cpu_name = Backend::Cpu.describe();
+            let gpu_name = gpu.as_ref().map(Backend::describe);
+            let mut rows = Vec::new();
+            if !json {
+                println!("{}", terminal::BENCH_HEADER);
+            }
             run_bench(&plan, gpu.as_ref(), &mut |r: BenchRow| {
-                println!("{}", terminal::bench_row(&r))
+                if json {
+                    rows.push(terminal::bench_json(
+                        &r,
+                        &cpu_name,
+                        gpu_name.as_deref(),
+                        specialise.name(),
+                    ));
+                } else {
+                    println!("{}", terminal::bench_row(&r));
+                }
             })?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&rows).unwrap_or_default()
+                );
+            }
             if let Some(Backend::Gpu(ctx)) = &gpu {
                 let (n, secs) = ctx.compile_stats();
                 eprintln!("compiled {n} GPU pipelines in {secs:.2} s (not in the rates above)");

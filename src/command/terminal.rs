@@ -72,7 +72,8 @@ pub fn bench_row(r: &BenchRow) -> String {
         .map(|v| format!("{v:.2}"))
         .unwrap_or_else(|| "–".into());
     format!(
-        "{:>9} {:>7} {:>14} {:>14} {ratio:>9}",
+        "{:<18} {:>9} {:>7} {:>14} {:>14} {ratio:>9}",
+        r.case.name(),
         r.instances,
         r.steps,
         fmt(r.cpu),
@@ -91,4 +92,23 @@ pub fn print_indices(rows: &[IndexRow]) {
             None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
         }
     }
+}
+
+/// One row of `frictionmap bench --json`: the workload, the size and each backend's rate with
+/// the adapter it was measured on.
+pub fn bench_json(
+    r: &BenchRow,
+    cpu: &str,
+    gpu: Option<&str>,
+    specialisation: &str,
+) -> serde_json::Value {
+    serde_json::json!({
+        "case": r.case.name(),
+        "specialisation": specialisation,
+        "instances": r.instances,
+        "steps": r.steps,
+        "cpu": r.cpu.map(|v| serde_json::json!({"adapter": cpu, "instance_steps_per_second": v})),
+        "gpu": r.gpu.map(|v| serde_json::json!({"adapter": gpu, "instance_steps_per_second": v})),
+        "gpu_over_cpu": r.ratio(),
+    })
 }

@@ -38,6 +38,97 @@ pub fn semi_active_batch(n: usize, duration: f64) -> Result<Batch, Error> {
     prepare(&instances, &timing)
 }
 
+/// A benchmark workload: one model, control and input, built for any size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchCase {
+    /// The semi-active quarter car on sine roads ([`semi_active_batch`]).
+    QuarterCarSine,
+    /// The same car on the filtered-white-noise road, a seed per instance.
+    QuarterCarRandom,
+    /// The hydraulic drive alone under a sine pressure demand spread over 5–50 Hz.
+    HydraulicDrive,
+    /// The seven-DOF car with one friction damper (rear right) on a one-wheel sine.
+    FullCar,
+}
+
+impl BenchCase {
+    pub const ALL: [BenchCase; 4] = [
+        BenchCase::QuarterCarSine,
+        BenchCase::QuarterCarRandom,
+        BenchCase::HydraulicDrive,
+        BenchCase::FullCar,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchCase::QuarterCarSine => "quarter_car_sine",
+            BenchCase::QuarterCarRandom => "quarter_car_random",
+            BenchCase::HydraulicDrive => "hydraulic_drive",
+            BenchCase::FullCar => "full_car",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<BenchCase> {
+        BenchCase::ALL.into_iter().find(|c| c.name() == s)
+    }
+
+    /// Instance-steps per measurement: a few seconds on the slowest backend measured.
+    fn budget(self) -> u64 {
+        match self {
+            BenchCase::FullCar => 1 << 22,
+            _ => 1 << 25,
+        }
+    }
+
+    /// `n` instances of the case for `steps` steps each, at the case's automatic step.
+    pub fn batch(self, n: usize, steps: u64) -> Result<Batch, Error> {
+        if self == BenchCase::QuarterCarSine {
+            return semi_active_batch(n, steps as f64 * DT);
+        }
+        let make = |duration: f64| -> Vec<InstanceSpec> {
+            (0..n)
+                .map(|i| {
+                    let u = (i as f64 + 0.5) / n as f64;
+                    let mut p = ParamValues::default();
+                    let modes = match self {
+                        BenchCase::QuarterCarRandom => {
+                            p[Param::DampingRatio] = 0.0;
+                            p[Param::RoadSeed] = (i % (1 << 24)) as f64;
+                            Modes::quarter_car(Control::Balance, Road::Random)
+                        }
+                        BenchCase::HydraulicDrive => {
+                            p[Param::DemandFrequency] = (1.0 / duration).max(5.0) + 45.0 * u;
+                            Modes::hydraulic_drive(crate::model::Demand::Pressure)
+                        }
+                        _ => {
+                            p[Param::RoadFrequency] = (1.0 / duration).max(0.8) + 4.2 * u;
+                            Modes::full_car(Road::Sine, 3, 1 << 3)
+                        }
+                    };
+                    InstanceSpec {
+                        case: String::new(),
+                        modes,
+                        params: p,
+                    }
+                })
+                .collect()
+        };
+        let auto = Timing {
+            step: StepChoice::Auto,
+            duration: 1.0,
+            settle_time: 0.0,
+        };
+        let dt = crate::engine::batch::choose_dt(&make(1.0)[..n.min(16)], &auto)?;
+        let duration = steps as f64 * dt;
+        let timing = Timing {
+            step: StepChoice::Fixed(dt),
+            duration,
+            settle_time: 0.0,
+        };
+        prepare(&make(duration), &timing)
+    }
+}
+
 /// One measurement.
 #[derive(Clone, Debug)]
 pub struct Throughput {
@@ -77,16 +168,21 @@ pub const MAX_INSTANCE_STEPS: u64 = 1_000_000_000_000;
 /// What `frictionmap bench` measures.
 #[derive(Clone, Debug)]
 pub struct BenchPlan {
+    pub cases: Vec<BenchCase>,
     pub sizes: Vec<usize>,
     /// Steps per instance (default: about 3·10⁷ instance-steps per size, 200 to 20 000).
     pub steps: Option<u64>,
     pub cpu: bool,
     pub gpu: bool,
+    /// The CPU reference is measured up to this size (its rate is flat in N, and the suite's
+    /// million-instance batches would take minutes on it).
+    pub cpu_max_size: usize,
 }
 
 /// One line of the benchmark table.
 #[derive(Clone, Copy, Debug)]
 pub struct BenchRow {
+    pub case: BenchCase,
     pub instances: usize,
     pub steps: u64,
     pub cpu: Option<f64>,
@@ -101,14 +197,17 @@ impl BenchRow {
 }
 
 impl BenchPlan {
-    /// The steps for a batch of `n` instances.
-    pub fn steps_for(&self, n: usize) -> u64 {
+    /// The steps for a batch of `n` instances of `case`.
+    pub fn steps_for(&self, case: BenchCase, n: usize) -> u64 {
         self.steps
-            .unwrap_or(((1u64 << 25) / n.max(1) as u64).clamp(MIN_STEPS, 20_000))
+            .unwrap_or((case.budget() / n.max(1) as u64).clamp(MIN_STEPS, 20_000))
     }
 
     /// Refuses sizes and steps that cannot run (or would not end), before anything is built.
     pub fn check(&self) -> Result<(), Error> {
+        if self.cases.is_empty() {
+            return Err(Error::input("--cases is empty; give at least one case"));
+        }
         if self.sizes.is_empty() {
             return Err(Error::input(
                 "--sizes is empty; give at least one batch size",
@@ -127,11 +226,11 @@ impl BenchPlan {
                     "--sizes: {n} instances is not allowed; expected 1 ≤ size ≤ {MAX_INSTANCES} (2^24)"
                 )));
             }
-            let total = (n as u64).saturating_mul(self.steps_for(n));
+            let steps = self.steps_for(BenchCase::QuarterCarSine, n);
+            let total = (n as u64).saturating_mul(steps);
             if total > MAX_INSTANCE_STEPS {
                 return Err(Error::input(format!(
-                    "--sizes {n} with --steps {} gives {total:.3e} instance-steps; expected at most {:.0e}",
-                    self.steps_for(n),
+                    "--sizes {n} with --steps {steps} gives {total:.3e} instance-steps; expected at most {:.0e}",
                     MAX_INSTANCE_STEPS as f64
                 )));
             }
@@ -154,29 +253,31 @@ pub fn run_bench(
     row: &mut dyn FnMut(BenchRow),
 ) -> Result<(), Error> {
     plan.check()?;
-    for &n in &plan.sizes {
-        let steps = plan.steps_for(n);
-        let duration = steps as f64 * DT;
-        let cpu = if plan.cpu {
-            Some(measure(semi_active_batch(n, duration)?, &Backend::Cpu)?.per_second())
-        } else {
-            None
-        };
-        let gpu = match gpu {
-            Some(g) => {
-                // A small run of the same modes first, so that compiling the pipeline is not
-                // timed (it is reported on its own).
-                measure(semi_active_batch(n.min(64), MIN_STEPS as f64 * DT)?, g)?;
-                Some(measure(semi_active_batch(n, duration)?, g)?.per_second())
-            }
-            None => None,
-        };
-        row(BenchRow {
-            instances: n,
-            steps,
-            cpu,
-            gpu,
-        });
+    for &case in &plan.cases {
+        for &n in &plan.sizes {
+            let steps = plan.steps_for(case, n);
+            let cpu = if plan.cpu && n <= plan.cpu_max_size {
+                Some(measure(case.batch(n, steps)?, &Backend::Cpu)?.per_second())
+            } else {
+                None
+            };
+            let gpu = match gpu {
+                Some(g) => {
+                    // A small run of the same case first, so that compiling its pipelines is
+                    // not timed (it is reported on its own).
+                    measure(case.batch(n.min(64), MIN_STEPS)?, g)?;
+                    Some(measure(case.batch(n, steps)?, g)?.per_second())
+                }
+                None => None,
+            };
+            row(BenchRow {
+                case,
+                instances: n,
+                steps,
+                cpu,
+                gpu,
+            });
+        }
     }
     Ok(())
 }

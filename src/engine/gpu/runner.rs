@@ -17,8 +17,11 @@ use wgpu::util::DeviceExt;
 /// Instance-steps per dispatch to aim for: long enough to hide dispatch overhead, short enough
 /// that no dispatch trips a display driver's watchdog (≈ 0.1 s on a slow GPU).
 const STEPS_PER_DISPATCH_BUDGET: u64 = 1 << 25;
-/// Instance-steps per submit: the progress bar advances once per submit.
-const STEPS_PER_SUBMIT_BUDGET: u64 = 1 << 28;
+/// Instance-steps of the first submit of a chunk; later submits are sized by measurement.
+const STEPS_PER_SUBMIT_BUDGET: u64 = 1 << 26;
+/// Wall time a submit aims for: long enough that queuing costs nothing, short enough that the
+/// progress bar moves and a device watchdog never fires.
+const SUBMIT_SECONDS: f64 = 0.5;
 /// Largest chunk, to bound host and device memory whatever the limits.
 const MAX_CHUNK: usize = 1 << 21;
 
@@ -279,7 +282,12 @@ impl DispatchPlan {
         }
     }
 
-    /// Submits every dispatch, many per submit, reporting progress after each submit.
+    /// Submits every dispatch, many per submit, with the next submit queued while the device
+    /// runs the current one (the host waits for submit k only after queuing k + 1). The number
+    /// of dispatches per submit adapts to the adapter: it starts from an instance-step budget
+    /// and is rescaled from each finished submit's wall time toward [`SUBMIT_SECONDS`].
+    /// Progress is reported as each submit finishes. Where dispatches are cut is fixed by the
+    /// plan, so none of this changes a result.
     fn run(
         &self,
         ctx: &GpuContext,
@@ -290,7 +298,24 @@ impl DispatchPlan {
         progress: &dyn Fn(u64),
     ) -> Result<(), Error> {
         let n = coeffs.len() as u64;
-        let per_submit = (STEPS_PER_SUBMIT_BUDGET / (n * self.per_dispatch as u64)).max(1) as usize;
+        let mut per_submit =
+            (STEPS_PER_SUBMIT_BUDGET / (n * self.per_dispatch as u64)).max(1) as usize;
+        let wait = |index: wgpu::SubmissionIndex| {
+            ctx.device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(index),
+                    timeout: None,
+                })
+                .map(drop)
+                .map_err(|e| Error::gpu(format!("waiting for the integrator: {e}")))
+        };
+        let report = |last: usize| {
+            let k_done = self.params[last - 1].k0 + self.params[last - 1].n_steps;
+            progress(coeffs.iter().map(|c| c.k_end.min(k_done) as u64).sum());
+        };
+        // (submission, its last dispatch + 1, its dispatches, when it was queued)
+        let mut in_flight: Option<(wgpu::SubmissionIndex, usize, usize, std::time::Instant)> = None;
+        let mut last_done = std::time::Instant::now();
         let mut next = 0usize;
         while next < self.params.len() {
             let last = (next + per_submit).min(self.params.len());
@@ -310,13 +335,26 @@ impl DispatchPlan {
                     pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
                 }
             }
-            ctx.queue.submit([enc.finish()]);
-            ctx.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| Error::gpu(format!("waiting for the integrator: {e}")))?;
-            let k_done = self.params[last - 1].k0 + self.params[last - 1].n_steps;
-            progress(coeffs.iter().map(|c| c.k_end.min(k_done) as u64).sum());
+            let queued = std::time::Instant::now();
+            let index = ctx.queue.submit([enc.finish()]);
+            if let Some((prev, prev_last, prev_count, prev_queued)) =
+                in_flight.replace((index, last, last - next, queued))
+            {
+                wait(prev)?;
+                report(prev_last);
+                // The previous submit started once it was queued and the one before it had
+                // finished (about when the last wait returned), and has just ended.
+                let started = prev_queued.max(last_done);
+                last_done = std::time::Instant::now();
+                let secs = (last_done - started).as_secs_f64().max(1e-4);
+                let scaled = (prev_count as f64 * SUBMIT_SECONDS / secs).round() as usize;
+                per_submit = scaled.clamp(1, 4 * prev_count.max(1));
+            }
             next = last;
+        }
+        if let Some((index, last, _, _)) = in_flight {
+            wait(index)?;
+            report(last);
         }
         Ok(())
     }
