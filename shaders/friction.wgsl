@@ -8,7 +8,7 @@ fn normal_force(c: Coeffs, p_a: f32) -> f32 {
 
 // sgn_ε(v) = tanh(v/v_ε).
 fn sgn_eps(c: Coeffs, v: f32) -> f32 {
-    return tanh(v / c.v_eps);
+    return tanh(v * c.inv_v_eps);
 }
 
 // F_f = −μ F_n(t − T) sgn_ε(ẋ) (eq. 3, sign made physical).

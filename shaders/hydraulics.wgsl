@@ -6,21 +6,23 @@
 fn valve_areas(c: Coeffs, z: f32) -> vec2<f32> {
     let u = c.u;
     let z_e = clamp(z, -u, u);
-    let open_a1 = c.pi_d * (u + z_e);
-    let leak_a3 = c.pi_d * u * u / (u + c.k_ls * max(z_e, 0.0));
-    let leak_a1 = c.pi_d * u * u / (u - c.k_ls * min(z_e, 0.0));
-    let open_a3 = c.pi_d * (u - z_e);
-    return select(vec2<f32>(leak_a1, open_a3), vec2<f32>(open_a1, leak_a3), z_e >= 0.0);
+    // open = πD(u + |z_e|), leak = πD u²/(u + k_ls|z_e|) on either side: one division.
+    let a = abs(z_e);
+    let open = c.pi_d * (u + a);
+    let leak = c.pi_d * u * u / (u + c.k_ls * a);
+    return select(vec2<f32>(leak, open), vec2<f32>(open, leak), z_e >= 0.0);
 }
 
 // Turbulent orifice law blended to laminar below p_tr: q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼.
 fn orifice_flow(c: Coeffs, area: f32, dp: f32) -> f32 {
-    return c.orifice_k * area * dp / sqrt(sqrt(dp * dp + c.p_tr * c.p_tr));
+    // (Δp² + p_tr²)^(−¼) as one square root and one inverse square root: within 2 ulp of the
+    // two roots and a division (the parity test holds it to the f64 reference).
+    return c.orifice_k * area * dp * inverseSqrt(sqrt(dp * dp + c.p_tr * c.p_tr));
 }
 
 // Relief valve flow (eq. 9); the physical supply only relieves.
 fn relief_flow(c: Coeffs, p_s: f32) -> f32 {
-    let q = (p_s - c.p_c) / c.k_rv;
+    let q = (p_s - c.p_c) * c.inv_k_rv;
     return select(q, max(q, 0.0), c.supply == SUPPLY_PHYSICAL);
 }
 
@@ -66,12 +68,14 @@ fn valve_command(c: Coeffs, p_demand: f32, p_s: f32) -> f32 {
     if !(p_s > c.p_t) {
         return -c.u;
     }
-    let p_lo = static_pressure(c, -c.u, p_s);
-    let p_hi = static_pressure(c, c.u, p_s);
+    // P_ss(∓u): fixed fractions of the supply's span, precomputed in Coeffs.
+    let p_lo = c.p_t + (p_s - c.p_t) * c.sat_lo;
+    let p_hi = c.p_t + (p_s - c.p_t) * c.sat_hi;
     let p = min(max(p_demand, p_lo), p_hi);
     let r = sqrt((p - c.p_t) / (p_s - p));
-    let z_pos = ratio_to_opening(c.k_ls, c.u, r);
-    let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
-    let z = select(z_neg, z_pos, r >= 1.0);
+    // One root, of r or of 1/r: only the side the select keeps is evaluated.
+    let toward_supply = r >= 1.0;
+    let root = ratio_to_opening(c.k_ls, c.u, select(1.0 / r, r, toward_supply));
+    let z = select(-root, root, toward_supply);
     return min(max(z, -c.u), c.u);
 }

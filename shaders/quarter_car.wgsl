@@ -20,8 +20,8 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, noise: f32, f_n_dela
         q1 = rates.z;
     }
     let suspension = f_f - c.c * xd - c.k_s * x;
-    let a1 = suspension / c.m1;
-    let a2 = (-suspension - c.k_t * (y.car.z - road.x)) / c.m2;
+    let a1 = suspension * c.inv_m1;
+    let a2 = (-suspension - c.k_t * (y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
     dy.road = road.zw;
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);

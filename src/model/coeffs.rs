@@ -230,6 +230,12 @@ coefficient_record! {
         spool_mean: "mean spool command [m]",
         spool_amp: "spool command amplitude [m]",
         p_ref: "initial P_A [Pa]: pressures are summed relative to it (set with the initial state)",
+        inv_m1: "1/M₁: precomputed, so no step divides by it",
+        inv_m2: "1/M₂",
+        inv_v_eps: "1/v_ε",
+        inv_k_rv: "1/k_rv",
+        sat_lo: "P_ss(−u) = P_t + (P_s − P_t)·sat_lo: r(−u)²/(1 + r(−u)²), r(−u) = 1/(2(1 + k_ls))",
+        sat_hi: "P_ss(u) = P_t + (P_s − P_t)·sat_hi: r(u)²/(1 + r(u)²), r(u) = 2(1 + k_ls)",
     }
 }
 
@@ -340,6 +346,9 @@ fn rear_delay_steps(p: &ParamValues, dt: f64) -> u32 {
 /// Builds the coefficients of one instance for a run at step `dt`.
 pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coeffs {
     let m1 = p[Param::SprungMass];
+    // The area ratio A₁/A₃ at full opening, r(u) = 2(1 + k_ls) (r(−u) is its inverse): the
+    // valve's saturation pressures are fixed fractions of the supply's span above the tank.
+    let r_hi = 2.0 * (1.0 + p[Param::KLs]);
     let k_s = p[Param::SpringRate];
     let omega1 = (k_s / m1).sqrt();
     let wc = 2.0 * PI * p[Param::RoadCutoff];
@@ -386,6 +395,12 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         bv_s: p[Param::SupplyBulkModulus] / p[Param::HoseVolume],
         orifice_k: p[Param::DischargeCoefficient] * (2.0 / p[Param::OilDensity]).sqrt(),
         k_ls: p[Param::KLs],
+        inv_m1: 1.0 / m1,
+        inv_m2: 1.0 / p[Param::UnsprungMass],
+        inv_v_eps: 1.0 / p[Param::FrictionVelocityScale],
+        inv_k_rv: 1.0 / p[Param::ReliefOverride],
+        sat_lo: 1.0 / (1.0 + r_hi * r_hi),
+        sat_hi: r_hi * r_hi / (1.0 + r_hi * r_hi),
         u: p[Param::Underlap],
         pi_d: PI * p[Param::BoreDiameter],
         p_t: p[Param::ReturnPressure],

@@ -10,7 +10,7 @@ pub fn normal_force(c: &Coeffs, p_a: f64) -> f64 {
 
 /// sgn_ε(v) = tanh(v/v_ε) (MODEL.md §3).
 pub fn sgn_eps(c: &Coeffs, v: f64) -> f64 {
-    (v / c.v_eps).tanh()
+    (v * c.inv_v_eps).tanh()
 }
 
 /// Friction force on the sprung mass, F_f = −μ F_n(t − T) sgn_ε(ẋ) (eq. 3 with the physical

@@ -10,14 +10,16 @@ use super::coeffs::{Coeffs, Supply};
 pub fn valve_areas(c: &Coeffs, z: f64) -> (f64, f64) {
     let u = c.u;
     let z_e = z.clamp(-u, u);
-    let open_a1 = c.pi_d * (u + z_e);
-    let leak_a3 = c.pi_d * u * u / (u + c.k_ls * z_e.max(0.0));
-    let leak_a1 = c.pi_d * u * u / (u - c.k_ls * z_e.min(0.0));
-    let open_a3 = c.pi_d * (u - z_e);
+    // One side opens by |z_e| past the underlap, the other leaks through what is left of it:
+    // open = πD(u + |z_e|) and leak = πD u²/(u + k_ls|z_e|) on either side (one division, and
+    // u − k_ls·z_e for z_e < 0 is exactly u + k_ls|z_e|).
+    let a = z_e.abs();
+    let open = c.pi_d * (u + a);
+    let leak = c.pi_d * u * u / (u + c.k_ls * a);
     if z_e >= 0.0 {
-        (open_a1, leak_a3)
+        (open, leak)
     } else {
-        (leak_a1, open_a3)
+        (leak, open)
     }
 }
 
@@ -30,7 +32,7 @@ pub fn orifice_flow(c: &Coeffs, area: f64, dp: f64) -> f64 {
 /// Relief valve flow (eq. 9). The paper's supply keeps it always open, so it can be negative
 /// (a pressure source with droop k_rv); the physical supply only lets it relieve.
 pub fn relief_flow(c: &Coeffs, p_s: f64) -> f64 {
-    let q = (p_s - c.p_c) / c.k_rv;
+    let q = (p_s - c.p_c) * c.inv_k_rv;
     if c.supply == Supply::Physical as u32 {
         q.max(0.0)
     } else {
@@ -92,13 +94,17 @@ pub fn valve_command(c: &Coeffs, p_demand: f64, p_s: f64) -> f64 {
     if !(p_s > c.p_t) {
         return -c.u;
     }
-    let p_lo = static_pressure(c, -c.u, p_s);
-    let p_hi = static_pressure(c, c.u, p_s);
+    // P_ss(∓u) (static_pressure at the ends: fixed fractions, precomputed in Coeffs).
+    let p_lo = c.p_t + (p_s - c.p_t) * c.sat_lo;
+    let p_hi = c.p_t + (p_s - c.p_t) * c.sat_hi;
     let p = p_demand.max(p_lo).min(p_hi);
     let r = ((p - c.p_t) / (p_s - p)).sqrt();
-    let z_pos = ratio_to_opening(c.k_ls, c.u, r);
-    let z_neg = -ratio_to_opening(c.k_ls, c.u, 1.0 / r);
-    let z = if r >= 1.0 { z_pos } else { z_neg };
+    // Opening toward supply for r ≥ 1, toward tank (the same root of 1/r, negated) below.
+    let z = if r >= 1.0 {
+        ratio_to_opening(c.k_ls, c.u, r)
+    } else {
+        -ratio_to_opening(c.k_ls, c.u, 1.0 / r)
+    };
     z.max(-c.u).min(c.u)
 }
 

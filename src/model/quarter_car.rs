@@ -70,8 +70,8 @@ pub fn quarter_car_rhs(
         q1 = q;
     }
     let suspension = f_f - c.c * xd - c.k_s * x;
-    let a1 = suspension / c.m1;
-    let a2 = (-suspension - c.k_t * (y[X2] - road.z0)) / c.m2;
+    let a1 = suspension * c.inv_m1;
+    let a2 = (-suspension - c.k_t * (y[X2] - road.z0)) * c.inv_m2;
     dy[X1] = y[V1];
     dy[V1] = a1;
     dy[X2] = y[V2];
