@@ -54,31 +54,68 @@ fn ring_at(i: u32, slot: u32, which: u32) -> u32 {
     return (slot * N_RINGS + which) * dispatch.n_instances + i;
 }
 
+// The recorded normal forces of step j (every ring, one lane each), 0 ≤ j ≤ k.
+fn sample(i: u32, k: u32, slot_k: u32, j: u32) -> vec4<f32> {
+    let s = slot_before(slot_k, k, j);
+    if N_RINGS == 1u {
+        return vec4<f32>(ring[ring_at(i, s, 0u)], 0.0, 0.0, 0.0);
+    }
+    return vec4<f32>(ring[ring_at(i, s, 0u)], ring[ring_at(i, s, 1u)], ring[ring_at(i, s, 2u)], ring[ring_at(i, s, 3u)]);
+}
+
+// Step j clamped to the samples that exist at step k: F_n(0) stands for every time before
+// t = 0 (the ring starts filled with it) and the newest sample (step k) for every later one.
+fn clamped_step(j: i32, k: u32) -> u32 {
+    return u32(clamp(j, 0, i32(k)));
+}
+
+// The four samples every delayed query of step k falls between: steps m − 1 … m + 2 with
+// m = k − ⌊T/dt⌋ (clamped), since the stages reach back T − stage·dt with stage ∈ [0, 1].
+struct Window {
+    a: vec4<f32>,
+    b: vec4<f32>,
+    c: vec4<f32>,
+    d: vec4<f32>,
+}
+
+fn load_window(i: u32, k: u32, slot_k: u32, c: Coeffs) -> Window {
+    if N_RINGS == 0u {
+        return Window(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    let m = i32(k) - i32(c.delay_whole);
+    return Window(
+        sample(i, k, slot_k, clamped_step(m - 1, k)),
+        sample(i, k, slot_k, clamped_step(m, k)),
+        sample(i, k, slot_k, clamped_step(m + 1, k)),
+        sample(i, k, slot_k, clamped_step(m + 2, k)),
+    );
+}
+
+// The window of step k + 1 from that of step k, with one load (the newest sample it needs,
+// m + 3, is at most k + 1 once ⌊T/dt⌋ ≥ 2: it was just recorded). For shorter delays the
+// clamps move with k, and the window is loaded whole.
+fn advance_window(w: Window, i: u32, k1: u32, slot_k1: u32, c: Coeffs) -> Window {
+    if c.delay_whole < 2u {
+        return load_window(i, k1, slot_k1, c);
+    }
+    let m1 = i32(k1) - i32(c.delay_whole);
+    return Window(w.b, w.c, w.d, sample(i, k1, slot_k1, clamped_step(m1 + 2, k1)));
+}
+
 // F_n(t_k + stage·dt − T) of every ring (delayed_normal_force of friction.rs): linear
 // interpolation between step samples, F_n(0) before t = 0, the newest sample (step k) for later
 // queries. T/dt comes split into whole steps and a fraction so the fraction is exact in f32.
-// `slot_k` is the slot of step k; every sample read is at most ring_len − 1 steps older.
-fn delayed_forces(i: u32, k: u32, slot_k: u32, stage: f32, c: Coeffs) -> vec4<f32> {
+// The query lies between steps m + ⌊stage − frac⌋ and the one after, both in the window.
+fn delayed_forces(w: Window, stage: f32, c: Coeffs) -> vec4<f32> {
     if N_RINGS == 0u {
         return vec4<f32>(0.0);
     }
     let offset = stage - c.delay_frac;
     let whole = floor(offset);
-    let j_raw = i32(k) - i32(c.delay_whole) + i32(whole);
-    let before_start = j_raw < 0;
-    let after_newest = j_raw >= i32(k);
-    let j = select(select(j_raw, i32(k), after_newest), 0, before_start);
-    let frac = select(offset - whole, 0.0, before_start || after_newest);
-    let next = min(j + 1, i32(k));
-    let s0 = slot_before(slot_k, k, u32(j));
-    let s1 = slot_before(slot_k, k, u32(next));
-    if N_RINGS == 1u {
-        let h0 = ring[ring_at(i, s0, 0u)];
-        let h1 = ring[ring_at(i, s1, 0u)];
-        return vec4<f32>(h0 + (h1 - h0) * frac, 0.0, 0.0, 0.0);
-    }
-    let h0 = vec4<f32>(ring[ring_at(i, s0, 0u)], ring[ring_at(i, s0, 1u)], ring[ring_at(i, s0, 2u)], ring[ring_at(i, s0, 3u)]);
-    let h1 = vec4<f32>(ring[ring_at(i, s1, 0u)], ring[ring_at(i, s1, 1u)], ring[ring_at(i, s1, 2u)], ring[ring_at(i, s1, 3u)]);
+    let frac = offset - whole;
+    // whole ∈ {−1, 0, 1}: the pair (a, b), (b, c) or (c, d).
+    let h0 = select(select(w.a, w.b, whole >= 0.0), w.c, whole >= 1.0);
+    let h1 = select(select(w.b, w.c, whole >= 0.0), w.d, whole >= 1.0);
     return h0 + (h1 - h0) * frac;
 }
 
@@ -163,6 +200,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var diverged_step = 0u;
     let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
     var slot_k = ring_slot(dispatch.k0);
+    var window = load_window(i, dispatch.k0, slot_k, c);
     for (var k = dispatch.k0; k < k_stop; k++) {
         if !state_finite(y) {
             diverged = true;
@@ -171,9 +209,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let inputs = step_inputs(c, k);
         // Stages 2 and 3 read the memory at the same time.
-        let f_n0 = delayed_forces(i, k, slot_k, 0.0, c);
-        let f_nh = delayed_forces(i, k, slot_k, RK4_C1, c);
-        let f_n1 = delayed_forces(i, k, slot_k, RK4_C3, c);
+        let f_n0 = delayed_forces(window, 0.0, c);
+        let f_nh = delayed_forces(window, RK4_C1, c);
+        let f_n1 = delayed_forces(window, RK4_C3, c);
         let r1 = model_rhs(c, i, y, k, 0.0, inputs, f_n0);
         if out_of_bounds(c, y, r1.obs) {
             diverged = true;
@@ -199,6 +237,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         y = t;
         slot_k = next_slot(slot_k);
         record_forces(i, slot_k, recorded_normal_forces(c, y));
+        if N_RINGS > 0u {
+            window = advance_window(window, i, k + 1u, slot_k, c);
+        }
         if ((k + 1u) % SUM_BLOCK) == 0u {
             fold_partial(sums_at, part);
             part = empty_partial();
