@@ -28,10 +28,12 @@ pub fn points_from_unit(
 pub fn design_points(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<ParamValues>, Error> {
     let dims = scenario.space.len();
     let unit = match d.method {
-        DesignMethod::Grid => design::grid(d.samples, dims)?,
+        DesignMethod::Grid => design::grid(d.samples, dims)
+            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
         DesignMethod::Random => design::random(d.samples, dims, d.seed),
         DesignMethod::Lhs => design::lhs(d.samples, dims, d.seed),
-        DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)?,
+        DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)
+            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
     };
     let points = points_from_unit(scenario, &scenario.space, &unit);
     for (i, p) in points.iter().enumerate() {

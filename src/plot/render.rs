@@ -85,8 +85,17 @@ fn check_picture_path(path: &Path) -> Result<(), Error> {
         _ => Path::new("."),
     };
     match std::fs::metadata(parent) {
-        Ok(m) if m.is_dir() => Ok(()),
-        Ok(_) => Err(refuse(&format!("{} is not a folder", parent.display()))),
-        Err(e) => Err(refuse(&format!("its folder {}: {e}", parent.display()))),
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(refuse(&format!("{} is not a folder", parent.display()))),
+        Err(e) => return Err(refuse(&format!("its folder {}: {e}", parent.display()))),
     }
+    // A folder that exists may still refuse the file (/proc, a read-only mount): open it now
+    // (the drawing rewrites it), so the reason is the system's, not the drawing library's.
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map(drop)
+        .map_err(|e| refuse(&format!("cannot be written: {e}")))
 }
