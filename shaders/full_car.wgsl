@@ -71,7 +71,12 @@ struct CornerDamper {
     demand_on: f32,
 }
 
+// A matrix entry: a constant where every instance of the batch shares the vehicle
+// (MAT_SHARED and SHARED_MAT are generated with specialise()), else loaded.
 fn mat(i: u32, offset: u32) -> f32 {
+    if MAT_SHARED {
+        return SHARED_MAT[offset];
+    }
     return data[i * MAT_STRIDE + offset];
 }
 

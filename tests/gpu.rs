@@ -742,14 +742,17 @@ fn every_reachable_specialisation_validates() {
                                 .unwrap();
                                 let gpu: Vec<GpuCoeffs> =
                                     batch.coeffs.iter().map(|c| c.to_gpu()).collect();
+                                let data: Vec<f32> = batch.data.iter().map(|&v| v as f32).collect();
                                 let hows: &[Specialisation] = if wheel == 0 && mask < 2 {
                                     &[Specialisation::Modes, Specialisation::Full]
                                 } else {
                                     &[Specialisation::Full]
                                 };
                                 for &how in hows {
-                                    let source =
-                                        specialised_source(model, &specialise_fn(model, &gpu, how));
+                                    let source = specialised_source(
+                                        model,
+                                        &specialise_fn(model, &gpu, &data, batch.data_len, how),
+                                    );
                                     validate_source(&source)
                                         .unwrap_or_else(|e| panic!("{modes:?} {how:?}: {e}"));
                                     checked += 1;

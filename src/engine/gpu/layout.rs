@@ -198,21 +198,65 @@ pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
     }
 }
 
-/// The `specialise` function for a group of instances of one model and one [`mode_key`].
-pub fn specialise_fn(model: ModelKind, group: &[GpuCoeffs], how: Specialisation) -> String {
+/// The `specialise` function for a group of instances of one model and one [`mode_key`], with
+/// (for the full car) its matrices: under full specialisation, matrices every instance shares
+/// (the same vehicle, as in a sweep of hydraulic or road parameters) become a constant array,
+/// so the compiler drops the products with their zero entries and never loads them.
+/// `data` holds the group's model data, `data_len` words per instance.
+pub fn specialise_fn(
+    model: ModelKind,
+    group: &[GpuCoeffs],
+    data: &[f32],
+    data_len: usize,
+    how: Specialisation,
+) -> String {
     use crate::model::coeffs::wgsl_specialise;
-    match how {
+    let mut s = match how {
         Specialisation::Generic => GENERIC.to_string(),
         Specialisation::Modes => wgsl_specialise(group, &|f| mode_fields(model).contains(&f)),
         // k_start and k_end differ between instances of a sine sweep and change nothing in
         // the arithmetic; p_ref is set from each initial state. All are folded where shared.
         Specialisation::Full => wgsl_specialise(group, &|_| true),
+    };
+    if model == ModelKind::FullCar {
+        let stride = crate::model::vehicle::MAT_STRIDE;
+        let first = data.get(..stride);
+        let shared = how == Specialisation::Full
+            && data_len >= stride
+            && !group.is_empty()
+            && first.is_some_and(|f| {
+                data.chunks(data_len).take(group.len()).all(|d| {
+                    d.len() >= stride
+                        && d[..stride]
+                            .iter()
+                            .zip(f)
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                })
+            });
+        match first.filter(|_| shared) {
+            Some(f) => {
+                // The shortest decimal that reads back as the same f32 (naga does not
+                // evaluate bitcast in a constant).
+                let words: Vec<String> = f.iter().map(|v| format!("{v:?}f")).collect();
+                s.push_str(&format!(
+                    "const MAT_SHARED: bool = true;\nconst SHARED_MAT = array<f32, {stride}>({});\n",
+                    words.join(", ")
+                ));
+            }
+            None => s.push_str(&format!(
+                "const MAT_SHARED: bool = false;\nconst SHARED_MAT = array<f32, {stride}>();\n"
+            )),
+        }
     }
+    s
 }
 
 /// A model's whole WGSL module (generic).
 pub fn shader_source(model: ModelKind) -> String {
-    specialised_source(model, GENERIC)
+    specialised_source(
+        model,
+        &specialise_fn(model, &[], &[], 0, Specialisation::Generic),
+    )
 }
 
 /// A model's whole WGSL module with a given `specialise` function.

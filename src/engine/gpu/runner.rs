@@ -374,7 +374,7 @@ fn run_chunk(
     let n = coeffs.len();
     let words = state_words(model);
     let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
-    let pipelines = ctx.pipelines_for(model, &specialise_fn(model, &gpu_coeffs, how))?;
+
     // Each instance's state, then its (zero) compensation.
     let mut states = vec![0.0f32; n * 2 * words];
     for (j, i) in range.clone().enumerate() {
@@ -386,6 +386,10 @@ fn run_chunk(
         .iter()
         .map(|&v| v as f32)
         .collect();
+    let pipelines = ctx.pipelines_for(
+        model,
+        &specialise_fn(model, &gpu_coeffs, &data, batch.data_len, how),
+    )?;
     let zeros = |label: &str, bytes: usize| {
         ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
