@@ -62,8 +62,11 @@ enum BackendArg {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum SpecialiseArg {
+    /// Full where the batch has enough work to repay the longer compile, else modes.
+    Auto,
     /// Fold the modes and every coefficient a batch's instances share into its GPU pipeline
-    /// (fastest; a result then moves with what its batch shares by f32 rounding, ≤ 1e-5).
+    /// (fastest to run; a result then moves with what its batch shares by f32 rounding,
+    /// ≤ 1e-5).
     Full,
     /// Fold only the modes (control, road, supply, demand): a result depends on its instance
     /// alone, bit for bit, whatever batch it runs in.
@@ -79,7 +82,7 @@ struct BackendOpts {
     #[arg(long, value_enum, default_value = "auto")]
     backend: BackendArg,
     /// GPU only: what each batch's pipeline is specialised to.
-    #[arg(long, value_enum, default_value = "full")]
+    #[arg(long, value_enum, default_value = "auto")]
     specialise: SpecialiseArg,
 }
 
@@ -348,6 +351,7 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
 impl SpecialiseArg {
     fn name(self) -> &'static str {
         match self {
+            SpecialiseArg::Auto => "auto",
             SpecialiseArg::Full => "full",
             SpecialiseArg::Modes => "modes",
             SpecialiseArg::Generic => "generic",
@@ -357,6 +361,7 @@ impl SpecialiseArg {
 
 fn specialisation(arg: SpecialiseArg) -> Specialisation {
     match arg {
+        SpecialiseArg::Auto => Specialisation::Auto,
         SpecialiseArg::Full => Specialisation::Full,
         SpecialiseArg::Modes => Specialisation::Modes,
         SpecialiseArg::Generic => Specialisation::Generic,

@@ -263,10 +263,13 @@ pub fn run_bench(
             };
             let gpu = match gpu {
                 Some(g) => {
-                    // A small run of the same case first, so that compiling its pipelines is
-                    // not timed (it is reported on its own).
-                    measure(case.batch(n.min(64), MIN_STEPS)?, g)?;
-                    Some(measure(case.batch(n, steps)?, g)?.per_second())
+                    // The batch's pipelines are compiled first, so that compiling is not timed
+                    // (it is reported on its own).
+                    let batch = case.batch(n, steps)?;
+                    if let Backend::Gpu(ctx) = g {
+                        crate::engine::gpu::runner::compile_for(ctx, &batch)?;
+                    }
+                    Some(measure(batch, g)?.per_second())
                 }
                 None => None,
             };

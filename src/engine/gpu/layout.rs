@@ -175,6 +175,21 @@ pub enum Specialisation {
     Modes,
     /// The modes and every coefficient the instances share.
     Full,
+    /// `Full` for a group with enough work to repay the longer compile
+    /// ([`full_specialisation_pays`]), `Modes` otherwise.
+    Auto,
+}
+
+/// Instance-steps from which folding a group's shared coefficients repays compiling its own
+/// pipeline. Measured on lavapipe: the quarter car and the drive compile in about 0.03 s and
+/// run 1.3–1.5× faster folded; the full car's folded matrices take about 10 s to compile and
+/// run 5× faster, which pays from about 10⁸ instance-steps (40 s unfolded).
+pub fn full_specialisation_pays(model: ModelKind, instance_steps: u64) -> bool {
+    instance_steps
+        >= match model {
+            ModelKind::QuarterCar | ModelKind::HydraulicDrive => 10_000_000,
+            ModelKind::FullCar => 100_000_000,
+        }
 }
 
 /// The modes a model's module branches on, which its pipelines are specialised to: the quarter
@@ -212,7 +227,7 @@ pub fn specialise_fn(
 ) -> String {
     use crate::model::coeffs::wgsl_specialise;
     let mut s = match how {
-        Specialisation::Generic => GENERIC.to_string(),
+        Specialisation::Generic | Specialisation::Auto => GENERIC.to_string(),
         Specialisation::Modes => wgsl_specialise(group, &|f| mode_fields(model).contains(&f)),
         // k_start and k_end differ between instances of a sine sweep and change nothing in
         // the arithmetic; p_ref is set from each initial state. All are folded where shared.

@@ -84,6 +84,41 @@ pub fn run_batch_specialised(
     run_batch_in_chunks(ctx, batch, chunk_capacity(ctx, batch), how, progress)
 }
 
+/// `Auto` made definite for one group.
+fn resolve(how: Specialisation, group: &Batch, model: crate::model::ModelKind) -> Specialisation {
+    match how {
+        Specialisation::Auto if super::layout::full_specialisation_pays(model, group.instance_steps()) => {
+            Specialisation::Full
+        }
+        Specialisation::Auto => Specialisation::Modes,
+        other => other,
+    }
+}
+
+/// Builds (or finds in the cache) every pipeline `batch` will run with, so that a timed run
+/// that follows compiles nothing.
+pub fn compile_for(ctx: &GpuContext, batch: &Batch) -> Result<(), Error> {
+    let capacity = chunk_capacity(ctx, batch);
+    let mut start = 0;
+    while start < batch.len() {
+        let end = (start + capacity).min(batch.len());
+        let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
+        for i in start..end {
+            groups.entry(mode_key(&batch.coeffs[i])).or_default().push(i);
+        }
+        for idx in groups.values() {
+            let sub = batch.subset(idx);
+            let model = sub.model(0);
+            let how = resolve(ctx.specialisation, &sub, model);
+            let gpu: Vec<GpuCoeffs> = sub.coeffs.iter().map(|c| c.to_gpu()).collect();
+            let data: Vec<f32> = sub.data.iter().map(|&v| v as f32).collect();
+            ctx.pipelines_for(model, &specialise_fn(model, &gpu, &data, sub.data_len, how))?;
+        }
+        start = end;
+    }
+    Ok(())
+}
+
 /// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity). Each
 /// chunk runs group by group: the instances of one model and one set of modes share a
 /// pipeline specialised to them.
@@ -112,7 +147,7 @@ pub fn run_batch_in_chunks(
         for idx in groups.values() {
             let sub = batch.subset(idx);
             let model = sub.model(0);
-            let how = how.unwrap_or(ctx.specialisation);
+            let how = resolve(how.unwrap_or(ctx.specialisation), &sub, model);
             let before = done_before + done_in_chunk;
             let results = run_chunk(ctx, &sub, model, how, &|d| progress(before + d))?;
             done_in_chunk += sub.instance_steps();
