@@ -1,6 +1,7 @@
 //! The work of each subcommand, from validated arguments to the files written: what the
 //! command line calls. Nothing prints but `terminal`, which formats what the calls return.
 
+pub mod args;
 pub mod docs;
 pub mod explore;
 pub mod simulate;

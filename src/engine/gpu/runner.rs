@@ -87,7 +87,9 @@ pub fn run_batch_specialised(
 /// `Auto` made definite for one group.
 fn resolve(how: Specialisation, group: &Batch, model: crate::model::ModelKind) -> Specialisation {
     match how {
-        Specialisation::Auto if super::layout::full_specialisation_pays(model, group.instance_steps()) => {
+        Specialisation::Auto
+            if super::layout::full_specialisation_pays(model, group.instance_steps()) =>
+        {
             Specialisation::Full
         }
         Specialisation::Auto => Specialisation::Modes,
@@ -104,7 +106,10 @@ pub fn compile_for(ctx: &GpuContext, batch: &Batch) -> Result<(), Error> {
         let end = (start + capacity).min(batch.len());
         let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
         for i in start..end {
-            groups.entry(mode_key(&batch.coeffs[i])).or_default().push(i);
+            groups
+                .entry(mode_key(&batch.coeffs[i]))
+                .or_default()
+                .push(i);
         }
         for idx in groups.values() {
             let sub = batch.subset(idx);

@@ -1,0 +1,296 @@
+//! The command line's arguments (clap): every subcommand, option and help line. `main.rs`
+//! parses them and dispatches; what each subcommand does lives beside this file.
+
+use crate::engine::gpu::layout::Specialisation;
+use crate::model::{Control, Demand, ModelKind, Road, Supply};
+use crate::run::BackendChoice;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Explore the design space of a hydraulically servo-controlled friction damper in a
+/// semi-active car suspension (Edge & Guglielmino 2004).
+#[derive(Parser)]
+#[command(name = "frictionmap", version, about, long_about = long_about())]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The top-level help, with the names the scenario keys take, from the model's own tables.
+pub fn long_about() -> String {
+    format!(
+        "Explore the design space of a hydraulically servo-controlled friction damper in a \
+         semi-active car suspension (Edge & Guglielmino 2004).\n\n\
+         A scenario file (TOML, see scenarios/) says what to simulate: the model, the control, \
+         the road, the supply, fixed parameters, a sweep and named cases. Each instance is \
+         integrated with RK4 and reduced to one CSV row of metrics.\n\n\
+         models:   {}\n\
+         controls: {} (quarter_car)\n\
+         roads:    {}\n\
+         supplies: {}\n\
+         demands:  {} (hydraulic_drive)\n\n\
+         `frictionmap params` lists the parameters.",
+        ModelKind::names(),
+        Control::names(),
+        Road::names(),
+        Supply::names(),
+        Demand::names()
+    )
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum BackendArg {
+    /// A hardware GPU, else a software Vulkan adapter (lavapipe), else the CPU reference.
+    Auto,
+    /// Any Vulkan adapter (WGPU_ADAPTER_NAME picks one by name); fails if there is none.
+    Gpu,
+    /// The f64 CPU reference integrator (all cores).
+    Cpu,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SpecialiseArg {
+    /// Full where the batch has enough work to repay the longer compile, else modes.
+    Auto,
+    /// Fold the modes and every coefficient a batch's instances share into its GPU pipeline
+    /// (fastest to run; a result then moves with what its batch shares by f32 rounding,
+    /// ≤ 1e-5).
+    Full,
+    /// Fold only the modes (control, road, supply, demand): a result depends on its instance
+    /// alone, bit for bit, whatever batch it runs in.
+    Modes,
+    /// One pipeline per model, every coefficient loaded per instance.
+    Generic,
+}
+
+/// The integrator and, on a GPU, how its pipelines are specialised.
+#[derive(clap::Args, Clone, Copy)]
+pub struct BackendOpts {
+    /// Integrator.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendArg,
+    /// GPU only: what each batch's pipeline is specialised to.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub specialise: SpecialiseArg,
+}
+
+impl BackendArg {
+    pub fn choice(self) -> BackendChoice {
+        match self {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Gpu => BackendChoice::Gpu,
+            BackendArg::Cpu => BackendChoice::Cpu,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Simulate every instance of a scenario and write one CSV row per instance.
+    ///
+    /// Columns: instance, case, control, every parameter that varies (or came from --params),
+    /// every metric that applies, status (ok | diverged). Metrics that do not apply to an
+    /// instance are empty cells. Example:
+    ///
+    ///   frictionmap simulate scenarios/transmissibility.toml --out transmissibility.csv
+    Simulate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// CSV of instances: a header of canonical parameter names, one row per instance.
+        /// Replaces the scenario's [sweep]; missing values come from the scenario, then the
+        /// defaults.
+        #[arg(long, value_name = "FILE.csv")]
+        params: Option<PathBuf>,
+        #[command(flatten)]
+        backend: BackendOpts,
+        /// Output CSV (default: standard output). A metadata file FILE.meta.json is written
+        /// beside it.
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
+    /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
+    /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.
+    ///
+    ///   frictionmap sensitivity scenarios/sensitivity_hydraulics.toml --method sobol \
+    ///       --metric body_accel_rms --baseline passive --samples 256 --out-dir sens
+    Sensitivity {
+        /// Scenario file (TOML) with a [space] table.
+        scenario: PathBuf,
+        /// Sobol' indices (Saltelli design) or Morris elementary effects.
+        #[arg(long, value_enum)]
+        method: MethodArg,
+        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
+        #[arg(long)]
+        metric: String,
+        /// Divide by the same metric of this [[case]] at the same point.
+        #[arg(long)]
+        baseline: Option<String>,
+        /// The [[case]] whose metric is studied (needed when there are several).
+        #[arg(long)]
+        case: Option<String>,
+        /// Sobol': base sample N, a power of two from 2 to 65536 (N·(d + 2) runs; default
+        /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
+        #[arg(long, allow_negative_numbers = true)]
+        samples: Option<usize>,
+        /// Morris grid levels p (even, 2 to 1000).
+        #[arg(long, default_value_t = 4, allow_negative_numbers = true)]
+        levels: usize,
+        /// Seed of the design and of the bootstrap.
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+        seed: u64,
+        /// Bootstrap resamples for the confidence intervals (1 to 100000).
+        #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+        bootstrap: usize,
+        #[command(flatten)]
+        backend: BackendOpts,
+        /// Folder for indices.csv, samples.csv and the chart (created if missing).
+        #[arg(long, default_value = "sensitivity")]
+        out_dir: PathBuf,
+    },
+    /// A 2-D robustness map of a metric (or its ratio to a baseline case) over two [space]
+    /// ranges; writes map.csv and map.png / map.svg (with the break-even contour when a baseline
+    /// is given).
+    ///
+    /// Example: frictionmap map scenarios/map_mu_b.toml --x mu --y b --metric body_accel_rms
+    /// --baseline passive --steps 24 --out-dir map_mu_b
+    Map {
+        /// Scenario file (TOML) with a [space] table.
+        scenario: PathBuf,
+        /// Parameter on the horizontal axis (a range of the [space]).
+        #[arg(long)]
+        x: String,
+        /// Parameter on the vertical axis (a range of the [space]).
+        #[arg(long)]
+        y: String,
+        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
+        #[arg(long)]
+        metric: String,
+        /// Divide by the same metric of this [[case]] at the same point (the map then shows the
+        /// break-even contour, ratio = 1).
+        #[arg(long)]
+        baseline: Option<String>,
+        /// The [[case]] whose metric is mapped (needed when there are several).
+        #[arg(long)]
+        case: Option<String>,
+        /// Grid points per axis (2 to 1000).
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
+        steps: usize,
+        #[command(flatten)]
+        backend: BackendOpts,
+        /// Folder for map.csv and the pictures (created if missing).
+        #[arg(long, default_value = "map")]
+        out_dir: PathBuf,
+    },
+    /// Plot a metric of a simulate CSV against a swept parameter, one line per case
+    /// (PNG and SVG).
+    ///
+    ///   frictionmap plot transmissibility.csv --x road_frequency --y transmissibility
+    Plot {
+        /// A CSV written by `frictionmap simulate`.
+        csv: PathBuf,
+        /// Column on the horizontal axis (a parameter).
+        #[arg(long)]
+        x: String,
+        /// Column on the vertical axis (a metric).
+        #[arg(long)]
+        y: String,
+        /// Output file stem: STEM.png and STEM.svg (default: the CSV's name with the y column).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Logarithmic horizontal axis.
+        #[arg(long)]
+        log_x: bool,
+        /// Logarithmic vertical axis.
+        #[arg(long)]
+        log_y: bool,
+    },
+    /// Measure throughput (instance-steps per second) of the same semi-active batch on each
+    /// backend, for several batch sizes, and print the GPU/CPU ratio.
+    Bench {
+        /// Workloads: quarter_car_sine, quarter_car_random, hydraulic_drive, full_car.
+        #[arg(long, value_delimiter = ',', default_value = "quarter_car_sine")]
+        cases: Vec<String>,
+        /// Every workload at N = 10³, 10⁴, 10⁵ and 10⁶ (unless --sizes is given; the CPU
+        /// reference up to 10⁵).
+        #[arg(long)]
+        suite: bool,
+        /// Print the rows as JSON (one array) on standard output instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Batch sizes (1 to 2^24 instances each; default 1024,16384,131072).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        sizes: Vec<usize>,
+        /// Also run N = 1 048 576 (needs ≈ 2 GiB of memory).
+        #[arg(long)]
+        large: bool,
+        /// RK4 steps per instance, 200 to 10^7 (default: about 3·10⁷ instance-steps per size,
+        /// 200 to 20 000).
+        #[arg(long, allow_negative_numbers = true)]
+        steps: Option<u64>,
+        /// Backends to measure.
+        #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+        backends: Vec<BenchBackend>,
+        /// GPU workgroup size.
+        #[arg(long, default_value_t = crate::engine::gpu::context::DEFAULT_WORKGROUP_SIZE, allow_negative_numbers = true)]
+        workgroup_size: u32,
+        /// GPU only: what each batch's pipeline is specialised to.
+        #[arg(long, value_enum, default_value = "full")]
+        specialise: SpecialiseArg,
+    },
+    /// Print the metric table: name, unit, meaning.
+    Metrics {
+        /// Print as a Markdown table.
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// Rewrite the README's generated sections (parameter and metric tables) from the tables
+    /// in the code.
+    Docs {
+        /// The README to update.
+        #[arg(long, default_value = "README.md")]
+        readme: PathBuf,
+    },
+    /// Print the parameter table: canonical name, default, unit, physical bounds, meaning.
+    Params {
+        /// Print as a Markdown table.
+        #[arg(long)]
+        markdown: bool,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    /// First-order and total Sobol' indices.
+    Sobol,
+    /// Morris elementary-effects screening (μ, μ*, σ).
+    Morris,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchBackend {
+    /// The f64 CPU reference.
+    Cpu,
+    /// Any Vulkan adapter.
+    Gpu,
+}
+
+impl SpecialiseArg {
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecialiseArg::Auto => "auto",
+            SpecialiseArg::Full => "full",
+            SpecialiseArg::Modes => "modes",
+            SpecialiseArg::Generic => "generic",
+        }
+    }
+}
+
+/// The engine's specialisation an argument names.
+pub fn specialisation(arg: SpecialiseArg) -> Specialisation {
+    match arg {
+        SpecialiseArg::Auto => Specialisation::Auto,
+        SpecialiseArg::Full => Specialisation::Full,
+        SpecialiseArg::Modes => Specialisation::Modes,
+        SpecialiseArg::Generic => Specialisation::Generic,
+    }
+}
