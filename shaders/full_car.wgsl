@@ -77,7 +77,9 @@ fn mat(i: u32, offset: u32) -> f32 {
     if MAT_SHARED {
         return SHARED_MAT[offset];
     }
-    return data[i * MAT_STRIDE + offset];
+    // Structure of arrays: entry `offset` of every instance side by side, so the lanes of a
+    // SIMD group (or a GPU warp) read one contiguous run instead of 259-word strides.
+    return data[offset * dispatch.n_instances + i];
 }
 
 fn row4(i: u32, offset: u32) -> vec4<f32> {

@@ -119,7 +119,7 @@ fn bad_input_is_refused() {
 }
 
 #[test]
-fn unwritable_output_is_an_io_error() {
+fn a_picture_in_a_missing_folder_is_refused_as_input() {
     let (x, y, z) = sample_map();
     let stem = std::env::temp_dir()
         .join(format!("frictionmap-plot-missing-{}", std::process::id()))
@@ -137,6 +137,9 @@ fn unwritable_output_is_an_io_error() {
         "",
     )
     .unwrap_err();
-    assert_eq!(e.kind, crate::error::ErrorKind::Io);
+    // A picture path whose folder does not exist is bad input (exit 2), refused before
+    // drawing with the system's reason.
+    assert_eq!(e.kind, crate::error::ErrorKind::Input);
     assert!(e.message.contains("map.png"), "{}", e.message);
+    assert!(e.message.contains("no-such-dir"), "{}", e.message);
 }

@@ -107,6 +107,15 @@ pub fn state_words(model: ModelKind) -> usize {
     }
 }
 
+/// Words of a model's per-instance data (the full car's matrices).
+pub fn data_words(model: ModelKind) -> usize {
+    match model {
+        ModelKind::QuarterCar => QuarterCar::DATA_STRIDE,
+        ModelKind::HydraulicDrive => HydraulicDrive::DATA_STRIDE,
+        ModelKind::FullCar => FullCar::DATA_STRIDE,
+    }
+}
+
 /// Frictional-memory rings of a model.
 pub fn rings(model: ModelKind) -> usize {
     match model {

@@ -426,6 +426,14 @@ fn run_chunk(
         .iter()
         .map(|&v| v as f32)
         .collect();
+    // The device reads the model data structure-of-arrays: word w of instance i at w·n + i.
+    let stride = crate::engine::gpu::layout::data_words(model);
+    let mut data_soa = vec![0.0f32; stride * n];
+    for i in 0..n {
+        for w in 0..stride {
+            data_soa[w * n + i] = data[i * batch.data_len + w];
+        }
+    }
     let pipelines = ctx.pipelines_for(
         model,
         &specialise_fn(model, &gpu_coeffs, &data, batch.data_len, how),
@@ -441,7 +449,7 @@ fn run_chunk(
     let n_vec4 = sum_vec4s(model);
     let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
     let state_buf = storage_buffer(ctx, "states", bytemuck::cast_slice(&states));
-    let data_buf = storage_buffer(ctx, "model data", bytemuck::cast_slice(&data));
+    let data_buf = storage_buffer(ctx, "model data", bytemuck::cast_slice(&data_soa));
     let sums_buf = zeros("sums", n * 2 * n_vec4 * 16);
     let ring_buf = zeros("rings", n * rings(model) * batch.ring_len * 4);
     let status_buf = zeros("status", n * 2 * 4);
