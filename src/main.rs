@@ -37,6 +37,14 @@ fn main() {
                 let _ = e.print();
                 0
             }
+            Err(e)
+                if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand =>
+            {
+                eprintln!(
+                    "error: no command given; `frictionmap --help` lists them (simulate, map, sensitivity, plot, bench, params, …)"
+                );
+                2
+            }
             Err(e) => {
                 eprintln!("{}", one_line(&e.render().to_string()));
                 2

@@ -404,4 +404,12 @@ fn bad_outputs_and_values_found_by_generated_input_are_refused_cleanly() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("pl.png") && err.contains("missing"), "{err}");
+    // No command at all.
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: no command given"), "{err}");
 }

@@ -76,7 +76,13 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
         }
         None => (source.to_string(), String::new()),
     };
-    Error::input(format!("{place}: invalid TOML: {what}{shown}"))
+    // A number TOML cannot hold gets the rule for every key's value.
+    let hint = if what.contains("overflow") {
+        "; numbers must be finite (`frictionmap params` lists each parameter's range)"
+    } else {
+        ""
+    };
+    Error::input(format!("{place}: invalid TOML: {what}{shown}{hint}"))
 }
 
 /// Parses TOML text; a syntax error is one line, `SOURCE:LINE:COLUMN: invalid TOML: …`.
