@@ -248,7 +248,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             backend,
             out,
         } => {
-            let plan = command::simulate::prepare(&scenario, params.as_deref(), out.as_deref())?;
+            let plan =
+                command::simulate::prepare(&scenario, params.as_deref(), out.as_deref(), &|n| {
+                    eprintln!("planning {n} instances (every one is checked and costed first)…")
+                })?;
             if let Some(note) = &plan.note {
                 eprintln!("note: {note}");
             }

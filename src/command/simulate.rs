@@ -32,14 +32,23 @@ struct Outputs {
     meta: Option<OutputFile>,
 }
 
+/// Instances from which costing a plan takes long enough (seconds) that the caller is told
+/// first.
+pub const LARGE_PLAN: usize = 100_000;
+
 /// Reads the scenario (and `--params`), opens the output files and chooses the step.
+/// `large(n)` is called before a plan of at least [`LARGE_PLAN`] instances is costed.
 pub fn prepare(
     scenario: &Path,
     params: Option<&Path>,
     out: Option<&Path>,
+    large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
     let sc = Scenario::load(scenario)?;
     let job = simulate_job(&sc, params)?;
+    if job.instances.len() >= LARGE_PLAN {
+        large(job.instances.len());
+    }
     let out = match out {
         None => None,
         Some(path) => {
