@@ -280,9 +280,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Sensitivity {
             scenario,
             method,
-            metric,
-            baseline,
-            case,
+            objective,
             samples,
             levels,
             seed,
@@ -305,7 +303,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 bootstrap,
             };
             let sc = Scenario::load(&scenario)?;
-            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            let objective = Objective::resolve(
+                &sc,
+                &objective.metric,
+                objective.case.as_deref(),
+                objective.baseline.as_deref(),
+            )?;
             settings.check()?;
             study(&out_dir, backend, |backend, progress| {
                 let (result, files) = command::explore::sensitivity(
@@ -321,15 +324,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             scenario,
             x,
             y,
-            metric,
-            baseline,
-            case,
+            objective,
             steps,
             backend,
             out_dir,
         } => {
             let sc = Scenario::load(&scenario)?;
-            let objective = Objective::resolve(&sc, &metric, case.as_deref(), baseline.as_deref())?;
+            let objective = Objective::resolve(
+                &sc,
+                &objective.metric,
+                objective.case.as_deref(),
+                objective.baseline.as_deref(),
+            )?;
             frictionmap::explore::map::axes(&sc, &x, &y)?;
             frictionmap::explore::map::check_steps(steps)?;
             study(&out_dir, backend, |backend, progress| {

@@ -63,6 +63,22 @@ pub enum SpecialiseArg {
     Generic,
 }
 
+/// What a study evaluates at every point: a metric of one case, or its ratio to a baseline
+/// case at the same point (map and sensitivity).
+#[derive(clap::Args, Clone)]
+pub struct ObjectiveArgs {
+    /// Metric of interest (`frictionmap metrics` lists them).
+    #[arg(long)]
+    pub metric: String,
+    /// Divide by the same metric of this [[case]] at the same point (a map then draws the
+    /// break-even contour, ratio = 1).
+    #[arg(long)]
+    pub baseline: Option<String>,
+    /// The [[case]] whose metric is studied (needed when there are several).
+    #[arg(long)]
+    pub case: Option<String>,
+}
+
 /// The integrator and, on a GPU, how its pipelines are specialised.
 #[derive(clap::Args, Clone, Copy)]
 pub struct BackendOpts {
@@ -119,15 +135,8 @@ pub enum Command {
         /// Sobol' indices (Saltelli design) or Morris elementary effects.
         #[arg(long, value_enum)]
         method: MethodArg,
-        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
-        #[arg(long)]
-        metric: String,
-        /// Divide by the same metric of this [[case]] at the same point.
-        #[arg(long)]
-        baseline: Option<String>,
-        /// The [[case]] whose metric is studied (needed when there are several).
-        #[arg(long)]
-        case: Option<String>,
+        #[command(flatten)]
+        objective: ObjectiveArgs,
         /// Sobol': base sample N, a power of two from 2 to 65536 (N·(d + 2) runs; default
         /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
         #[arg(long, allow_negative_numbers = true)]
@@ -162,16 +171,8 @@ pub enum Command {
         /// Parameter on the vertical axis (a range of the [space]).
         #[arg(long)]
         y: String,
-        /// Metric of interest (see MODEL.md §5 or the simulate CSV header).
-        #[arg(long)]
-        metric: String,
-        /// Divide by the same metric of this [[case]] at the same point (the map then shows the
-        /// break-even contour, ratio = 1).
-        #[arg(long)]
-        baseline: Option<String>,
-        /// The [[case]] whose metric is mapped (needed when there are several).
-        #[arg(long)]
-        case: Option<String>,
+        #[command(flatten)]
+        objective: ObjectiveArgs,
         /// Grid points per axis (2 to 1000).
         #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
         steps: usize,

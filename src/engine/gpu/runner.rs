@@ -100,18 +100,8 @@ fn resolve(how: Specialisation, group: &Batch, model: crate::model::ModelKind) -
 /// Builds (or finds in the cache) every pipeline `batch` will run with, so that a timed run
 /// that follows compiles nothing.
 pub fn compile_for(ctx: &GpuContext, batch: &Batch) -> Result<(), Error> {
-    let capacity = chunk_capacity(ctx, batch);
-    let mut start = 0;
-    while start < batch.len() {
-        let end = (start + capacity).min(batch.len());
-        let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
-        for i in start..end {
-            groups
-                .entry(mode_key(&batch.coeffs[i]))
-                .or_default()
-                .push(i);
-        }
-        for idx in groups.values() {
+    for (_, groups) in chunk_groups(batch, chunk_capacity(ctx, batch)) {
+        for idx in &groups {
             let sub = batch.subset(idx);
             let model = sub.model(0);
             let how = resolve(ctx.specialisation, &sub, model);
@@ -119,9 +109,27 @@ pub fn compile_for(ctx: &GpuContext, batch: &Batch) -> Result<(), Error> {
             let data: Vec<f32> = sub.data.iter().map(|&v| v as f32).collect();
             ctx.pipelines_for(model, &specialise_fn(model, &gpu, &data, sub.data_len, how))?;
         }
-        start = end;
     }
     Ok(())
+}
+
+/// The chunks of a batch (at most `capacity` instances each) and, in each, the groups of
+/// instances that share a pipeline (one model, one set of modes), in a fixed order.
+fn chunk_groups(batch: &Batch, capacity: usize) -> Vec<(std::ops::Range<usize>, Vec<Vec<usize>>)> {
+    (0..batch.len())
+        .step_by(capacity.max(1))
+        .map(|start| {
+            let end = (start + capacity.max(1)).min(batch.len());
+            let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
+            for i in start..end {
+                groups
+                    .entry(mode_key(&batch.coeffs[i]))
+                    .or_default()
+                    .push(i);
+            }
+            (start..end, groups.into_values().collect())
+        })
+        .collect()
 }
 
 /// [`run_batch`] with at most `capacity` instances per chunk (≤ the device's capacity). Each
@@ -137,19 +145,10 @@ pub fn run_batch_in_chunks(
     let capacity = capacity.clamp(1, chunk_capacity(ctx, batch));
     let mut results = Vec::with_capacity(batch.len());
     let mut done_before = 0u64;
-    let mut start = 0;
-    while start < batch.len() {
-        let end = (start + capacity).min(batch.len());
-        let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
-        for i in start..end {
-            groups
-                .entry(mode_key(&batch.coeffs[i]))
-                .or_default()
-                .push(i);
-        }
-        let mut chunk_results = vec![None; end - start];
+    for (chunk, groups) in chunk_groups(batch, capacity) {
+        let mut chunk_results = vec![None; chunk.len()];
         let mut done_in_chunk = 0u64;
-        for idx in groups.values() {
+        for idx in &groups {
             let sub = batch.subset(idx);
             let model = sub.model(0);
             let how = resolve(how.unwrap_or(ctx.specialisation), &sub, model);
@@ -157,16 +156,14 @@ pub fn run_batch_in_chunks(
             let results = run_chunk(ctx, &sub, model, how, &|d| progress(before + d))?;
             done_in_chunk += sub.instance_steps();
             for (&i, r) in idx.iter().zip(results) {
-                chunk_results[i - start] = Some(r);
+                chunk_results[i - chunk.start] = Some(r);
             }
         }
-        let chunk_results: Vec<InstanceResult> = chunk_results.into_iter().flatten().collect();
-        done_before += batch.coeffs[start..end]
+        done_before += batch.coeffs[chunk]
             .iter()
             .map(|c| c.k_end as u64)
             .sum::<u64>();
-        results.extend(chunk_results);
-        start = end;
+        results.extend(chunk_results.into_iter().flatten());
     }
     Ok(results)
 }
