@@ -19,28 +19,38 @@ pub struct Error {
     pub message: String,
 }
 
+/// Every message is one line: a line break that reaches it from the input (a quoted TOML key,
+/// a CSV cell, a file name) or from a driver's report is written as `\n`.
+fn one_line(message: String) -> String {
+    if message.contains(['\n', '\r']) {
+        message.replace('\r', "\\r").replace('\n', "\\n")
+    } else {
+        message
+    }
+}
+
 impl Error {
     pub fn input(message: impl Into<String>) -> Error {
         Error {
             kind: ErrorKind::Input,
-            message: message.into(),
+            message: one_line(message.into()),
         }
     }
     pub fn gpu(message: impl Into<String>) -> Error {
         Error {
             kind: ErrorKind::Gpu,
-            message: message.into(),
+            message: one_line(message.into()),
         }
     }
     pub fn io(path: &std::path::Path, e: impl fmt::Display) -> Error {
         Error {
             kind: ErrorKind::Io,
-            message: format!("{}: {e}", path.display()),
+            message: one_line(format!("{}: {e}", path.display())),
         }
     }
     /// Prefixes the message with where it happened (a file name).
     pub fn context(mut self, what: impl fmt::Display) -> Error {
-        self.message = format!("{what}: {}", self.message);
+        self.message = one_line(format!("{what}: {}", self.message));
         self
     }
     /// Process exit code: 2 for bad input, 1 otherwise.
@@ -104,4 +114,21 @@ pub fn read_input(path: &std::path::Path, what: &str, limit: u64) -> Result<Stri
         )));
     }
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_message_is_one_line_whatever_it_quotes() {
+        let e = Error::input("unknown key `a\nb`").context("s.toml");
+        assert_eq!(e.message, "s.toml: unknown key `a\\nb`");
+        assert!(!Error::gpu("line 1\r\nline 2")
+            .message
+            .contains(['\n', '\r']));
+        assert!(!Error::io(std::path::Path::new("x\ny"), "z")
+            .message
+            .contains('\n'));
+    }
 }

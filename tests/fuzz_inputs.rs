@@ -422,19 +422,7 @@ fn random_csv(rng: &mut SplitMix64) -> String {
                     &["", "x", "nan", "inf", "-inf", "1e999", "0x10", "1,5"],
                 )
                 .to_string(),
-                _ => {
-                    let u = rng.next_f64();
-                    let v = match s.kind {
-                        ValueKind::Integer => {
-                            (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max)
-                        }
-                        ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
-                            (s.min.ln() + u * (s.max / s.min).ln()).exp()
-                        }
-                        ValueKind::Real => s.min + u * (s.max - s.min),
-                    };
-                    v.to_string()
-                }
+                _ => common::random_value(rng, s).to_string(),
             })
             .collect();
         let mut line = cells.join(",");

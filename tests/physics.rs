@@ -66,6 +66,38 @@ fn static_characteristic_inverse_round_trips() {
     assert!((valve_command(&c, p_s, p_s) - c.u).abs() < 1e-12 * c.u);
 }
 
+/// The saturation fractions precomputed in Coeffs (from r(u) = 2(1 + k_ls)) give the static
+/// characteristic's own end pressures P_ss(∓u), over the leakage and underlap range.
+#[test]
+fn precomputed_saturation_pressures_equal_the_static_characteristic_at_its_ends() {
+    for k_ls in [0.0, 0.05, 0.3, 1.0, 5.0] {
+        for u in [1e-5, 5e-5, 1e-3] {
+            let c = build(
+                Modes::hydraulic_drive(Demand::Spool),
+                &params(&[(Param::KLs, k_ls), (Param::Underlap, u)]),
+                1e-4,
+                (0, 1),
+            );
+            for p_s in [2e5, 60e5, 3e7] {
+                let lo = c.p_t + (p_s - c.p_t) * c.sat_lo;
+                let hi = c.p_t + (p_s - c.p_t) * c.sat_hi;
+                let (p_lo, p_hi) = (
+                    static_pressure(&c, -c.u, p_s),
+                    static_pressure(&c, c.u, p_s),
+                );
+                assert!(
+                    (lo - p_lo).abs() <= 1e-12 * p_s,
+                    "k_ls {k_ls}, u {u}: {lo} vs {p_lo}"
+                );
+                assert!(
+                    (hi - p_hi).abs() <= 1e-12 * p_s,
+                    "k_ls {k_ls}, u {u}: {hi} vs {p_hi}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn drive_held_at_fixed_spool_positions_settles_to_the_static_characteristic() {
     let u = params(&[])[Param::Underlap];

@@ -24,7 +24,9 @@ pub fn valve_areas(c: &Coeffs, z: f64) -> (f64, f64) {
 }
 
 /// Turbulent orifice law blended smoothly to laminar below p_tr (MODEL.md §2.3):
-/// q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼, continuous, odd and branch-free.
+/// q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼, continuous, odd and branch-free. (The WGSL twin
+/// multiplies by inverseSqrt of the square root instead of dividing by two roots, within
+/// 2 ulp in f32; the parity test holds the two together.)
 pub fn orifice_flow(c: &Coeffs, area: f64, dp: f64) -> f64 {
     c.orifice_k * area * dp / (dp * dp + c.p_tr * c.p_tr).sqrt().sqrt()
 }

@@ -132,17 +132,26 @@ pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
 /// decades or more (integers uniform over their whole values): the random box of the parity
 /// and robustness tests.
 pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> ParamValues {
-    use frictionmap::params::{ValueKind, PARAMS};
     let mut p = ParamValues::default();
-    for s in PARAMS {
-        let u = rng.next_f64();
-        p[s.id] = match s.kind {
-            ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
-            ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
-                (s.min.ln() + u * (s.max / s.min).ln()).exp()
-            }
-            ValueKind::Real => s.min + u * (s.max - s.min),
-        };
+    for s in frictionmap::params::PARAMS {
+        p[s.id] = random_value(rng, s);
     }
     p
+}
+
+/// One parameter drawn between its bounds: uniform, log-uniform where the bounds span two
+/// decades or more, whole numbers for integer parameters.
+pub fn random_value(
+    rng: &mut frictionmap::explore::design::SplitMix64,
+    s: &frictionmap::params::ParamSpec,
+) -> f64 {
+    use frictionmap::params::ValueKind;
+    let u = rng.next_f64();
+    match s.kind {
+        ValueKind::Integer => (s.min + (u * (s.max - s.min + 1.0)).floor()).min(s.max),
+        ValueKind::Real if s.min > 0.0 && s.max / s.min >= 100.0 => {
+            (s.min.ln() + u * (s.max / s.min).ln()).exp()
+        }
+        ValueKind::Real => s.min + u * (s.max - s.min),
+    }
 }

@@ -101,7 +101,7 @@ pub fn format_result(v: f64, precision: Precision) -> String {
 pub fn write_error(e: csv::Error) -> Error {
     Error {
         kind: ErrorKind::Io,
-        message: format!("writing the results: {e}"),
+        message: format!("writing the results: {e}").replace('\n', "\\n"),
     }
 }
 
