@@ -4,7 +4,8 @@
 // update, the metric sums and the divergence test. The model's module (quarter_car.wgsl,
 // hydraulic_drive.wgsl, full_car.wgsl) supplies State, Obs, Partial and the functions
 // load_state, store_state, zero_state, state_axpy, state_scale, state_finite, step_inputs,
-// model_rhs, recorded_normal_forces, out_of_bounds and accumulate; the sums' empty_partial,
+// model_rhs, recorded_normal_forces, out_of_bounds and accumulate, and InstanceData with
+// load_instance_data (what model_rhs reads of the data buffer, loaded once per dispatch); the sums' empty_partial,
 // fold_partial and init_sums and the RK4 tableau are generated from the Rust tables.
 //
 // Nothing here depends on how many instances share the batch or how the steps are cut into
@@ -189,6 +190,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     // What every instance of the batch shares is a constant of the pipeline (specialise).
     let c = specialise(coeffs[i]);
+    let d = load_instance_data(i);
     let dt = dispatch.dt;
     let one = dispatch.one;
     let base = i * 2u * STATE_WORDS;
@@ -212,7 +214,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let f_n0 = delayed_forces(window, 0.0, c);
         let f_nh = delayed_forces(window, RK4_C1, c);
         let f_n1 = delayed_forces(window, RK4_C3, c);
-        let r1 = model_rhs(c, i, y, k, 0.0, inputs, f_n0);
+        let r1 = model_rhs(c, d, y, k, 0.0, inputs, f_n0);
         if out_of_bounds(c, y, r1.obs) {
             diverged = true;
             diverged_step = k;
@@ -222,9 +224,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
             accumulate(&part, c, y, r1.obs, k);
         }
         let k1 = r1.dy;
-        let k2 = model_rhs(c, i, state_axpy(y, RK4_C1 * dt, k1), k, RK4_C1, inputs, f_nh).dy;
-        let k3 = model_rhs(c, i, state_axpy(y, RK4_C2 * dt, k2), k, RK4_C2, inputs, f_nh).dy;
-        let k4 = model_rhs(c, i, state_axpy(y, RK4_C3 * dt, k3), k, RK4_C3, inputs, f_n1).dy;
+        let k2 = model_rhs(c, d, state_axpy(y, RK4_C1 * dt, k1), k, RK4_C1, inputs, f_nh).dy;
+        let k3 = model_rhs(c, d, state_axpy(y, RK4_C2 * dt, k2), k, RK4_C2, inputs, f_nh).dy;
+        let k4 = model_rhs(c, d, state_axpy(y, RK4_C3 * dt, k3), k, RK4_C3, inputs, f_n1).dy;
         let w1 = dt * RK4_B0;
         let w2 = dt * RK4_B1;
         let incr = state_axpy(state_axpy(state_axpy(state_scale(k1, w1), w2, k2), w2, k3), w1, k4);

@@ -3,7 +3,9 @@
 // (full_car_road, full_car_rhs, the flattened matrices, the sums record).
 //
 // The state and every per-corner quantity live in vec4 registers with constant component
-// indices (corners fl, fr, rl, rr in x, y, z, w); the matrices are read from the storage buffer.
+// indices (corners fl, fr, rl, rr in x, y, z, w). The matrices of eq. 4 are applied sparsely from
+// the vehicle record's 32 scalars (a constant of the pipeline where the batch shares the
+// vehicle, else loaded structure-of-arrays), as in vehicle.rs.
 // Function-scope arrays written with a loop index are avoided on purpose: on lavapipe such loops
 // in a kernel this size executed a single iteration. Likewise the ring fill is one flat loop: a
 // nested corner × slot loop left slots unwritten on lavapipe once it passed ~8·10⁴ iterations.
@@ -14,15 +16,16 @@ const STATE_WORDS: u32 = 38u;
 const QD0: u32 = 7u;
 const HYD0: u32 = 14u;
 const ROAD0: u32 = 30u;
-// Flattened matrices (MINV, P, K, C, K0, C0, SPRING, MAT_STRIDE in vehicle.rs).
-const M_MINV: u32 = 0u;
-const M_P: u32 = 7u;
-const M_K: u32 = 63u;
-const M_C: u32 = 127u;
-const M_K0: u32 = 191u;
-const M_C0: u32 = 223u;
-const M_SPRING: u32 = 255u;
-const MAT_STRIDE: u32 = 259u;
+// The vehicle record (INV_MASS … VEHICLE_STRIDE in vehicle.rs).
+const V_INV_MASS: u32 = 0u;
+const V_CORNER_X: u32 = 7u;
+const V_CORNER_Y: u32 = 11u;
+const V_AXLE_HALF_TRACK: u32 = 15u;
+const V_SPRING: u32 = 16u;
+const V_DAMPER: u32 = 20u;
+const V_TYRE_STIFFNESS: u32 = 24u;
+const V_TYRE_DAMPING: u32 = 28u;
+const VEHICLE_STRIDE: u32 = 32u;
 // q = (qa.xyzw, qb.xyz) = (z, θ, φ, z_fl, z_fr, z_ax, φ_ax); v the same for q̇; h0..h3 the
 // hydraulics (z, ż, P_A, P_s) of each corner; ra = (r₀, r₁) of fl, fr; rb of rl, rr.
 struct State {
@@ -71,42 +74,57 @@ struct CornerDamper {
     demand_on: f32,
 }
 
-// A matrix entry: a constant where every instance of the batch shares the vehicle
-// (MAT_SHARED and SHARED_MAT are generated with specialise()), else loaded.
-fn mat(i: u32, offset: u32) -> f32 {
-    if MAT_SHARED {
-        return SHARED_MAT[offset];
+// An entry of the vehicle record: a constant where every instance of the batch shares the
+// vehicle (VEHICLE_SHARED and SHARED_VEHICLE are generated with specialise()), else loaded.
+fn veh(i: u32, offset: u32) -> f32 {
+    if VEHICLE_SHARED {
+        return SHARED_VEHICLE[offset];
     }
     // Structure of arrays: entry `offset` of every instance side by side, so the lanes of a
-    // SIMD group (or a GPU warp) read one contiguous run instead of 259-word strides.
+    // SIMD group (or a GPU warp) read one contiguous run.
     return data[offset * dispatch.n_instances + i];
 }
 
-fn row4(i: u32, offset: u32) -> vec4<f32> {
-    return vec4<f32>(mat(i, offset), mat(i, offset + 1u), mat(i, offset + 2u), mat(i, offset + 3u));
+fn veh4(i: u32, offset: u32) -> vec4<f32> {
+    return vec4<f32>(veh(i, offset), veh(i, offset + 1u), veh(i, offset + 2u), veh(i, offset + 3u));
 }
 
-fn row3(i: u32, offset: u32) -> vec4<f32> {
-    return vec4<f32>(mat(i, offset), mat(i, offset + 1u), mat(i, offset + 2u), 0.0);
+// The vehicle: the scalars of eq. 4 that body_corner, contact_point, point_forces and
+// accelerations of vehicle.rs read, loaded once per dispatch by the driver.
+struct InstanceData {
+    inv_mass_a: vec4<f32>,
+    inv_mass_b: vec4<f32>,
+    corner_x: vec4<f32>,
+    corner_y: vec4<f32>,
+    half_track: f32,
+    spring: vec4<f32>,
+    damper: vec4<f32>,
+    tyre_k: vec4<f32>,
+    tyre_c: vec4<f32>,
 }
 
-// Row r of P (8×7) times q.
-fn p_row(i: u32, r: u32, qa: vec4<f32>, qb: vec4<f32>) -> f32 {
-    return dot(row4(i, M_P + r * 7u), qa) + dot(row3(i, M_P + r * 7u + 4u), qb);
+fn load_instance_data(i: u32) -> InstanceData {
+    return InstanceData(
+        veh4(i, V_INV_MASS),
+        vec4<f32>(veh(i, V_INV_MASS + 4u), veh(i, V_INV_MASS + 5u), veh(i, V_INV_MASS + 6u), 0.0),
+        veh4(i, V_CORNER_X),
+        veh4(i, V_CORNER_Y),
+        veh(i, V_AXLE_HALF_TRACK),
+        veh4(i, V_SPRING),
+        veh4(i, V_DAMPER),
+        veh4(i, V_TYRE_STIFFNESS),
+        veh4(i, V_TYRE_DAMPING),
+    );
 }
 
-// Column j of P dotted with the eight point forces (Pᵀ f)_j.
-fn p_col(i: u32, j: u32, fa: vec4<f32>, fb: vec4<f32>) -> f32 {
-    let a = vec4<f32>(mat(i, M_P + j), mat(i, M_P + 7u + j), mat(i, M_P + 14u + j), mat(i, M_P + 21u + j));
-    let b = vec4<f32>(mat(i, M_P + 28u + j), mat(i, M_P + 35u + j), mat(i, M_P + 42u + j), mat(i, M_P + 49u + j));
-    return dot(a, fa) + dot(b, fb);
+// Rows 0–3 of P q: the body corners z − x_i θ + y_i φ.
+fn body_corners(v: InstanceData, qa: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(qa.x) - v.corner_x * qa.y + v.corner_y * qa.z;
 }
 
-// Row r of f = K₀z₀ + C₀ż₀ − K z − C ż.
-fn force_row(i: u32, r: u32, z0: vec4<f32>, z0d: vec4<f32>, za: vec4<f32>, zb: vec4<f32>, zda: vec4<f32>, zdb: vec4<f32>) -> f32 {
-    return dot(row4(i, M_K0 + r * 4u), z0) + dot(row4(i, M_C0 + r * 4u), z0d)
-        - (dot(row4(i, M_K + r * 8u), za) + dot(row4(i, M_K + r * 8u + 4u), zb))
-        - (dot(row4(i, M_C + r * 8u), zda) + dot(row4(i, M_C + r * 8u + 4u), zdb));
+// Rows 4–7 of P q: the front wheels and the ends of the rear axle z_ax ± h φ_ax.
+fn contact_points(v: InstanceData, qa: vec4<f32>, qb: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(qa.w, qb.x, qb.y + v.half_track * qb.z, qb.y - v.half_track * qb.z);
 }
 
 fn has_damper(c: Coeffs, corner: u32) -> bool {
@@ -156,11 +174,11 @@ fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, noise: f32, r0: f32, 
 }
 
 // One corner's friction damper (the loop body of full_car_rhs in vehicle.rs).
-fn corner_damper(c: Coeffs, inst: u32, corner: u32, h: vec4<f32>, ws: f32, wsd: f32, f_n_delayed: f32) -> CornerDamper {
+fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd: f32, f_n_delayed: f32) -> CornerDamper {
     var out = CornerDamper(vec4<f32>(0.0), 0.0, 0.0, 0.0);
     if has_damper(c, corner) {
         out.f_f = friction_force(c, f_n_delayed, wsd);
-        let f_demand = balance_demand_with(c, mat(inst, M_SPRING + corner), ws, wsd);
+        let f_demand = balance_demand_with(c, spring, ws, wsd);
         let z_cmd = valve_command(c, f_demand / c.a_p, h.w);
         let rates = hydraulic_rates(c, h.x, h.z, h.w);
         out.dh = vec4<f32>(h.y, spool_accel(c, z_cmd, h.x, h.y), rates.x, rates.y);
@@ -170,7 +188,7 @@ fn corner_damper(c: Coeffs, inst: u32, corner: u32, h: vec4<f32>, ws: f32, wsd: 
     return out;
 }
 
-fn model_rhs(c: Coeffs, inst: u32, y: State, k: u32, stage: f32, noise: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
+fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, noise: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
     let r_fl = corner_road(c, 0u, k, stage, noise.x, y.ra.x, y.ra.y);
     let r_fr = corner_road(c, 1u, k, stage, noise.y, y.ra.z, y.ra.w);
     let r_rl = corner_road(c, 2u, k, stage, noise.z, y.rb.x, y.rb.y);
@@ -178,43 +196,38 @@ fn model_rhs(c: Coeffs, inst: u32, y: State, k: u32, stage: f32, noise: vec4<f32
     let z0 = vec4<f32>(r_fl.v.x, r_fr.v.x, r_rl.v.x, r_rr.v.x);
     let z0d = vec4<f32>(r_fl.v.y, r_fr.v.y, r_rl.v.y, r_rr.v.y);
     // z = P q and ż = P q̇ (body corners in za, contact points in zb).
-    let za = vec4<f32>(p_row(inst, 0u, y.qa, y.qb), p_row(inst, 1u, y.qa, y.qb), p_row(inst, 2u, y.qa, y.qb), p_row(inst, 3u, y.qa, y.qb));
-    let zb = vec4<f32>(p_row(inst, 4u, y.qa, y.qb), p_row(inst, 5u, y.qa, y.qb), p_row(inst, 6u, y.qa, y.qb), p_row(inst, 7u, y.qa, y.qb));
-    let zda = vec4<f32>(p_row(inst, 0u, y.va, y.vb), p_row(inst, 1u, y.va, y.vb), p_row(inst, 2u, y.va, y.vb), p_row(inst, 3u, y.va, y.vb));
-    let zdb = vec4<f32>(p_row(inst, 4u, y.va, y.vb), p_row(inst, 5u, y.va, y.vb), p_row(inst, 6u, y.va, y.vb), p_row(inst, 7u, y.va, y.vb));
-    var fa = vec4<f32>(
-        force_row(inst, 0u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 1u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 2u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 3u, z0, z0d, za, zb, zda, zdb),
-    );
-    var fb = vec4<f32>(
-        force_row(inst, 4u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 5u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 6u, z0, z0d, za, zb, zda, zdb),
-        force_row(inst, 7u, z0, z0d, za, zb, zda, zdb),
-    );
+    let za = body_corners(v, y.qa);
+    let zb = contact_points(v, y.qa, y.qb);
+    let zda = body_corners(v, y.va);
+    let zdb = contact_points(v, y.va, y.vb);
     var obs: Obs;
     obs.working_space = za - zb;
     obs.working_rate = zda - zdb;
     obs.tyre_deflection = zb - z0;
+    // f = K₀z₀ + C₀ż₀ − K z − C ż on the body corners (fa) and contact points (fb): the
+    // suspension element pushes them apart, the tyre pushes the contact point up from the road.
+    let suspension = -v.spring * obs.working_space - v.damper * obs.working_rate;
+    var fa = suspension;
+    var fb = -suspension - v.tyre_k * obs.tyre_deflection - v.tyre_c * (zdb - z0d);
     // The tyre's elastic force only (the damping force of a white-noise ż₀ would not converge).
-    let kt = vec4<f32>(mat(inst, M_K0 + 16u), mat(inst, M_K0 + 21u), mat(inst, M_K0 + 26u), mat(inst, M_K0 + 31u));
-    obs.tyre_force = kt * obs.tyre_deflection;
-    let d0 = corner_damper(c, inst, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
-    let d1 = corner_damper(c, inst, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
-    let d2 = corner_damper(c, inst, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
-    let d3 = corner_damper(c, inst, 3u, y.h3, obs.working_space.w, obs.working_rate.w, f_n.w);
+    obs.tyre_force = v.tyre_k * obs.tyre_deflection;
+    let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
+    let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
+    let d2 = corner_damper(c, v.spring.z, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
+    let d3 = corner_damper(c, v.spring.w, 3u, y.h3, obs.working_space.w, obs.working_rate.w, f_n.w);
     obs.friction_force = vec4<f32>(d0.f_f, d1.f_f, d2.f_f, d3.f_f);
     obs.q1 = vec4<f32>(d0.q1, d1.q1, d2.q1, d3.q1);
     obs.demand_active = vec4<f32>(d0.demand_on, d1.demand_on, d2.demand_on, d3.demand_on);
     fa += obs.friction_force;
     fb -= obs.friction_force;
-    // q̈ = M⁻¹ Pᵀ f.
-    let qdda = row4(inst, M_MINV) * vec4<f32>(p_col(inst, 0u, fa, fb), p_col(inst, 1u, fa, fb), p_col(inst, 2u, fa, fb), p_col(inst, 3u, fa, fb));
-    let qddb = row3(inst, M_MINV + 4u) * vec4<f32>(p_col(inst, 4u, fa, fb), p_col(inst, 5u, fa, fb), p_col(inst, 6u, fa, fb), 0.0);
+    // q̈ = M⁻¹ Pᵀ f: the columns of P are bounce, pitch (−x_i), roll (y_i), the front wheels,
+    // the axle and its roll (±h).
+    let g_body = vec4<f32>(dot(fa, vec4<f32>(1.0)), -dot(v.corner_x, fa), dot(v.corner_y, fa), fb.x);
+    let g_rest = vec4<f32>(fb.y, fb.z + fb.w, v.half_track * (fb.z - fb.w), 0.0);
+    let qdda = v.inv_mass_a * g_body;
+    let qddb = v.inv_mass_b * g_rest;
     obs.qdd_body = qdda.xyz;
-    obs.corner_accel = vec4<f32>(p_row(inst, 0u, qdda, qddb), p_row(inst, 1u, qdda, qddb), p_row(inst, 2u, qdda, qddb), p_row(inst, 3u, qdda, qddb));
+    obs.corner_accel = body_corners(v, qdda);
     let reference = select(0u, c.input_wheel, c.road == ROAD_SINE);
     let refs = array<CornerRoad, 4>(r_fl, r_fr, r_rl, r_rr);
     obs.z0_ref = refs[reference].v.x;

@@ -33,7 +33,16 @@ fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
     return vec4<f32>(select(0.0, white_noise(c.road_seed, 0u, k), c.road >= ROAD_RANDOM), 0.0, 0.0, 0.0);
 }
 
-fn model_rhs(c: Coeffs, i: u32, y: State, k: u32, stage: f32, inputs: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
+// The quarter car reads nothing of the data buffer.
+struct InstanceData {
+    unused: f32,
+}
+
+fn load_instance_data(i: u32) -> InstanceData {
+    return InstanceData(0.0);
+}
+
+fn model_rhs(c: Coeffs, d: InstanceData, y: State, k: u32, stage: f32, inputs: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
     return quarter_car_rhs(c, y, k, stage, inputs.x, f_n.x);
 }
 

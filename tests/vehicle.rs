@@ -8,8 +8,11 @@ use frictionmap::engine::batch::{build_batch, prepare, InstanceSpec, StepChoice,
 use frictionmap::engine::reference::{integrate_full_car, run_batch};
 use frictionmap::model::coeffs::{build, metrics_window};
 use frictionmap::model::full_car::{modes, steady_state, RR};
+use frictionmap::model::full_car::{rhs as dense_rhs, Coords};
 use frictionmap::model::metrics::{FullCarQuantity as Q, Metric, Status};
-use frictionmap::model::vehicle::{flatten, full_car_initial_state, matrices};
+use frictionmap::model::vehicle::{
+    accelerations, flatten, full_car_initial_state, matrices, point_forces,
+};
 use frictionmap::model::{Modes, Road};
 use frictionmap::params::{Param, ParamValues};
 use std::process::Command;
@@ -26,6 +29,62 @@ fn passive(p: &[(Param, f64)], road: Road) -> InstanceSpec {
     }
 }
 
+/// Both backends apply eq. 4 from the vehicle record's scalars; the assembled matrices are its
+/// definition. On 2 000 random vehicles (every Table 1 parameter between its bounds, every
+/// friction-corner mask) and random states, road inputs and friction forces, the sparse q̈
+/// equals M⁻¹Pᵀ(K₀z₀ + C₀ż₀ − KPq − CPq̇ + [I; −I]F) to 1e-12 of the largest term, the rounding
+/// of sums taken in another order.
+#[test]
+fn the_sparse_right_hand_side_equals_the_matrices_of_eq_4() {
+    let mut vehicles = frictionmap::explore::design::SplitMix64::new(5);
+    let mut rng = frictionmap::explore::design::SplitMix64::new(17);
+    let mut u = |scale: f64| scale * (2.0 * rng.next_f64() - 1.0);
+    let mut worst = 0.0f64;
+    for n in 0..2000 {
+        let p = common::random_params(&mut vehicles);
+        let mask = (n % 16) as u8;
+        let mats = matrices(&p, mask);
+        let v = flatten(&mats);
+        let q: [f64; 7] = std::array::from_fn(|_| u(0.05));
+        let qd: [f64; 7] = std::array::from_fn(|_| u(0.5));
+        let z0: [f64; 4] = std::array::from_fn(|_| u(0.05));
+        let z0d: [f64; 4] = std::array::from_fn(|_| u(0.5));
+        let friction: [f64; 4] =
+            std::array::from_fn(|i| if mask & (1 << i) != 0 { u(3000.0) } else { 0.0 });
+        let mut f = point_forces(&v, &q, &qd, &z0, &z0d);
+        for (i, &f_f) in friction.iter().enumerate() {
+            f.fa[i] += f_f;
+            f.fb[i] -= f_f;
+        }
+        let sparse = accelerations(&v, &f.fa, &f.fb);
+        let (_, dense) = dense_rhs(
+            &mats,
+            &mats.mass_inverse(),
+            &Coords::from(q),
+            &Coords::from(qd),
+            z0,
+            z0d,
+            friction,
+        );
+        let scale = dense.amax().max(1e-30);
+        for j in 0..7 {
+            let err = (sparse[j] - dense[j]).abs() / scale;
+            worst = worst.max(err);
+            assert!(
+                err < 1e-12,
+                "vehicle {n}, q̈[{j}]: sparse {} dense {}",
+                sparse[j],
+                dense[j]
+            );
+        }
+        let ws = mats.working_space(&Coords::from(q));
+        for (sparse_ws, dense_ws) in f.working_space.iter().zip(ws) {
+            assert!((sparse_ws - dense_ws).abs() <= 1e-15 + 1e-12 * dense_ws.abs());
+        }
+    }
+    eprintln!("largest relative difference {worst:.2e}");
+}
+
 #[test]
 fn free_response_frequencies_equal_the_undamped_eigenvalues() {
     let spec = passive(
@@ -33,7 +92,7 @@ fn free_response_frequencies_equal_the_undamped_eigenvalues() {
         Road::Sine,
     );
     let mats = matrices(&spec.params, 0);
-    let flat = flatten(&mats, &spec.params);
+    let flat = flatten(&mats);
     let all = modes(&mats);
     // The lowest (body) and highest (axle roll) modes, and one wheel hop in between.
     for mode in [&all[0], &all[3], &all[6]] {

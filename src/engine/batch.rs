@@ -58,7 +58,7 @@ pub struct Batch {
     /// shorter states are padded with zeros).
     pub initial: Vec<f64>,
     pub state_len: usize,
-    /// The models' per-instance data (the full car's matrices), `data_len` words per instance.
+    /// The models' per-instance data (the full car's vehicle record), `data_len` words per instance.
     pub data: Vec<f64>,
     pub data_len: usize,
 }

@@ -127,7 +127,7 @@ fn bytes_per_instance(model: ModelKind, ring_len: u64) -> u64 {
     let (state, sums, data, rings) = match model {
         ModelKind::QuarterCar => (10, 20, 0, 1),
         ModelKind::HydraulicDrive => (10, 8, 0, 0),
-        ModelKind::FullCar => (38, 48, crate::model::vehicle::MAT_STRIDE as u64, 4),
+        ModelKind::FullCar => (38, 48, crate::model::vehicle::VEHICLE_STRIDE as u64, 4),
     };
     let coeffs = std::mem::size_of::<crate::model::Coeffs>() as u64;
     let host = coeffs + 8 * (state + data) + std::mem::size_of::<MetricValues>() as u64;

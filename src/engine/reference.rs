@@ -92,7 +92,7 @@ pub fn integrate(
     }
 }
 
-/// Integrates one full-car instance (`m`: its flattened matrices).
+/// Integrates one full-car instance (`m`: its vehicle record, [`crate::model::vehicle::flatten`]).
 pub fn integrate_full_car(
     c: &Coeffs,
     m: &[f64],

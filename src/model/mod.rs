@@ -84,7 +84,7 @@ pub trait Model {
     const N_RINGS: usize;
     /// The sums record: how each slot combines samples. The GPU keeps the same slots.
     const SUMS: &'static [Reduce];
-    /// Per-instance data words besides the coefficients (the full car's matrices).
+    /// Per-instance data words besides the coefficients (the full car's vehicle record).
     const DATA_STRIDE: usize;
 
     /// The all-zero state.

@@ -1,8 +1,14 @@
 //! The seven-DOF vehicle with friction dampers (MODEL.md §7 with §2): the matrices of eq. 4
-//! (assembled with nalgebra in [`super::full_car`]) flattened into one per-instance record that
-//! both backends read, a friction damper with its own hydraulic drive at each chosen corner,
-//! passive viscous dampers elsewhere, and road inputs at all four wheels. Twin of
-//! `shaders/full_car.wgsl`: same function names, same loops over the flattened matrices.
+//! (assembled with nalgebra in [`super::full_car`]) reduced to the scalars they are made of, one
+//! per-instance record that both backends read and apply sparsely; a friction damper with its
+//! own hydraulic drive at each chosen corner, passive viscous dampers elsewhere, and road inputs
+//! at all four wheels. Twin of `shaders/full_car.wgsl`: same function names, same arithmetic.
+//!
+//! Why sparse: of the 259 entries of M⁻¹, P, K, C, K₀ and C₀ only 32 are distinct and
+//! non-zero-or-one, and the dense products read every entry in each of the four right-hand sides
+//! of a step. Applied from the scalars, a right-hand side is about 60 operations instead of about
+//! 1 000 loads and multiply-adds. The dense form stays the definition: a test holds the sparse
+//! right-hand side to [`super::full_car::rhs`] on random vehicles and states.
 
 use super::coeffs::{Coeffs, Modes, Road};
 use super::friction::{balance_demand_with, friction_force, normal_force};
@@ -25,16 +31,20 @@ pub const QD0: usize = 7;
 pub const HYD0: usize = 14;
 pub const ROAD0: usize = 30;
 
-/// Flattened per-instance record: M⁻¹ (diagonal), P (8×7), K (8×8), C (8×8), K₀ (8×4), C₀
-/// (8×4), all row-major, then the suspension spring rate of each corner.
-pub const MINV: usize = 0;
-pub const P: usize = 7;
-pub const K: usize = P + 56;
-pub const C: usize = K + 64;
-pub const K0: usize = C + 64;
-pub const C0: usize = K0 + 32;
-pub const SPRING: usize = C0 + 32;
-pub const MAT_STRIDE: usize = SPRING + 4;
+/// The per-instance vehicle record, read from the matrices of eq. 4 by [`flatten`]: the
+/// diagonal of M⁻¹; the body corners' positions (x_i, y_i) from the CG, so that row i of P is
+/// z_i = z − x_i θ + y_i φ; the rear axle's half track h (its contact points z_ax ± h φ_ax); and
+/// per corner the suspension spring and viscous damper between body corner and contact point
+/// (the damper is zero at a friction corner) and the tyre's stiffness and damping to the road.
+pub const INV_MASS: usize = 0;
+pub const CORNER_X: usize = INV_MASS + 7;
+pub const CORNER_Y: usize = CORNER_X + 4;
+pub const AXLE_HALF_TRACK: usize = CORNER_Y + 4;
+pub const SPRING: usize = AXLE_HALF_TRACK + 1;
+pub const DAMPER: usize = SPRING + 4;
+pub const TYRE_STIFFNESS: usize = DAMPER + 4;
+pub const TYRE_DAMPING: usize = TYRE_STIFFNESS + 4;
+pub const VEHICLE_STRIDE: usize = TYRE_DAMPING + 4;
 
 /// The Table 1 seven-DOF parameters of an instance.
 pub fn full_car_params(p: &ParamValues) -> FullCarParams {
@@ -62,28 +72,43 @@ pub fn matrices(p: &ParamValues, friction_mask: u8) -> Matrices {
     assemble(&full_car_params(p), corners)
 }
 
-/// Flattens the matrices for both backends.
-pub fn flatten(m: &Matrices, p: &ParamValues) -> Vec<f64> {
-    let mut out = vec![0.0; MAT_STRIDE];
-    for i in 0..7 {
-        out[MINV + i] = 1.0 / m.m[(i, i)];
+/// The vehicle record of an instance (see [`VEHICLE_STRIDE`]), read from its matrices: every
+/// scalar is an entry of M, P, K, C, K₀ or C₀, so the record cannot drift from [`assemble`].
+pub fn flatten(m: &Matrices) -> Vec<f64> {
+    use super::full_car::{Q_AXLE_ROLL, Q_PITCH, Q_ROLL, RL};
+    let mut out = vec![0.0; VEHICLE_STRIDE];
+    for j in 0..7 {
+        out[INV_MASS + j] = 1.0 / m.m[(j, j)];
     }
-    for r in 0..8 {
-        for c in 0..7 {
-            out[P + r * 7 + c] = m.p[(r, c)];
-        }
-        for c in 0..8 {
-            out[K + r * 8 + c] = m.k[(r, c)];
-            out[C + r * 8 + c] = m.c[(r, c)];
-        }
-        for c in 0..4 {
-            out[K0 + r * 4 + c] = m.k0[(r, c)];
-            out[C0 + r * 4 + c] = m.c0[(r, c)];
-        }
+    for i in 0..4 {
+        out[CORNER_X + i] = -m.p[(i, Q_PITCH)];
+        out[CORNER_Y + i] = m.p[(i, Q_ROLL)];
+        // K and C hold s·[[1, −1], [−1, 1]] on (i, i + 4) for each element between body
+        // corner i and contact point i + 4, so −K(i, i + 4) is the element alone (K(i + 4,
+        // i + 4) also holds the tyre).
+        out[SPRING + i] = -m.k[(i, i + 4)];
+        out[DAMPER + i] = -m.c[(i, i + 4)];
+        out[TYRE_STIFFNESS + i] = m.k0[(i + 4, i)];
+        out[TYRE_DAMPING + i] = m.c0[(i + 4, i)];
     }
-    let (front, rear) = (p[Param::FrontSpringRate], p[Param::RearSpringRate]);
-    out[SPRING..SPRING + 4].copy_from_slice(&[front, front, rear, rear]);
+    out[AXLE_HALF_TRACK] = m.p[(4 + RL, Q_AXLE_ROLL)];
     out
+}
+
+/// Row i < 4 of P q: body corner i.
+fn body_corner(v: &[f64], q: &[f64], i: usize) -> f64 {
+    q[0] - v[CORNER_X + i] * q[1] + v[CORNER_Y + i] * q[2]
+}
+
+/// Row 4 + i of P q: contact point i (the front wheels, the ends of the rear axle).
+fn contact_point(v: &[f64], q: &[f64], i: usize) -> f64 {
+    let h = v[AXLE_HALF_TRACK];
+    match i {
+        0 => q[3],
+        1 => q[4],
+        2 => q[5] + h * q[6],
+        _ => q[5] - h * q[6],
+    }
 }
 
 /// The road at the four wheels, its reference-wheel values for the road metrics, and the rates
@@ -194,12 +219,76 @@ pub struct FullObservables {
     pub z0_acc_ref: f64,
 }
 
+/// The forces of the suspension elements and tyres on the eight points z = P q (f = K₀z₀ +
+/// C₀ż₀ − K z − C ż, without the friction dampers), with the kinematics they came from.
+pub struct PointForces {
+    /// On the body corners, N.
+    pub fa: [f64; 4],
+    /// On the contact points, N.
+    pub fb: [f64; 4],
+    pub working_space: [f64; 4],
+    pub working_rate: [f64; 4],
+    pub tyre_deflection: [f64; 4],
+}
+
+/// [`PointForces`] at coordinates q, rates q̇ and road z₀, ż₀ under each wheel.
+pub fn point_forces(
+    v: &[f64],
+    q: &[f64],
+    qd: &[f64],
+    z0: &[f64; 4],
+    z0d: &[f64; 4],
+) -> PointForces {
+    let mut out = PointForces {
+        fa: [0.0; 4],
+        fb: [0.0; 4],
+        working_space: [0.0; 4],
+        working_rate: [0.0; 4],
+        tyre_deflection: [0.0; 4],
+    };
+    for i in 0..4 {
+        let ws = body_corner(v, q, i) - contact_point(v, q, i);
+        let wsd = body_corner(v, qd, i) - contact_point(v, qd, i);
+        let deflection = contact_point(v, q, i) - z0[i];
+        // The suspension element pushes body corner and contact point apart; the tyre pushes
+        // the contact point up from the road.
+        let suspension = -v[SPRING + i] * ws - v[DAMPER + i] * wsd;
+        out.fa[i] = suspension;
+        out.fb[i] = -suspension
+            - v[TYRE_STIFFNESS + i] * deflection
+            - v[TYRE_DAMPING + i] * (contact_point(v, qd, i) - z0d[i]);
+        out.working_space[i] = ws;
+        out.working_rate[i] = wsd;
+        out.tyre_deflection[i] = deflection;
+    }
+    out
+}
+
+/// q̈ = M⁻¹ Pᵀ f from the forces on the body corners (fa) and contact points (fb). The columns
+/// of P are bounce (1 at every body corner), pitch (−x_i), roll (y_i), the two front wheels,
+/// the axle (1 at both rear contacts) and its roll (±h).
+pub fn accelerations(v: &[f64], fa: &[f64; 4], fb: &[f64; 4]) -> [f64; 7] {
+    let h = v[AXLE_HALF_TRACK];
+    let mut g = [0.0; 7];
+    for i in 0..4 {
+        g[0] += fa[i];
+        g[1] -= v[CORNER_X + i] * fa[i];
+        g[2] += v[CORNER_Y + i] * fa[i];
+    }
+    g[3] = fb[0];
+    g[4] = fb[1];
+    g[5] = fb[2] + fb[3];
+    g[6] = h * (fb[2] - fb[3]);
+    std::array::from_fn(|j| v[INV_MASS + j] * g[j])
+}
+
 /// Right-hand side of the vehicle (eq. 4 with the friction forces of eq. 3 at the friction
 /// corners): M q̈ = PᵀK₀z₀ + PᵀC₀ż₀ − PᵀKPq − PᵀCPq̇ + G F, evaluated as forces on the eight
-/// points, f = K₀z₀ + C₀ż₀ − K z − C ż with z = P q, then q̈ = M⁻¹ Pᵀ f.
+/// points, f = K₀z₀ + C₀ż₀ − K z − C ż with z = P q, then q̈ = M⁻¹ Pᵀ f, every product applied
+/// from the vehicle record `v` (see [`VEHICLE_STRIDE`]).
 pub fn full_car_rhs(
     c: &Coeffs,
-    m: &[f64],
+    v: &[f64],
     y: &FullState,
     k: u64,
     stage: f64,
@@ -209,64 +298,42 @@ pub fn full_car_rhs(
     let mut dy = [0.0; N_FULL_STATES];
     let mut obs = FullObservables::default();
     let road = full_car_road(c, k, stage, noise, &y[ROAD0..ROAD0 + 8]);
-    let mut z = [0.0; 8];
-    let mut zd = [0.0; 8];
-    for r in 0..8 {
-        for j in 0..7 {
-            z[r] += m[P + r * 7 + j] * y[j];
-            zd[r] += m[P + r * 7 + j] * y[QD0 + j];
-        }
-    }
-    let mut f = [0.0; 8];
-    for r in 0..8 {
-        let mut acc = 0.0;
-        for i in 0..4 {
-            acc += m[K0 + r * 4 + i] * road.z0[i] + m[C0 + r * 4 + i] * road.z0d[i];
-        }
-        for j in 0..8 {
-            acc -= m[K + r * 8 + j] * z[j] + m[C + r * 8 + j] * zd[j];
-        }
-        f[r] = acc;
-    }
+    let (q, qd) = (&y[..7], &y[QD0..QD0 + 7]);
+    let PointForces {
+        mut fa,
+        mut fb,
+        working_space,
+        working_rate,
+        tyre_deflection,
+    } = point_forces(v, q, qd, &road.z0, &road.z0d);
+    obs.working_space = working_space;
+    obs.working_rate = working_rate;
+    obs.tyre_deflection = tyre_deflection;
     for i in 0..4 {
-        let ws = z[i] - z[i + 4];
-        let wsd = zd[i] - zd[i + 4];
-        obs.working_space[i] = ws;
-        obs.working_rate[i] = wsd;
-        obs.tyre_deflection[i] = z[i + 4] - road.z0[i];
-        obs.tyre_force[i] = m[K0 + (i + 4) * 4 + i] * obs.tyre_deflection[i];
+        obs.tyre_force[i] = v[TYRE_STIFFNESS + i] * tyre_deflection[i];
         if c.friction_mask & (1 << i) != 0 {
+            let (ws, wsd) = (working_space[i], working_rate[i]);
             let h = HYD0 + 4 * i;
             let f_f = friction_force(c, f_n_delayed[i], wsd);
-            let f_demand = balance_demand_with(c, m[SPRING + i], ws, wsd);
+            let f_demand = balance_demand_with(c, v[SPRING + i], ws, wsd);
             let z_cmd = valve_command(c, f_demand / c.a_p, y[h + 3]);
             let (dp_a, dp_s, q1) = hydraulic_rates(c, y[h], y[h + 2], y[h + 3]);
             dy[h] = y[h + 1];
             dy[h + 1] = spool_accel(c, z_cmd, y[h], y[h + 1]);
             dy[h + 2] = dp_a;
             dy[h + 3] = dp_s;
-            f[i] += f_f;
-            f[i + 4] -= f_f;
+            fa[i] += f_f;
+            fb[i] -= f_f;
             obs.friction_force[i] = f_f;
             obs.q1[i] = q1;
             obs.demand_active[i] = f_demand > 0.0;
         }
     }
-    for j in 0..7 {
-        let mut g = 0.0;
-        for r in 0..8 {
-            g += m[P + r * 7 + j] * f[r];
-        }
-        dy[j] = y[QD0 + j];
-        dy[QD0 + j] = m[MINV + j] * g;
-        obs.qdd[j] = dy[QD0 + j];
-    }
+    obs.qdd = accelerations(v, &fa, &fb);
+    dy[..QD0].copy_from_slice(qd);
+    dy[QD0..QD0 + 7].copy_from_slice(&obs.qdd);
     for i in 0..4 {
-        let mut a = 0.0;
-        for j in 0..7 {
-            a += m[P + i * 7 + j] * obs.qdd[j];
-        }
-        obs.corner_accel[i] = a;
+        obs.corner_accel[i] = body_corner(v, &obs.qdd, i);
     }
     dy[ROAD0..ROAD0 + 8].copy_from_slice(&road.dr);
     obs.z0_ref = road.z0_ref;
@@ -351,13 +418,13 @@ impl Model for FullCar {
     const KIND: super::ModelKind = super::ModelKind::FullCar;
     const N_RINGS: usize = 4;
     const SUMS: &'static [Reduce] = &FULL_SUMS;
-    const DATA_STRIDE: usize = MAT_STRIDE;
+    const DATA_STRIDE: usize = VEHICLE_STRIDE;
 
     fn zero_state() -> FullState {
         [0.0; N_FULL_STATES]
     }
     fn instance_data(modes: Modes, p: &ParamValues) -> Vec<f64> {
-        flatten(&matrices(p, modes.friction_mask), p)
+        flatten(&matrices(p, modes.friction_mask))
     }
     fn initial_state(c: &Coeffs, _: &[f64]) -> FullState {
         full_car_initial_state(c)

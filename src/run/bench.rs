@@ -256,11 +256,6 @@ pub fn run_bench(
     for &case in &plan.cases {
         for &n in &plan.sizes {
             let steps = plan.steps_for(case, n);
-            let cpu = if plan.cpu && n <= plan.cpu_max_size {
-                Some(measure(case.batch(n, steps)?, &Backend::Cpu)?.per_second())
-            } else {
-                None
-            };
             let gpu = match gpu {
                 Some(g) => {
                     // The batch's pipelines are compiled first, so that compiling is not timed
@@ -272,6 +267,14 @@ pub fn run_bench(
                     Some(measure(batch, g)?.per_second())
                 }
                 None => None,
+            };
+            // The GPU is measured first: right after a CPU measurement, lavapipe's first
+            // short batch ran up to 5× slower than alone (the rayon pool's threads still
+            // held both cores), while the CPU reference is not slowed after lavapipe.
+            let cpu = if plan.cpu && n <= plan.cpu_max_size {
+                Some(measure(case.batch(n, steps)?, &Backend::Cpu)?.per_second())
+            } else {
+                None
             };
             row(BenchRow {
                 case,

@@ -107,7 +107,7 @@ pub fn state_words(model: ModelKind) -> usize {
     }
 }
 
-/// Words of a model's per-instance data (the full car's matrices).
+/// Words of a model's per-instance data (the full car's vehicle record).
 pub fn data_words(model: ModelKind) -> usize {
     match model {
         ModelKind::QuarterCar => QuarterCar::DATA_STRIDE,
@@ -190,15 +190,11 @@ pub enum Specialisation {
 }
 
 /// Instance-steps from which folding a group's shared coefficients repays compiling its own
-/// pipeline. Measured on lavapipe: the quarter car and the drive compile in about 0.03 s and
-/// run 1.3–1.5× faster folded; the full car's folded matrices take about 10 s to compile and
-/// run 5× faster, which pays from about 10⁸ instance-steps (40 s unfolded).
-pub fn full_specialisation_pays(model: ModelKind, instance_steps: u64) -> bool {
-    instance_steps
-        >= match model {
-            ModelKind::QuarterCar | ModelKind::HydraulicDrive => 10_000_000,
-            ModelKind::FullCar => 100_000_000,
-        }
+/// pipeline. Measured on lavapipe: every model's folded pipeline compiles in about 0.05–0.1 s
+/// (the seven-DOF car's took about 10 s while it folded 259 dense matrix entries, before its
+/// sparse vehicle record) and runs 1.3–2× faster, which pays from about 10⁷ instance-steps.
+pub fn full_specialisation_pays(instance_steps: u64) -> bool {
+    instance_steps >= 10_000_000
 }
 
 /// The modes a model's module branches on, which its pipelines are specialised to: the quarter
@@ -223,9 +219,9 @@ pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
 }
 
 /// The `specialise` function for a group of instances of one model and one [`mode_key`], with
-/// (for the full car) its matrices: under full specialisation, matrices every instance shares
-/// (the same vehicle, as in a sweep of hydraulic or road parameters) become a constant array,
-/// so the compiler drops the products with their zero entries and never loads them.
+/// (for the full car) its vehicle record: under full specialisation, a vehicle every instance
+/// shares (as in a sweep of hydraulic or road parameters) becomes a constant array that is
+/// never loaded.
 /// `data` holds the group's model data, `data_len` words per instance.
 pub fn specialise_fn(
     model: ModelKind,
@@ -243,7 +239,7 @@ pub fn specialise_fn(
         Specialisation::Full => wgsl_specialise(group, &|_| true),
     };
     if model == ModelKind::FullCar {
-        let stride = crate::model::vehicle::MAT_STRIDE;
+        let stride = crate::model::vehicle::VEHICLE_STRIDE;
         let first = data.get(..stride);
         let shared = how == Specialisation::Full
             && data_len >= stride
@@ -263,12 +259,12 @@ pub fn specialise_fn(
                 // evaluate bitcast in a constant).
                 let words: Vec<String> = f.iter().map(|v| format!("{v:?}f")).collect();
                 s.push_str(&format!(
-                    "const MAT_SHARED: bool = true;\nconst SHARED_MAT = array<f32, {stride}>({});\n",
+                    "const VEHICLE_SHARED: bool = true;\nconst SHARED_VEHICLE = array<f32, {stride}>({});\n",
                     words.join(", ")
                 ));
             }
             None => s.push_str(&format!(
-                "const MAT_SHARED: bool = false;\nconst SHARED_MAT = array<f32, {stride}>();\n"
+                "const VEHICLE_SHARED: bool = false;\nconst SHARED_VEHICLE = array<f32, {stride}>();\n"
             )),
         }
     }

@@ -85,11 +85,9 @@ pub fn run_batch_specialised(
 }
 
 /// `Auto` made definite for one group.
-fn resolve(how: Specialisation, group: &Batch, model: crate::model::ModelKind) -> Specialisation {
+fn resolve(how: Specialisation, group: &Batch) -> Specialisation {
     match how {
-        Specialisation::Auto
-            if super::layout::full_specialisation_pays(model, group.instance_steps()) =>
-        {
+        Specialisation::Auto if super::layout::full_specialisation_pays(group.instance_steps()) => {
             Specialisation::Full
         }
         Specialisation::Auto => Specialisation::Modes,
@@ -104,7 +102,7 @@ pub fn compile_for(ctx: &GpuContext, batch: &Batch) -> Result<(), Error> {
         for idx in &groups {
             let sub = batch.subset(idx);
             let model = sub.model(0);
-            let how = resolve(ctx.specialisation, &sub, model);
+            let how = resolve(ctx.specialisation, &sub);
             let gpu: Vec<GpuCoeffs> = sub.coeffs.iter().map(|c| c.to_gpu()).collect();
             let data: Vec<f32> = sub.data.iter().map(|&v| v as f32).collect();
             ctx.pipelines_for(model, &specialise_fn(model, &gpu, &data, sub.data_len, how))?;
@@ -151,7 +149,7 @@ pub fn run_batch_in_chunks(
         for idx in &groups {
             let sub = batch.subset(idx);
             let model = sub.model(0);
-            let how = resolve(how.unwrap_or(ctx.specialisation), &sub, model);
+            let how = resolve(how.unwrap_or(ctx.specialisation), &sub);
             let before = done_before + done_in_chunk;
             let results = run_chunk(ctx, &sub, model, how, &|d| progress(before + d))?;
             done_in_chunk += sub.instance_steps();
