@@ -81,7 +81,7 @@ pub fn sensitivity(
             "Sensitivity of {} ({} runs, dt = {} s)",
             result.objective,
             result.samples.len(),
-            crate::run::output::short_float(result.dt)
+            super::terminal::step_range(result.dt.0, result.dt.1)
         ),
     )?;
     let written = ["indices.csv", "samples.csv", "indices.png", "indices.svg"]

@@ -19,8 +19,10 @@ use std::path::{Path, PathBuf};
 pub struct SimulatePlan {
     pub scenario: Scenario,
     pub job: Job,
-    /// The step and the cost of the whole plan, known before anything runs.
+    /// The steps and the cost of the whole plan, known before anything runs.
     pub cost: Cost,
+    /// Each instance's step, in run order.
+    pub steps: Vec<f64>,
     /// A remark on the input (kept in the metadata too).
     pub note: Option<String>,
     out: Option<Outputs>,
@@ -64,12 +66,13 @@ pub fn prepare(
             Some(Outputs { csv, meta })
         }
     };
-    let cost = choose_step(&job)?;
+    let crate::run::Plan { cost, steps } = choose_step(&job)?;
     let note = geometry_note(&job.sample);
     Ok(SimulatePlan {
         scenario: sc,
         job,
         cost,
+        steps,
         note,
         out,
     })
@@ -96,7 +99,7 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(stdout.lock()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)
+            let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
                 .map_err(|e| naming(e, Path::new("standard output")))?;
             writer
                 .finish()
@@ -113,7 +116,7 @@ pub fn run(
             let mut writer =
                 ResultWriter::new(std::io::BufWriter::new(csv.file()), columns, precision)
                     .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, plan.cost.dt, backend, &mut writer, progress)
+            let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
                 .map_err(|e| naming(e, &shown))?;
             writer
                 .finish()

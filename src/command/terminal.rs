@@ -44,11 +44,21 @@ pub fn plan_line(cost: &Cost, backend: &Backend) -> String {
     format!(
         "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; estimated {} on this backend",
         cost.instances,
-        crate::run::output::short_float(cost.dt),
+        step_range(cost.dt, cost.dt_largest),
         cost.instance_steps,
         cost.peak_bytes as f64 / (1u64 << 20) as f64,
         backend.estimate(cost),
     )
+}
+
+/// A run's steps: "5e-5", or "2.5e-5 to 5e-5" where instances took their own.
+pub fn step_range(smallest: f64, largest: f64) -> String {
+    use crate::run::output::short_float;
+    if largest > smallest {
+        format!("{} to {}", short_float(smallest), short_float(largest))
+    } else {
+        short_float(smallest)
+    }
 }
 
 /// File names as a list: "a", "a and b", "a, b and c".

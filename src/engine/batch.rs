@@ -29,7 +29,8 @@ pub struct InstanceSpec {
 /// How the step is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepChoice {
-    /// The largest DT_MAX/n stable for every instance.
+    /// Each instance's own largest stable DT_MAX/n, from that instance alone (so that no
+    /// result depends on the instances run beside it); instances are run grouped by step.
     Auto,
     /// This step; refused if some instance is not stable at it.
     Fixed(f64),
@@ -67,6 +68,8 @@ pub struct Batch {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InstanceResult {
     pub status: Status,
+    /// The step it was integrated at, s.
+    pub dt: f64,
     pub metrics: MetricValues,
 }
 
@@ -155,21 +158,63 @@ pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit
         .collect()
 }
 
-/// Chooses or checks the step, then builds the batch.
+/// Chooses or checks the step, then builds the batch (one step for every instance: the
+/// smallest of their own steps).
 pub fn prepare(instances: &[InstanceSpec], timing: &Timing) -> Result<Batch, Error> {
-    let dt = choose_dt(instances, timing)?;
+    let dt = choose_steps(instances, timing)?
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
     build_batch(instances, timing, dt)
+}
+
+/// The instances of each step, largest step first: what a run of instances with their own
+/// steps (from [`choose_steps`]) builds one batch of each. Indices keep their order within a
+/// group.
+pub fn group_by_step(steps: &[f64]) -> Vec<(f64, Vec<usize>)> {
+    let mut groups: std::collections::BTreeMap<std::cmp::Reverse<u64>, Vec<usize>> =
+        Default::default();
+    for (i, dt) in steps.iter().enumerate() {
+        groups
+            .entry(std::cmp::Reverse(dt.to_bits()))
+            .or_default()
+            .push(i);
+    }
+    groups
+        .into_iter()
+        .map(|(bits, idx)| (f64::from_bits(bits.0), idx))
+        .collect()
+}
+
+/// The step of every instance: under `Auto` each instance's own largest stable DT_MAX/n
+/// (a function of that instance alone); a fixed step is checked against every instance and
+/// given to all. Refused as [`choose_dt`] refuses.
+pub fn choose_steps(instances: &[InstanceSpec], timing: &Timing) -> Result<Vec<f64>, Error> {
+    let limits = step_limits(instances, timing);
+    let dt = choose_dt_from(instances, timing, &limits)?;
+    Ok(match timing.step {
+        StepChoice::Auto => limits.iter().map(|l| auto_dt(l.dt_max)).collect(),
+        StepChoice::Fixed(_) => vec![dt; instances.len()],
+    })
+}
+
+/// One step for every instance: the smallest of their own steps under `Auto` (the tightest
+/// instance's), or the fixed step, checked.
+pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Error> {
+    choose_dt_from(instances, timing, &step_limits(instances, timing))
 }
 
 /// The step for a run: `Auto` takes the largest DT_MAX/n stable for every instance; a fixed
 /// step is refused, with the offending instances named, if some instance is not stable at it.
 /// No step below [`DT_MIN`] is ever used: a plan that would need one is refused, naming the
 /// binding instance and mode.
-pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Error> {
+fn choose_dt_from(
+    instances: &[InstanceSpec],
+    timing: &Timing,
+    limits: &[StepLimit],
+) -> Result<f64, Error> {
     if instances.is_empty() {
         return Err(Error::input("the run has no instances"));
     }
-    let limits = step_limits(instances, timing);
     let (tightest_i, tightest) =
         limits
             .iter()

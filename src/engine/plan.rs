@@ -53,8 +53,9 @@ pub fn check_windows(
 /// What a plan costs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cost {
-    /// The step every instance takes.
+    /// The smallest and the largest step of the plan's instances (each instance takes its own).
     pub dt: f64,
+    pub dt_largest: f64,
     pub instances: u64,
     pub instance_steps: u64,
     /// The instance-steps weighted by each model's cost per step relative to the quarter car
@@ -82,11 +83,21 @@ impl Cost {
     pub fn empty(dt: f64) -> Cost {
         Cost {
             dt,
+            dt_largest: dt,
             instances: 0,
             instance_steps: 0,
             work: 0.0,
             ring_len: 0,
             peak_bytes: 0,
+        }
+    }
+
+    /// Nothing yet, at no step: the start of a plan whose steps come with its parts.
+    pub fn none() -> Cost {
+        Cost {
+            dt: f64::INFINITY,
+            dt_largest: 0.0,
+            ..Cost::empty(0.0)
         }
     }
 
@@ -99,7 +110,8 @@ impl Cost {
             .filter(|&t| t <= MAX_INSTANCE_STEPS)
             .ok_or_else(|| too_many_steps(self.instances + other.instances))?;
         Ok(Cost {
-            dt: self.dt,
+            dt: self.dt.min(other.dt),
+            dt_largest: self.dt_largest.max(other.dt_largest),
             instances: self.instances + other.instances,
             instance_steps,
             work: self.work + other.work,
@@ -185,6 +197,7 @@ pub fn cost(
     }
     Ok(Cost {
         dt,
+        dt_largest: dt,
         instances: instances.len() as u64,
         instance_steps,
         work,

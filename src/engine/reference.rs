@@ -123,6 +123,7 @@ fn run_instance_of<M: Model>(batch: &Batch, i: usize) -> InstanceResult {
     );
     InstanceResult {
         status,
+        dt: batch.dt,
         metrics: M::finish(c, &sums, status),
     }
 }

@@ -20,7 +20,8 @@ pub struct Map {
     pub ys: Vec<f64>,
     /// evaluations[iy][ix]
     pub evaluations: Vec<Vec<Evaluation>>,
-    pub dt: f64,
+    /// The smallest and the largest step of the instances (each took its own).
+    pub dt: (f64, f64),
 }
 
 fn axis(scenario: &Scenario, p: &str, flag: &str) -> Result<Range, Error> {

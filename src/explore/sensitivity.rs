@@ -100,7 +100,8 @@ pub struct Sensitivity {
     /// (label columns, point, value) of every evaluated point, in evaluation order.
     pub samples: Vec<(Vec<String>, ParamValues, f64)>,
     pub sample_label_columns: Vec<&'static str>,
-    pub dt: f64,
+    /// The smallest and the largest step of the instances (each took its own).
+    pub dt: (f64, f64),
 }
 
 fn space(scenario: &Scenario) -> Result<Vec<Range>, Error> {

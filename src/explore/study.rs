@@ -2,11 +2,11 @@
 //! a baseline case at the same point) at many points of a scenario's `[space]`, streamed
 //! through the engine in batches, for sensitivity indices and robustness maps.
 
-use crate::engine::batch::{build_batch, choose_dt, InstanceSpec};
+use crate::engine::batch::{choose_steps, InstanceSpec};
 use crate::error::Error;
 use crate::model::metrics::Metric;
 use crate::params::ParamValues;
-use crate::run::{run_batch, Backend};
+use crate::run::Backend;
 use crate::scenario::Scenario;
 
 pub use super::space::points_from_unit;
@@ -153,43 +153,65 @@ pub struct Evaluation {
     pub baseline_metric: Option<f64>,
 }
 
-/// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], with one step
-/// for all of them (chosen or checked over every instance first) and the plan costed;
-/// `progress` hears the cost first, then points done after each batch.
+/// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], each instance at
+/// its own step (chosen or checked over every instance first) and the plan costed; returns the
+/// evaluations and the smallest and largest step. `progress` hears the cost first, then points
+/// done after each batch.
 pub fn evaluate(
     scenario: &Scenario,
     objective: &Objective,
     points: &[ParamValues],
     backend: &Backend,
     progress: &dyn crate::run::Progress,
-) -> Result<(Vec<Evaluation>, f64), Error> {
+) -> Result<(Vec<Evaluation>, (f64, f64)), Error> {
     let n_cases = objective.cases().len();
     let all = objective.instances(scenario, points);
     for (i, inst) in all.iter().enumerate() {
         crate::scenario::check_consistency(&inst.params)
             .map_err(|e| e.context(format!("point {}", i % points.len())))?;
     }
-    let dt = choose_dt(&all, &scenario.timing)?;
-    // Cost the plan, batch by batch, before anything runs.
+    let steps = choose_steps(&all, &scenario.timing)?;
+    // Cost the plan, batch by batch, before anything runs. `all` holds every point of the
+    // first case, then every point of the baseline; a batch takes the same points of each.
     let memory = crate::engine::plan::available_memory();
+    let n = points.len();
     let per_batch = POINTS_PER_BATCH * n_cases;
-    let mut cost = crate::engine::plan::Cost::empty(dt);
-    for chunk in all.chunks(per_batch) {
-        cost = cost.then(crate::engine::plan::cost(
-            chunk,
+    let batch_of = |start: usize, end: usize| -> Vec<usize> {
+        (0..n_cases)
+            .flat_map(|c| (c * n + start)..(c * n + end))
+            .collect()
+    };
+    let mut cost = crate::engine::plan::Cost::none();
+    for start in (0..n).step_by(POINTS_PER_BATCH) {
+        let end = (start + POINTS_PER_BATCH).min(n);
+        let idx = batch_of(start, end);
+        let instances: Vec<InstanceSpec> = idx.iter().map(|&i| all[i].clone()).collect();
+        let batch_steps: Vec<f64> = idx.iter().map(|&i| steps[i]).collect();
+        cost = cost.then(crate::run::cost_at_steps(
+            &instances,
+            &batch_steps,
             &scenario.timing,
-            dt,
             per_batch,
             memory,
         )?)?;
     }
     drop(all);
     progress.planned(&cost);
-    let mut out = Vec::with_capacity(points.len());
-    for chunk in points.chunks(POINTS_PER_BATCH) {
+    let mut out = Vec::with_capacity(n);
+    for (b, chunk) in points.chunks(POINTS_PER_BATCH).enumerate() {
+        let start = b * POINTS_PER_BATCH;
         let instances = objective.instances(scenario, chunk);
-        let batch = build_batch(&instances, &scenario.timing, dt)?;
-        let run = run_batch(batch, backend, &|_| {})?;
+        let batch_steps: Vec<f64> = batch_of(start, start + chunk.len())
+            .iter()
+            .map(|&i| steps[i])
+            .collect();
+        let run = crate::run::run_instances(
+            &instances,
+            &batch_steps,
+            &scenario.timing,
+            backend,
+            &|_| {},
+        )?;
         let m = objective.metric.index();
         for j in 0..chunk.len() {
             let case_metric = run.results[j].metrics[m];
@@ -207,7 +229,11 @@ pub fn evaluate(
                 baseline_metric,
             });
         }
-        progress.advanced(out.len(), points.len());
+        progress.advanced(out.len(), n);
     }
+    let dt = (
+        steps.iter().copied().fold(f64::INFINITY, f64::min),
+        steps.iter().copied().fold(0.0, f64::max),
+    );
     Ok((out, dt))
 }

@@ -11,6 +11,7 @@ pub mod simulate;
 pub use backend::{Backend, BackendChoice, Precision};
 pub use progress::Progress;
 pub use simulate::{
-    choose_step, run_batch, run_streaming, InstanceSource, Job, RunOutput, StreamSummary,
+    choose_step, cost_at_steps, run_batch, run_instances, run_streaming, GroupedOutput, InstanceSource, Job,
+    Plan, RunOutput, StreamSummary,
     STREAM_CHUNK,
 };

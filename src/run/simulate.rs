@@ -1,10 +1,12 @@
 //! A run: a job's instances (produced by index range, so that huge sweeps never sit in memory
-//! at once) through a backend in batches, one step for all of them, rows streamed out as each
-//! batch finishes.
+//! at once) through a backend in batches, each instance at its own step (instances of one step
+//! share a batch), rows streamed out in run order as each batch finishes.
 
 use super::backend::Backend;
 use super::output::csv::{Columns, ResultWriter};
-use crate::engine::batch::{build_batch, choose_dt, Batch, InstanceResult, InstanceSpec, Timing};
+use crate::engine::batch::{
+    build_batch, choose_steps, group_by_step, Batch, InstanceResult, InstanceSpec, Timing,
+};
 use crate::engine::plan::Cost;
 use crate::error::Error;
 use std::ops::Range;
@@ -75,77 +77,149 @@ fn chunks(n: usize) -> impl Iterator<Item = Range<usize>> {
         .map(move |s| s..(s + STREAM_CHUNK).min(n))
 }
 
-/// The step of a job (the largest stable one for `auto`; a fixed step is checked against every
-/// instance) and the cost of the whole plan at that step, chunk by chunk, before anything runs:
-/// every window against the step ceiling, the rings and buffers of a streamed batch against
-/// the memory there is, the total steps.
-pub fn choose_step(job: &Job) -> Result<Cost, Error> {
+/// What a run of instances at their own steps returns.
+pub struct GroupedOutput {
+    /// One result per instance, in the instances' order.
+    pub results: Vec<InstanceResult>,
+    pub backend: String,
+    pub instance_steps: u64,
+    pub wall_seconds: f64,
+}
+
+/// Runs instances each at its own step (`steps`, one per instance, from [`choose_steps`]): one
+/// batch per distinct step, results put back in the instances' order. `progress` gets the
+/// instance-steps done over all the groups.
+pub fn run_instances(
+    instances: &[InstanceSpec],
+    steps: &[f64],
+    timing: &Timing,
+    backend: &Backend,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<GroupedOutput, Error> {
+    let mut results: Vec<Option<InstanceResult>> = vec![None; instances.len()];
+    let mut out = GroupedOutput {
+        results: Vec::new(),
+        backend: backend.describe(),
+        instance_steps: 0,
+        wall_seconds: 0.0,
+    };
+    let mut done = 0u64;
+    for (dt, idx) in group_by_step(steps) {
+        let group: Vec<InstanceSpec> = idx.iter().map(|&i| instances[i].clone()).collect();
+        let batch = build_batch(&group, timing, dt)?;
+        let steps_of_group = batch.instance_steps();
+        let run = run_batch(batch, backend, &|d| progress(done + d))?;
+        done += steps_of_group;
+        out.instance_steps += steps_of_group;
+        out.wall_seconds += run.wall_seconds;
+        out.backend = run.backend;
+        for (&i, r) in idx.iter().zip(run.results) {
+            results[i] = Some(r);
+        }
+    }
+    out.results = results
+        .into_iter()
+        .map(|r| r.expect("every instance belongs to one step group"))
+        .collect();
+    Ok(out)
+}
+
+/// The cost of running `instances` at their own `steps`, group by group, streamed in batches
+/// of at most `batch` instances.
+pub fn cost_at_steps(
+    instances: &[InstanceSpec],
+    steps: &[f64],
+    timing: &Timing,
+    batch: usize,
+    memory: u64,
+) -> Result<Cost, Error> {
+    let mut total = Cost::none();
+    for (dt, idx) in group_by_step(steps) {
+        let group: Vec<InstanceSpec> = idx.iter().map(|&i| instances[i].clone()).collect();
+        total = total.then(crate::engine::plan::cost(&group, timing, dt, batch, memory)?)?;
+    }
+    Ok(total)
+}
+
+/// The steps of a job (each instance's own largest stable one under `auto`; a fixed step is
+/// checked against every instance) and the cost of the whole plan at those steps, chunk by
+/// chunk, before anything runs: every window against the step ceiling, the rings and buffers
+/// of a streamed batch against the memory there is, the total steps.
+pub struct Plan {
+    pub cost: Cost,
+    /// One step per instance of the job, in run order.
+    pub steps: Vec<f64>,
+}
+
+/// Plans a job (see [`Plan`]).
+pub fn choose_step(job: &Job) -> Result<Plan, Error> {
     let n = job.instances.len();
     if n == 0 {
         return Err(Error::input("the run has no instances"));
     }
-    let mut dt = f64::INFINITY;
+    let memory = crate::engine::plan::available_memory();
+    let mut steps = Vec::with_capacity(n);
+    let mut total = Cost::none();
     for range in chunks(n) {
         let (start, end) = (range.start, range.end);
         let instances = job.instances.instances(range)?;
-        // `auto` is DT_MAX / n, monotone in the tightest limit: the smallest over chunks is
-        // the step of the whole run.
-        let chunk_dt = choose_dt(&instances, &job.timing).map_err(|e| {
+        let chunk_steps = choose_steps(&instances, &job.timing).map_err(|e| {
             if start == 0 {
                 e
             } else {
                 e.context(format!("instances {start}..{end} (numbered from {start})"))
             }
         })?;
-        dt = dt.min(chunk_dt);
-    }
-    let memory = crate::engine::plan::available_memory();
-    let mut total = Cost::empty(dt);
-    for range in chunks(n) {
-        let instances = job.instances.instances(range)?;
-        total = total.then(crate::engine::plan::cost(
+        total = total.then(cost_at_steps(
             &instances,
+            &chunk_steps,
             &job.timing,
-            dt,
             STREAM_CHUNK,
             memory,
         )?)?;
+        steps.extend(chunk_steps);
     }
-    Ok(total)
+    Ok(Plan { cost: total, steps })
 }
 
 /// What a streamed run reports.
 #[derive(Clone, Copy, Debug)]
 pub struct StreamSummary {
+    /// The smallest and the largest step of the run's instances.
     pub dt: f64,
+    pub dt_largest: f64,
     pub instances: usize,
     pub instance_steps: u64,
     pub diverged: usize,
     pub wall_seconds: f64,
 }
 
-/// Runs a job in batches of [`STREAM_CHUNK`] at one step `dt` (from [`choose_step`]), writing
-/// each batch's rows as it finishes. `progress` gets instance-steps done.
+/// Runs a job in batches of [`STREAM_CHUNK`], each instance at its step of `steps` (from
+/// [`choose_step`]), writing each batch's rows as it finishes. `progress` gets instance-steps
+/// done.
 pub fn run_streaming<W: std::io::Write>(
     job: &Job,
-    dt: f64,
+    steps: &[f64],
     backend: &Backend,
     writer: &mut ResultWriter<W>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StreamSummary, Error> {
     let mut summary = StreamSummary {
-        dt,
+        dt: steps.iter().copied().fold(f64::INFINITY, f64::min),
+        dt_largest: steps.iter().copied().fold(0.0, f64::max),
         instances: 0,
         instance_steps: 0,
         diverged: 0,
         wall_seconds: 0.0,
     };
     for range in chunks(job.instances.len()) {
+        let chunk_steps = &steps[range.clone()];
         let chunk = job.instances.instances(range)?;
-        let batch = build_batch(&chunk, &job.timing, dt)?;
         let before = summary.instance_steps;
-        summary.instance_steps += batch.instance_steps();
-        let out = run_batch(batch, backend, &|d| progress(before + d))?;
+        let out = run_instances(&chunk, chunk_steps, &job.timing, backend, &|d| {
+            progress(before + d)
+        })?;
+        summary.instance_steps += out.instance_steps;
         summary.instances += chunk.len();
         summary.diverged += out
             .results

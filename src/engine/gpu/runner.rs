@@ -491,6 +491,7 @@ fn run_chunk(
                 .collect();
             InstanceResult {
                 status: st,
+                dt: batch.dt,
                 metrics: finish(model, c, &s, st),
             }
         })

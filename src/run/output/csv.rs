@@ -76,6 +76,8 @@ impl Columns {
             h.push("input_wheel".into());
         }
         h.extend(self.params.iter().map(|p| p.name().to_string()));
+        // Each instance's own step (under dt = "auto" instances may differ).
+        h.push("dt".into());
         h.extend(self.metrics.iter().map(|m| m.name().to_string()));
         h.push("status".into());
         h
@@ -172,6 +174,7 @@ impl<W: Write> ResultWriter<W> {
                 crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
                 crate::params::ValueKind::Real => format_value(inst.params[p]),
             }));
+            row.push(format_value(res.dt));
             row.extend(columns.metrics.iter().map(|&m| {
                 res.metrics[m.index()]
                     .map(|v| format_result(v, precision))

@@ -43,6 +43,7 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
     }
     let s = &r.summary;
     m.insert("dt".into(), json!(s.dt));
+    m.insert("dt_largest".into(), json!(s.dt_largest));
     m.insert("duration".into(), json!(r.timing.duration));
     m.insert("settle_time".into(), json!(r.timing.settle_time));
     m.insert("instances".into(), json!(s.instances));
