@@ -4,8 +4,10 @@
 // update, the metric sums and the divergence test. The model's module (quarter_car.wgsl,
 // hydraulic_drive.wgsl, full_car.wgsl) supplies State, Obs, Partial and the functions
 // load_state, store_state, zero_state, state_axpy, state_scale, state_finite, step_inputs,
-// model_rhs, recorded_normal_forces, out_of_bounds and accumulate, and InstanceData with
-// load_instance_data (what model_rhs reads of the data buffer, loaded once per dispatch); the sums' empty_partial,
+// model_rhs, recorded_normal_forces, out_of_bounds and accumulate, InstanceData with
+// load_instance_data (what model_rhs reads of the data buffer, loaded once per dispatch), and
+// Roads (ROAD_WORDS words: the random roads' generators) with road_start, load_roads,
+// store_roads and step_inputs, which advances them; the sums' empty_partial,
 // fold_partial and init_sums and the RK4 tableau are generated from the Rust tables.
 //
 // Nothing here depends on how many instances share the batch or how the steps are cut into
@@ -14,8 +16,11 @@
 // which every dispatch boundary is.
 
 @group(0) @binding(0) var<storage, read> coeffs: array<Coeffs>;
-// Per instance: the state (STATE_WORDS), then its Kahan compensation (STATE_WORDS).
+// Per instance (INSTANCE_WORDS): the state (STATE_WORDS), its Kahan compensation (STATE_WORDS),
+// then the random roads' generators (ROAD_WORDS).
 @group(0) @binding(1) var<storage, read_write> states: array<f32>;
+
+const INSTANCE_WORDS: u32 = 2u * STATE_WORDS + ROAD_WORDS;
 // Per instance: the sums record (N_SUM_VEC4 vec4), then their compensation.
 @group(0) @binding(2) var<storage, read_write> sums: array<vec4<f32>>;
 // Slot s of ring `which` of instance i at ring[(s · N_RINGS + which) · n_instances + i].
@@ -164,8 +169,9 @@ fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= dispatch.n_instances {
         return;
     }
-    let base = i * 2u * STATE_WORDS;
-    let f0 = recorded_normal_forces(specialise(coeffs[i]), load_state(base));
+    let base = i * INSTANCE_WORDS;
+    let c = specialise(coeffs[i]);
+    let f0 = recorded_normal_forces(c, load_state(base));
     let n = dispatch.n_instances;
     for (var s = 0u; s < dispatch.ring_len * N_RINGS; s++) {
         let which = s % max(N_RINGS, 1u);
@@ -173,6 +179,7 @@ fn init(@builtin(global_invocation_id) gid: vec3<u32>) {
         ring[s * n + i] = f;
     }
     store_state(base + STATE_WORDS, zero_state());
+    store_roads(base + 2u * STATE_WORDS, road_start(c));
     init_sums(i * 2u * N_SUM_VEC4);
     status[2u * i] = 0u;
     status[2u * i + 1u] = 0u;
@@ -193,10 +200,11 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d = load_instance_data(i);
     let dt = dispatch.dt;
     let one = dispatch.one;
-    let base = i * 2u * STATE_WORDS;
+    let base = i * INSTANCE_WORDS;
     let sums_at = i * 2u * N_SUM_VEC4;
     var y = load_state(base);
     var comp = load_state(base + STATE_WORDS);
+    var roads = load_roads(base + 2u * STATE_WORDS);
     var part = empty_partial();
     var diverged = false;
     var diverged_step = 0u;
@@ -209,7 +217,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
             diverged_step = k;
             break;
         }
-        let inputs = step_inputs(c, k);
+        let inputs = step_inputs(c, k, &roads);
         // Stages 2 and 3 read the memory at the same time.
         let f_n0 = delayed_forces(window, 0.0, c);
         let f_nh = delayed_forces(window, RK4_C1, c);
@@ -255,6 +263,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     store_state(base, y);
     store_state(base + STATE_WORDS, comp);
+    store_roads(base + 2u * STATE_WORDS, roads);
     if diverged {
         status[2u * i] = 1u;
         status[2u * i + 1u] = diverged_step;

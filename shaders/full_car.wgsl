@@ -11,11 +11,10 @@
 // nested corner × slot loop left slots unwritten on lavapipe once it passed ~8·10⁴ iterations.
 
 const N_RINGS: u32 = 4u;
-// State layout (N_FULL_STATES, QD0, HYD0, ROAD0 in vehicle.rs).
-const STATE_WORDS: u32 = 38u;
+// State layout (N_FULL_STATES, QD0, HYD0 in vehicle.rs).
+const STATE_WORDS: u32 = 30u;
 const QD0: u32 = 7u;
 const HYD0: u32 = 14u;
-const ROAD0: u32 = 30u;
 // The vehicle record (INV_MASS … VEHICLE_STRIDE in vehicle.rs).
 const V_INV_MASS: u32 = 0u;
 const V_CORNER_X: u32 = 7u;
@@ -27,7 +26,7 @@ const V_TYRE_STIFFNESS: u32 = 24u;
 const V_TYRE_DAMPING: u32 = 28u;
 const VEHICLE_STRIDE: u32 = 32u;
 // q = (qa.xyzw, qb.xyz) = (z, θ, φ, z_fl, z_fr, z_ax, φ_ax); v the same for q̇; h0..h3 the
-// hydraulics (z, ż, P_A, P_s) of each corner; ra = (r₀, r₁) of fl, fr; rb of rl, rr.
+// hydraulics (z, ż, P_A, P_s) of each corner.
 struct State {
     qa: vec4<f32>,
     qb: vec4<f32>,
@@ -37,8 +36,6 @@ struct State {
     h1: vec4<f32>,
     h2: vec4<f32>,
     h3: vec4<f32>,
-    ra: vec4<f32>,
-    rb: vec4<f32>,
 }
 
 struct Obs {
@@ -131,20 +128,62 @@ fn has_damper(c: Coeffs, corner: u32) -> bool {
     return (c.friction_mask & (1u << corner)) != 0u;
 }
 
-// Left track stream 0, right track stream 1; the rear wheels see the front's noise
-// rear_delay_steps later (zero before).
-fn corner_noise(c: Coeffs, k: u32) -> vec4<f32> {
-    let d = c.rear_delay_steps;
-    let front = vec2<f32>(white_noise(c.road_seed, 0u, k), white_noise(c.road_seed, 1u, k));
-    var rear = vec2<f32>(0.0);
-    if k >= d {
-        rear = vec2<f32>(white_noise(c.road_seed, 0u, k - d), white_noise(c.road_seed, 1u, k - d));
+// The random roads' generators (random_road.rs): the left and right tracks under the front
+// wheels and the same tracks a wheelbase later under the rear, 6 words each after the state
+// and its compensation.
+const ROAD_WORDS: u32 = 24u;
+
+struct Roads {
+    fl: Track,
+    fr: Track,
+    rl: Track,
+    rr: Track,
+}
+
+fn road_start(c: Coeffs) -> Roads {
+    return Roads(track_start(c, 0u), track_start(c, 1u), track_start(c, 0u), track_start(c, 1u));
+}
+
+fn load_roads(at: u32) -> Roads {
+    return Roads(load_track(at), load_track(at + 6u), load_track(at + 12u), load_track(at + 18u));
+}
+
+fn store_roads(at: u32, r: Roads) {
+    store_track(at, r.fl);
+    store_track(at + 6u, r.fr);
+    store_track(at + 12u, r.rl);
+    store_track(at + 18u, r.rr);
+}
+
+// The random roads under each wheel at the step's three stage times.
+struct Inputs {
+    fl: StageRoad,
+    fr: StageRoad,
+    rl: StageRoad,
+    rr: StageRoad,
+}
+
+fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
+    let zero = StageRoad(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if c.road < ROAD_RANDOM {
+        return Inputs(zero, zero, zero, zero);
     }
-    return vec4<f32>(front, rear);
+    var fl = (*roads).fl;
+    var fr = (*roads).fr;
+    var rl = (*roads).rl;
+    var rr = (*roads).rr;
+    let out = Inputs(
+        stage_samples(c, &fl, 0u, k, false),
+        stage_samples(c, &fr, 1u, k, false),
+        stage_samples(c, &rl, 0u, k, true),
+        stage_samples(c, &rr, 1u, k, true),
+    );
+    *roads = Roads(fl, fr, rl, rr);
+    return out;
 }
 
 // full_car_road of vehicle.rs for one corner.
-fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, noise: f32, r0: f32, r1: f32) -> CornerRoad {
+fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, random: vec3<f32>) -> CornerRoad {
     var out = CornerRoad(vec4<f32>(0.0), 0.0);
     if c.road == ROAD_SINE {
         if corner == c.input_wheel {
@@ -160,15 +199,9 @@ fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, noise: f32, r0: f32, 
             out.v = vec4<f32>(c.bump_h * s * s, c.bump_h * c.bump_omega * sin(2.0 * PI * phase), 0.0, 0.0);
             out.acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos(2.0 * PI * phase);
         }
-    } else if c.road == ROAD_RANDOM {
-        let w = noise * c.noise_scale;
-        let acc = c.rand_wc * c.rand_wc * (c.rand_gain * w - r0) - sqrt(2.0) * c.rand_wc * r1;
-        out.v = vec4<f32>(r0, r1, r1, acc);
-        out.acc = acc;
     } else {
-        let w = noise * c.noise_scale;
-        let zd = -c.iso_a * r0 + c.iso_b * w;
-        out.v = vec4<f32>(r0, zd, zd, 0.0);
+        out.v = vec4<f32>(random.x, random.y, 0.0, 0.0);
+        out.acc = random.z;
     }
     return out;
 }
@@ -188,11 +221,11 @@ fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd
     return out;
 }
 
-fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, noise: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
-    let r_fl = corner_road(c, 0u, k, stage, noise.x, y.ra.x, y.ra.y);
-    let r_fr = corner_road(c, 1u, k, stage, noise.y, y.ra.z, y.ra.w);
-    let r_rl = corner_road(c, 2u, k, stage, noise.z, y.rb.x, y.rb.y);
-    let r_rr = corner_road(c, 3u, k, stage, noise.w, y.rb.z, y.rb.w);
+fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: Inputs, f_n: vec4<f32>) -> RhsOut {
+    let r_fl = corner_road(c, 0u, k, stage, at_stage(inputs.fl, stage));
+    let r_fr = corner_road(c, 1u, k, stage, at_stage(inputs.fr, stage));
+    let r_rl = corner_road(c, 2u, k, stage, at_stage(inputs.rl, stage));
+    let r_rr = corner_road(c, 3u, k, stage, at_stage(inputs.rr, stage));
     let z0 = vec4<f32>(r_fl.v.x, r_fr.v.x, r_rl.v.x, r_rr.v.x);
     let z0d = vec4<f32>(r_fl.v.y, r_fr.v.y, r_rl.v.y, r_rr.v.y);
     // z = P q and ż = P q̇ (body corners in za, contact points in zb).
@@ -235,19 +268,12 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, noise: ve
     let dy = State(
         y.va, y.vb, qdda, qddb,
         d0.dh, d1.dh, d2.dh, d3.dh,
-        vec4<f32>(r_fl.v.z, r_fl.v.w, r_fr.v.z, r_fr.v.w),
-        vec4<f32>(r_rl.v.z, r_rl.v.w, r_rr.v.z, r_rr.v.w),
     );
     return RhsOut(dy, obs);
 }
 
 fn recorded_normal_forces(c: Coeffs, y: State) -> vec4<f32> {
     return vec4<f32>(normal_force(c, y.h0.z), normal_force(c, y.h1.z), normal_force(c, y.h2.z), normal_force(c, y.h3.z));
-}
-
-// Left track stream 0, right track stream 1 (corner_noise of vehicle.rs), random roads only.
-fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
-    return select(vec4<f32>(0.0), corner_noise(c, k), c.road >= ROAD_RANDOM);
 }
 
 // full_car_out_of_bounds in vehicle.rs.
@@ -263,17 +289,16 @@ fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
 
 fn state_finite(y: State) -> bool {
     return finite4(y.qa) && finite4(y.qb) && finite4(y.va) && finite4(y.vb) && finite4(y.h0) && finite4(y.h1)
-        && finite4(y.h2) && finite4(y.h3) && finite4(y.ra) && finite4(y.rb);
+        && finite4(y.h2) && finite4(y.h3);
 }
 
 fn zero_state() -> State {
     let z = vec4<f32>(0.0);
-    return State(z, z, z, z, z, z, z, z, z, z);
+    return State(z, z, z, z, z, z, z, z);
 }
 
 fn load_state(b: u32) -> State {
     let s = b + HYD0;
-    let r = b + ROAD0;
     return State(
         vec4<f32>(states[b], states[b + 1u], states[b + 2u], states[b + 3u]),
         vec4<f32>(states[b + 4u], states[b + 5u], states[b + 6u], 0.0),
@@ -283,8 +308,6 @@ fn load_state(b: u32) -> State {
         vec4<f32>(states[s + 4u], states[s + 5u], states[s + 6u], states[s + 7u]),
         vec4<f32>(states[s + 8u], states[s + 9u], states[s + 10u], states[s + 11u]),
         vec4<f32>(states[s + 12u], states[s + 13u], states[s + 14u], states[s + 15u]),
-        vec4<f32>(states[r], states[r + 1u], states[r + 2u], states[r + 3u]),
-        vec4<f32>(states[r + 4u], states[r + 5u], states[r + 6u], states[r + 7u]),
     );
 }
 
@@ -304,19 +327,17 @@ fn store_state(b: u32, y: State) {
     store4(b + HYD0 + 4u, y.h1, 4u);
     store4(b + HYD0 + 8u, y.h2, 4u);
     store4(b + HYD0 + 12u, y.h3, 4u);
-    store4(b + ROAD0, y.ra, 4u);
-    store4(b + ROAD0 + 4u, y.rb, 4u);
 }
 
 // a + h·b
 fn state_axpy(a: State, h: f32, b: State) -> State {
     return State(a.qa + h * b.qa, a.qb + h * b.qb, a.va + h * b.va, a.vb + h * b.vb,
-        a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3, a.ra + h * b.ra, a.rb + h * b.rb);
+        a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3);
 }
 
 // h·a
 fn state_scale(a: State, h: f32) -> State {
-    return State(h * a.qa, h * a.qb, h * a.va, h * a.vb, h * a.h0, h * a.h1, h * a.h2, h * a.h3, h * a.ra, h * a.rb);
+    return State(h * a.qa, h * a.qb, h * a.va, h * a.vb, h * a.h0, h * a.h1, h * a.h2, h * a.h3);
 }
 
 // The sums record of vehicle.rs, one quantity of the four corners a vec4 (FS_* there).

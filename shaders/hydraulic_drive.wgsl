@@ -19,8 +19,27 @@ fn hydraulic_drive_rhs(c: Coeffs, y: State, k: u32, stage: f32) -> RhsOut {
     return RhsOut(dy, obs);
 }
 
-fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
-    return vec4<f32>(0.0);
+// No road.
+const ROAD_WORDS: u32 = 0u;
+
+struct Roads {
+    unused: f32,
+}
+
+fn road_start(c: Coeffs) -> Roads {
+    return Roads(0.0);
+}
+
+fn load_roads(at: u32) -> Roads {
+    return Roads(0.0);
+}
+
+fn store_roads(at: u32, r: Roads) {}
+
+alias Inputs = f32;
+
+fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
+    return 0.0;
 }
 
 // The drive reads nothing of the data buffer.
@@ -32,7 +51,7 @@ fn load_instance_data(i: u32) -> InstanceData {
     return InstanceData(0.0);
 }
 
-fn model_rhs(c: Coeffs, d: InstanceData, y: State, k: u32, stage: f32, inputs: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
+fn model_rhs(c: Coeffs, d: InstanceData, y: State, k: u32, stage: f32, inputs: Inputs, f_n: vec4<f32>) -> RhsOut {
     return hydraulic_drive_rhs(c, y, k, stage);
 }
 

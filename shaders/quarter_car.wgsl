@@ -3,9 +3,9 @@
 
 const N_RINGS: u32 = 1u;
 
-fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, noise: f32, f_n_delayed: f32) -> RhsOut {
+fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f_n_delayed: f32) -> RhsOut {
     var dy = zero_state();
-    let road = road_input(c, k, stage, noise, y.road.x, y.road.y);
+    let road = road_input(c, k, stage, random);
     let x = y.car.x - y.car.z;
     let xd = y.car.y - y.car.w;
     var f_f = 0.0;
@@ -23,14 +23,41 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, noise: f32, f_n_dela
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension - c.k_t * (y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
-    dy.road = road.zw;
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
     return RhsOut(dy, obs);
 }
 
-// One standard normal per step, held over the four stages (random and ISO roads only).
-fn step_inputs(c: Coeffs, k: u32) -> vec4<f32> {
-    return vec4<f32>(select(0.0, white_noise(c.road_seed, 0u, k), c.road >= ROAD_RANDOM), 0.0, 0.0, 0.0);
+// The random road's generator (random_road.rs), in ROAD_WORDS words after the state and its
+// compensation.
+const ROAD_WORDS: u32 = 6u;
+
+struct Roads {
+    track: Track,
+}
+
+fn road_start(c: Coeffs) -> Roads {
+    return Roads(track_start(c, 0u));
+}
+
+fn load_roads(at: u32) -> Roads {
+    return Roads(load_track(at));
+}
+
+fn store_roads(at: u32, r: Roads) {
+    store_track(at, r.track);
+}
+
+// The random and ISO roads at the step's three stage times.
+alias Inputs = StageRoad;
+
+fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
+    if c.road >= ROAD_RANDOM {
+        var g = (*roads).track;
+        let s = stage_samples(c, &g, 0u, k, false);
+        (*roads).track = g;
+        return s;
+    }
+    return StageRoad(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
 }
 
 // The quarter car reads nothing of the data buffer.
@@ -42,8 +69,8 @@ fn load_instance_data(i: u32) -> InstanceData {
     return InstanceData(0.0);
 }
 
-fn model_rhs(c: Coeffs, d: InstanceData, y: State, k: u32, stage: f32, inputs: vec4<f32>, f_n: vec4<f32>) -> RhsOut {
-    return quarter_car_rhs(c, y, k, stage, inputs.x, f_n.x);
+fn model_rhs(c: Coeffs, d: InstanceData, y: State, k: u32, stage: f32, inputs: Inputs, f_n: vec4<f32>) -> RhsOut {
+    return quarter_car_rhs(c, y, k, stage, at_stage(inputs, stage), f_n.x);
 }
 
 fn recorded_normal_forces(c: Coeffs, y: State) -> vec4<f32> {

@@ -1,23 +1,21 @@
 // The state layout shared by the quarter car and the hydraulic drive alone (quarter_car.rs):
-// car = (x₁, ẋ₁, x₂, ẋ₂), hyd = (z, ż, P_A, P_s), road = (r₀, r₁); ten words in the state buffer.
+// car = (x₁, ẋ₁, x₂, ẋ₂), hyd = (z, ż, P_A, P_s); eight words in the state buffer.
 
-const STATE_WORDS: u32 = 10u;
+const STATE_WORDS: u32 = 8u;
 
 struct State {
     car: vec4<f32>,
     hyd: vec4<f32>,
-    road: vec2<f32>,
 }
 
 fn zero_state() -> State {
-    return State(vec4<f32>(0.0), vec4<f32>(0.0), vec2<f32>(0.0));
+    return State(vec4<f32>(0.0), vec4<f32>(0.0));
 }
 
 fn load_state(at: u32) -> State {
     return State(
         vec4<f32>(states[at], states[at + 1u], states[at + 2u], states[at + 3u]),
         vec4<f32>(states[at + 4u], states[at + 5u], states[at + 6u], states[at + 7u]),
-        vec2<f32>(states[at + 8u], states[at + 9u]),
     );
 }
 
@@ -30,22 +28,20 @@ fn store_state(at: u32, y: State) {
     states[at + 5u] = y.hyd.y;
     states[at + 6u] = y.hyd.z;
     states[at + 7u] = y.hyd.w;
-    states[at + 8u] = y.road.x;
-    states[at + 9u] = y.road.y;
 }
 
 // a + h·b
 fn state_axpy(a: State, h: f32, b: State) -> State {
-    return State(a.car + h * b.car, a.hyd + h * b.hyd, a.road + h * b.road);
+    return State(a.car + h * b.car, a.hyd + h * b.hyd);
 }
 
 // h·a
 fn state_scale(a: State, h: f32) -> State {
-    return State(h * a.car, h * a.hyd, h * a.road);
+    return State(h * a.car, h * a.hyd);
 }
 
 fn state_finite(y: State) -> bool {
-    return finite4(y.car) && finite4(y.hyd) && finite4(vec4<f32>(y.road, 0.0, 0.0));
+    return finite4(y.car) && finite4(y.hyd);
 }
 
 // What the metrics need at a step boundary (twin of `Observables`).

@@ -83,9 +83,10 @@ fn bump_steps_in(c: Coeffs, k: u32, delay_steps: u32) -> f32 {
     return f32(i32(k) - i32(c.k_start) - i32(delay_steps));
 }
 
-// (z₀, z̈₀, ṙ₀, ṙ₁) at stage time t_k + stage·dt (road_input of road.rs).
-fn road_input(c: Coeffs, k: u32, stage: f32, noise: f32, r0: f32, r1: f32) -> vec4<f32> {
-    var out = vec4<f32>(0.0);
+// (z₀, z̈₀) at stage time t_k + stage·dt (road_input of road.rs); `random` is the random or ISO
+// road's (z₀, ż₀, z̈₀) there.
+fn road_input(c: Coeffs, k: u32, stage: f32, random: vec3<f32>) -> vec2<f32> {
+    var out = vec2<f32>(0.0);
     if c.road == ROAD_SINE {
         let s = road_sin(c, k, stage);
         out.x = c.road_amp * s;
@@ -98,14 +99,8 @@ fn road_input(c: Coeffs, k: u32, stage: f32, noise: f32, r0: f32, r1: f32) -> ve
             out.x = c.bump_h * s * s;
             out.y = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos(2.0 * PI * phase);
         }
-    } else if c.road == ROAD_RANDOM {
-        let w = noise * c.noise_scale;
-        let acc = c.rand_wc * c.rand_wc * (c.rand_gain * w - r0) - sqrt(2.0) * c.rand_wc * r1;
-        out = vec4<f32>(r0, acc, r1, acc);
     } else {
-        let w = noise * c.noise_scale;
-        out.x = r0;
-        out.z = -c.iso_a * r0 + c.iso_b * w;
+        out = vec2<f32>(random.x, random.z);
     }
     return out;
 }
@@ -113,4 +108,136 @@ fn road_input(c: Coeffs, k: u32, stage: f32, noise: f32, r0: f32, r1: f32) -> ve
 // mean + amplitude·sin(2π f t) for the hydraulic drive alone (demand_sine of road.rs).
 fn demand_sine(c: Coeffs, mean: f32, amplitude: f32, k: u32, stage: f32) -> f32 {
     return mean + amplitude * demand_sin(c, k, stage);
+}
+
+// The random roads as functions of (seed, time) alone (random_road.rs): an exact recursion on a
+// grid of their own, interpolated (cubic Hermite for `random`, linear for `iso8608`).
+
+// One track's generator: grid interval j and the road state (z, ż) at both its ends.
+struct Track {
+    j: u32,
+    a: vec2<f32>,
+    b: vec2<f32>,
+}
+
+// A grid position: interval j and the fraction tau into it; before t = 0 when `before`.
+struct GridPosition {
+    j: u32,
+    tau: f32,
+    before: bool,
+}
+
+// Adds two 96-bit numbers (x, y, z words = integer, high, low), modulo 2⁹⁶.
+fn add96(a: vec3<u32>, b: vec3<u32>) -> vec3<u32> {
+    let lo = a.z + b.z;
+    let c0 = select(0u, 1u, lo < a.z);
+    let hi1 = a.y + b.y;
+    let c1 = select(0u, 1u, hi1 < a.y);
+    let hi = hi1 + c0;
+    let c2 = select(0u, 1u, hi < hi1);
+    return vec3<u32>(a.x + b.x + c1 + c2, hi, lo);
+}
+
+// grid_position of random_road.rs: (k + stage)·(dt/h) − lag in 32.64 fixed point, formed in
+// integers so that it does not depend on how time was cut into steps.
+fn grid_position(c: Coeffs, k: u32, stage: f32, lagged: bool) -> GridPosition {
+    let rate = vec3<u32>(c.road_grid_int, c.road_grid_hi, c.road_grid_lo);
+    // k·rate modulo 2⁹⁶ from 32 × 32 → 64-bit partial products.
+    let p_lo = vec2<u32>(mul_hi(k, rate.z), k * rate.z);
+    let p_hi = vec2<u32>(mul_hi(k, rate.y), k * rate.y);
+    var pos = add96(vec3<u32>(k * rate.x + p_hi.x, p_hi.y, p_lo.y), vec3<u32>(0u, p_lo.x, 0u));
+    if stage == 1.0 {
+        pos = add96(pos, rate);
+    } else if stage == 0.5 {
+        pos = add96(pos, vec3<u32>(rate.x >> 1u, (rate.y >> 1u) | (rate.x << 31u), (rate.z >> 1u) | (rate.y << 31u)));
+    }
+    var before = false;
+    if lagged {
+        let lag = vec3<u32>(c.road_lag_int, c.road_lag_hi, c.road_lag_lo);
+        // pos − lag, and whether it went below zero (a borrow out of the top word).
+        let neg = vec3<u32>(~lag.x, ~lag.y, ~lag.z);
+        let d = add96(add96(pos, neg), vec3<u32>(0u, 0u, 1u));
+        before = pos.x < lag.x || (pos.x == lag.x && (pos.y < lag.y || (pos.y == lag.y && pos.z < lag.z)));
+        pos = d;
+    }
+    return GridPosition(pos.x, f32(pos.y) * 2.3283064365386963e-10, before);
+}
+
+// x_{m+1} = Φ x_m + L n_m for the noise streams of `track`.
+fn road_next(c: Coeffs, x: vec2<f32>, track: u32, m: u32) -> vec2<f32> {
+    let n0 = white_noise(c.road_seed, 2u * track, m);
+    let n1 = select(0.0, white_noise(c.road_seed, 2u * track + 1u, m), c.road == ROAD_RANDOM);
+    return vec2<f32>(
+        c.road_phi00 * x.x + c.road_phi01 * x.y + c.road_l00 * n0,
+        c.road_phi10 * x.x + c.road_phi11 * x.y + c.road_l10 * n0 + c.road_l11 * n1,
+    );
+}
+
+fn track_start(c: Coeffs, track: u32) -> Track {
+    return Track(0u, vec2<f32>(0.0), road_next(c, vec2<f32>(0.0), track, 0u));
+}
+
+// The road (z, ż, z̈) at a grid position, advancing the generator to it.
+fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition) -> vec3<f32> {
+    if pos.before {
+        return vec3<f32>(0.0);
+    }
+    while (*g).j < pos.j {
+        (*g).j += 1u;
+        (*g).a = (*g).b;
+        (*g).b = road_next(c, (*g).b, track, (*g).j);
+    }
+    let t = pos.tau;
+    let h = c.road_h;
+    let za = (*g).a.x;
+    let zb = (*g).b.x;
+    if c.road == ROAD_ISO8608 {
+        return vec3<f32>(za + t * (zb - za), (zb - za) / h, 0.0);
+    }
+    let va = (*g).a.y;
+    let vb = (*g).b.y;
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let z = (2.0 * t3 - 3.0 * t2 + 1.0) * za + (t3 - 2.0 * t2 + t) * h * va + (-2.0 * t3 + 3.0 * t2) * zb
+        + (t3 - t2) * h * vb;
+    let zd = ((6.0 * t2 - 6.0 * t) * za + (-6.0 * t2 + 6.0 * t) * zb) / h + (3.0 * t2 - 4.0 * t + 1.0) * va
+        + (3.0 * t2 - 2.0 * t) * vb;
+    let zdd = ((12.0 * t - 6.0) * za + (-12.0 * t + 6.0) * zb) / (h * h) + ((6.0 * t - 4.0) * va + (6.0 * t - 2.0) * vb) / h;
+    return vec3<f32>(z, zd, zdd);
+}
+
+// One track's road at the three stage times of step k (0, ½, 1).
+struct StageRoad {
+    s0: vec3<f32>,
+    sh: vec3<f32>,
+    s1: vec3<f32>,
+}
+
+fn stage_samples(c: Coeffs, g: ptr<function, Track>, track: u32, k: u32, lagged: bool) -> StageRoad {
+    let s0 = road_sample(c, g, track, grid_position(c, k, 0.0, lagged));
+    let sh = road_sample(c, g, track, grid_position(c, k, 0.5, lagged));
+    let s1 = road_sample(c, g, track, grid_position(c, k, 1.0, lagged));
+    return StageRoad(s0, sh, s1);
+}
+
+// The sample of a stage (0, ½ or 1).
+fn at_stage(s: StageRoad, stage: f32) -> vec3<f32> {
+    return select(select(s.sh, s.s0, stage == 0.0), s.s1, stage == 1.0);
+}
+
+// A Track in 6 words of the instance's road record: j as two exact 16-bit halves (a u32 bit
+// pattern stored as an f32 would be a denormal for small j, which a device may flush to zero),
+// then a and b.
+fn load_track(at: u32) -> Track {
+    let j = (u32(states[at]) << 16u) | u32(states[at + 1u]);
+    return Track(j, vec2<f32>(states[at + 2u], states[at + 3u]), vec2<f32>(states[at + 4u], states[at + 5u]));
+}
+
+fn store_track(at: u32, g: Track) {
+    states[at] = f32(g.j >> 16u);
+    states[at + 1u] = f32(g.j & 0xffffu);
+    states[at + 2u] = g.a.x;
+    states[at + 3u] = g.a.y;
+    states[at + 4u] = g.b.x;
+    states[at + 5u] = g.b.y;
 }

@@ -22,6 +22,7 @@ const CONTROL_BALANCE: u32 = 1u;
 const ROAD_SINE: u32 = 0u;
 const ROAD_BUMP: u32 = 1u;
 const ROAD_RANDOM: u32 = 2u;
+const ROAD_ISO8608: u32 = 3u;
 const SUPPLY_PHYSICAL: u32 = 1u;
 const DEMAND_PRESSURE: u32 = 0u;
 

@@ -12,7 +12,7 @@ use frictionmap::engine::batch::{
 use frictionmap::engine::gpu::layout::{validate_shader, DispatchParams};
 use frictionmap::explore::design::SplitMix64;
 use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
-use frictionmap::model::metrics::{Metric, Status};
+use frictionmap::model::metrics::{CornerQuantity, FullCarSlot, Metric, Status};
 use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
 use frictionmap::params::Param;
 use std::mem::{offset_of, size_of};
@@ -104,6 +104,12 @@ fn every_model_module_validates_and_its_structs_match_their_rust_twins() {
             model.name()
         );
         assert_eq!(
+            wgsl_const(&module, "ROAD_WORDS"),
+            frictionmap::engine::gpu::layout::road_words(model),
+            "{}: ROAD_WORDS",
+            model.name()
+        );
+        assert_eq!(
             wgsl_const(&module, "N_RINGS"),
             rings(model),
             "{}",
@@ -152,6 +158,15 @@ fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> 
 /// the state error grows to ~1e-4 relative, and the metric sums (reduced in f32 per dispatch of
 /// ≤ 4096 steps, then merged) add ~1e-5: 0.5 % leaves a wide margin for the nonlinear cases.
 const RELATIVE_TOLERANCE: f64 = 0.005;
+/// The seven-DOF car's body-corner peaks: a peak is one sample of a signal that can carry a
+/// lightly damped high-frequency mode (a wheel hop at a friction corner, which has no viscous
+/// damper, while its friction is negligible). f32 rounding shifts that oscillation's phase a
+/// little every step, so after 4·10⁴ steps the peak can move by a fraction of the oscillation's
+/// amplitude while every RMS agrees: measured 0.56–0.75 % on a 4.6 m/s² peak with the body
+/// acceleration RMS within 2e-5 and the road, tyre force and working space within 2e-7
+/// (parameter sensitivity ruled out: the f64 reference fed the GPU's f32-rounded coefficients
+/// moves the peak by 7e-8). 1 % for these metrics, the 99th percentile unchanged.
+const FULL_CAR_PEAK_TOLERANCE: f64 = 0.01;
 /// The 99th percentile of the same relative differences: a quarter of the tolerance.
 const P99_TOLERANCE: f64 = RELATIVE_TOLERANCE / 4.0;
 
@@ -371,7 +386,11 @@ fn check_parity(
         // The worst case within the tolerance, and 99 % of the instances within a quarter of
         // it: a broad loss of precision fails even where no single instance crosses the line.
         // A 99th percentile needs 100 values; below that the worst case is the test.
-        if worst.0 > RELATIVE_TOLERANCE || (d.len() >= 100 && p99 > P99_TOLERANCE) {
+        let tolerance = match m.full_car_slot() {
+            Some(FullCarSlot::Corner(CornerQuantity::BodyAccelPeak, _)) => FULL_CAR_PEAK_TOLERANCE,
+            _ => RELATIVE_TOLERANCE,
+        };
+        if worst.0 > tolerance || (d.len() >= 100 && p99 > P99_TOLERANCE) {
             failures.push(m.name());
         }
     }
@@ -587,7 +606,6 @@ fn full_car_module_constants_match_rust() {
         ("STATE_WORDS", v::N_FULL_STATES),
         ("QD0", v::QD0),
         ("HYD0", v::HYD0),
-        ("ROAD0", v::ROAD0),
         ("V_INV_MASS", v::INV_MASS),
         ("V_CORNER_X", v::CORNER_X),
         ("V_CORNER_Y", v::CORNER_Y),

@@ -63,7 +63,7 @@ fn wild_states_never_abort<M: Model>(modes: impl Fn(&mut SplitMix64) -> Modes, n
             wild(&mut rng),
         ];
         for stage in [0.0, 0.5, 1.0] {
-            let inputs = M::step_inputs(&c, 3);
+            let inputs = M::step_inputs(&c, 3, &mut M::road_start(&c));
             let _ = M::rhs(&c, &data, &y, 3, stage, &inputs, &f_n);
         }
         let (_, status) = integrate_model::<M>(&c, &data, dt, 3, &y, |_, _, _| {});

@@ -229,7 +229,7 @@ fn balance_law_cancels_the_spring_on_the_return_stroke() {
         y[V1] = xd;
         let f_n = balance_demand(&c, x, xd);
         assert!(f_n > 0.0);
-        let (dy, _) = quarter_car_rhs(&c, &y, 0, 0.0, 0.0, f_n);
+        let (dy, _) = quarter_car_rhs(&c, &y, 0, 0.0, &[0.0; 3], f_n);
         let net = dy[V1] * c.m1;
         assert!(
             net.abs() < 1e-9 * c.k_s * x.abs(),

@@ -134,16 +134,17 @@ fn too_many_steps(instances: u64) -> Error {
 }
 
 /// Words one instance needs on the host and the device (coefficients, state, compensation,
-/// sums and their compensation, model data, rings), at `ring_len` samples per ring.
+/// road generators, sums and their compensation, model data, rings), at `ring_len` samples per
+/// ring.
 fn bytes_per_instance(model: ModelKind, ring_len: u64) -> u64 {
-    let (state, sums, data, rings) = match model {
-        ModelKind::QuarterCar => (10, 20, 0, 1),
-        ModelKind::HydraulicDrive => (10, 8, 0, 0),
-        ModelKind::FullCar => (38, 48, crate::model::vehicle::VEHICLE_STRIDE as u64, 4),
+    let (state, road, sums, data, rings) = match model {
+        ModelKind::QuarterCar => (8, 6, 20, 0, 1),
+        ModelKind::HydraulicDrive => (8, 0, 8, 0, 0),
+        ModelKind::FullCar => (30, 24, 48, crate::model::vehicle::VEHICLE_STRIDE as u64, 4),
     };
     let coeffs = std::mem::size_of::<crate::model::Coeffs>() as u64;
     let host = coeffs + 8 * (state + data) + std::mem::size_of::<MetricValues>() as u64;
-    let device = coeffs / 2 + 4 * (2 * state + 2 * sums + data + 2) + 4 * rings * ring_len;
+    let device = coeffs / 2 + 4 * (2 * state + road + 2 * sums + data + 2) + 4 * rings * ring_len;
     host + device
 }
 

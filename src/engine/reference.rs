@@ -31,11 +31,12 @@ pub fn integrate_model<M: Model>(
     let rings = M::N_RINGS;
     let len = ring_len.max(1);
     let mut history: Vec<Vec<f64>> = (0..rings).map(|j| vec![f0[j]; len]).collect();
+    let mut roads = M::road_start(c);
     for k in 0..c.k_end as u64 {
         if y.as_ref().iter().any(|v| !v.is_finite()) {
             return (y, Status::Diverged { step: k });
         }
-        let inputs = M::step_inputs(c, k);
+        let inputs = M::step_inputs(c, k, &mut roads);
         let mut slopes = [M::zero_state(); 4];
         let mut stage_y = y;
         for s in 0..4 {

@@ -189,6 +189,12 @@ coefficient_record! {
         demand_phase_hi: "hydraulic drive: demand_frequency·dt as a 64-bit fraction, high word",
         demand_phase_lo: "hydraulic drive: the same, low word",
         delay_whole: "frictional memory: whole steps of T/dt (GPU; the fraction is delay_frac)",
+        road_grid_int: "random roads: dt/h grid intervals per step in 32.64 fixed point, integer word",
+        road_grid_hi: "random roads: the same, high fraction word",
+        road_grid_lo: "random roads: the same, low fraction word",
+        road_lag_int: "full car, random roads: the rear wheels' lag (a + b)/(V h) in 32.64 fixed point, integer word",
+        road_lag_hi: "full car, random roads: the same, high fraction word",
+        road_lag_lo: "full car, random roads: the same, low fraction word",
     }
     reals {
         m1: "sprung mass M₁ [kg]",
@@ -220,11 +226,14 @@ coefficient_record! {
         bump_h: "bump height [m]",
         bump_cycles_per_step: "bump_frequency·dt",
         bump_omega: "π bump_frequency [rad/s]",
-        noise_scale: "1/√dt: turns a standard normal held over a step into unit-intensity white noise",
-        rand_wc: "random road ω_c [rad/s]",
-        rand_gain: "random road gain g = road_rms √(2√2/ω_c)",
-        iso_a: "ISO 8608 filter pole 2π n_c V [1/s]",
-        iso_b: "ISO 8608 noise gain π n₀ √(2 G_d(n₀) V)",
+        road_h: "random roads: grid spacing h [s] (random_road.rs)",
+        road_phi00: "random roads: the grid recursion x_{m+1} = Φ x_m + L n_m, Φ row-major",
+        road_phi01: "Φ₀₁",
+        road_phi10: "Φ₁₀",
+        road_phi11: "Φ₁₁",
+        road_l00: "L, the Cholesky factor of one interval's noise covariance: L₀₀",
+        road_l10: "L₁₀",
+        road_l11: "L₁₁",
         demand_mean: "mean pressure demand [Pa]",
         demand_amp: "pressure demand amplitude [Pa]",
         spool_mean: "mean spool command [m]",
@@ -351,8 +360,22 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
     let r_hi = 2.0 * (1.0 + p[Param::KLs]);
     let k_s = p[Param::SpringRate];
     let omega1 = (k_s / m1).sqrt();
-    let wc = 2.0 * PI * p[Param::RoadCutoff];
-    let speed = p[Param::VehicleSpeed];
+    let random_road = matches!(modes.road, Road::Random | Road::Iso8608);
+    let road_h = if random_road {
+        super::random_road::grid_spacing(modes.road, p)
+    } else {
+        1.0
+    };
+    let (road_phi, road_l) = if random_road {
+        super::random_road::recursion(modes.road, p, road_h)
+    } else {
+        ([0.0; 4], [0.0; 3])
+    };
+    let (road_grid_int, road_grid_hi, road_grid_lo) =
+        super::random_road::fixed_words(dt / road_h);
+    let wheelbase = p[Param::CgToFrontAxle] + p[Param::CgToRearAxle];
+    let (road_lag_int, road_lag_hi, road_lag_lo) =
+        super::random_road::fixed_words(wheelbase / (p[Param::VehicleSpeed] * road_h));
     let (road_phase_hi, road_phase_lo) =
         phase::split(phase::cycles_per_step_fixed(p[Param::RoadFrequency] * dt));
     let (demand_phase_hi, demand_phase_lo) =
@@ -412,11 +435,20 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         bump_h: p[Param::BumpHeight],
         bump_cycles_per_step: p[Param::BumpFrequency] * dt,
         bump_omega: PI * p[Param::BumpFrequency],
-        noise_scale: 1.0 / dt.sqrt(),
-        rand_wc: wc,
-        rand_gain: p[Param::RoadRms] * (2.0 * 2f64.sqrt() / wc).sqrt(),
-        iso_a: 2.0 * PI * p[Param::RoadCutOn] * speed,
-        iso_b: PI * ISO_N0 * (2.0 * iso8608_gd0(p[Param::RoadClass]) * speed).sqrt(),
+        road_grid_int,
+        road_grid_hi,
+        road_grid_lo,
+        road_lag_int,
+        road_lag_hi,
+        road_lag_lo,
+        road_h,
+        road_phi00: road_phi[0],
+        road_phi01: road_phi[1],
+        road_phi10: road_phi[2],
+        road_phi11: road_phi[3],
+        road_l00: road_l[0],
+        road_l10: road_l[1],
+        road_l11: road_l[2],
         demand_mean: p[Param::DemandMean],
         demand_amp: p[Param::DemandAmplitude],
         spool_mean: p[Param::SpoolMean],

@@ -60,7 +60,9 @@ impl Model for HydraulicDrive {
     type State = State;
     type Obs = Observables;
     type Inputs = ();
+    type Roads = ();
     const KIND: super::ModelKind = super::ModelKind::HydraulicDrive;
+    const ROAD_TRACKS: usize = 0;
     const N_RINGS: usize = 0;
     const SUMS: &'static [Reduce] = DRIVE_SUMS;
     const DATA_STRIDE: usize = 0;
@@ -80,7 +82,8 @@ impl Model for HydraulicDrive {
     fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<Mode> {
         hydraulic_modes(c)
     }
-    fn step_inputs(_: &Coeffs, _: u64) {}
+    fn road_start(_: &Coeffs) {}
+    fn step_inputs(_: &Coeffs, _: u64, _: &mut ()) {}
     fn rhs(
         c: &Coeffs,
         _: &[f64],

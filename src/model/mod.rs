@@ -10,6 +10,8 @@
 //! - [`hydraulics`]: valve, orifice law, actuator chamber, supply, static characteristic (eqs. 7–16).
 //! - [`friction`]: friction force with frictional memory and the balance control law (eqs. 3, 18).
 //! - [`road`]: road and demand inputs, the counter-based white noise.
+//! - [`random_road`]: the random and ISO 8608 roads as functions of (seed, time) alone: exact
+//!   grid recursions, interpolated.
 //! - [`quarter_car`], [`hydraulic_drive`], [`vehicle`]: the three models.
 //! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (MODEL.md §3).
 //! - [`full_car`]: the linear seven-DOF ride model of eq. 4 (matrices, modes, linear response).
@@ -24,6 +26,7 @@ pub mod hydraulics;
 pub mod metrics;
 pub mod modes;
 pub mod quarter_car;
+pub mod random_road;
 pub mod road;
 pub mod vehicle;
 
@@ -77,8 +80,12 @@ pub trait Model {
     type State: Copy + Send + Sync + AsRef<[f64]> + AsMut<[f64]> + std::fmt::Debug;
     /// What the metrics need at a step boundary, from the right-hand side.
     type Obs: Copy;
-    /// What is drawn once per step and held over its four stages (the white noise).
+    /// What a step's stages read besides the state: the random roads at its three stage times.
     type Inputs: Copy;
+    /// The random roads' generators (random_road.rs), carried from step to step.
+    type Roads: Copy;
+    /// How many generators `Roads` holds (the GPU keeps each in 6 words between dispatches).
+    const ROAD_TRACKS: usize;
     const KIND: ModelKind;
     /// Frictional-memory rings (0 where nothing is delayed).
     const N_RINGS: usize;
@@ -97,8 +104,10 @@ pub trait Model {
     fn reference_pressure(c: &Coeffs, y0: &Self::State) -> f64;
     /// The modes that bound the step (MODEL.md §3).
     fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode>;
-    /// The step's inputs (white noise), held over its stages.
-    fn step_inputs(c: &Coeffs, k: u64) -> Self::Inputs;
+    /// The random roads' generators at t = 0.
+    fn road_start(c: &Coeffs) -> Self::Roads;
+    /// The step's inputs, advancing the generators (times only grow).
+    fn step_inputs(c: &Coeffs, k: u64, roads: &mut Self::Roads) -> Self::Inputs;
     /// The right-hand side at stage time t_k + stage·dt, with the observables.
     #[allow(clippy::too_many_arguments)]
     fn rhs(

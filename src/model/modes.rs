@@ -2,7 +2,7 @@
 //! spool, the actuator and supply pressures at the operating points a run can reach (zero demand,
 //! valve null, full opening) and the road filters. The models list theirs from these.
 
-use super::coeffs::{Coeffs, Road};
+use super::coeffs::Coeffs;
 use super::equilibrium::{bracketed_root, chamber_equilibrium};
 use super::hydraulics::{max_supply_pressure, orifice_flow, relief_flow, valve_areas};
 use super::Mode;
@@ -48,19 +48,6 @@ fn pressure_modes(c: &Coeffs, z: f64) -> [f64; 2] {
     // j12·j21 ≥ 0, so both eigenvalues are real.
     let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
     [0.5 * tr - disc, 0.5 * tr + disc]
-}
-
-/// The road filter's modes (random and ISO 8608 roads).
-pub fn road_modes(c: &Coeffs) -> Vec<Mode> {
-    let mut modes = Vec::new();
-    if c.road == Road::Random as u32 {
-        for (re, im) in second_order_modes(1.0, 2f64.sqrt() * c.rand_wc, c.rand_wc * c.rand_wc) {
-            modes.push(Mode::new("road filter", re, im));
-        }
-    } else if c.road == Road::Iso8608 as u32 {
-        modes.push(Mode::new("road filter", -c.iso_a, 0.0));
-    }
-    modes
 }
 
 /// The hydraulic drive's modes: the spool, and the pressures at the operating points.

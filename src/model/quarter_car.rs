@@ -6,14 +6,16 @@ use super::coeffs::{Coeffs, Control, Modes, Road};
 use super::friction::{balance_demand, friction_force, normal_force};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{Metric, MetricValues, Status, N_METRICS};
-use super::modes::{hydraulic_modes, road_modes, second_order_modes};
-use super::road::{road_input, white_noise};
+use super::modes::{hydraulic_modes, second_order_modes};
+use super::random_road::{stage_index, stage_samples, track_start, Track};
+use super::road::road_input;
 use super::{Forces, Mode, Model, Reduce};
 use crate::params::ParamValues;
 
 /// State vector, shared with the hydraulic drive alone (unused entries stay 0):
-/// x₁, ẋ₁, x₂, ẋ₂ (car), z, ż (spool), P_A, P_s (pressures), r₀, r₁ (road filter).
-pub const N_STATES: usize = 10;
+/// x₁, ẋ₁, x₂, ẋ₂ (car), z, ż (spool), P_A, P_s (pressures). The random roads are not
+/// integrated: they are functions of time (random_road.rs).
+pub const N_STATES: usize = 8;
 pub type State = [f64; N_STATES];
 
 pub const X1: usize = 0;
@@ -24,8 +26,6 @@ pub const Z: usize = 4;
 pub const ZD: usize = 5;
 pub const PA: usize = 6;
 pub const PS: usize = 7;
-pub const R0: usize = 8;
-pub const R1: usize = 9;
 
 /// What the metrics need at a step boundary, evaluated with the right-hand side (the quarter
 /// car and the hydraulic drive alone).
@@ -47,11 +47,11 @@ pub fn quarter_car_rhs(
     y: &State,
     k: u64,
     stage: f64,
-    noise: f64,
+    random: &[f64; 3],
     f_n_delayed: f64,
 ) -> (State, Observables) {
     let mut dy = [0.0; N_STATES];
-    let road = road_input(c, k, stage, noise, y[R0], y[R1]);
+    let road = road_input(c, k, stage, random);
     let x = y[X1] - y[X2];
     let xd = y[V1] - y[V2];
     let mut f_f = 0.0;
@@ -76,8 +76,6 @@ pub fn quarter_car_rhs(
     dy[V1] = a1;
     dy[X2] = y[V2];
     dy[V2] = a2;
-    dy[R0] = road.dr0;
-    dy[R1] = road.dr1;
     let obs = Observables {
         body_accel: a1,
         z0: road.z0,
@@ -141,8 +139,10 @@ pub struct QuarterCar;
 impl Model for QuarterCar {
     type State = State;
     type Obs = Observables;
-    type Inputs = f64;
+    type Inputs = [[f64; 3]; 3];
+    type Roads = Track;
     const KIND: super::ModelKind = super::ModelKind::QuarterCar;
+    const ROAD_TRACKS: usize = 1;
     const N_RINGS: usize = 1;
     const SUMS: &'static [Reduce] = QUARTER_CAR_SUMS;
     const DATA_STRIDE: usize = 0;
@@ -174,18 +174,20 @@ impl Model for QuarterCar {
             let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
             modes.push(Mode::new("friction slope", -slope / m_rel, 0.0));
         }
-        modes.extend(road_modes(c));
         if balance {
             modes.extend(hydraulic_modes(c));
         }
         modes
     }
-    fn step_inputs(c: &Coeffs, k: u64) -> f64 {
-        // One standard normal per step, held over all four stages (MODEL.md §4).
+    fn road_start(c: &Coeffs) -> Track {
+        track_start(c, 0)
+    }
+    fn step_inputs(c: &Coeffs, k: u64, road: &mut Track) -> [[f64; 3]; 3] {
+        // The random roads at the step's three stage times (random_road.rs).
         if c.road == Road::Random as u32 || c.road == Road::Iso8608 as u32 {
-            white_noise(c.road_seed, 0, k as u32)
+            stage_samples(c, road, 0, k, false)
         } else {
-            0.0
+            [[0.0; 3]; 3]
         }
     }
     fn rhs(
@@ -194,10 +196,10 @@ impl Model for QuarterCar {
         y: &State,
         k: u64,
         stage: f64,
-        noise: &f64,
+        road: &[[f64; 3]; 3],
         f_n: &Forces,
     ) -> (State, Observables) {
-        quarter_car_rhs(c, y, k, stage, *noise, f_n[0])
+        quarter_car_rhs(c, y, k, stage, &road[stage_index(stage)], f_n[0])
     }
     fn recorded_normal_forces(c: &Coeffs, y: &State) -> Forces {
         [recorded_normal_force(c, y), 0.0, 0.0, 0.0]

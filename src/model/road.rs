@@ -1,5 +1,5 @@
 //! Road and demand inputs (MODEL.md §4) and the counter-based white noise that drives the random
-//! roads. The noise is integer arithmetic on 32-bit words, identical on every backend.
+//! roads (random_road.rs). The noise is integer arithmetic on 32-bit words, identical on every backend.
 
 use super::coeffs::{Coeffs, Road};
 use crate::numerics::phase;
@@ -58,18 +58,16 @@ pub fn bump_steps_in(c: &Coeffs, k: u64, delay_steps: u64) -> f64 {
     (k as i64 - c.k_start as i64 - delay_steps as i64) as f64
 }
 
-/// Road displacement z₀, its acceleration z̈₀ and the rates of the two road-filter states.
+/// Road displacement z₀ and its acceleration z̈₀.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RoadSample {
     pub z0: f64,
     pub z0_acc: f64,
-    pub dr0: f64,
-    pub dr1: f64,
 }
 
-/// Road input at stage time t_k + stage·dt (MODEL.md §4). `noise` is the step's standard normal,
-/// held over the step; `r0`, `r1` are the road-filter states.
-pub fn road_input(c: &Coeffs, k: u64, stage: f64, noise: f64, r0: f64, r1: f64) -> RoadSample {
+/// Road input at stage time t_k + stage·dt (MODEL.md §4). `random` is the random or ISO road's
+/// (z₀, ż₀, z̈₀) at that time (random_road.rs).
+pub fn road_input(c: &Coeffs, k: u64, stage: f64, random: &[f64; 3]) -> RoadSample {
     let mut out = RoadSample::default();
     if c.road == Road::Sine as u32 {
         let s = phase::sin_at(road_phase_rate(c), k, stage);
@@ -84,19 +82,9 @@ pub fn road_input(c: &Coeffs, k: u64, stage: f64, noise: f64, r0: f64, r1: f64) 
             out.z0 = c.bump_h * s * s;
             out.z0_acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * (2.0 * PI * phase).cos();
         }
-    } else if c.road == Road::Random as u32 {
-        // 2nd-order Butterworth low-pass of unit-intensity white noise, scaled to road_rms.
-        let w = noise * c.noise_scale;
-        let acc = c.rand_wc * c.rand_wc * (c.rand_gain * w - r0) - 2f64.sqrt() * c.rand_wc * r1;
-        out.z0 = r0;
-        out.z0_acc = acc;
-        out.dr0 = r1;
-        out.dr1 = acc;
     } else {
-        // ISO 8608 first-order shaping filter: ż₀ = −2π n_c V z₀ + π n₀ √(2 G_d(n₀) V) w(t).
-        let w = noise * c.noise_scale;
-        out.z0 = r0;
-        out.dr0 = -c.iso_a * r0 + c.iso_b * w;
+        out.z0 = random[0];
+        out.z0_acc = random[2];
     }
     out
 }

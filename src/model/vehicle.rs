@@ -15,21 +15,21 @@ use super::friction::{balance_demand_with, friction_force, normal_force};
 use super::full_car::{assemble, FullCarParams, Matrices};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{CornerQuantity, FullCarSlot, Metric, MetricValues, Status, N_METRICS};
-use super::modes::{hydraulic_modes, road_modes};
+use super::modes::hydraulic_modes;
 use super::quarter_car::pressures_out_of_bounds;
-use super::road::{bump_steps_in, road_phase_rate, white_noise};
+use super::random_road::{stage_index, stage_samples, track_start, Track};
+use super::road::{bump_steps_in, road_phase_rate};
 use super::{Forces, Mode, Model, Reduce};
 use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
 use std::f64::consts::PI;
 
-/// State: q (7), q̇ (7), then per corner the hydraulics (z, ż, P_A, P_s), then per corner the
-/// road filter (r₀, r₁).
-pub const N_FULL_STATES: usize = 38;
+/// State: q (7), q̇ (7), then per corner the hydraulics (z, ż, P_A, P_s). The random roads are
+/// not integrated: they are functions of time (random_road.rs).
+pub const N_FULL_STATES: usize = 30;
 pub type FullState = [f64; N_FULL_STATES];
 pub const QD0: usize = 7;
 pub const HYD0: usize = 14;
-pub const ROAD0: usize = 30;
 
 /// The per-instance vehicle record, read from the matrices of eq. 4 by [`flatten`]: the
 /// diagonal of M⁻¹; the body corners' positions (x_i, y_i) from the CG, so that row i of P is
@@ -120,41 +120,22 @@ pub struct FullCarRoad {
     /// z₀ and z̈₀ at the reference wheel (the driven wheel of a sine, else front left).
     pub z0_ref: f64,
     pub z0_acc_ref: f64,
-    pub dr: [f64; 8],
-}
-
-/// The standard normal each corner's filter sees in step k: left track stream 0, right track
-/// stream 1; the rear wheels see the front's noise `rear_delay_steps` later (zero before), so
-/// the rear road is the front road delayed by wheelbase / speed, to a whole step.
-pub fn corner_noise(c: &Coeffs, k: u64) -> [f64; 4] {
-    let d = c.rear_delay_steps as u64;
-    let front = [
-        white_noise(c.road_seed, 0, k as u32),
-        white_noise(c.road_seed, 1, k as u32),
-    ];
-    let rear = if k >= d {
-        [
-            white_noise(c.road_seed, 0, (k - d) as u32),
-            white_noise(c.road_seed, 1, (k - d) as u32),
-        ]
-    } else {
-        [0.0, 0.0]
-    };
-    [front[0], front[1], rear[0], rear[1]]
 }
 
 /// Road inputs at stage time t_k + stage·dt (MODEL.md §4 at each wheel; the one-wheel sine of
 /// the rig tests on `input_wheel`; the bump and the random roads under all wheels, the rear
 /// delayed).
-pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, noise: &[f64; 4], r: &[f64]) -> FullCarRoad {
+/// `random` holds the random or ISO road's (z₀, ż₀, z̈₀) under each wheel at this time
+/// (random_road.rs: left track under fl and rl, right under fr and rr, the rear a wheelbase
+/// later).
+pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, random: &[[f64; 3]; 4]) -> FullCarRoad {
     let mut out = FullCarRoad::default();
     let reference = if c.road == Road::Sine as u32 {
         c.input_wheel as usize
     } else {
         0
     };
-    for i in 0..4 {
-        let (r0, r1) = (r[2 * i], r[2 * i + 1]);
+    for (i, under_wheel) in random.iter().enumerate() {
         let mut acc = 0.0;
         if c.road == Road::Sine as u32 {
             if i == c.input_wheel as usize {
@@ -175,18 +156,8 @@ pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, noise: &[f64; 4], r: &[f64]
                 out.z0d[i] = c.bump_h * c.bump_omega * (2.0 * PI * phase).sin();
                 acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * (2.0 * PI * phase).cos();
             }
-        } else if c.road == Road::Random as u32 {
-            let w = noise[i] * c.noise_scale;
-            acc = c.rand_wc * c.rand_wc * (c.rand_gain * w - r0) - 2f64.sqrt() * c.rand_wc * r1;
-            out.z0[i] = r0;
-            out.z0d[i] = r1;
-            out.dr[2 * i] = r1;
-            out.dr[2 * i + 1] = acc;
         } else {
-            let w = noise[i] * c.noise_scale;
-            out.z0[i] = r0;
-            out.z0d[i] = -c.iso_a * r0 + c.iso_b * w;
-            out.dr[2 * i] = out.z0d[i];
+            [out.z0[i], out.z0d[i], acc] = *under_wheel;
         }
         if i == reference {
             out.z0_ref = out.z0[i];
@@ -292,12 +263,12 @@ pub fn full_car_rhs(
     y: &FullState,
     k: u64,
     stage: f64,
-    noise: &[f64; 4],
+    random: &[[f64; 3]; 4],
     f_n_delayed: &[f64; 4],
 ) -> (FullState, FullObservables) {
     let mut dy = [0.0; N_FULL_STATES];
     let mut obs = FullObservables::default();
-    let road = full_car_road(c, k, stage, noise, &y[ROAD0..ROAD0 + 8]);
+    let road = full_car_road(c, k, stage, random);
     let (q, qd) = (&y[..7], &y[QD0..QD0 + 7]);
     let PointForces {
         mut fa,
@@ -335,7 +306,6 @@ pub fn full_car_rhs(
     for i in 0..4 {
         obs.corner_accel[i] = body_corner(v, &obs.qdd, i);
     }
-    dy[ROAD0..ROAD0 + 8].copy_from_slice(&road.dr);
     obs.z0_ref = road.z0_ref;
     obs.z0_acc_ref = road.z0_acc_ref;
     (dy, obs)
@@ -414,8 +384,11 @@ pub struct FullCar;
 impl Model for FullCar {
     type State = FullState;
     type Obs = FullObservables;
-    type Inputs = [f64; 4];
+    type Inputs = [[[f64; 3]; 4]; 3];
+    /// fl, fr, rl, rr: the left and right tracks, and the same tracks a wheelbase later.
+    type Roads = [Track; 4];
     const KIND: super::ModelKind = super::ModelKind::FullCar;
+    const ROAD_TRACKS: usize = 4;
     const N_RINGS: usize = 4;
     const SUMS: &'static [Reduce] = &FULL_SUMS;
     const DATA_STRIDE: usize = VEHICLE_STRIDE;
@@ -466,18 +439,25 @@ impl Model for FullCar {
                 out.push(Mode::new("friction slope", -slope * inv_mass, 0.0));
             }
         }
-        out.extend(road_modes(c));
         if c.friction_mask != 0 {
             out.extend(hydraulic_modes(c));
         }
         out
     }
-    fn step_inputs(c: &Coeffs, k: u64) -> [f64; 4] {
+    fn road_start(c: &Coeffs) -> [Track; 4] {
+        [0, 1, 0, 1].map(|track| track_start(c, track))
+    }
+    fn step_inputs(c: &Coeffs, k: u64, roads: &mut [Track; 4]) -> [[[f64; 3]; 4]; 3] {
+        let mut out = [[[0.0; 3]; 4]; 3];
         if c.road == Road::Random as u32 || c.road == Road::Iso8608 as u32 {
-            corner_noise(c, k)
-        } else {
-            [0.0; 4]
+            for (corner, g) in roads.iter_mut().enumerate() {
+                let s = stage_samples(c, g, (corner % 2) as u32, k, corner >= 2);
+                for (stage, v) in s.into_iter().enumerate() {
+                    out[stage][corner] = v;
+                }
+            }
         }
+        out
     }
     fn rhs(
         c: &Coeffs,
@@ -485,10 +465,10 @@ impl Model for FullCar {
         y: &FullState,
         k: u64,
         stage: f64,
-        noise: &[f64; 4],
+        road: &[[[f64; 3]; 4]; 3],
         f_n: &Forces,
     ) -> (FullState, FullObservables) {
-        full_car_rhs(c, data, y, k, stage, noise, f_n)
+        full_car_rhs(c, data, y, k, stage, &road[stage_index(stage)], f_n)
     }
     fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
         recorded_normal_forces(c, y)

@@ -107,6 +107,16 @@ pub fn state_words(model: ModelKind) -> usize {
     }
 }
 
+/// Words of a model's random-road generators kept between dispatches (6 per track: the grid
+/// interval as two 16-bit halves and the road state at both its ends).
+pub fn road_words(model: ModelKind) -> usize {
+    6 * match model {
+        ModelKind::QuarterCar => QuarterCar::ROAD_TRACKS,
+        ModelKind::HydraulicDrive => HydraulicDrive::ROAD_TRACKS,
+        ModelKind::FullCar => FullCar::ROAD_TRACKS,
+    }
+}
+
 /// Words of a model's per-instance data (the full car's vehicle record).
 pub fn data_words(model: ModelKind) -> usize {
     match model {

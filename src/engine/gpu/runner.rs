@@ -30,7 +30,7 @@ const MAX_CHUNK: usize = 1 << 21;
 fn per_instance_bytes(batch: &Batch, model: crate::model::ModelKind) -> [u64; 6] {
     [
         std::mem::size_of::<GpuCoeffs>() as u64,
-        8 * state_words(model) as u64,
+        4 * (2 * state_words(model) + crate::engine::gpu::layout::road_words(model)) as u64,
         32 * sum_vec4s(model) as u64,
         4 * (rings(model) * batch.ring_len) as u64,
         4 * batch.data_len as u64,
@@ -408,13 +408,15 @@ fn run_chunk(
     let coeffs = &batch.coeffs[range.clone()];
     let n = coeffs.len();
     let words = state_words(model);
+    let per_instance = 2 * words + crate::engine::gpu::layout::road_words(model);
     let gpu_coeffs: Vec<GpuCoeffs> = coeffs.iter().map(|c| c.to_gpu()).collect();
 
-    // Each instance's state, then its (zero) compensation.
-    let mut states = vec![0.0f32; n * 2 * words];
+    // Each instance's state, then its (zero) compensation and its road generators (set by
+    // the init kernel).
+    let mut states = vec![0.0f32; n * per_instance];
     for (j, i) in range.clone().enumerate() {
         for w in 0..words {
-            states[j * 2 * words + w] = batch.initial[i * batch.state_len + w] as f32;
+            states[j * per_instance + w] = batch.initial[i * batch.state_len + w] as f32;
         }
     }
     let data: Vec<f32> = batch.data[range.start * batch.data_len..range.end * batch.data_len]
