@@ -1,7 +1,7 @@
 //! Convergence of every metric on every road and demand (MODEL.md §3–§5), on the f64 CPU
-//! reference: as dt → 0 (pathwise on the deterministic inputs, in distribution on the white-noise
-//! roads, whose realisation is drawn per step) and as the friction smoothing v_ε → 0 toward the
-//! Coulomb limit.
+//! reference: as dt → 0, pathwise on every road (the random roads are functions of seed and
+//! time alone) and both demands, and as the friction smoothing v_ε → 0 toward the Coulomb
+//! limit.
 
 mod common;
 
@@ -140,72 +140,41 @@ fn every_metric_converges_as_dt_falls_on_the_sine_and_bump_roads_and_both_demand
     converges_pathwise("full car", &full, &timing(2.0, 1.0), 5e-4);
 }
 
-/// Mean and standard error of a metric over seeds.
-fn mean_se(runs: &[InstanceResult], m: Metric) -> Option<(f64, f64)> {
-    let v: Vec<f64> = runs.iter().map(|r| value(r, m)).collect::<Option<_>>()?;
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    Some((mean, (var / n).sqrt()))
-}
-
-/// The white-noise roads draw one normal per step, so a seed's realisation changes with dt and
-/// only the distribution of a metric can converge. Over `seeds` realisations at dt and dt/4 the
-/// seed means must agree within four standard errors (plus 1 %, the bias the held noise leaves at
-/// the automatic dt): a metric growing as 1/√dt (a force fed by the white noise itself) would
-/// double and fail.
-fn converges_in_distribution(label: &str, base: InstanceSpec, seeds: usize, t: &Timing) {
-    let instances: Vec<InstanceSpec> = (0..seeds)
-        .map(|k| {
-            let mut s = base.clone();
-            s.params[Param::RoadSeed] = (k + 1) as f64;
-            s
+#[test]
+fn every_metric_converges_pathwise_on_the_random_and_iso8608_roads() {
+    // A random road is a function of (seed, time) alone (random_road.rs), so one seed is one
+    // road at every step and each metric must converge as on a deterministic input. Its
+    // interpolant has kinks at the grid points (z̈ jumps on the random road, ż on the ISO one),
+    // which leave first-order terms: 5e-4 as for the switching above.
+    for road in [Road::Random, Road::Iso8608] {
+        let quarter: Vec<InstanceSpec> = [
+            (Control::Balance, 1.0),
+            (Control::Balance, 7.0),
+            (Control::Passive, 3.0),
+        ]
+        .iter()
+        .map(|&(control, seed)| {
+            spec(
+                Modes::quarter_car(control, road),
+                &[(Param::RoadSeed, seed)],
+            )
         })
         .collect();
-    let dts = steps(&instances, t);
-    let coarse = run_cpu_at(&instances, t, dts[0]);
-    let fine = run_cpu_at(&instances, t, dts[2]);
-    let mut checked = 0;
-    let mut worst = (0.0, String::new());
-    for &m in Metric::ALL {
-        let (Some((a, sa)), Some((b, sb))) = (mean_se(&coarse, m), mean_se(&fine, m)) else {
-            continue;
-        };
-        let allowed = 4.0 * (sa * sa + sb * sb).sqrt() + 0.01 * b.abs();
-        let z = (a - b).abs() / allowed.max(1e-300);
-        if z > worst.0 {
-            worst = (z, format!("{} {a:e}±{sa:.1e} vs {b:e}±{sb:.1e}", m.name()));
-        }
-        assert!(
-            (a - b).abs() <= allowed,
-            "{label} {}: seed mean {a:e} ± {sa:e} at dt = {:e} against {b:e} ± {sb:e} at dt/4",
-            m.name(),
-            dts[0]
-        );
-        checked += 1;
-    }
-    eprintln!(
-        "{label}: dt = {:e} and dt/4 over {seeds} seeds, {checked} metrics agree; closest to the \
-         limit {:.2} of it ({})",
-        dts[0], worst.0, worst.1
-    );
-    assert!(checked >= 8, "{label}: only {checked} metrics");
-}
-
-#[test]
-fn every_metric_converges_in_distribution_on_the_random_and_iso8608_roads() {
-    for road in [Road::Random, Road::Iso8608] {
-        converges_in_distribution(
+        converges_pathwise(
             &format!("quarter car, {road:?}"),
-            spec(Modes::quarter_car(Control::Balance, road), &[]),
-            24,
-            &timing(6.0, 1.0),
+            &quarter,
+            &timing(4.0, 1.0),
+            5e-4,
         );
-        converges_in_distribution(
+        let full = vec![spec(
+            Modes::full_car(road, 0, 0b1111),
+            &[(Param::RoadSeed, 2.0)],
+        )];
+        converges_pathwise(
             &format!("full car, {road:?}"),
-            spec(Modes::full_car(road, 0, 0b1111), &[]),
-            12,
-            &timing(3.0, 1.0),
+            &full,
+            &timing(2.0, 1.0),
+            5e-4,
         );
     }
 }

@@ -371,8 +371,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
     } else {
         ([0.0; 4], [0.0; 3])
     };
-    let (road_grid_int, road_grid_hi, road_grid_lo) =
-        super::random_road::fixed_words(dt / road_h);
+    let (road_grid_int, road_grid_hi, road_grid_lo) = super::random_road::fixed_words(dt / road_h);
     let wheelbase = p[Param::CgToFrontAxle] + p[Param::CgToRearAxle];
     let (road_lag_int, road_lag_hi, road_lag_lo) =
         super::random_road::fixed_words(wheelbase / (p[Param::VehicleSpeed] * road_h));

@@ -115,7 +115,8 @@ pub fn recursion(road: Road, p: &ParamValues, h: f64) -> ([f64; 4], [f64; 3]) {
             let mut m = Matrix4::zeros();
             m.fixed_view_mut::<2, 2>(0, 0).copy_from(&(-a * h));
             m[(1, 3)] = q * q * h;
-            m.fixed_view_mut::<2, 2>(2, 2).copy_from(&(a.transpose() * h));
+            m.fixed_view_mut::<2, 2>(2, 2)
+                .copy_from(&(a.transpose() * h));
             let e = m.exp();
             let phi: Matrix2<f64> = e.fixed_view::<2, 2>(2, 2).transpose();
             let cov = phi * e.fixed_view::<2, 2>(0, 2);
@@ -193,7 +194,12 @@ pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -
         -6.0 * t2 + 6.0 * t,
         3.0 * t2 - 2.0 * t,
     );
-    let (s00, s10, s01, s11) = (12.0 * t - 6.0, 6.0 * t - 4.0, -12.0 * t + 6.0, 6.0 * t - 2.0);
+    let (s00, s10, s01, s11) = (
+        12.0 * t - 6.0,
+        6.0 * t - 4.0,
+        -12.0 * t + 6.0,
+        6.0 * t - 2.0,
+    );
     let (za, va, zb, vb) = (g.a[0], g.a[1], g.b[0], g.b[1]);
     [
         h00 * za + h10 * h * va + h01 * zb + h11 * h * vb,
@@ -224,10 +230,7 @@ mod tests {
 
     #[test]
     fn fixed_point_positions_agree_at_dt_and_half_dt() {
-        let modes = crate::model::Modes::quarter_car(
-            crate::model::Control::Passive,
-            Road::Random,
-        );
+        let modes = crate::model::Modes::quarter_car(crate::model::Control::Passive, Road::Random);
         let mut c = super::super::coeffs::build(modes, &ParamValues::default(), 1e-4, (0, 10));
         let rate = 0.037_123_456_789;
         (c.road_grid_int, c.road_grid_hi, c.road_grid_lo) = fixed_words(rate);

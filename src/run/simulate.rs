@@ -136,7 +136,9 @@ pub fn cost_at_steps(
     let mut total = Cost::none();
     for (dt, idx) in group_by_step(steps) {
         let group: Vec<InstanceSpec> = idx.iter().map(|&i| instances[i].clone()).collect();
-        total = total.then(crate::engine::plan::cost(&group, timing, dt, batch, memory)?)?;
+        total = total.then(crate::engine::plan::cost(
+            &group, timing, dt, batch, memory,
+        )?)?;
     }
     Ok(total)
 }
