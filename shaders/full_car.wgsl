@@ -57,7 +57,7 @@ struct RhsOut {
     obs: Obs,
 }
 
-// One corner's road: (z₀, ż₀, ṙ₀, ṙ₁) and z̈₀.
+// One corner's road: (z₀, ż₀, 0, 0) and z̈₀.
 struct CornerRoad {
     v: vec4<f32>,
     acc: f32,
@@ -242,7 +242,7 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     let suspension = -v.spring * obs.working_space - v.damper * obs.working_rate;
     var fa = suspension;
     var fb = -suspension - v.tyre_k * obs.tyre_deflection - v.tyre_c * (zdb - z0d);
-    // The tyre's elastic force only (the damping force of a white-noise ż₀ would not converge).
+    // The tyre's elastic force only (as vehicle.rs: on the ISO road ż₀ jumps at its grid points).
     obs.tyre_force = v.tyre_k * obs.tyre_deflection;
     let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
     let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);

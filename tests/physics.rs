@@ -370,8 +370,17 @@ fn random_road_rms_equals_road_rms() {
         (rms - 0.004).abs() / 0.004 < 0.03,
         "road displacement RMS {rms} m over 60 s"
     );
-    // White-noise roads have no finite road acceleration: those cells are empty.
-    assert_eq!(r.metrics[Metric::Transmissibility.index()], None);
+    // The random road's interpolant has a road acceleration (piecewise linear), so its
+    // transmissibility is the ratio of the two RMS values; the ISO 8608 road, linear between
+    // its grid points, has none: those cells are empty.
+    let ratio = metric(r, Metric::BodyAccelRms) / metric(r, Metric::RoadAccelRms);
+    assert!((metric(r, Metric::Transmissibility) - ratio).abs() <= 1e-12 * ratio);
+    let iso = &run_cpu(
+        &[spec(Modes::quarter_car(Control::Passive, Road::Iso8608), &[])],
+        &timing(3.0, 1.0),
+    )[0];
+    assert_eq!(iso.metrics[Metric::Transmissibility.index()], None);
+    assert_eq!(iso.metrics[Metric::RoadAccelRms.index()], None);
 }
 
 #[test]

@@ -31,7 +31,7 @@ base_metrics! {
     BodyAccelPeak "body_accel_peak" ["m/s²"] "max |ẍ₁|";
     BodyAccelMax "body_accel_max" ["m/s²"] "max ẍ₁ (bump overshoot)";
     BodyAccelMin "body_accel_min" ["m/s²"] "min ẍ₁ (bump undershoot)";
-    RoadAccelRms "road_accel_rms" ["m/s²"] "RMS of z̈₀ (sine and bump roads: white-noise roads have no finite road acceleration)";
+    RoadAccelRms "road_accel_rms" ["m/s²"] "RMS of z̈₀ (sine, bump and random roads; the ISO 8608 road, linear between its grid points, has none)";
     RoadDisplacementRms "road_displacement_rms" ["m"] "RMS of z₀";
     Transmissibility "transmissibility" ["–"] "body_accel_rms / road_accel_rms";
     WorkingSpaceRms "working_space_rms" ["m"] "RMS of x₁ − x₂";
@@ -94,8 +94,8 @@ impl CornerQuantity {
             BodyAccelPeak => ("body_accel_peak", "m/s²", "max |body acceleration| above the {corner} wheel"),
             WorkingSpaceRms => ("working_space_rms", "m", "RMS of the {corner} working space (body corner − wheel)"),
             WorkingSpacePeak => ("working_space_peak", "m", "max |{corner} working space|"),
-            TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out so that the metric converges on white-noise roads"),
-            Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine and bump)"),
+            TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out (on the ISO 8608 road ż₀ jumps at every grid point)"),
+            Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine, bump and random roads)"),
             ActuatorPressureMean => ("actuator_pressure_mean", "Pa", "mean P_A of the {corner} friction damper"),
             ActuatorPressurePeak => ("actuator_pressure_peak", "Pa", "max P_A of the {corner} friction damper"),
             FrictionPowerMean => ("friction_power_mean", "W", "mean dissipation of the {corner} friction damper"),
@@ -248,7 +248,7 @@ impl Metric {
                     | Metric::WorkingSpacePeak
                     | Metric::TyreForceRms => true,
                     Metric::RoadAccelRms | Metric::Transmissibility => {
-                        matches!(modes.road, Road::Sine | Road::Bump)
+                        matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
                     }
                     Metric::ActuatorPressureMean
                     | Metric::ActuatorPressurePeak
@@ -260,10 +260,12 @@ impl Metric {
             }
             ModelKind::FullCar => match (self, self.full_car_slot()) {
                 (Metric::RoadDisplacementRms, _) => true,
-                (Metric::RoadAccelRms, _) => matches!(modes.road, Road::Sine | Road::Bump),
+                (Metric::RoadAccelRms, _) => {
+                    matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
+                }
                 (_, Some(FullCarSlot::Corner(kind, corner))) => match kind {
                     CornerQuantity::Transmissibility => {
-                        matches!(modes.road, Road::Sine | Road::Bump)
+                        matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
                     }
                     k if k.is_friction() => modes.has_friction_damper(corner),
                     _ => true,

@@ -175,8 +175,8 @@ pub struct FullObservables {
     pub working_space: [f64; 4],
     pub working_rate: [f64; 4],
     /// The tyre's elastic force k_t (z_w − z₀) at each wheel. The tyre damping c₀(ż_w − ż₀) acts in
-    /// the dynamics but is left out of the metric: on a white-noise road ż₀ is white and its RMS
-    /// grows as 1/√dt, so a metric including it would not converge.
+    /// the dynamics but is left out of the metric: on the ISO 8608 road ż₀ jumps at every grid
+    /// point, so the elastic force is the quantity that compares across roads.
     pub tyre_force: [f64; 4],
     /// z_w − z₀ at each wheel.
     pub tyre_deflection: [f64; 4],
