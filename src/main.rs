@@ -262,10 +262,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             bar.finish_and_clear();
             let s = report.summary;
             eprintln!(
-                "done in {:.2} s on {}: {:.3e} instance-steps/s{}",
+                "done in {:.2} s on {}: {:.3e} instance-steps/s{}{}",
                 s.wall_seconds,
                 backend.describe(),
                 s.instance_steps as f64 / s.wall_seconds,
+                if s.computed < s.instances {
+                    format!(
+                        "; {} distinct instances of {} computed (the others equal them in every parameter their model reads)",
+                        s.computed, s.instances
+                    )
+                } else {
+                    String::new()
+                },
                 if s.diverged > 0 {
                     format!(", {} instances diverged", s.diverged)
                 } else {

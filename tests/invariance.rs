@@ -260,3 +260,114 @@ damping_ratio = 0.25
         );
     }
 }
+
+#[test]
+fn what_a_model_does_not_read_does_not_change_its_result() {
+    // model::reads decides which instances a run computes once: resetting every parameter an
+    // instance does not read must leave its step and result bit-identical. 300 random passive
+    // quarter cars over the whole box, every road.
+    let mut rng = frictionmap::explore::design::SplitMix64::new(31);
+    let t = timing(1.0, 0.5);
+    let mut originals = Vec::new();
+    let mut reset = Vec::new();
+    for i in 0..300 {
+        let mut p = common::random_params(&mut rng);
+        // A whole sine period in the 0.5 s window.
+        p[Param::RoadFrequency] = 2.0 + 38.0 * rng.next_f64();
+        let road = Road::ALL[i % Road::ALL.len()];
+        let modes = Modes::quarter_car(Control::Passive, road);
+        let s = frictionmap::engine::batch::InstanceSpec {
+            case: String::new(),
+            modes,
+            params: p,
+        };
+        let mut r = s.clone();
+        r.params = frictionmap::model::read_params(modes, &s.params);
+        assert_ne!(r.params, s.params);
+        originals.push(s);
+        reset.push(r);
+    }
+    let (Ok(a), Ok(b)) = (choose_steps(&originals, &t), choose_steps(&reset, &t)) else {
+        panic!("steps");
+    };
+    assert_eq!(a, b, "a parameter that is not read changed a step");
+    let ra = run_instances(&originals, &a, &t, &Backend::Cpu, &|_| {}).unwrap();
+    let rb = run_instances(&reset, &b, &t, &Backend::Cpu, &|_| {}).unwrap();
+    for (i, (x, y)) in ra.results.iter().zip(&rb.results).enumerate() {
+        assert_eq!(x, y, "instance {i}: {:?}", originals[i].modes);
+    }
+    assert!(
+        ra.results
+            .iter()
+            .filter(|r| r.status == frictionmap::model::Status::Ok)
+            .count()
+            > 100
+    );
+}
+
+#[test]
+fn a_map_computes_its_baseline_once_and_gets_what_it_would_alone() {
+    // A μ–b map: the passive car is the same at every point. 2·3² instances, 3² + 1 computed;
+    // every point's baseline equals the passive car run alone.
+    let dir = scratch("dedup");
+    let bin = env!("CARGO_BIN_EXE_frictionmap");
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/map_mu_b.toml");
+    let out = dir.join("map");
+    let map = Command::new(bin)
+        .args([
+            "map",
+            scenario,
+            "--x",
+            "mu",
+            "--y",
+            "b",
+            "--metric",
+            "body_accel_rms",
+        ])
+        .args(["--baseline", "passive", "--steps", "3", "--backend", "cpu"])
+        .args(["--out-dir", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        map.status.success(),
+        "{}",
+        String::from_utf8_lossy(&map.stderr)
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("map.meta.json")).unwrap()).unwrap();
+    assert_eq!(meta["instances"], 18);
+    assert_eq!(meta["instances_computed"], 10);
+    let sc = frictionmap::scenario::Scenario::load(std::path::Path::new(scenario)).unwrap();
+    let passive = sc
+        .instances_from_points(&[sc.fixed])
+        .into_iter()
+        .find(|i| i.case == "passive")
+        .unwrap();
+    let steps = choose_steps(std::slice::from_ref(&passive), &sc.timing).unwrap();
+    let alone = run_instances(
+        std::slice::from_ref(&passive),
+        &steps,
+        &sc.timing,
+        &Backend::Cpu,
+        &|_| {},
+    )
+    .unwrap();
+    let expected =
+        alone.results[0].metrics[frictionmap::model::Metric::from_name("body_accel_rms")
+            .unwrap()
+            .index()]
+        .unwrap();
+    let mut rows = csv::Reader::from_path(out.join("map.csv")).unwrap();
+    let header = rows.headers().unwrap().clone();
+    let col = header
+        .iter()
+        .position(|h| h == "body_accel_rms:passive")
+        .unwrap();
+    let mut n = 0;
+    for r in rows.records() {
+        let r = r.unwrap();
+        assert_eq!(r[col].parse::<f64>().unwrap(), expected);
+        n += 1;
+    }
+    assert_eq!(n, 9);
+}

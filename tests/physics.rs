@@ -376,7 +376,10 @@ fn random_road_rms_equals_road_rms() {
     let ratio = metric(r, Metric::BodyAccelRms) / metric(r, Metric::RoadAccelRms);
     assert!((metric(r, Metric::Transmissibility) - ratio).abs() <= 1e-12 * ratio);
     let iso = &run_cpu(
-        &[spec(Modes::quarter_car(Control::Passive, Road::Iso8608), &[])],
+        &[spec(
+            Modes::quarter_car(Control::Passive, Road::Iso8608),
+            &[],
+        )],
         &timing(3.0, 1.0),
     )[0];
     assert_eq!(iso.metrics[Metric::Transmissibility.index()], None);

@@ -11,8 +11,49 @@ use crate::run::Backend;
 use crate::scenario::{Range, Scenario};
 use std::path::{Path, PathBuf};
 
-/// Runs a sensitivity study and writes `indices.csv`, `samples.csv` and `indices.png`/`.svg`
-/// to `out_dir`; returns the study and the files written.
+/// The metadata sidecar of a study, with the same fields as `simulate`'s (version, scenario,
+/// model, backend and adapter, steps, window, counts, wall time) and the study's own.
+fn study_metadata(
+    sc: &Scenario,
+    objective: &Objective,
+    backend: &Backend,
+    stats: &crate::explore::study::RunStats,
+    study: Vec<(&str, serde_json::Value)>,
+) -> String {
+    use serde_json::json;
+    let mut m = serde_json::Map::new();
+    m.insert(
+        "frictionmap_version".into(),
+        json!(env!("CARGO_PKG_VERSION")),
+    );
+    m.insert("scenario".into(), json!(sc.source));
+    m.insert("model".into(), json!(sc.modes.model.name()));
+    m.insert("supply".into(), json!(sc.modes.supply.name()));
+    for (k, v) in backend.metadata() {
+        m.insert(k.into(), v);
+    }
+    m.insert("metric".into(), json!(objective.metric.name()));
+    m.insert("case".into(), json!(objective.case));
+    m.insert("baseline".into(), json!(objective.baseline));
+    for (k, v) in study {
+        m.insert(k.into(), v);
+    }
+    m.insert("dt".into(), json!(stats.dt.0));
+    m.insert("dt_largest".into(), json!(stats.dt.1));
+    m.insert("duration".into(), json!(sc.timing.duration));
+    m.insert("settle_time".into(), json!(sc.timing.settle_time));
+    m.insert("instances".into(), json!(stats.instances));
+    m.insert("instances_computed".into(), json!(stats.computed));
+    m.insert("instance_steps".into(), json!(stats.instance_steps));
+    m.insert(
+        "wall_time_s".into(),
+        json!((stats.wall_seconds * 1e3).round() / 1e3),
+    );
+    crate::run::output::meta::to_json(&m)
+}
+
+/// Runs a sensitivity study and writes `indices.csv`, `samples.csv`, `indices.png`/`.svg` and
+/// `sensitivity.meta.json` to `out_dir`; returns the study and the files written.
 pub fn sensitivity(
     sc: &Scenario,
     objective: &Objective,
@@ -49,6 +90,27 @@ pub fn sensitivity(
     }
     write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
     write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
+    write_atomically(
+        &out_dir.join("sensitivity.meta.json"),
+        study_metadata(
+            sc,
+            objective,
+            backend,
+            &result.stats,
+            vec![
+                (
+                    "method",
+                    serde_json::json!(match settings.method {
+                        Method::Sobol => "sobol",
+                        Method::Morris => "morris",
+                    }),
+                ),
+                ("samples", serde_json::json!(settings.samples)),
+                ("seed", serde_json::json!(settings.seed)),
+            ],
+        )
+        .as_bytes(),
+    )?;
     let names: Vec<String> = result
         .axes
         .iter()
@@ -81,13 +143,19 @@ pub fn sensitivity(
             "Sensitivity of {} ({} runs, dt = {} s)",
             result.objective,
             result.samples.len(),
-            super::terminal::step_range(result.dt.0, result.dt.1)
+            super::terminal::step_range(result.stats.dt.0, result.stats.dt.1)
         ),
     )?;
-    let written = ["indices.csv", "samples.csv", "indices.png", "indices.svg"]
-        .iter()
-        .map(|f| out_dir.join(f))
-        .collect();
+    let written = [
+        "indices.csv",
+        "samples.csv",
+        "indices.png",
+        "indices.svg",
+        "sensitivity.meta.json",
+    ]
+    .iter()
+    .map(|f| out_dir.join(f))
+    .collect();
     Ok((result, written))
 }
 
@@ -99,8 +167,8 @@ pub struct MapArgs<'a> {
     pub steps: usize,
 }
 
-/// Computes a map and writes `map.csv` and `map.png`/`.svg` to `out_dir`; returns the files
-/// written.
+/// Computes a map and writes `map.csv`, `map.png`/`.svg` and `map.meta.json` to `out_dir`;
+/// returns the files written.
 pub fn map(
     sc: &Scenario,
     objective: &Objective,
@@ -114,6 +182,21 @@ pub fn map(
     let map: Map =
         crate::explore::map::run(sc, objective, args.x, args.y, args.steps, backend, progress)?;
     write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
+    write_atomically(
+        &out_dir.join("map.meta.json"),
+        study_metadata(
+            sc,
+            objective,
+            backend,
+            &map.stats,
+            vec![
+                ("x", serde_json::json!(map.x.param.name())),
+                ("y", serde_json::json!(map.y.param.name())),
+                ("steps", serde_json::json!(args.steps)),
+            ],
+        )
+        .as_bytes(),
+    )?;
     let axis = |r: &Range| Axis {
         label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
         log: r.log,
@@ -133,7 +216,7 @@ pub fn map(
         objective.baseline.as_ref().map(|_| 1.0),
         &format!("{} of {}", objective.label(), sc.source),
     )?;
-    Ok(["map.csv", "map.png", "map.svg"]
+    Ok(["map.csv", "map.png", "map.svg", "map.meta.json"]
         .iter()
         .map(|f| out_dir.join(f))
         .collect())

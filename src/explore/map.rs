@@ -20,8 +20,8 @@ pub struct Map {
     pub ys: Vec<f64>,
     /// evaluations[iy][ix]
     pub evaluations: Vec<Vec<Evaluation>>,
-    /// The smallest and the largest step of the instances (each took its own).
-    pub dt: (f64, f64),
+    /// What was run (steps, instances, distinct instances computed, time).
+    pub stats: super::study::RunStats,
 }
 
 fn axis(scenario: &Scenario, p: &str, flag: &str) -> Result<Range, Error> {
@@ -88,7 +88,7 @@ pub fn run(
             points.push(p);
         }
     }
-    let (evals, dt) = evaluate(scenario, objective, &points, backend, progress)?;
+    let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
     let evaluations = evals.chunks(steps).map(|row| row.to_vec()).collect();
     Ok(Map {
         objective: objective.clone(),
@@ -97,7 +97,7 @@ pub fn run(
         xs,
         ys,
         evaluations,
-        dt,
+        stats,
     })
 }
 

@@ -100,8 +100,8 @@ pub struct Sensitivity {
     /// (label columns, point, value) of every evaluated point, in evaluation order.
     pub samples: Vec<(Vec<String>, ParamValues, f64)>,
     pub sample_label_columns: Vec<&'static str>,
-    /// The smallest and the largest step of the instances (each took its own).
-    pub dt: (f64, f64),
+    /// What was run (steps, instances, distinct instances computed, time).
+    pub stats: super::study::RunStats,
 }
 
 fn space(scenario: &Scenario) -> Result<Vec<Range>, Error> {
@@ -159,7 +159,7 @@ pub fn run(
                 .collect();
             let unit: Vec<Vec<f64>> = rows.iter().map(|r| r.1.clone()).collect();
             let points = points_from_unit(scenario, &axes, &unit);
-            let (evals, dt) = evaluate(scenario, objective, &points, backend, progress)?;
+            let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
             let values: Vec<f64> = evals.iter().map(|e| e.value).collect();
             require_finite(&values, objective)?;
             let (f_a, f_b, f_ab) = design.split_outputs(&values)?;
@@ -191,13 +191,13 @@ pub fn run(
                 indices,
                 samples,
                 sample_label_columns: vec!["matrix"],
-                dt,
+                stats,
             })
         }
         Method::Morris => {
             let design = morris(settings.samples, d, settings.levels, settings.seed)?;
             let points = points_from_unit(scenario, &axes, &design.points);
-            let (evals, dt) = evaluate(scenario, objective, &points, backend, progress)?;
+            let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
             let values: Vec<f64> = evals.iter().map(|e| e.value).collect();
             require_finite(&values, objective)?;
             let idx = morris_analyze(&design, &values, settings.bootstrap, settings.seed)?;
@@ -234,7 +234,7 @@ pub fn run(
                 indices,
                 samples,
                 sample_label_columns: vec!["trajectory", "step"],
-                dt,
+                stats,
             })
         }
     }

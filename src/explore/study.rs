@@ -153,9 +153,20 @@ pub struct Evaluation {
     pub baseline_metric: Option<f64>,
 }
 
+/// What a study ran: the smallest and largest step, the instances it stands for and the
+/// distinct ones computed, their instance-steps and the wall time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunStats {
+    pub dt: (f64, f64),
+    pub instances: usize,
+    pub computed: usize,
+    pub instance_steps: u64,
+    pub wall_seconds: f64,
+}
+
 /// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], each instance at
 /// its own step (chosen or checked over every instance first) and the plan costed; returns the
-/// evaluations and the smallest and largest step. `progress` hears the cost first, then points
+/// evaluations and what was run. `progress` hears the cost first, then points
 /// done after each batch.
 pub fn evaluate(
     scenario: &Scenario,
@@ -163,7 +174,7 @@ pub fn evaluate(
     points: &[ParamValues],
     backend: &Backend,
     progress: &dyn crate::run::Progress,
-) -> Result<(Vec<Evaluation>, (f64, f64)), Error> {
+) -> Result<(Vec<Evaluation>, RunStats), Error> {
     let n_cases = objective.cases().len();
     let all = objective.instances(scenario, points);
     for (i, inst) in all.iter().enumerate() {
@@ -198,6 +209,16 @@ pub fn evaluate(
     drop(all);
     progress.planned(&cost);
     let mut out = Vec::with_capacity(n);
+    let mut stats = RunStats {
+        dt: (
+            steps.iter().copied().fold(f64::INFINITY, f64::min),
+            steps.iter().copied().fold(0.0, f64::max),
+        ),
+        instances: steps.len(),
+        computed: 0,
+        instance_steps: 0,
+        wall_seconds: 0.0,
+    };
     for (b, chunk) in points.chunks(POINTS_PER_BATCH).enumerate() {
         let start = b * POINTS_PER_BATCH;
         let instances = objective.instances(scenario, chunk);
@@ -212,6 +233,9 @@ pub fn evaluate(
             backend,
             &|_| {},
         )?;
+        stats.computed += run.computed;
+        stats.instance_steps += run.instance_steps;
+        stats.wall_seconds += run.wall_seconds;
         let m = objective.metric.index();
         for j in 0..chunk.len() {
             let case_metric = run.results[j].metrics[m];
@@ -231,9 +255,5 @@ pub fn evaluate(
         }
         progress.advanced(out.len(), n);
     }
-    let dt = (
-        steps.iter().copied().fold(f64::INFINITY, f64::min),
-        steps.iter().copied().fold(0.0, f64::max),
-    );
-    Ok((out, dt))
+    Ok((out, stats))
 }

@@ -129,6 +129,44 @@ pub trait Model {
     fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues;
 }
 
+/// Whether an instance of `modes` can read parameter `p`. Conservative: true except for the
+/// passive quarter car, which reads only the quarter car's own parameters and its road's (no
+/// friction, hydraulics or demand; its step limit comes from the same). Instances equal in
+/// every parameter they read give the same result, so a run computes them once (the baseline
+/// of a μ–b map is the same passive car at every point). A test holds this on random instances:
+/// resetting what is not read leaves the result bit-identical.
+pub fn reads(modes: Modes, p: crate::params::Param) -> bool {
+    use crate::params::{Group, Param};
+    if modes.model != ModelKind::QuarterCar || modes.control != Control::Passive {
+        return true;
+    }
+    match p.spec().group {
+        Group::QuarterCar => true,
+        Group::RoadInput => match modes.road {
+            Road::Sine => matches!(p, Param::RoadAmplitude | Param::RoadFrequency),
+            Road::Bump => matches!(p, Param::BumpHeight | Param::BumpFrequency),
+            Road::Random => matches!(p, Param::RoadRms | Param::RoadCutoff | Param::RoadSeed),
+            Road::Iso8608 => matches!(
+                p,
+                Param::RoadClass | Param::VehicleSpeed | Param::RoadCutOn | Param::RoadSeed
+            ),
+        },
+        _ => false,
+    }
+}
+
+/// The parameters of an instance with every one it does not read ([`reads`]) at its default:
+/// equal for instances that must give equal results.
+pub fn read_params(modes: Modes, p: &crate::params::ParamValues) -> crate::params::ParamValues {
+    let mut out = crate::params::ParamValues::default();
+    for s in crate::params::PARAMS {
+        if reads(modes, s.id) {
+            out[s.id] = p[s.id];
+        }
+    }
+    out
+}
+
 /// An empty sums record of a model.
 pub fn empty_sums(reduce: &[Reduce]) -> Vec<f64> {
     reduce.iter().map(|r| r.empty()).collect()

@@ -82,13 +82,17 @@ pub struct GroupedOutput {
     /// One result per instance, in the instances' order.
     pub results: Vec<InstanceResult>,
     pub backend: String,
+    /// Distinct instances computed (instances equal in what their model reads run once).
+    pub computed: usize,
+    /// Instance-steps computed.
     pub instance_steps: u64,
     pub wall_seconds: f64,
 }
 
 /// Runs instances each at its own step (`steps`, one per instance, from [`choose_steps`]): one
-/// batch per distinct step, results put back in the instances' order. `progress` gets the
-/// instance-steps done over all the groups.
+/// batch per distinct step, results put back in the instances' order. Instances equal in every
+/// parameter their model reads ([`crate::model::read_params`]) at the same step are computed
+/// once. `progress` gets the instance-steps done over all the groups.
 pub fn run_instances(
     instances: &[InstanceSpec],
     steps: &[f64],
@@ -96,16 +100,46 @@ pub fn run_instances(
     backend: &Backend,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<GroupedOutput, Error> {
-    let mut results: Vec<Option<InstanceResult>> = vec![None; instances.len()];
+    // The distinct instances, in first-seen order, and which one each instance is.
+    let mut seen: std::collections::HashMap<Vec<u64>, usize> = Default::default();
+    let mut distinct: Vec<usize> = Vec::new();
+    let of: Vec<usize> = instances
+        .iter()
+        .zip(steps)
+        .enumerate()
+        .map(|(i, (s, dt))| {
+            let m = s.modes;
+            let read = crate::model::read_params(m, &s.params);
+            let mut key: Vec<u64> = vec![
+                m.model as u64,
+                m.control as u64,
+                m.road as u64,
+                m.supply as u64,
+                m.demand as u64,
+                m.input_wheel as u64,
+                m.friction_mask as u64,
+                dt.to_bits(),
+            ];
+            key.extend(crate::params::PARAMS.iter().map(|p| read[p.id].to_bits()));
+            *seen.entry(key).or_insert_with(|| {
+                distinct.push(i);
+                distinct.len() - 1
+            })
+        })
+        .collect();
+    let unique: Vec<InstanceSpec> = distinct.iter().map(|&i| instances[i].clone()).collect();
+    let unique_steps: Vec<f64> = distinct.iter().map(|&i| steps[i]).collect();
+    let mut results: Vec<Option<InstanceResult>> = vec![None; unique.len()];
     let mut out = GroupedOutput {
         results: Vec::new(),
         backend: backend.describe(),
+        computed: unique.len(),
         instance_steps: 0,
         wall_seconds: 0.0,
     };
     let mut done = 0u64;
-    for (dt, idx) in group_by_step(steps) {
-        let group: Vec<InstanceSpec> = idx.iter().map(|&i| instances[i].clone()).collect();
+    for (dt, idx) in group_by_step(&unique_steps) {
+        let group: Vec<InstanceSpec> = idx.iter().map(|&i| unique[i].clone()).collect();
         let batch = build_batch(&group, timing, dt)?;
         let steps_of_group = batch.instance_steps();
         let run = run_batch(batch, backend, &|d| progress(done + d))?;
@@ -117,9 +151,9 @@ pub fn run_instances(
             results[i] = Some(r);
         }
     }
-    out.results = results
-        .into_iter()
-        .map(|r| r.expect("every instance belongs to one step group"))
+    out.results = of
+        .iter()
+        .map(|&u| results[u].expect("every distinct instance belongs to one step group"))
         .collect();
     Ok(out)
 }
@@ -191,6 +225,8 @@ pub struct StreamSummary {
     pub dt: f64,
     pub dt_largest: f64,
     pub instances: usize,
+    /// Distinct instances computed (see [`run_instances`]).
+    pub computed: usize,
     pub instance_steps: u64,
     pub diverged: usize,
     pub wall_seconds: f64,
@@ -210,6 +246,7 @@ pub fn run_streaming<W: std::io::Write>(
         dt: steps.iter().copied().fold(f64::INFINITY, f64::min),
         dt_largest: steps.iter().copied().fold(0.0, f64::max),
         instances: 0,
+        computed: 0,
         instance_steps: 0,
         diverged: 0,
         wall_seconds: 0.0,
@@ -223,6 +260,7 @@ pub fn run_streaming<W: std::io::Write>(
         })?;
         summary.instance_steps += out.instance_steps;
         summary.instances += chunk.len();
+        summary.computed += out.computed;
         summary.diverged += out
             .results
             .iter()

@@ -47,6 +47,7 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
     m.insert("duration".into(), json!(r.timing.duration));
     m.insert("settle_time".into(), json!(r.timing.settle_time));
     m.insert("instances".into(), json!(s.instances));
+    m.insert("instances_computed".into(), json!(s.computed));
     m.insert("instance_steps".into(), json!(s.instance_steps));
     m.insert("diverged".into(), json!(s.diverged));
     m.insert(
