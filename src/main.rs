@@ -255,6 +255,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(note) = &plan.note {
                 eprintln!("note: {note}");
             }
+            for w in &plan.job.warnings {
+                eprintln!("warning: {w}");
+            }
             let backend = open_backend(backend)?;
             eprintln!("{}", plan_line(&plan.cost, &backend));
             let bar = progress_bar(plan.cost.instance_steps);

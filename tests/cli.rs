@@ -319,3 +319,53 @@ fn a_design_samples_the_space_and_streams_rows_in_order() {
     assert_eq!(strata, [0, 1, 2, 3, 4, 5]);
     assert!(rows.iter().enumerate().all(|(i, r)| r[0] == i.to_string()));
 }
+
+/// A value replaced by a later source (precedence: defaults < [parameters] < [sweep] or
+/// --params columns < [[case]]) is said on standard error and kept in the metadata; a run
+/// where nothing is replaced says nothing.
+#[test]
+fn a_silently_replaced_value_is_warned_about() {
+    let dir = scratch("overridden");
+    let run = |scenario: &str, extra: &[&str]| {
+        let sc = dir.join("s.toml");
+        std::fs::write(&sc, scenario).unwrap();
+        let out = dir.join("out.csv");
+        let o = bin()
+            .args([
+                "simulate",
+                sc.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let meta = std::fs::read_to_string(dir.join("out.meta.json")).unwrap();
+        (String::from_utf8_lossy(&o.stderr).to_string(), meta)
+    };
+    let (err, meta) = run(
+        &format!("{BASE}[parameters]\ndamping_ratio = 0.1\n[sweep]\ndamping_ratio = [0.1, 0.2]\n"),
+        &[],
+    );
+    let expected =
+        "`damping_ratio` = 0.1 of [parameters] is replaced by the [sweep] axis `damping_ratio`";
+    assert!(err.contains(&format!("warning: {expected}")), "{err}");
+    assert!(meta.contains(expected), "{meta}");
+    let params = dir.join("p.csv");
+    std::fs::write(&params, "damping_ratio\n0.3\n").unwrap();
+    let (err, meta) = run(
+        &format!(
+            "{BASE}[[case]]\nname = \"passive\"\ncontrol = \"passive\"\ndamping_ratio = 0.25\n"
+        ),
+        &["--params", params.to_str().unwrap()],
+    );
+    let expected = "case `passive` sets `damping_ratio` = 0.25, which replaces the --params column `damping_ratio` for its instances";
+    assert!(err.contains(expected), "{err}");
+    assert!(meta.contains(expected), "{meta}");
+    let (err, meta) = run(&format!("{BASE}[sweep]\nmu = [0.2, 0.3]\n"), &[]);
+    assert!(!err.contains("warning"), "{err}");
+    assert!(!meta.contains("warnings"), "{meta}");
+}

@@ -19,6 +19,7 @@ fn study_metadata(
     backend: &Backend,
     stats: &crate::explore::study::RunStats,
     study: Vec<(&str, serde_json::Value)>,
+    warnings: &[String],
 ) -> String {
     use serde_json::json;
     let mut m = serde_json::Map::new();
@@ -37,6 +38,9 @@ fn study_metadata(
     m.insert("baseline".into(), json!(objective.baseline));
     for (k, v) in study {
         m.insert(k.into(), v);
+    }
+    if !warnings.is_empty() {
+        m.insert("warnings".into(), json!(warnings));
     }
     m.insert("dt".into(), json!(stats.dt.0));
     m.insert("dt_largest".into(), json!(stats.dt.1));
@@ -64,6 +68,15 @@ pub fn sensitivity(
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
+    let varied: Vec<_> = sc
+        .space
+        .iter()
+        .map(|r| (r.param, "the [space] axis"))
+        .collect();
+    let warnings = sc.overridden(&varied);
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let result = crate::explore::sensitivity::run(sc, objective, settings, backend, progress)?;
     // Nothing is written unless some index is defined.
     if !result.indices.iter().any(|r| r.value.is_finite()) {
@@ -108,6 +121,7 @@ pub fn sensitivity(
                 ("samples", serde_json::json!(settings.samples)),
                 ("seed", serde_json::json!(settings.seed)),
             ],
+            &warnings,
         )
         .as_bytes(),
     )?;
@@ -179,6 +193,16 @@ pub fn map(
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;
+    let varied: Vec<_> = sc
+        .space
+        .iter()
+        .filter(|r| r.param.name() == args.x || r.param.name() == args.y)
+        .map(|r| (r.param, "the map axis"))
+        .collect();
+    let warnings = sc.overridden(&varied);
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let map: Map =
         crate::explore::map::run(sc, objective, args.x, args.y, args.steps, backend, progress)?;
     write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
@@ -194,6 +218,7 @@ pub fn map(
                 ("y", serde_json::json!(map.y.param.name())),
                 ("steps", serde_json::json!(args.steps)),
             ],
+            &warnings,
         )
         .as_bytes(),
     )?;

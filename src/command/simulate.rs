@@ -128,6 +128,7 @@ pub fn run(
                 scenario: &plan.scenario.source,
                 modes: plan.scenario.modes,
                 note: plan.note.clone(),
+                warnings: &plan.job.warnings,
                 backend,
                 timing: plan.job.timing,
                 summary,

@@ -41,6 +41,9 @@ pub struct Job {
     /// A few instances that show every value each parameter and mode takes (for notes on the
     /// input, without expanding the whole job).
     pub sample: Vec<InstanceSpec>,
+    /// Values of the input that a later source replaces (see `Scenario::overridden`), one line
+    /// each.
+    pub warnings: Vec<String>,
 }
 
 /// A finished batch.

@@ -135,7 +135,12 @@ impl InstanceSource for Crossed {
 
 /// The job of `crossed`: the columns are the parameters that vary (seen in the sample), the
 /// `explicit` ones and those a case sets.
-pub(super) fn job(scenario: &Scenario, crossed: Crossed, mut explicit: Vec<Param>) -> Job {
+pub(super) fn job(
+    scenario: &Scenario,
+    crossed: Crossed,
+    mut explicit: Vec<Param>,
+    warnings: Vec<String>,
+) -> Job {
     let sample = crossed.sample();
     explicit.extend(scenario.case_params());
     let columns = Columns::choose(&sample, &explicit);
@@ -144,5 +149,6 @@ pub(super) fn job(scenario: &Scenario, crossed: Crossed, mut explicit: Vec<Param
         timing: scenario.timing,
         columns,
         sample,
+        warnings,
     }
 }

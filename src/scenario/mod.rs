@@ -123,7 +123,10 @@ impl Scenario {
         match params_csv {
             Some(path) => {
                 let (columns, rows) = read_params_csv(path, &self.fixed)?;
-                Ok(self.job_at(rows, columns))
+                let varied: Vec<(Param, &str)> =
+                    columns.iter().map(|&p| (p, "the --params column")).collect();
+                let warnings = self.overridden(&varied);
+                Ok(expand::job(self, Crossed::points(self, rows), columns, warnings))
             }
             None if self.design.is_some() => Err(Error::input(format!(
                 "{}: a [design] scenario's points are sampled from its [space]; run it with `frictionmap simulate`",
@@ -131,7 +134,10 @@ impl Scenario {
             ))),
             None => {
                 let crossed = Crossed::sweep(self)?;
-                Ok(expand::job(self, crossed, vec![]))
+                let varied: Vec<(Param, &str)> =
+                    self.sweep.iter().map(|a| (a.param, "the [sweep] axis")).collect();
+                let warnings = self.overridden(&varied);
+                Ok(expand::job(self, crossed, vec![], warnings))
             }
         }
     }
@@ -139,7 +145,38 @@ impl Scenario {
     /// The run of the cases crossed with given points; `explicit` parameters are always
     /// columns of the result table.
     pub fn job_at(&self, points: Vec<ParamValues>, explicit: Vec<Param>) -> Job {
-        expand::job(self, Crossed::points(self, points), explicit)
+        expand::job(self, Crossed::points(self, points), explicit, vec![])
+    }
+
+    /// Where a value is silently replaced by a later source, one line each. Precedence, lowest
+    /// first: the defaults, `[parameters]`, then the points (the `[sweep]` axes, the `--params`
+    /// columns or the `[space]` axes of a study, `varied`, each named), then a `[[case]]`'s own
+    /// values, which hold for every instance of that case.
+    pub fn overridden(&self, varied: &[(Param, &str)]) -> Vec<String> {
+        let mut out = Vec::new();
+        for &(p, source) in varied {
+            if self.overridden.contains(&p) {
+                out.push(format!(
+                    "`{}` = {} of [parameters] is replaced by {} `{}`",
+                    p.name(),
+                    self.fixed[p],
+                    source,
+                    p.name()
+                ));
+            }
+            for case in &self.cases {
+                if let Some((_, v)) = case.overrides.iter().find(|(q, _)| *q == p) {
+                    out.push(format!(
+                        "case `{}` sets `{}` = {v}, which replaces {} `{}` for its instances",
+                        case.name,
+                        p.name(),
+                        source,
+                        p.name()
+                    ));
+                }
+            }
+        }
+        out
     }
 }
 

@@ -20,6 +20,8 @@ pub struct RunRecord<'a> {
     pub modes: Modes,
     /// A remark on the input worth keeping with the results (e.g. implausible geometry).
     pub note: Option<String>,
+    /// Values of the input a later source replaced.
+    pub warnings: &'a [String],
     pub backend: &'a Backend,
     pub timing: Timing,
     pub summary: StreamSummary,
@@ -40,6 +42,9 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
     }
     if let Some(note) = &r.note {
         m.insert("note".into(), json!(note));
+    }
+    if !r.warnings.is_empty() {
+        m.insert("warnings".into(), json!(r.warnings));
     }
     let s = &r.summary;
     m.insert("dt".into(), json!(s.dt));
