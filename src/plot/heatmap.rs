@@ -11,8 +11,8 @@ use super::legend::{draw_head, Swatch};
 use super::render::{render, DrawResult, Figure};
 use super::scale::{padded_range, Scale};
 use super::style::{
-    contour_styles, font, text_width, viridis, DESC_SIZE, FRAME, NO_VALUE_GREY, TICK_MARK,
-    TICK_SIZE, WIDTH,
+    contour_styles, diverging, font, text_width, viridis, DESC_SIZE, FRAME, NO_VALUE_GREY,
+    TICK_MARK, TICK_SIZE, WIDTH,
 };
 use super::Axis;
 use crate::error::Error;
@@ -64,6 +64,69 @@ fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
     e
 }
 
+/// Percentiles the colours of a map with a centre (a ratio map's break-even) are clipped to, so
+/// that one outlier cannot wash out the region around the centre.
+pub const CLIP_PERCENTILES: (f64, f64) = (2.0, 98.0);
+/// What the legend says when [`CLIP_PERCENTILES`] clipped some value.
+const CLIP_LABEL: &str = "colours clipped to the 2nd–98th percentile";
+
+/// The colour scale of a map: its ends, the centre of a diverging scale, and whether finite
+/// values lie beyond the ends (drawn in the end colours).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColourRange {
+    pub lo: f64,
+    pub hi: f64,
+    pub centre: Option<f64>,
+    pub clipped: bool,
+}
+
+impl ColourRange {
+    /// Without a centre, viridis over every finite value. With one, a diverging scale from the
+    /// lower to the upper [`CLIP_PERCENTILES`] (widened to include the centre).
+    pub fn of(values: &[f64], centre: Option<f64>) -> ColourRange {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let (min, max) = (v[0], v[v.len() - 1]);
+        let Some(c) = centre else {
+            return ColourRange {
+                lo: min,
+                hi: max,
+                centre,
+                clipped: false,
+            };
+        };
+        let at = |q: f64| v[((q / 100.0) * (v.len() - 1) as f64).round() as usize];
+        let lo = at(CLIP_PERCENTILES.0).min(c);
+        let hi = at(CLIP_PERCENTILES.1).max(c);
+        ColourRange {
+            lo,
+            hi,
+            centre,
+            clipped: min < lo || max > hi,
+        }
+    }
+
+    fn colour(&self, v: f64) -> RGBColor {
+        match self.centre {
+            None => viridis((v - self.lo) / (self.hi - self.lo)),
+            Some(c) => {
+                let t = if v < c {
+                    if c > self.lo {
+                        (v - c) / (c - self.lo)
+                    } else {
+                        0.0
+                    }
+                } else if self.hi > c {
+                    (v - c) / (self.hi - c)
+                } else {
+                    0.0
+                };
+                diverging(t)
+            }
+        }
+    }
+}
+
 struct Heatmap<'a> {
     title: &'a str,
     x_axis: &'a Axis,
@@ -78,15 +141,18 @@ struct Heatmap<'a> {
     /// Level and iso-line polylines.
     contour: Option<(f64, Vec<Polyline>)>,
     any_missing: bool,
+    colours: ColourRange,
 }
 
 /// Heat map of `z[iy][ix]` over the grid `x` × `y` with a colour bar, written to
 /// `<out_stem>.png` and `<out_stem>.svg`.
 ///
 /// Cells are centred on the grid nodes, their edges halfway between neighbouring nodes
-/// (geometric midpoints on log axes). The colours follow viridis from the smallest to the
-/// largest finite z; non-finite z (NaN: not computed, failed) is drawn grey and listed in the
-/// legend. `x` and `y` must be finite and strictly monotonic (increasing or decreasing), and
+/// (geometric midpoints on log axes). Without a contour the colours follow viridis from the
+/// smallest to the largest finite z; with one (a ratio map's break-even) they diverge from
+/// white at the contour level, blue below and red above, clipped to the 2nd–98th percentile
+/// ([`ColourRange`]), which the legend then says. Non-finite z (NaN: not computed, failed) is
+/// drawn grey and listed in the legend. `x` and `y` must be finite and strictly monotonic (increasing or decreasing), and
 /// positive on log axes; at least one z must be finite. With `contour_level = Some(c)` the
 /// iso-line z = c ([`contour_segments`](super::contour_segments())) is drawn as a black-edged white line, marked on the
 /// colour bar, and listed in the legend as "break-even (z = c)".
@@ -143,15 +209,12 @@ pub fn heatmap(
     let span = |e: &[f64]| (e[0].min(e[e.len() - 1]), e[0].max(e[e.len() - 1]));
     let (x_lo, x_hi) = span(&x_edges);
     let (y_lo, y_hi) = span(&y_edges);
-    let (z_lo, z_hi) = {
-        let lo = finite().fold(f64::INFINITY, f64::min);
-        let hi = finite().fold(f64::NEG_INFINITY, f64::max);
-        if hi > lo {
-            (lo, hi)
-        } else {
-            padded_range([lo].into_iter(), false, 0.0)
-        }
-    };
+    let values: Vec<f64> = finite().collect();
+    let mut colours = ColourRange::of(&values, contour_level);
+    if !(colours.hi > colours.lo) {
+        (colours.lo, colours.hi) = padded_range([colours.lo].into_iter(), false, 0.0);
+    }
+    let (z_lo, z_hi) = (colours.lo, colours.hi);
     let contour = contour_level.map(|c| (c, contour_lines(x, y, z, c, x_axis.log, y_axis.log)));
     let fig = Heatmap {
         title,
@@ -166,6 +229,7 @@ pub fn heatmap(
         z,
         contour,
         any_missing: z.iter().flatten().any(|v| !v.is_finite()),
+        colours,
     };
     render(out_stem, &fig)
 }
@@ -192,6 +256,12 @@ impl Figure for Heatmap<'_> {
         }
         if self.any_missing {
             legend.push((Swatch::Patch(NO_VALUE_GREY), "no value".to_string()));
+        }
+        if self.colours.clipped {
+            legend.push((
+                Swatch::Patch(self.colours.colour(self.colours.hi)),
+                CLIP_LABEL.to_string(),
+            ));
         }
         let head = draw_head(root, self.title, &legend)?;
         let (_, body) = root.split_vertically(head);
@@ -227,7 +297,7 @@ impl Figure for Heatmap<'_> {
         let (z_lo, z_hi) = (self.zs.lo, self.zs.hi);
         let colour = |v: f64| {
             if v.is_finite() {
-                viridis((v - z_lo) / (z_hi - z_lo))
+                self.colours.colour(v)
             } else {
                 NO_VALUE_GREY
             }
@@ -275,7 +345,7 @@ impl Figure for Heatmap<'_> {
             let a = z_lo + i as f64 * dz;
             Rectangle::new(
                 [(0.0, a), (1.0, a + dz)],
-                viridis((i as f64 + 0.5) / steps as f64).filled(),
+                self.colours.colour(a + 0.5 * dz).filled(),
             )
         }))?;
         if let Some((c, _)) = &self.contour {
@@ -303,6 +373,26 @@ mod tests {
     use super::*;
     use crate::plot::tests::{check_files, out_dir, sample_map};
     use crate::plot::Axis;
+
+    #[test]
+    fn one_outlier_does_not_wash_out_a_ratio_map() {
+        // Ratios 0.8–1.2 and one 2.8 (as in a μ–b map where the damper locks): the scale ends
+        // at the percentiles, not at the outlier, and says it clipped.
+        let mut v: Vec<f64> = (0..100).map(|i| 0.8 + 0.4 * i as f64 / 99.0).collect();
+        v.push(2.8);
+        let r = ColourRange::of(&v, Some(1.0));
+        assert!(r.hi < 1.3 && r.lo < 0.85 && r.lo >= 0.8, "{r:?}");
+        assert!(r.clipped);
+        assert_eq!(r.colour(1.0), diverging(0.0));
+        assert_eq!(r.colour(2.8), diverging(1.0));
+        assert_eq!(r.colour(r.lo), diverging(-1.0));
+        // All on one side of the centre: the range still reaches the centre.
+        let r = ColourRange::of(&[0.5, 0.6, 0.7], Some(1.0));
+        assert_eq!((r.lo, r.hi, r.clipped), (0.5, 1.0, false));
+        // Without a centre: viridis over everything, no clipping.
+        let r = ColourRange::of(&v, None);
+        assert_eq!((r.lo, r.hi, r.clipped), (0.8, 2.8, false));
+    }
 
     #[test]
     fn heatmap_writes_png_and_svg() {

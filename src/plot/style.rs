@@ -48,6 +48,25 @@ pub(super) fn viridis(t: f64) -> RGBColor {
     ViridisRGB.get_color(t)
 }
 
+/// A diverging colour at `t` in [−1, 1] (clamped; NaN gives the centre): blue below the
+/// centre, near-white at it, red above (ColorBrewer's RdBu, five classes, reversed, linearly
+/// interpolated).
+pub(super) fn diverging(t: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (-1.0, [33.0, 102.0, 172.0]),
+        (-0.5, [103.0, 169.0, 207.0]),
+        (0.0, [247.0, 247.0, 247.0]),
+        (0.5, [239.0, 138.0, 98.0]),
+        (1.0, [178.0, 24.0, 43.0]),
+    ];
+    let t = if t.is_nan() { 0.0 } else { t.clamp(-1.0, 1.0) };
+    let i = STOPS.windows(2).position(|w| t <= w[1].0).unwrap_or(3);
+    let ((t0, a), (t1, b)) = (STOPS[i], STOPS[i + 1]);
+    let f = (t - t0) / (t1 - t0);
+    let c = |k: usize| (a[k] + f * (b[k] - a[k])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
 pub(super) fn font(size: f64) -> TextStyle<'static> {
     TextStyle::from(FontDesc::new(
         FontFamily::Name(FONT_FAMILY),
@@ -149,6 +168,16 @@ pub(super) fn contour_styles() -> (ShapeStyle, ShapeStyle) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn diverging_is_blue_white_red() {
+        assert_eq!(diverging(-1.0), RGBColor(33, 102, 172));
+        assert_eq!(diverging(0.0), RGBColor(247, 247, 247));
+        assert_eq!(diverging(1.0), RGBColor(178, 24, 43));
+        assert_eq!(diverging(-0.25), RGBColor(175, 208, 227));
+        assert_eq!(diverging(7.0), diverging(1.0));
+        assert_eq!(diverging(f64::NAN), diverging(0.0));
+    }
 
     #[test]
     fn viridis_ends() {
