@@ -211,7 +211,7 @@ pub fn heatmap(
     let (y_lo, y_hi) = span(&y_edges);
     let values: Vec<f64> = finite().collect();
     let mut colours = ColourRange::of(&values, contour_level);
-    if !(colours.hi > colours.lo) {
+    if colours.hi <= colours.lo {
         (colours.lo, colours.hi) = padded_range([colours.lo].into_iter(), false, 0.0);
     }
     let (z_lo, z_hi) = (colours.lo, colours.hi);
