@@ -21,10 +21,16 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     }
     let suspension = f_f - c.c * xd - c.k_s * x;
     let a1 = suspension * c.inv_m1;
-    let a2 = (-suspension - c.k_t * (y.car.z - road.x)) * c.inv_m2;
+    let a2 = (-suspension + tyre_force(c, y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
     return RhsOut(dy, obs);
+}
+
+// tyre_force of quarter_car.rs: the unilateral tyre cannot pull below the static load.
+fn tyre_force(c: Coeffs, deflection: f32) -> f32 {
+    let linear = -c.k_t * deflection;
+    return select(linear, max(linear, -c.wheel_load), c.tyre == TYRE_UNILATERAL);
 }
 
 // The random road's generator (random_road.rs), in ROAD_WORDS words after the state and its
@@ -84,7 +90,7 @@ fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
 
 // The sums record of quarter_car.rs, four slots a vec4: v0 = (count, accel², |accel| max,
 // accel max), v1 = (accel min, z₀², z̈₀², ws²), v2 = (|ws| max, tyre², P_A − p_ref, P_A max),
-// v3 = (friction power, hydraulic power, active samples, unused).
+// v3 = (friction power, hydraulic power, active samples, samples with the tyre load ≤ 0).
 struct Partial {
     v0: vec4<f32>,
     v1: vec4<f32>,
@@ -103,6 +109,6 @@ fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) 
         (*s).v3.x - obs.friction_force * (y.car.y - y.car.w),
         (*s).v3.y + y.hyd.w * obs.q1,
         (*s).v3.z + select(0.0, 1.0, obs.demand_active),
-        0.0,
+        (*s).v3.w + select(0.0, 1.0, c.wheel_load - tyre <= 0.0),
     );
 }

@@ -182,20 +182,28 @@ fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition
     if pos.before {
         return vec3<f32>(0.0);
     }
-    while (*g).j < pos.j {
-        (*g).j += 1u;
-        (*g).a = (*g).b;
-        (*g).b = road_next(c, (*g).b, track, (*g).j);
+    // At most one interval from one stage sample to the next: the step is at most 2h
+    // (random_road::max_step, part of every instance's step limit). An `if`, not a loop: in the
+    // seven-DOF kernel on lavapipe a loop whose lanes advanced by different counts lost some
+    // lanes' advances.
+    var j = (*g).j;
+    var a = (*g).a;
+    var b = (*g).b;
+    if j < pos.j {
+        j += 1u;
+        a = b;
+        b = road_next(c, b, track, j);
     }
+    *g = Track(j, a, b);
     let t = pos.tau;
     let h = c.road_h;
-    let za = (*g).a.x;
-    let zb = (*g).b.x;
+    let za = a.x;
+    let zb = b.x;
     if c.road == ROAD_ISO8608 {
         return vec3<f32>(za + t * (zb - za), (zb - za) / h, 0.0);
     }
-    let va = (*g).a.y;
-    let vb = (*g).b.y;
+    let va = a.y;
+    let vb = b.y;
     let t2 = t * t;
     let t3 = t2 * t;
     let z = (2.0 * t3 - 3.0 * t2 + 1.0) * za + (t3 - 2.0 * t2 + t) * h * va + (-2.0 * t3 + 3.0 * t2) * zb

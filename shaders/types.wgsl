@@ -24,6 +24,7 @@ const ROAD_BUMP: u32 = 1u;
 const ROAD_RANDOM: u32 = 2u;
 const ROAD_ISO8608: u32 = 3u;
 const SUPPLY_PHYSICAL: u32 = 1u;
+const TYRE_UNILATERAL: u32 = 1u;
 const DEMAND_PRESSURE: u32 = 0u;
 
 // Finiteness from the exponent bits: WGSL lets compilers assume floats are finite, so a

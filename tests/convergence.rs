@@ -30,6 +30,10 @@ fn scale(r: &InstanceResult, m: Metric) -> f64 {
             own.max(value(r, Metric::BodyAccelPeak).unwrap_or(0.0))
         }
         Metric::PressurePhaseDeg => 180.0,
+        // A share of the window's samples moves by about one sample per crossing of its
+        // threshold (the wheel leaving the road) as dt falls: measured against the whole
+        // window (measured 8e-6 from dt/2 to dt/4, 1e-3 of the share).
+        Metric::TyreContactLossFraction => 1.0,
         _ => own,
     }
     .max(1e-12)

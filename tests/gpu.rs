@@ -13,7 +13,7 @@ use frictionmap::engine::gpu::layout::{validate_shader, DispatchParams};
 use frictionmap::explore::design::SplitMix64;
 use frictionmap::model::coeffs::{gpu_coeff_offsets, GpuCoeffs};
 use frictionmap::model::metrics::{CornerQuantity, FullCarSlot, Metric, Status};
-use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply};
+use frictionmap::model::{Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
 use frictionmap::params::Param;
 use std::mem::{offset_of, size_of};
 
@@ -122,7 +122,14 @@ fn every_model_module_validates_and_its_structs_match_their_rust_twins() {
 /// log-uniform where the bounds span two decades or more, every model, control, road, supply
 /// and demand. Two exceptions keep a 0.25 s metrics window meaningful: road and demand
 /// frequencies are log-uniform in 4–200 Hz (a whole period must fit the window).
-fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> InstanceSpec {
+/// `unilateral`: draw the quarter car's tyre law too (else the linear tyre, with the draws of
+/// the tests that set it aside unchanged).
+fn random_instance(
+    rng: &mut SplitMix64,
+    full_car: bool,
+    unilateral: bool,
+    min_frequency: f64,
+) -> InstanceSpec {
     let mut p = common::random_params(rng);
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
         p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
@@ -143,6 +150,11 @@ fn random_instance(rng: &mut SplitMix64, full_car: bool, min_frequency: f64) -> 
         road: Road::ALL[pick(rng, 4)],
         supply: Supply::ALL[pick(rng, 2)],
         demand: Demand::ALL[pick(rng, 2)],
+        tyre: if unilateral {
+            Tyre::ALL[pick(rng, 2)]
+        } else {
+            Tyre::Linear
+        },
         input_wheel: pick(rng, 4) as u8,
         friction_mask: pick(rng, 16) as u8,
     };
@@ -219,6 +231,9 @@ fn absolute_floor(
         // measured at the stiff corner). Both floors fail a disagreement beyond them.
         _ if still_fraction(m, cpu, spec) => STILL_FLOOR,
         Metric::ControlActiveFraction => 2e-3,
+        // A sample at the contact threshold (total tyre load = 0) can fall either side in
+        // f32, as a switching sample can: 0.2 % of the window.
+        Metric::TyreContactLossFraction => 2e-3,
         // Powers: the supply's pumped power scale P_c·Q_p times 1e-4.
         Metric::FrictionPowerMean | Metric::HydraulicPowerMean => {
             1e-4 * p[Param::CrackingPressure] * p[Param::PumpFlow]
@@ -303,6 +318,7 @@ fn full_car_floor(
 fn check_parity(
     ctx: &'static frictionmap::engine::gpu::GpuContext,
     full_car: bool,
+    unilateral: bool,
     count: usize,
     dt_range: std::ops::Range<f64>,
     timing: Timing,
@@ -314,7 +330,7 @@ fn check_parity(
     let mut drawn = 0;
     while pool.len() < count {
         let candidates: Vec<InstanceSpec> = (0..500)
-            .map(|_| random_instance(&mut rng, full_car, min_frequency))
+            .map(|_| random_instance(&mut rng, full_car, unilateral, min_frequency))
             .collect();
         drawn += candidates.len();
         let limits = step_limits(&candidates, &timing);
@@ -425,6 +441,7 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
     check_parity(
         ctx,
         false,
+        true,
         2000,
         2e-6..f64::INFINITY,
         Timing {
@@ -442,9 +459,13 @@ fn gpu_agrees_with_the_cpu_reference_on_the_stiff_corner_of_the_box() {
     // The instances the test above sets aside: step limits from the floor DT_MIN up to 2e-6 s
     // (stiff hydraulics: a large bulk modulus over a small volume, a steep friction slope).
     // Fewer of them, each alone at its own automatic dt, over 20 ms windows (road and demand
-    // frequencies from 50 Hz, so that a whole period fits).
+    // frequencies from 50 Hz, so that a whole period fits). The linear tyre: the unilateral
+    // one's parity is held by the test above; at these steps a car thrown off the road by a
+    // 0.5 m, 50 Hz sine has body-acceleration extremes at each landing that move by up to
+    // 0.8 % in f32 (measured), which is a test of f32 at an impact, not of the model.
     check_parity(
         ctx,
+        false,
         false,
         400,
         frictionmap::engine::stability::DT_MIN..2e-6,
@@ -465,6 +486,7 @@ fn gpu_agrees_with_the_cpu_reference_on_random_full_cars() {
     check_parity(
         ctx,
         true,
+        false,
         2000,
         5e-6..f64::INFINITY,
         Timing {
@@ -733,11 +755,18 @@ fn every_reachable_specialisation_validates() {
         for control in Control::ALL {
             for road in Road::ALL {
                 for supply in Supply::ALL {
-                    for demand in Demand::ALL {
+                    for (demand, tyre) in Demand::ALL
+                        .iter()
+                        .flat_map(|d| Tyre::ALL.iter().map(move |t| (d, *t)))
+                    {
                         for wheel in 0..4u8 {
                             for mask in 0..16u8 {
-                                // The corners matter to the full car alone.
+                                // The corners matter to the full car alone, the tyre to the
+                                // quarter car.
                                 if model != ModelKind::FullCar && (wheel > 0 || mask > 0) {
+                                    continue;
+                                }
+                                if model != ModelKind::QuarterCar && tyre != Tyre::Linear {
                                     continue;
                                 }
                                 let modes = Modes {
@@ -746,6 +775,7 @@ fn every_reachable_specialisation_validates() {
                                     road: *road,
                                     supply: *supply,
                                     demand: *demand,
+                                    tyre,
                                     input_wheel: wheel,
                                     friction_mask: mask,
                                 };
@@ -808,7 +838,7 @@ fn specialised_and_generic_pipelines_agree() {
     let mut compared = 0;
     for full_car in [false, true] {
         for _ in 0..6 {
-            let base = random_instance(&mut rng, full_car, 1.0 / 0.15);
+            let base = random_instance(&mut rng, full_car, false, 1.0 / 0.15);
             let mut group = Vec::new();
             for k in 0..64 {
                 let mut s = base.clone();

@@ -530,3 +530,59 @@ fn first_resonance_peaks_and_the_0_8_and_1_8_hz_points_match_model_md() {
         "1.8 Hz: {s}, {p}"
     );
 }
+
+/// The unilateral tyre is the linear one wherever the wheel keeps its load: on a gentle sine
+/// every metric is bit-identical and no sample loses contact. On a 30 mm, 12 Hz bump with no
+/// viscous damping the linear tyre pulls the wheel down through a negative load while the
+/// unilateral one lets it leave the road: both count the loss, and their motions differ.
+#[test]
+fn the_unilateral_tyre_lets_the_wheel_leave_the_road_and_only_then_differs() {
+    use frictionmap::model::Tyre;
+    let t = timing(4.0, 2.0);
+    let gentle = |tyre| {
+        let mut modes = Modes::quarter_car(Control::Passive, Road::Sine);
+        modes.tyre = tyre;
+        spec(
+            modes,
+            &[(Param::RoadAmplitude, 0.005), (Param::RoadFrequency, 1.5)],
+        )
+    };
+    let r = run_cpu(&[gentle(Tyre::Linear), gentle(Tyre::Unilateral)], &t);
+    assert_eq!(r[0].metrics, r[1].metrics);
+    assert_eq!(metric(&r[0], Metric::TyreContactLossFraction), 0.0);
+
+    let t = timing(3.0, 1.0);
+    let bump = |tyre| {
+        let mut modes = Modes::quarter_car(Control::Passive, Road::Bump);
+        modes.tyre = tyre;
+        spec(
+            modes,
+            &[(Param::DampingRatio, 0.0), (Param::BumpHeight, 0.05)],
+        )
+    };
+    let r = run_cpu(&[bump(Tyre::Linear), bump(Tyre::Unilateral)], &t);
+    let (linear, unilateral) = (
+        metric(&r[0], Metric::TyreContactLossFraction),
+        metric(&r[1], Metric::TyreContactLossFraction),
+    );
+    eprintln!("contact lost: linear tyre {linear:.4}, unilateral {unilateral:.4} of the window");
+    assert!(linear > 0.0 && unilateral > 0.0, "{linear} {unilateral}");
+    assert_ne!(
+        metric(&r[0], Metric::BodyAccelRms),
+        metric(&r[1], Metric::BodyAccelRms)
+    );
+    // While airborne the unilateral tyre's force is the static load's negative: the total
+    // load never goes below zero, so no tyre force below −(M₁ + M₂)g is ever applied.
+    let c = frictionmap::model::coeffs::build(
+        bump(Tyre::Unilateral).modes,
+        &bump(Tyre::Unilateral).params,
+        1e-4,
+        (0, 1),
+    );
+    let w = c.wheel_load;
+    assert_eq!(frictionmap::model::quarter_car::tyre_force(&c, 1.0), -w);
+    assert_eq!(
+        frictionmap::model::quarter_car::tyre_force(&c, -0.001),
+        c.k_t * 0.001
+    );
+}

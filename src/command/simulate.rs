@@ -206,6 +206,7 @@ mod tests {
                 road: Road::Sine,
                 supply: Supply::Paper,
                 demand: Demand::Pressure,
+                tyre: crate::model::Tyre::Linear,
                 input_wheel: 3,
                 friction_mask: 8,
             },

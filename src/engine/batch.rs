@@ -153,7 +153,16 @@ pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit
                 timing.duration,
             );
             let c = coeffs::build(s.modes, &s.params, DT_MAX, window);
-            step_limit(&instance_modes(s, &c))
+            let limit = step_limit(&instance_modes(s, &c));
+            // The step also resolves a random road: at most 2h, its grid spacing doubled.
+            match crate::model::random_road::max_step(s.modes.road, &s.params) {
+                Some(h2) if !(limit.dt_max <= h2) => StepLimit {
+                    dt_max: h2,
+                    rate: 1.0 / h2,
+                    mode: "random road grid (dt ≤ 2h)",
+                },
+                _ => limit,
+            }
         })
         .collect()
 }

@@ -73,6 +73,20 @@ impl_names!(Control { Passive = "passive", Balance = "balance" });
 impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "iso8608" });
 impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
+impl_names!(Tyre { Linear = "linear", Unilateral = "unilateral" });
+
+/// The tyre of the quarter car.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Tyre {
+    /// A linear spring that also pulls: −k_t(x₂ − z₀) whatever the load (the paper's).
+    Linear = 0,
+    /// A spring that cannot pull: the tyre force stops at −(M₁ + M₂)g, where the total load
+    /// reaches zero and the wheel leaves the road.
+    Unilateral = 1,
+}
+
+/// Standard gravity, m/s² (the static wheel load of the unilateral tyre).
+pub const GRAVITY: f64 = 9.80665;
 
 /// Corner names of the seven-DOF vehicle, in corner order (metric suffixes, scenario keys).
 pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
@@ -85,6 +99,8 @@ pub struct Modes {
     pub road: Road,
     pub supply: Supply,
     pub demand: Demand,
+    /// quarter_car: the tyre law.
+    pub tyre: Tyre,
     /// full_car: the corner a one-wheel sine drives (0 = fl … 3 = rr).
     pub input_wheel: u8,
     /// full_car: bit i set = a friction damper at corner i (fl, fr, rl, rr); 0 = passive car.
@@ -178,6 +194,7 @@ coefficient_record! {
         road: "Road as u32",
         supply: "Supply as u32",
         demand: "Demand as u32",
+        tyre: "Tyre as u32",
         road_seed: "seed of the white noise",
         k_start: "first step of the metrics window (inclusive)",
         k_end: "end step of the metrics window (exclusive); the instance stops there",
@@ -202,6 +219,7 @@ coefficient_record! {
         k_s: "spring rate [N/m]",
         c: "viscous damping c = 2ξω₁M₁ [N·s/m] (eq. 1)",
         k_t: "tyre stiffness [N/m]",
+        wheel_load: "static tyre load (M₁ + M₂)g [N]: the unilateral tyre's force stops at −wheel_load",
         mu: "friction coefficient",
         b: "balance-law gain",
         delay_steps: "frictional memory T/dt [steps]",
@@ -257,6 +275,7 @@ impl Modes {
             road,
             supply: Supply::Paper,
             demand: Demand::Pressure,
+            tyre: Tyre::Linear,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
         }
@@ -269,6 +288,7 @@ impl Modes {
             road: Road::Sine,
             supply: Supply::Paper,
             demand,
+            tyre: Tyre::Linear,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
         }
@@ -282,6 +302,7 @@ impl Modes {
             road,
             supply: Supply::Paper,
             demand: Demand::Pressure,
+            tyre: Tyre::Linear,
             input_wheel,
             friction_mask,
         }
@@ -301,6 +322,7 @@ impl Coeffs {
             road: Road::ALL[self.road as usize],
             supply: Supply::ALL[self.supply as usize],
             demand: Demand::ALL[self.demand as usize],
+            tyre: Tyre::ALL[self.tyre as usize],
             input_wheel: self.input_wheel as u8,
             friction_mask: self.friction_mask as u8,
         }
@@ -386,6 +408,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         road: modes.road as u32,
         supply: modes.supply as u32,
         demand: modes.demand as u32,
+        tyre: modes.tyre as u32,
         road_seed: p[Param::RoadSeed] as u32,
         // The plan refuses windows beyond MAX_STEPS before building; saturate, never wrap.
         k_start: u32::try_from(window.0).unwrap_or(u32::MAX),
@@ -404,6 +427,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         k_s,
         c: 2.0 * p[Param::DampingRatio] * omega1 * m1,
         k_t: p[Param::TyreStiffness],
+        wheel_load: (m1 + p[Param::UnsprungMass]) * GRAVITY,
         mu: p[Param::Mu],
         b: p[Param::B],
         delay_steps,

@@ -37,6 +37,7 @@ base_metrics! {
     WorkingSpaceRms "working_space_rms" ["m"] "RMS of x₁ − x₂";
     WorkingSpacePeak "working_space_peak" ["m"] "max |x₁ − x₂|";
     TyreForceRms "tyre_force_rms" ["N"] "RMS of k_t (x₂ − z₀)";
+    TyreContactLossFraction "tyre_contact_loss_fraction" ["–"] "share of the window with the total tyre load (M₁ + M₂)g − k_t(x₂ − z₀) ≤ 0: the wheel off the road (unilateral tyre) or pulled down by a linear tyre";
     ActuatorPressureMean "actuator_pressure_mean" ["Pa"] "mean of P_A";
     ActuatorPressurePeak "actuator_pressure_peak" ["Pa"] "max of P_A";
     FrictionPowerMean "friction_power_mean" ["W"] "mean of −F_f ẋ (dissipation)";
@@ -246,7 +247,8 @@ impl Metric {
                     | Metric::RoadDisplacementRms
                     | Metric::WorkingSpaceRms
                     | Metric::WorkingSpacePeak
-                    | Metric::TyreForceRms => true,
+                    | Metric::TyreForceRms
+                    | Metric::TyreContactLossFraction => true,
                     Metric::RoadAccelRms | Metric::Transmissibility => {
                         matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
                     }

@@ -30,7 +30,7 @@ pub mod random_road;
 pub mod road;
 pub mod vehicle;
 
-pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply};
+pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
 pub use metrics::{Metric, MetricValues, Status};
 
 use crate::params::ParamValues;

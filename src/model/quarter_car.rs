@@ -2,7 +2,7 @@
 //! the conventional car (`control = "passive"`): state, right-hand side, stiff modes, the sums
 //! record and its metrics. Twin of `shaders/quarter_car.wgsl`.
 
-use super::coeffs::{Coeffs, Control, Modes, Road};
+use super::coeffs::{Coeffs, Control, Modes, Road, Tyre};
 use super::friction::{balance_demand, friction_force, normal_force};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{Metric, MetricValues, Status, N_METRICS};
@@ -71,7 +71,7 @@ pub fn quarter_car_rhs(
     }
     let suspension = f_f - c.c * xd - c.k_s * x;
     let a1 = suspension * c.inv_m1;
-    let a2 = (-suspension - c.k_t * (y[X2] - road.z0)) * c.inv_m2;
+    let a2 = (-suspension + tyre_force(c, y[X2] - road.z0)) * c.inv_m2;
     dy[X1] = y[V1];
     dy[V1] = a1;
     dy[X2] = y[V2];
@@ -86,6 +86,18 @@ pub fn quarter_car_rhs(
         p_demand: 0.0,
     };
     (dy, obs)
+}
+
+/// The tyre's force on the wheel about the static load, for a deflection x₂ − z₀: −k_t(x₂ − z₀)
+/// for the linear tyre; the unilateral tyre cannot pull, so its force stops at −(M₁ + M₂)g,
+/// where the total load reaches zero.
+pub fn tyre_force(c: &Coeffs, deflection: f64) -> f64 {
+    let linear = -c.k_t * deflection;
+    if c.tyre == Tyre::Unilateral as u32 {
+        linear.max(-c.wheel_load)
+    } else {
+        linear
+    }
 }
 
 /// Normal force recorded into the frictional-memory history at a step boundary.
@@ -115,6 +127,8 @@ pub const S_PA_MAX: usize = 11;
 pub const S_FRICTION_POWER: usize = 12;
 pub const S_HYDRAULIC_POWER: usize = 13;
 pub const S_ACTIVE: usize = 14;
+/// Samples with the total tyre load (M₁ + M₂)g − k_t(x₂ − z₀) at or below zero.
+pub const S_CONTACT_LOST: usize = 15;
 pub const QUARTER_CAR_SUMS: &[Reduce] = &[
     Reduce::Sum,
     Reduce::Sum,
@@ -128,6 +142,7 @@ pub const QUARTER_CAR_SUMS: &[Reduce] = &[
     Reduce::Sum,
     Reduce::Sum,
     Reduce::Max,
+    Reduce::Sum,
     Reduce::Sum,
     Reduce::Sum,
     Reduce::Sum,
@@ -227,6 +242,9 @@ impl Model for QuarterCar {
         s[S_FRICTION_POWER] += -obs.friction_force * (y[V1] - y[V2]);
         s[S_HYDRAULIC_POWER] += y[PS] * obs.q1;
         s[S_ACTIVE] += if obs.demand_active { 1.0 } else { 0.0 };
+        // The load the road would have to pull with (the linear tyre's deflection force), so
+        // that both tyres say how often contact is, or would be, lost.
+        s[S_CONTACT_LOST] += if c.wheel_load - tyre <= 0.0 { 1.0 } else { 0.0 };
     }
     fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues {
         let mut out: MetricValues = [None; N_METRICS];
@@ -258,6 +276,7 @@ impl Model for QuarterCar {
                 Metric::FrictionPowerMean => Some(s[S_FRICTION_POWER] / n),
                 Metric::HydraulicPowerMean => Some(s[S_HYDRAULIC_POWER] / n),
                 Metric::ControlActiveFraction => Some(s[S_ACTIVE] / n),
+                Metric::TyreContactLossFraction => Some(s[S_CONTACT_LOST] / n),
                 _ => None,
             };
             out[m.index()] = v.filter(|x| x.is_finite());

@@ -91,6 +91,14 @@ pub fn grid_spacing(road: Road, p: &ParamValues) -> f64 {
     }
 }
 
+/// The largest step at which a random road's stage samples are never more than one grid
+/// interval apart (stage times advance by dt/2): 2h. Part of every instance's step limit, so
+/// that the step resolves the road (and the GPU advances its generator by at most one interval
+/// per sample, without a loop).
+pub fn max_step(road: Road, p: &ParamValues) -> Option<f64> {
+    matches!(road, Road::Random | Road::Iso8608).then(|| 2.0 * grid_spacing(road, p))
+}
+
 /// The exact one-interval recursion of a random road: Φ (row-major) and the Cholesky factor of
 /// the interval's noise covariance, (l00, l10, l11).
 pub fn recursion(road: Road, p: &ParamValues, h: f64) -> ([f64; 4], [f64; 3]) {

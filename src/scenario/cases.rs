@@ -6,7 +6,7 @@ use super::keys::{
 };
 use crate::engine::batch::InstanceSpec;
 use crate::error::Error;
-use crate::model::coeffs::{Control, Demand, ModelKind, Modes, Road, Supply};
+use crate::model::coeffs::{Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
 use crate::params::{suggest, Param, ParamValues};
 use toml::{Table, Value};
 
@@ -18,6 +18,7 @@ const CASE_KEYS: &[&str] = &[
     "demand",
     "input_wheel",
     "friction_dampers",
+    "tyre",
 ];
 
 /// A named variant.
@@ -28,6 +29,7 @@ pub struct Case {
     pub road: Option<Road>,
     pub supply: Option<Supply>,
     pub demand: Option<Demand>,
+    pub tyre: Option<Tyre>,
     pub input_wheel: Option<u8>,
     pub friction_mask: Option<u8>,
     pub overrides: Vec<(Param, f64)>,
@@ -42,6 +44,7 @@ impl Case {
             road: None,
             supply: None,
             demand: None,
+            tyre: None,
             input_wheel: None,
             friction_mask: None,
             overrides: vec![],
@@ -55,6 +58,7 @@ impl Case {
             road: self.road.unwrap_or(base.road),
             supply: self.supply.unwrap_or(base.supply),
             demand: self.demand.unwrap_or(base.demand),
+            tyre: self.tyre.unwrap_or(base.tyre),
             input_wheel: self.input_wheel.unwrap_or(base.input_wheel),
             friction_mask: self.friction_mask.unwrap_or(base.friction_mask),
             ..base
@@ -136,6 +140,13 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
             "demand" => {
                 case.demand = Some(as_choice(&at(k), v, Demand::from_name, &Demand::names())?)
             }
+            "tyre" if model != ModelKind::QuarterCar => {
+                return Err(Error::input(format!(
+                    "`{}` applies to model = \"quarter_car\" only",
+                    at(k)
+                )))
+            }
+            "tyre" => case.tyre = Some(as_choice(&at(k), v, Tyre::from_name, &Tyre::names())?),
             _ => {
                 let p = match Param::from_name(k) {
                     Some(p) => p,
@@ -146,7 +157,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
                             .map(|s| format!(" (did you mean `{s}`?)"))
                             .unwrap_or_default();
                         return Err(Error::input(format!(
-                            "unknown key `{}`{hint}; a case takes name, control, road, supply, demand and parameter names",
+                            "unknown key `{}`{hint}; a case takes name, control, road, supply, demand, tyre and parameter names",
                             at(k)
                         )));
                     }

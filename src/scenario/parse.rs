@@ -13,7 +13,8 @@ use super::{check_consistency, Scenario};
 use crate::engine::batch::{StepChoice, Timing};
 use crate::error::Error;
 use crate::model::coeffs::{
-    Control, Demand, ModelKind, Modes, Road, Supply, DEFAULT_FRICTION_MASK, DEFAULT_INPUT_WHEEL,
+    Control, Demand, ModelKind, Modes, Road, Supply, Tyre, DEFAULT_FRICTION_MASK,
+    DEFAULT_INPUT_WHEEL,
 };
 use crate::params::ParamValues;
 use toml::{Table, Value};
@@ -37,6 +38,7 @@ pub(super) const SIMULATION_KEYS: &[&str] = &[
     "settle_time",
     "input_wheel",
     "friction_dampers",
+    "tyre",
 ];
 
 /// A TOML syntax error in one line: where (line and column from the error's span) and what.
@@ -119,6 +121,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         road: Road::Sine,
         supply: Supply::Paper,
         demand: Demand::Pressure,
+        tyre: Tyre::Linear,
         input_wheel: DEFAULT_INPUT_WHEEL,
         friction_mask: DEFAULT_FRICTION_MASK,
     };
@@ -159,6 +162,10 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
             car_only("simulation.road")?;
         }
         modes.road = as_choice("simulation.road", v, Road::from_name, &Road::names())?;
+    }
+    if let Some(v) = sim.get("tyre") {
+        car_only("simulation.tyre")?;
+        modes.tyre = as_choice("simulation.tyre", v, Tyre::from_name, &Tyre::names())?;
     }
     if let Some(v) = sim.get("supply") {
         modes.supply = as_choice("simulation.supply", v, Supply::from_name, &Supply::names())?;

@@ -213,7 +213,7 @@ pub fn full_specialisation_pays(instance_steps: u64) -> bool {
 /// would otherwise make up to 512 pipelines of one model).
 pub fn mode_fields(model: ModelKind) -> &'static [&'static str] {
     match model {
-        ModelKind::QuarterCar => &["model", "control", "road", "supply"],
+        ModelKind::QuarterCar => &["model", "control", "road", "supply", "tyre"],
         ModelKind::HydraulicDrive => &["model", "demand", "supply"],
         ModelKind::FullCar => &["model", "road", "supply"],
     }
@@ -222,7 +222,7 @@ pub fn mode_fields(model: ModelKind) -> &'static [&'static str] {
 /// The modes of an instance that choose its pipeline (see [`mode_fields`]).
 pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
     match ModelKind::ALL[c.model as usize] {
-        ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, 0],
+        ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, c.tyre],
         ModelKind::HydraulicDrive => [c.model, 0, 0, c.supply, c.demand],
         ModelKind::FullCar => [c.model, 0, c.road, c.supply, 0],
     }

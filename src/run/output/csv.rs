@@ -16,6 +16,7 @@ pub struct Columns {
     pub road: bool,
     pub supply: bool,
     pub demand: bool,
+    pub tyre: bool,
     /// Seven-DOF vehicle: the friction-damper corners and the driven wheel.
     pub full_car: bool,
 }
@@ -31,6 +32,7 @@ impl Columns {
                 road: false,
                 supply: false,
                 demand: false,
+                tyre: false,
                 full_car: false,
             };
         };
@@ -56,6 +58,7 @@ impl Columns {
             demand: instances
                 .iter()
                 .any(|i| i.modes.demand != first.modes.demand),
+            tyre: instances.iter().any(|i| i.modes.tyre != first.modes.tyre),
             full_car: first.modes.model == crate::model::ModelKind::FullCar,
         }
     }
@@ -70,6 +73,9 @@ impl Columns {
         }
         if self.demand {
             h.push("demand".into());
+        }
+        if self.tyre {
+            h.push("tyre".into());
         }
         if self.full_car {
             h.push("friction_dampers".into());
@@ -157,6 +163,9 @@ impl<W: Write> ResultWriter<W> {
             }
             if columns.demand {
                 row.push(inst.modes.demand.name().into());
+            }
+            if columns.tyre {
+                row.push(inst.modes.tyre.name().into());
             }
             if columns.full_car {
                 let corners: Vec<&str> = (0..4)
