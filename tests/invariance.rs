@@ -126,6 +126,12 @@ fn an_instance_takes_its_own_step_whatever_runs_beside_it() {
     assert_eq!(c[0], b.results[0]);
 }
 
+/// Runs a command that must succeed, with its standard error in the failure message.
+fn succeed(cmd: &mut Command) {
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 fn scratch(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!(
         "frictionmap-invariance-{name}-{}",
@@ -173,35 +179,30 @@ damping_ratio = 0.25
     )
     .unwrap();
     let bin = env!("CARGO_BIN_EXE_frictionmap");
-    let map = Command::new(bin)
-        .args([
-            "map",
-            scenario.to_str().unwrap(),
-            "--x",
-            "bulk_modulus",
-            "--y",
-            "actuator_volume",
-        ])
-        .args([
-            "--metric",
-            "body_accel_rms",
-            "--baseline",
-            "passive",
-            "--steps",
-            "3",
-        ])
-        .args([
-            "--backend",
-            "cpu",
-            "--out-dir",
-            dir.join("map").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        map.status.success(),
-        "{}",
-        String::from_utf8_lossy(&map.stderr)
+    succeed(
+        Command::new(bin)
+            .args([
+                "map",
+                scenario.to_str().unwrap(),
+                "--x",
+                "bulk_modulus",
+                "--y",
+                "actuator_volume",
+            ])
+            .args([
+                "--metric",
+                "body_accel_rms",
+                "--baseline",
+                "passive",
+                "--steps",
+                "3",
+            ])
+            .args([
+                "--backend",
+                "cpu",
+                "--out-dir",
+                dir.join("map").to_str().unwrap(),
+            ]),
     );
     let mut rows = csv::Reader::from_path(dir.join("map/map.csv")).unwrap();
     let header = rows.headers().unwrap().clone();
@@ -221,20 +222,15 @@ damping_ratio = 0.25
     }
     w.flush().unwrap();
     let out = dir.join("simulate.csv");
-    let sim = Command::new(bin)
-        .args([
-            "simulate",
-            scenario.to_str().unwrap(),
-            "--params",
-            params.to_str().unwrap(),
-        ])
-        .args(["--backend", "cpu", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
+    succeed(
+        Command::new(bin)
+            .args([
+                "simulate",
+                scenario.to_str().unwrap(),
+                "--params",
+                params.to_str().unwrap(),
+            ])
+            .args(["--backend", "cpu", "--out", out.to_str().unwrap()]),
     );
     let mut sim_rows = csv::Reader::from_path(&out).unwrap();
     let sh = sim_rows.headers().unwrap().clone();
@@ -313,25 +309,20 @@ fn a_map_computes_its_baseline_once_and_gets_what_it_would_alone() {
     let bin = env!("CARGO_BIN_EXE_frictionmap");
     let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/map_mu_b.toml");
     let out = dir.join("map");
-    let map = Command::new(bin)
-        .args([
-            "map",
-            scenario,
-            "--x",
-            "mu",
-            "--y",
-            "b",
-            "--metric",
-            "body_accel_rms",
-        ])
-        .args(["--baseline", "passive", "--steps", "3", "--backend", "cpu"])
-        .args(["--out-dir", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        map.status.success(),
-        "{}",
-        String::from_utf8_lossy(&map.stderr)
+    succeed(
+        Command::new(bin)
+            .args([
+                "map",
+                scenario,
+                "--x",
+                "mu",
+                "--y",
+                "b",
+                "--metric",
+                "body_accel_rms",
+            ])
+            .args(["--baseline", "passive", "--steps", "3", "--backend", "cpu"])
+            .args(["--out-dir", out.to_str().unwrap()]),
     );
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("map.meta.json")).unwrap()).unwrap();

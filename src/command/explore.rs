@@ -22,17 +22,7 @@ fn study_metadata(
     warnings: &[String],
 ) -> String {
     use serde_json::json;
-    let mut m = serde_json::Map::new();
-    m.insert(
-        "frictionmap_version".into(),
-        json!(env!("CARGO_PKG_VERSION")),
-    );
-    m.insert("scenario".into(), json!(sc.source));
-    m.insert("model".into(), json!(sc.modes.model.name()));
-    m.insert("supply".into(), json!(sc.modes.supply.name()));
-    for (k, v) in backend.metadata() {
-        m.insert(k.into(), v);
-    }
+    let mut m = crate::run::output::meta::header_fields(&sc.source, sc.modes, backend);
     m.insert("metric".into(), json!(objective.metric.name()));
     m.insert("case".into(), json!(objective.case));
     m.insert("baseline".into(), json!(objective.baseline));
@@ -42,16 +32,16 @@ fn study_metadata(
     if !warnings.is_empty() {
         m.insert("warnings".into(), json!(warnings));
     }
-    m.insert("dt".into(), json!(stats.dt.0));
-    m.insert("dt_largest".into(), json!(stats.dt.1));
-    m.insert("duration".into(), json!(sc.timing.duration));
-    m.insert("settle_time".into(), json!(sc.timing.settle_time));
-    m.insert("instances".into(), json!(stats.instances));
-    m.insert("instances_computed".into(), json!(stats.computed));
-    m.insert("instance_steps".into(), json!(stats.instance_steps));
-    m.insert(
-        "wall_time_s".into(),
-        json!((stats.wall_seconds * 1e3).round() / 1e3),
+    crate::run::output::meta::insert_run_fields(
+        &mut m,
+        &crate::run::output::meta::RunFields {
+            dt: stats.dt,
+            timing: sc.timing,
+            instances: stats.instances,
+            computed: stats.computed,
+            instance_steps: stats.instance_steps,
+            wall_seconds: stats.wall_seconds,
+        },
     );
     crate::run::output::meta::to_json(&m)
 }

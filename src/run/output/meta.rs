@@ -27,19 +27,53 @@ pub struct RunRecord<'a> {
     pub summary: StreamSummary,
 }
 
-/// The sidecar's fields, in a fixed order.
-pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
+/// The fields every sidecar opens with (`simulate`'s, `map`'s and `sensitivity`'s): version,
+/// scenario, model, supply, backend and adapter.
+pub fn header_fields(scenario: &str, modes: Modes, backend: &Backend) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert(
         "frictionmap_version".into(),
         json!(env!("CARGO_PKG_VERSION")),
     );
-    m.insert("scenario".into(), json!(r.scenario));
-    m.insert("model".into(), json!(r.modes.model.name()));
-    m.insert("supply".into(), json!(r.modes.supply.name()));
-    for (k, v) in r.backend.metadata() {
+    m.insert("scenario".into(), json!(scenario));
+    m.insert("model".into(), json!(modes.model.name()));
+    m.insert("supply".into(), json!(modes.supply.name()));
+    for (k, v) in backend.metadata() {
         m.insert(k.into(), v);
     }
+    m
+}
+
+/// What every sidecar says of the run itself.
+pub struct RunFields {
+    /// The smallest and largest step.
+    pub dt: (f64, f64),
+    pub timing: Timing,
+    pub instances: usize,
+    /// Distinct instances computed.
+    pub computed: usize,
+    pub instance_steps: u64,
+    pub wall_seconds: f64,
+}
+
+/// Adds the [`RunFields`] to a sidecar.
+pub fn insert_run_fields(m: &mut Map<String, Value>, f: &RunFields) {
+    m.insert("dt".into(), json!(f.dt.0));
+    m.insert("dt_largest".into(), json!(f.dt.1));
+    m.insert("duration".into(), json!(f.timing.duration));
+    m.insert("settle_time".into(), json!(f.timing.settle_time));
+    m.insert("instances".into(), json!(f.instances));
+    m.insert("instances_computed".into(), json!(f.computed));
+    m.insert("instance_steps".into(), json!(f.instance_steps));
+    m.insert(
+        "wall_time_s".into(),
+        json!((f.wall_seconds * 1e3).round() / 1e3),
+    );
+}
+
+/// The sidecar's fields, in a fixed order.
+pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
+    let mut m = header_fields(r.scenario, r.modes, r.backend);
     if let Some(note) = &r.note {
         m.insert("note".into(), json!(note));
     }
@@ -47,18 +81,18 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
         m.insert("warnings".into(), json!(r.warnings));
     }
     let s = &r.summary;
-    m.insert("dt".into(), json!(s.dt));
-    m.insert("dt_largest".into(), json!(s.dt_largest));
-    m.insert("duration".into(), json!(r.timing.duration));
-    m.insert("settle_time".into(), json!(r.timing.settle_time));
-    m.insert("instances".into(), json!(s.instances));
-    m.insert("instances_computed".into(), json!(s.computed));
-    m.insert("instance_steps".into(), json!(s.instance_steps));
-    m.insert("diverged".into(), json!(s.diverged));
-    m.insert(
-        "wall_time_s".into(),
-        json!((s.wall_seconds * 1e3).round() / 1e3),
+    insert_run_fields(
+        &mut m,
+        &RunFields {
+            dt: (s.dt, s.dt_largest),
+            timing: r.timing,
+            instances: s.instances,
+            computed: s.computed,
+            instance_steps: s.instance_steps,
+            wall_seconds: s.wall_seconds,
+        },
     );
+    m.insert("diverged".into(), json!(s.diverged));
     m
 }
 
