@@ -160,7 +160,7 @@ fn fold4(at: u32, v: vec4<f32>, kind: vec4<u32>) {
     sums[at + N_SUM_VEC4] = select(comp, kahan_comp(total, comp, v, one), is_sum);
 }
 
-// Fills every ring slot with F_n(0) (MODEL.md §2.5: F_n(0) before t = 0), empties the sums and
+// Fills every ring slot with F_n(0) (docs/model.md §2.5: F_n(0) before t = 0), empties the sums and
 // zeroes the state's compensation. One flat loop over the slots: on lavapipe a nested loop
 // over rings × slots left slots unwritten once it passed ~8·10⁴ iterations.
 @compute @workgroup_size(workgroup_size)

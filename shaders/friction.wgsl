@@ -1,4 +1,4 @@
-// The friction damper (MODEL.md §2.1–§2.2). Twin of src/model/friction.rs; the frictional
+// The friction damper (docs/model.md §2.1–§2.2). Twin of src/model/friction.rs; the frictional
 // memory (§2.5) is read by the driver (driver.wgsl), which owns the rings.
 
 // F_n = A_p max(P_A, 0) (eq. 16 with the Heaviside of eq. 2).

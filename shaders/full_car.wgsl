@@ -1,4 +1,4 @@
-// The seven-DOF vehicle with friction dampers (MODEL.md §7): the model functions the driver
+// The seven-DOF vehicle with friction dampers (docs/model.md §7): the model functions the driver
 // composes (driver.wgsl), one frictional-memory ring per corner. Twin of src/model/vehicle.rs
 // (full_car_road, full_car_rhs, the flattened matrices, the sums record).
 //

@@ -1,4 +1,4 @@
-// The electrohydraulic drive (MODEL.md §2.3–§2.4). Twin of src/model/hydraulics.rs: same
+// The electrohydraulic drive (docs/model.md §2.3–§2.4). Twin of src/model/hydraulics.rs: same
 // function names, same order of operations.
 
 // Opening areas (A₁, A₃) at spool position z (eqs. 11, 13). The sides are selected, never

@@ -1,5 +1,5 @@
 // Road and demand inputs, the counter-based white noise and the exact integer phase of periodic
-// inputs (MODEL.md §4). Twin of src/model/road.rs and src/numerics/phase.rs: the same 32-bit
+// inputs (docs/model.md §4). Twin of src/model/road.rs and src/numerics/phase.rs: the same 32-bit
 // integer hash and the same 64-bit fixed-point phase on every backend.
 
 fn hash_u32(x_in: u32) -> u32 {

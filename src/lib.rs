@@ -2,9 +2,9 @@
 //! hydraulically servo-controlled dry-friction damper (Edge & Guglielmino 2004).
 //!
 //! Layers, each using only those above it in this list:
-//! - [`params`], [`error`]: the one parameter table (MODEL.md §1); errors with data.
+//! - [`params`], [`error`]: the one parameter table (docs/model.md §1); errors with data.
 //! - [`numerics`]: the RK4 tableau and stability region, the fixed-point phase of inputs.
-//! - [`model`]: the physics (MODEL.md §2–§7) in f64, twin of the WGSL in `shaders/`: the
+//! - [`model`]: the physics (docs/model.md §2–§7) in f64, twin of the WGSL in `shaders/`: the
 //!   `Model` interface and its three models, their sums records and metrics.
 //! - [`engine`]: a batch of one or more models' instances run by the one CPU RK4 driver
 //!   (`engine::reference`) or the one GPU chunk runner (`engine::gpu`), the step choice and

@@ -155,6 +155,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             })?;
             frictionmap::run::output::write_atomically(&readme, new.as_bytes())?;
             eprintln!("wrote {}", readme.display());
+            // The model document beside it carries the same generated tables.
+            let model = readme.with_file_name("docs").join("model.md");
+            if model.is_file() {
+                let text = frictionmap::error::read_input(&model, "docs/model.md", 16 << 20)?;
+                if let Some(new) = command::docs::regenerate_readme(&text) {
+                    frictionmap::run::output::write_atomically(&model, new.as_bytes())?;
+                    eprintln!("wrote {}", model.display());
+                }
+            }
             Ok(())
         }
         Command::Bench {

@@ -1,4 +1,4 @@
-//! The one parameter table (MODEL.md §1): every per-instance parameter's canonical name, symbol,
+//! The one parameter table (docs/model.md §1): every per-instance parameter's canonical name, symbol,
 //! unit, default, physical bounds and one-line doc. The scenario parser, the `--params` CSV
 //! reader, the output CSV writer, `frictionmap params` and the README all read it; nothing else
 //! repeats it.
@@ -25,7 +25,7 @@ impl Group {
             Group::HydraulicDrive => "Hydraulic drive (Table 1)",
             Group::RoadInput => "Road inputs",
             Group::DemandInput => "Demand inputs (hydraulic drive alone)",
-            Group::FullCar => "Seven-DOF vehicle (Table 1, MODEL.md §7; full_car)",
+            Group::FullCar => "Seven-DOF vehicle (Table 1, docs/model.md §7; full_car)",
         }
     }
 }
@@ -123,7 +123,7 @@ parameter_table! {
     FrictionDelay "friction_delay" "T" ["s"] default 0.01 bounds [0.0, 0.2] Real FrictionDamper
         "frictional memory: pure delay of the friction force on the normal force (eq. 3)";
     FrictionVelocityScale "friction_velocity_scale" "v_ε" ["m/s"] default 0.0025 bounds [1.0e-5, 1.0] Real FrictionDamper
-        "smoothing of sgn(ẋ) as tanh(ẋ/v_ε); not in the paper (MODEL.md §3)";
+        "smoothing of sgn(ẋ) as tanh(ẋ/v_ε); not in the paper (docs/model.md §3)";
     PistonArea "piston_area" "A_p" ["m²"] default 6.28e-4 bounds [1.0e-6, 1.0e-1] Real FrictionDamper
         "area of the pad pistons, F_n = A_p max(P_A, 0) (eq. 16)";
 
@@ -154,7 +154,7 @@ parameter_table! {
     ReturnPressure "return_pressure" "P_t" ["Pa"] default 0.0 bounds [0.0, 1.0e7] Real HydraulicDrive
         "tank pressure (gauge)";
     TransitionPressure "transition_pressure" "p_tr" ["Pa"] default 1.0e4 bounds [1.0, 1.0e7] Real HydraulicDrive
-        "laminar/turbulent blend of the orifice law (MODEL.md §2.3); not in the paper";
+        "laminar/turbulent blend of the orifice law (docs/model.md §2.3); not in the paper";
     SpoolFrequency "spool_frequency" "ω_n/2π" ["Hz"] default 105.0 bounds [1.0, 5000.0] Real HydraulicDrive
         "natural frequency of the spool (eq. 15, Fig. 8)";
     SpoolDamping "spool_damping" "ξ_v" ["–"] default 0.6 bounds [0.01, 10.0] Real HydraulicDrive

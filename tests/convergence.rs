@@ -1,4 +1,4 @@
-//! Convergence of every metric on every road and demand (MODEL.md §3–§5), on the f64 CPU
+//! Convergence of every metric on every road and demand (docs/model.md §3–§5), on the f64 CPU
 //! reference: as dt → 0, pathwise on every road (the random roads are functions of seed and
 //! time alone) and both demands, and as the friction smoothing v_ε → 0 toward the Coulomb
 //! limit.
@@ -185,7 +185,7 @@ fn every_metric_converges_pathwise_on_the_random_and_iso8608_roads() {
 
 #[test]
 fn metrics_converge_toward_the_coulomb_limit_as_v_eps_falls() {
-    // MODEL.md §3: sgn_ε(v) = tanh(v/v_ε) tends to sgn(v) as v_ε → 0. Halve v_ε from 1 cm/s to
+    // docs/model.md §3: sgn_ε(v) = tanh(v/v_ε) tends to sgn(v) as v_ε → 0. Halve v_ε from 1 cm/s to
     // 0.156 mm/s on the default semi-active car, each at its own automatic dt (the friction
     // slope μF_n/v_ε sets the step), and check that the metrics settle geometrically; then
     // extrapolate the limit from the last three points.
@@ -231,7 +231,7 @@ fn metrics_converge_toward_the_coulomb_limit_as_v_eps_falls() {
             off(2) * 100.0,
             off(0) * 100.0
         );
-        // MODEL.md §3 puts the default within ≈ 0.3 % of the limit for body_accel_rms; hold
+        // The model's first specification put the default within ≈ 0.3 % of the limit for body_accel_rms; hold
         // every metric here to 1 % at the default and 0.3 % at the finest v_ε.
         if m == Metric::BodyAccelRms {
             assert!(

@@ -1,8 +1,8 @@
-//! The seven-DOF car (eq. 4, MODEL.md §7) against things that cannot be fudged: the undamped
+//! The seven-DOF car (eq. 4, docs/model.md §7) against things that cannot be fudged: the undamped
 //! modes (eigenvalues of M⁻¹PᵀKP, by a nonsymmetric Schur decomposition independent of the
 //! library's symmetric form) seen in the free response, the complex steady state seen in the
 //! RK4 response to a sine road, exact left-right symmetry, and the exact quarter-car transfer
-//! function of MODEL.md §6 in the limit where the car falls apart into four quarter cars.
+//! function of docs/model.md §6 in the limit where the car falls apart into four quarter cars.
 
 use frictionmap::model::full_car::{
     assemble, modes, natural_frequencies, rhs, simulate_free, simulate_road, simulate_sine,
@@ -258,7 +258,7 @@ fn symmetric_car_on_a_symmetric_road_does_not_roll() {
     }
 }
 
-/// The exact quarter car (MODEL.md §6, with tyre damping c_t): body and wheel over road,
+/// The exact quarter car (docs/model.md §6, with tyre damping c_t): body and wheel over road,
 /// X₁/Z₀ = (cs + k)(k_t + c_t s)/D, X₂/Z₀ = (M₁s² + cs + k)(k_t + c_t s)/D,
 /// D = (M₁s² + cs + k)(M₂s² + cs + k + k_t + c_t s) − (cs + k)².
 fn quarter_car(

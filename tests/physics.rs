@@ -1,4 +1,4 @@
-//! Physics of MODEL.md §2–§6 on the f64 CPU reference, against things that cannot be fudged:
+//! Physics of docs/model.md §2–§6 on the f64 CPU reference, against things that cannot be fudged:
 //! the exact linear transfer function, the closed-form static valve characteristic, the exact
 //! solution of a linear ODE, convergence under dt, and the stationary statistics of the roads.
 
@@ -147,7 +147,7 @@ fn zero_demand_gives_the_residual_pressure() {
     let c = build(modes, &inst.params, 1e-4, (0, 1));
     let y0 = initial_state(&c);
     let p_ss = static_pressure(&c, -c.u, y0[PS]);
-    // The blended orifice law adds ≈ 0.1 % to the turbulent P_ss(−u) (MODEL.md §6).
+    // The blended orifice law adds ≈ 0.1 % to the turbulent P_ss(−u) (docs/model.md §6).
     assert!(
         (p_mean - p_ss).abs() / p_ss < 0.005,
         "mean {p_mean} vs P_ss(−u) {p_ss}"
@@ -158,7 +158,7 @@ fn zero_demand_gives_the_residual_pressure() {
     );
     assert!(
         (p_mean - 2.34e5).abs() < 0.02e5,
-        "residual pressure {p_mean} Pa, MODEL.md §6 says ≈ 2.34 bar"
+        "residual pressure {p_mean} Pa, docs/model.md §6 says ≈ 2.34 bar"
     );
     assert!((y0[PS] - 60.8e5).abs() < 0.1e5, "supply {} Pa", y0[PS]);
     // No pressure gain without a demand amplitude: an empty cell, not a division by zero.
@@ -462,7 +462,7 @@ fn iso8608_road_psd_has_slope_minus_two_and_the_class_level() {
         (slope + 2.0).abs() <= 0.15,
         "PSD slope {slope} over 1–10 Hz"
     );
-    // Level: temporal one-sided PSD G(f) = G_d(n₀) n₀² V / (f² + (n_c V)²) (MODEL.md §4).
+    // Level: temporal one-sided PSD G(f) = G_d(n₀) n₀² V / (f² + (n_c V)²) (docs/model.md §4).
     let v = p[Param::VehicleSpeed];
     let nc_v = p[Param::RoadCutOn] * v;
     let ratio: f64 = freqs
@@ -478,7 +478,7 @@ fn iso8608_road_psd_has_slope_minus_two_and_the_class_level() {
     );
 }
 
-/// MODEL.md §6 on the 7 mm sine sweep: the friction damper's first resonance peak is smaller
+/// docs/model.md §6 on the 7 mm sine sweep: the friction damper's first resonance peak is smaller
 /// and higher (≈ 2.0 near 1.4 Hz) than the passive car's (≈ 2.5 near 1.2–1.3 Hz), and it wins
 /// at 0.8 Hz and, narrowly, at 1.8 Hz (1.126 against 1.142).
 #[test]

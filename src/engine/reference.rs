@@ -1,4 +1,4 @@
-//! The CPU reference integrator: f64, fixed-step classical RK4 (MODEL.md §3), generic over the
+//! The CPU reference integrator: f64, fixed-step classical RK4 (docs/model.md §3), generic over the
 //! [`Model`]: one instance at a time with its own frictional-memory rings, instances in parallel
 //! over all cores with rayon. Deterministic: each instance depends only on its own coefficients,
 //! so the same batch gives bit-identical results whatever the thread count. The GPU is held

@@ -1,4 +1,4 @@
-//! Step-size limit of each instance (MODEL.md §3). The model lists the modes of its right-hand
+//! Step-size limit of each instance (docs/model.md §3). The model lists the modes of its right-hand
 //! side linearised at the operating points a run can reach; each mode's eigenvalue λ bounds the
 //! step by RK4's stability region along λ's ray ([`crate::numerics::rk4::step_limit_along`]). A
 //! margin of [`MARGIN`] covers what the linearisation leaves out (the controller's switching,

@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 pub enum ModelKind {
     QuarterCar = 0,
     HydraulicDrive = 1,
-    /// The seven-DOF vehicle of eq. 4 with friction dampers at chosen corners (MODEL.md §7).
+    /// The seven-DOF vehicle of eq. 4 with friction dampers at chosen corners (docs/model.md §7).
     FullCar = 2,
 }
 
@@ -25,7 +25,7 @@ pub enum Control {
     Balance = 1,
 }
 
-/// Road input of the quarter car (MODEL.md §4).
+/// Road input of the quarter car (docs/model.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Road {
     Sine = 0,
@@ -34,7 +34,7 @@ pub enum Road {
     Iso8608 = 3,
 }
 
-/// Supply model (MODEL.md §2.3).
+/// Supply model (docs/model.md §2.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Supply {
     /// The paper's: the relief valve is always open, eq. 8 holds at all times.
@@ -43,7 +43,7 @@ pub enum Supply {
     Physical = 1,
 }
 
-/// Demand of the hydraulic drive alone (MODEL.md §4).
+/// Demand of the hydraulic drive alone (docs/model.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Demand {
     /// A sinusoidal pressure demand through the inverse static characteristic.
@@ -337,7 +337,7 @@ pub fn iso8608_gd0(class: f64) -> f64 {
     16.0e-6 * 4f64.powf(class - 1.0)
 }
 
-/// The time window of the metrics in steps (MODEL.md §5): `[k_start, k_end)`.
+/// The time window of the metrics in steps (docs/model.md §5): `[k_start, k_end)`.
 pub fn metrics_window(
     modes: Modes,
     p: &ParamValues,

@@ -1,4 +1,4 @@
-//! Initial state (MODEL.md §3): car at rest, spool at its command, and P_A, P_s at the static
+//! Initial state (docs/model.md §3): car at rest, spool at its command, and P_A, P_s at the static
 //! equilibrium of the hydraulics (Ṗ_A = Ṗ_s = 0) with the same blended orifice law as the
 //! dynamics. Where the demand is non-zero the command depends on P_s, so z, P_A and P_s are
 //! solved jointly: an outer root on P_s, an inner one on P_A.

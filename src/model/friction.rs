@@ -1,5 +1,5 @@
 //! The friction damper: normal force from the actuator pressure, friction force with its sign
-//! made physical, and the balance control law (MODEL.md §2.1–§2.2, eqs. 2, 3, 16, 18).
+//! made physical, and the balance control law (docs/model.md §2.1–§2.2, eqs. 2, 3, 16, 18).
 
 use super::coeffs::{Coeffs, Control};
 
@@ -8,7 +8,7 @@ pub fn normal_force(c: &Coeffs, p_a: f64) -> f64 {
     c.a_p * p_a.max(0.0)
 }
 
-/// sgn_ε(v) = tanh(v/v_ε) (MODEL.md §3).
+/// sgn_ε(v) = tanh(v/v_ε) (docs/model.md §3).
 pub fn sgn_eps(c: &Coeffs, v: f64) -> f64 {
     (v * c.inv_v_eps).tanh()
 }
@@ -40,7 +40,7 @@ pub fn balance_demand_with(c: &Coeffs, k_s: f64, x: f64, xd: f64) -> f64 {
 
 /// Reads the frictional-memory history at stage offset `stage` (0, ½ or 1 step) of step `k`:
 /// F_n(t_k + stage·dt − T) by linear interpolation between step-boundary samples, F_n(0) before
-/// t = 0 and the newest sample (step k) for queries later than it (MODEL.md §2.5). The integer and
+/// t = 0 and the newest sample (step k) for queries later than it (docs/model.md §2.5). The integer and
 /// fractional parts are kept apart so that f32 on the GPU keeps the fraction exact at large k.
 pub fn delayed_normal_force(history: &[f64], k: u64, stage: f64, delay_steps: f64) -> f64 {
     let offset = stage - delay_steps;
@@ -67,7 +67,7 @@ pub fn ring_slot(k: u64, ring_len: usize) -> usize {
     (k % ring_len as u64) as usize
 }
 
-/// Ring length that holds every sample a delay of `max_delay_steps` can reach (MODEL.md §2.5).
+/// Ring length that holds every sample a delay of `max_delay_steps` can reach (docs/model.md §2.5).
 pub fn history_len(max_delay_steps: f64) -> usize {
     max_delay_steps.ceil() as usize + 2
 }

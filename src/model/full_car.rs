@@ -1,5 +1,5 @@
 //! The seven-DOF ride model of the whole car (eqs. 4–6, Table 1 "Seven-DOF vehicle model
-//! parameters", MODEL.md §7): body bounce, pitch and roll, two independent front wheels and a
+//! parameters", docs/model.md §7): body bounce, pitch and roll, two independent front wheels and a
 //! rigid rear axle, assembled as the matrices of eq. 4, with its linear right-hand side, a passive
 //! RK4 integrator, the undamped modes and the steady-state response to a sine road.
 //!
@@ -8,7 +8,7 @@
 //! Hence **positive pitch θ is nose down** (a rotation about +y takes +x towards −z) and
 //! **positive roll φ is left side up** (a rotation about +x takes +y towards +z); the rear axle's
 //! roll φ_ax has the same sign as the body's. All displacements are from static equilibrium, so
-//! gravity does not appear (MODEL.md §1).
+//! gravity does not appear (docs/model.md §1).
 //!
 //! Generalised coordinates, q ∈ ℝ⁷ (the `Q_*` indices):
 //! `[z, θ, φ, z_fl, z_fr, z_ax, φ_ax]` = body bounce at the CG (m), body pitch (rad), body roll
@@ -26,7 +26,7 @@
 //! ```
 //!
 //! The working space (suspension extension) of corner i is z_i − z_{i+4}; the rear right one,
-//! where the paper's friction damper sits, is z4 − z8 (MODEL.md §7).
+//! where the paper's friction damper sits, is z4 − z8 (docs/model.md §7).
 //!
 //! # The sign of eq. 4's right-hand side
 //! The paper prints M q̈ + PᵀCP q̇ + PᵀKP q + F_d = −PᵀK₀z₀ − PᵀC₀ż₀ without giving K₀ or C₀.
@@ -41,7 +41,7 @@
 //! ```
 //!
 //! with F ∈ ℝ⁴ the force pair at each corner, positive pushing the body corner up and the wheel
-//! down: the F_f of MODEL.md §2.1 ("on the sprung mass"), so the paper's F_d = −G F.
+//! down: the F_f of docs/model.md §2.1 ("on the sprung mass"), so the paper's F_d = −G F.
 
 use nalgebra::{Complex, SMatrix, SVector, SymmetricEigen, Vector4};
 use std::f64::consts::PI;
@@ -111,7 +111,7 @@ pub struct FullCarParams {
     pub cg_to_front_axle: f64,
     /// Distance b from the CG back to the rear axle, m. Default 3.204. With `cg_to_front_axle`
     /// this is a 4.23 m wheelbase, implausible for the small saloon of the paper's tests (and it
-    /// puts 76 % of the static load on the front axle); kept as Table 1 gives it (MODEL.md §7).
+    /// puts 76 % of the static load on the front axle); kept as Table 1 gives it (docs/model.md §7).
     pub cg_to_rear_axle: f64,
     /// Track E of both axles (the paper's "axle length"), m. Default 1.462.
     pub track: f64,

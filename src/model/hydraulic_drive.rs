@@ -1,6 +1,6 @@
 //! The hydraulic drive alone with the actuator blocked (the bench tests of Figs. 7–12): a
 //! pressure demand through the inverse static characteristic, or a spool command applied
-//! directly (MODEL.md §4). It shares the quarter car's state layout (the car entries stay 0).
+//! directly (docs/model.md §4). It shares the quarter car's state layout (the car entries stay 0).
 //! Twin of `shaders/hydraulic_drive.wgsl`.
 
 use super::coeffs::{Coeffs, Demand, Modes};

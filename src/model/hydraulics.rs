@@ -1,4 +1,4 @@
-//! The electrohydraulic drive (MODEL.md §2.3–§2.4): underlapped 3-way valve, orifice law,
+//! The electrohydraulic drive (docs/model.md §2.3–§2.4): underlapped 3-way valve, orifice law,
 //! actuator chamber, supply hose with relief valve, and the valve's static characteristic with
 //! its inverse, which turns a pressure demand into a spool command.
 
@@ -6,7 +6,7 @@ use super::coeffs::{Coeffs, Supply};
 
 /// Opening areas A₁ (supply → actuator) and A₃ (actuator → tank) at spool position `z`
 /// (eqs. 11 and 13 written as areas). The two sides are selected, never blended by a mask: with
-/// k_ls = 1 at z_e = −u the unused side divides by zero (MODEL.md §3).
+/// k_ls = 1 at z_e = −u the unused side divides by zero (docs/model.md §3).
 pub fn valve_areas(c: &Coeffs, z: f64) -> (f64, f64) {
     let u = c.u;
     let z_e = z.clamp(-u, u);
@@ -23,7 +23,7 @@ pub fn valve_areas(c: &Coeffs, z: f64) -> (f64, f64) {
     }
 }
 
-/// Turbulent orifice law blended smoothly to laminar below p_tr (MODEL.md §2.3):
+/// Turbulent orifice law blended smoothly to laminar below p_tr (docs/model.md §2.3):
 /// q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼, continuous, odd and branch-free. (The WGSL twin
 /// multiplies by inverseSqrt of the square root instead of dividing by two roots, within
 /// 2 ulp in f32; the parity test holds the two together.)
@@ -58,7 +58,7 @@ pub fn spool_accel(c: &Coeffs, z_cmd: f64, z: f64, zd: f64) -> f64 {
     c.w_n * c.w_n * (z_cmd - z) - 2.0 * c.xi_v * c.w_n * zd
 }
 
-/// Area ratio r(z) = A₁/A₃ of the pure turbulent static characteristic (MODEL.md §2.4).
+/// Area ratio r(z) = A₁/A₃ of the pure turbulent static characteristic (docs/model.md §2.4).
 pub fn area_ratio(c: &Coeffs, z: f64) -> f64 {
     let u = c.u;
     if z >= 0.0 {
@@ -69,7 +69,7 @@ pub fn area_ratio(c: &Coeffs, z: f64) -> f64 {
 }
 
 /// Static characteristic P_ss(z) at supply pressure `p_s`: the blocked-port pressure where
-/// Q₁ = Q₃ with the pure turbulent law (MODEL.md §2.4).
+/// Q₁ = Q₃ with the pure turbulent law (docs/model.md §2.4).
 pub fn static_pressure(c: &Coeffs, z: f64, p_s: f64) -> f64 {
     let z = z.clamp(-c.u, c.u);
     let r = area_ratio(c, z);
@@ -84,7 +84,7 @@ fn ratio_to_opening(k_ls: f64, u: f64, r: f64) -> f64 {
     2.0 * u * (r - 1.0) / (a + (a * a + 4.0 * k_ls * (r - 1.0)).sqrt())
 }
 
-/// Inverse static characteristic Z(P; P_s) (MODEL.md §2.2, §2.4): the spool command that holds a
+/// Inverse static characteristic Z(P; P_s) (docs/model.md §2.2, §2.4): the spool command that holds a
 /// blocked actuator at `p_demand`, saturating at ∓u outside (P_ss(−u), P_ss(u)).
 ///
 /// Never panics and never returns NaN for a finite state: the bounds are applied with max/min

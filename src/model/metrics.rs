@@ -1,4 +1,4 @@
-//! The metrics of MODEL.md §5: names, units, docs and when each applies, and the run status.
+//! The metrics of docs/model.md §5: names, units, docs and when each applies, and the run status.
 //! The quarter-car and hydraulic-drive metrics are listed once below; the seven-DOF car's
 //! per-corner rows are generated from [`CornerQuantity`] × [`CORNERS`], so a corner metric's
 //! name, unit and doc exist in one place.
@@ -291,7 +291,7 @@ impl Metric {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
     Ok,
-    /// A state turned non-finite or left its bounds (MODEL.md §3) at this step.
+    /// A state turned non-finite or left its bounds (docs/model.md §3) at this step.
     Diverged {
         step: u64,
     },

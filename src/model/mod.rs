@@ -1,4 +1,4 @@
-//! The physics of MODEL.md §2–§7, written once in f64 for the CPU reference. Each function has a
+//! The physics of docs/model.md §2–§7, written once in f64 for the CPU reference. Each function has a
 //! WGSL twin of the same name in `shaders/` with the same order of operations.
 //!
 //! A model (quarter car with its drive, hydraulic drive alone, seven-DOF car) is described once
@@ -13,7 +13,7 @@
 //! - [`random_road`]: the random and ISO 8608 roads as functions of (seed, time) alone: exact
 //!   grid recursions, interpolated.
 //! - [`quarter_car`], [`hydraulic_drive`], [`vehicle`]: the three models.
-//! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (MODEL.md §3).
+//! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (docs/model.md §3).
 //! - [`full_car`]: the linear seven-DOF ride model of eq. 4 (matrices, modes, linear response).
 //! - [`metrics`]: metric names, units and when they apply; the run status.
 
@@ -98,11 +98,11 @@ pub trait Model {
     fn zero_state() -> Self::State;
     /// Per-instance data (flattened, `DATA_STRIDE` words).
     fn instance_data(modes: Modes, p: &ParamValues) -> Vec<f64>;
-    /// The state at t = 0 (MODEL.md §3).
+    /// The state at t = 0 (docs/model.md §3).
     fn initial_state(c: &Coeffs, data: &[f64]) -> Self::State;
     /// The pressure the sums are taken relative to (the initial P_A), so they stay small.
     fn reference_pressure(c: &Coeffs, y0: &Self::State) -> f64;
-    /// The modes that bound the step (MODEL.md §3).
+    /// The modes that bound the step (docs/model.md §3).
     fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode>;
     /// The random roads' generators at t = 0.
     fn road_start(c: &Coeffs) -> Self::Roads;
@@ -121,7 +121,7 @@ pub trait Model {
     ) -> (Self::State, Self::Obs);
     /// The normal forces recorded into the rings at a step boundary.
     fn recorded_normal_forces(c: &Coeffs, y: &Self::State) -> Forces;
-    /// The run-time divergence test of MODEL.md §3 (the driver also tests finiteness).
+    /// The run-time divergence test of docs/model.md §3 (the driver also tests finiteness).
     fn out_of_bounds(c: &Coeffs, y: &Self::State, obs: &Self::Obs) -> bool;
     /// Adds the sample at step k to the sums record.
     fn accumulate(s: &mut [f64], c: &Coeffs, y: &Self::State, obs: &Self::Obs, k: u64);

@@ -1,4 +1,4 @@
-//! Linearised modes that bound the RK4 step (MODEL.md §3): second-order mechanical modes, the
+//! Linearised modes that bound the RK4 step (docs/model.md §3): second-order mechanical modes, the
 //! spool, the actuator and supply pressures at the operating points a run can reach (zero demand,
 //! valve null, full opening) and the road filters. The models list theirs from these.
 

@@ -105,7 +105,7 @@ pub fn recorded_normal_force(c: &Coeffs, y: &State) -> f64 {
     normal_force(c, y[PA])
 }
 
-/// The pressure bounds of the divergence test (MODEL.md §3), shared with the hydraulic drive.
+/// The pressure bounds of the divergence test (docs/model.md §3), shared with the hydraulic drive.
 pub fn pressures_out_of_bounds(c: &Coeffs, p_a: f64, p_s: f64) -> bool {
     !(p_a >= -c.p_c && p_a <= 10.0 * c.p_c && p_s >= -c.p_c && p_s <= 10.0 * c.p_c)
 }

@@ -1,7 +1,7 @@
 //! The random roads as functions of (seed, time) alone: a road realisation never depends on the
 //! step, on the batch or on the backend's step count (docs/model.md, "Roads").
 //!
-//! Each road is a linear filter of white noise (MODEL.md §4), sampled *exactly* on a fixed grid
+//! Each road is a linear filter of white noise (docs/model.md §4), sampled *exactly* on a fixed grid
 //! of its own and interpolated in between:
 //!
 //! - `random`: the 2nd-order Butterworth low-pass z̈ + √2 ω_c ż + ω_c² z = ω_c² g w(t) of

@@ -1,4 +1,4 @@
-//! Road and demand inputs (MODEL.md §4) and the counter-based white noise that drives the random
+//! Road and demand inputs (docs/model.md §4) and the counter-based white noise that drives the random
 //! roads (random_road.rs). The noise is integer arithmetic on 32-bit words, identical on every backend.
 
 use super::coeffs::{Coeffs, Road};
@@ -65,7 +65,7 @@ pub struct RoadSample {
     pub z0_acc: f64,
 }
 
-/// Road input at stage time t_k + stage·dt (MODEL.md §4). `random` is the random or ISO road's
+/// Road input at stage time t_k + stage·dt (docs/model.md §4). `random` is the random or ISO road's
 /// (z₀, ż₀, z̈₀) at that time (random_road.rs).
 pub fn road_input(c: &Coeffs, k: u64, stage: f64, random: &[f64; 3]) -> RoadSample {
     let mut out = RoadSample::default();

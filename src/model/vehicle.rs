@@ -1,4 +1,4 @@
-//! The seven-DOF vehicle with friction dampers (MODEL.md §7 with §2): the matrices of eq. 4
+//! The seven-DOF vehicle with friction dampers (docs/model.md §7 with §2): the matrices of eq. 4
 //! (assembled with nalgebra in [`super::full_car`]) reduced to the scalars they are made of, one
 //! per-instance record that both backends read and apply sparsely; a friction damper with its
 //! own hydraulic drive at each chosen corner, passive viscous dampers elsewhere, and road inputs
@@ -122,7 +122,7 @@ pub struct FullCarRoad {
     pub z0_acc_ref: f64,
 }
 
-/// Road inputs at stage time t_k + stage·dt (MODEL.md §4 at each wheel; the one-wheel sine of
+/// Road inputs at stage time t_k + stage·dt (docs/model.md §4 at each wheel; the one-wheel sine of
 /// the rig tests on `input_wheel`; the bump and the random roads under all wheels, the rear
 /// delayed).
 /// `random` holds the random or ISO road's (z₀, ż₀, z̈₀) under each wheel at this time
@@ -317,7 +317,7 @@ pub fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
 }
 
 /// Initial state: car at rest, every friction damper at the static hydraulic equilibrium of zero
-/// demand (MODEL.md §3).
+/// demand (docs/model.md §3).
 pub fn full_car_initial_state(c: &Coeffs) -> FullState {
     let mut y = [0.0; N_FULL_STATES];
     if c.friction_mask != 0 {
@@ -334,7 +334,7 @@ pub fn full_car_initial_state(c: &Coeffs) -> FullState {
     y
 }
 
-/// The bounds of the divergence test of MODEL.md §3 at every corner: a working space or a
+/// The bounds of the divergence test of docs/model.md §3 at every corner: a working space or a
 /// tyre deflection beyond 1 m, a pressure outside [−P_c, 10 P_c].
 pub fn full_car_out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) -> bool {
     (0..4).any(|i| {

@@ -107,7 +107,7 @@ pub fn backends() -> Vec<Which> {
     v
 }
 
-/// |X₁/Z₀(jω)| of the passive quarter car (MODEL.md §6).
+/// |X₁/Z₀(jω)| of the passive quarter car (docs/model.md §6).
 pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
     let (m1, m2, ks, kt) = (
         p[Param::SprungMass],
