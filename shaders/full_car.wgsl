@@ -4,7 +4,7 @@
 //
 // The state and every per-corner quantity live in vec4 registers with constant component
 // indices (corners fl, fr, rl, rr in x, y, z, w). The matrices of eq. 4 are applied sparsely from
-// the vehicle record's 32 scalars (a constant of the pipeline where the batch shares the
+// the vehicle record's 36 scalars (a constant of the pipeline where the batch shares the
 // vehicle, else loaded structure-of-arrays), as in vehicle.rs.
 // Function-scope arrays written with a loop index are avoided on purpose: on lavapipe such loops
 // in a kernel this size executed a single iteration. Likewise the ring fill is one flat loop: a
@@ -24,7 +24,8 @@ const V_SPRING: u32 = 16u;
 const V_DAMPER: u32 = 20u;
 const V_TYRE_STIFFNESS: u32 = 24u;
 const V_TYRE_DAMPING: u32 = 28u;
-const VEHICLE_STRIDE: u32 = 32u;
+const V_STATIC_LOAD: u32 = 32u;
+const VEHICLE_STRIDE: u32 = 36u;
 // q = (qa.xyzw, qb.xyz) = (z, θ, φ, z_fl, z_fr, z_ax, φ_ax); v the same for q̇; h0..h3 the
 // hydraulics (z, ż, P_A, P_s) of each corner.
 struct State {
@@ -44,6 +45,7 @@ struct Obs {
     working_rate: vec4<f32>,
     tyre_force: vec4<f32>,
     tyre_deflection: vec4<f32>,
+    contact_lost: vec4<f32>,
     friction_force: vec4<f32>,
     q1: vec4<f32>,
     demand_active: vec4<f32>,
@@ -98,6 +100,7 @@ struct InstanceData {
     damper: vec4<f32>,
     tyre_k: vec4<f32>,
     tyre_c: vec4<f32>,
+    static_load: vec4<f32>,
 }
 
 fn load_instance_data(i: u32) -> InstanceData {
@@ -111,6 +114,7 @@ fn load_instance_data(i: u32) -> InstanceData {
         veh4(i, V_DAMPER),
         veh4(i, V_TYRE_STIFFNESS),
         veh4(i, V_TYRE_DAMPING),
+        veh4(i, V_STATIC_LOAD),
     );
 }
 
@@ -241,9 +245,12 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     // suspension element pushes them apart, the tyre pushes the contact point up from the road.
     let suspension = -v.spring * obs.working_space - v.damper * obs.working_rate;
     var fa = suspension;
-    var fb = -suspension - v.tyre_k * obs.tyre_deflection - v.tyre_c * (zdb - z0d);
+    // The unilateral tyre cannot pull: its force stops at minus the static load.
+    let tyre = -v.tyre_k * obs.tyre_deflection - v.tyre_c * (zdb - z0d);
+    var fb = -suspension + select(tyre, max(tyre, -v.static_load), c.tyre == TYRE_UNILATERAL);
     // The tyre's elastic force only (as vehicle.rs: on the ISO road ż₀ jumps at its grid points).
     obs.tyre_force = v.tyre_k * obs.tyre_deflection;
+    obs.contact_lost = select(vec4<f32>(0.0), vec4<f32>(1.0), v.static_load - obs.tyre_force <= vec4<f32>(0.0));
     let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
     let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
     let d2 = corner_damper(c, v.spring.z, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
@@ -354,6 +361,7 @@ struct Partial {
     v9: vec4<f32>,
     v10: vec4<f32>,
     v11: vec4<f32>,
+    v12: vec4<f32>,
 }
 
 fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
@@ -371,4 +379,5 @@ fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) 
     (*s).v9 += obs.demand_active;
     (*s).v10 += vec4<f32>(obs.qdd_body * obs.qdd_body, 1.0);
     (*s).v11 += vec4<f32>(obs.z0_ref * obs.z0_ref, obs.z0_acc_ref * obs.z0_acc_ref, 0.0, 0.0);
+    (*s).v12 += obs.contact_lost;
 }

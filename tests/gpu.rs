@@ -305,6 +305,9 @@ fn full_car_floor(
             // crosses x·ẋ = 0 many times, each movable by f32.
             Q::ControlActiveFraction if still_fraction(m, cpu, spec) => STILL_FLOOR,
             Q::ControlActiveFraction => 1e-2,
+            // A sample at the contact threshold can fall either side in f32: 0.2 % of the
+            // window, as for the quarter car.
+            Q::TyreContactLossFraction => 2e-3,
         },
         // Body rates: 1e-4 of the largest corner acceleration (over a 1 m lever) and the floor.
         Some(FullCarSlot::Body(_)) => 1e-4 * peak_accel + ACCEL_FLOOR,
@@ -636,6 +639,7 @@ fn full_car_module_constants_match_rust() {
         ("V_DAMPER", v::DAMPER),
         ("V_TYRE_STIFFNESS", v::TYRE_STIFFNESS),
         ("V_TYRE_DAMPING", v::TYRE_DAMPING),
+        ("V_STATIC_LOAD", v::STATIC_LOAD),
         ("VEHICLE_STRIDE", v::VEHICLE_STRIDE),
         ("N_SUM_VEC4", v::FULL_SUMS_LEN / 4),
     ];

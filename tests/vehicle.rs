@@ -51,7 +51,7 @@ fn the_sparse_right_hand_side_equals_the_matrices_of_eq_4() {
         let z0d: [f64; 4] = std::array::from_fn(|_| u(0.5));
         let friction: [f64; 4] =
             std::array::from_fn(|i| if mask & (1 << i) != 0 { u(3000.0) } else { 0.0 });
-        let mut f = point_forces(&v, &q, &qd, &z0, &z0d);
+        let mut f = point_forces(&v, &q, &qd, &z0, &z0d, false);
         for (i, &f_f) in friction.iter().enumerate() {
             f.fa[i] += f_f;
             f.fb[i] -= f_f;
@@ -282,4 +282,48 @@ fn rejected(scenario: &str) -> String {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "{scenario}: {err}");
     err
+}
+
+/// The seven-DOF car's tyres: the unilateral law is the linear one while every wheel keeps its
+/// load, and on a bump that throws the wheels off it counts the loss at each corner, on both
+/// backends alike.
+#[test]
+fn full_car_tyres_leave_the_road_only_on_a_hard_bump() {
+    use frictionmap::model::Tyre;
+    let run = |tyre, bump: f64| {
+        let mut s = passive(&[(Param::BumpHeight, bump)], Road::Bump);
+        s.modes.tyre = tyre;
+        s
+    };
+    let t = common::timing(1.5, 0.5);
+    let gentle = common::run_cpu(
+        &[run(Tyre::Linear, 0.005), run(Tyre::Unilateral, 0.005)],
+        &t,
+    );
+    assert_eq!(gentle[0].metrics, gentle[1].metrics);
+    let hard = [run(Tyre::Linear, 0.12), run(Tyre::Unilateral, 0.12)];
+    let cpu = common::run_cpu(&hard, &t);
+    for (k, r) in cpu.iter().enumerate() {
+        let lost: Vec<f64> = (0..4)
+            .map(|i| common::metric(r, Metric::at_corner(Q::TyreContactLossFraction, i)))
+            .collect();
+        eprintln!("tyre {k}: contact lost {lost:?}");
+        assert!(lost.iter().all(|&f| f > 0.0), "{lost:?}");
+    }
+    assert_ne!(cpu[0].metrics, cpu[1].metrics);
+    if let Some(ctx) = common::gpu() {
+        let batch = frictionmap::engine::batch::prepare(&hard, &t).unwrap();
+        let gpu = common::Which::Gpu(ctx).run(&batch);
+        for (c, g) in cpu.iter().zip(&gpu) {
+            for i in 0..4 {
+                let m = Metric::at_corner(Q::TyreContactLossFraction, i);
+                let (a, b) = (common::metric(c, m), common::metric(g, m));
+                // A sample at the threshold can fall either side in f32: 0.2 % of the window.
+                assert!((a - b).abs() <= 2e-3, "{}: cpu {a} gpu {b}", m.name());
+                let m = Metric::at_corner(Q::BodyAccelRms, i);
+                let (a, b) = (common::metric(c, m), common::metric(g, m));
+                assert!((a - b).abs() <= 5e-3 * a, "{}: cpu {a} gpu {b}", m.name());
+            }
+        }
+    }
 }

@@ -75,7 +75,7 @@ impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
 impl_names!(Tyre { Linear = "linear", Unilateral = "unilateral" });
 
-/// The tyre of the quarter car.
+/// The tyre law (quarter car and seven-DOF car).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Tyre {
     /// A linear spring that also pulls: −k_t(x₂ − z₀) whatever the load (the paper's).
@@ -99,7 +99,7 @@ pub struct Modes {
     pub road: Road,
     pub supply: Supply,
     pub demand: Demand,
-    /// quarter_car: the tyre law.
+    /// quarter_car and full_car: the tyre law.
     pub tyre: Tyre,
     /// full_car: the corner a one-wheel sine drives (0 = fl … 3 = rr).
     pub input_wheel: u8,

@@ -57,6 +57,7 @@ pub enum CornerQuantity {
     WorkingSpacePeak,
     TyreForceRms,
     Transmissibility,
+    TyreContactLossFraction,
     ActuatorPressureMean,
     ActuatorPressurePeak,
     FrictionPowerMean,
@@ -68,13 +69,14 @@ pub enum CornerQuantity {
 pub type FullCarQuantity = CornerQuantity;
 
 impl CornerQuantity {
-    pub const ALL: [CornerQuantity; 11] = [
+    pub const ALL: [CornerQuantity; 12] = [
         CornerQuantity::BodyAccelRms,
         CornerQuantity::BodyAccelPeak,
         CornerQuantity::WorkingSpaceRms,
         CornerQuantity::WorkingSpacePeak,
         CornerQuantity::TyreForceRms,
         CornerQuantity::Transmissibility,
+        CornerQuantity::TyreContactLossFraction,
         CornerQuantity::ActuatorPressureMean,
         CornerQuantity::ActuatorPressurePeak,
         CornerQuantity::FrictionPowerMean,
@@ -97,6 +99,7 @@ impl CornerQuantity {
             WorkingSpacePeak => ("working_space_peak", "m", "max |{corner} working space|"),
             TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out (on the ISO 8608 road ż₀ jumps at every grid point)"),
             Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine, bump and random roads)"),
+            TyreContactLossFraction => ("tyre_contact_loss_fraction", "–", "share of the window with the {corner} tyre's total load (static load − k_t(wheel − z₀)) ≤ 0"),
             ActuatorPressureMean => ("actuator_pressure_mean", "Pa", "mean P_A of the {corner} friction damper"),
             ActuatorPressurePeak => ("actuator_pressure_peak", "Pa", "max P_A of the {corner} friction damper"),
             FrictionPowerMean => ("friction_power_mean", "W", "mean dissipation of the {corner} friction damper"),

@@ -35,7 +35,8 @@ pub const HYD0: usize = 14;
 /// diagonal of M⁻¹; the body corners' positions (x_i, y_i) from the CG, so that row i of P is
 /// z_i = z − x_i θ + y_i φ; the rear axle's half track h (its contact points z_ax ± h φ_ax); and
 /// per corner the suspension spring and viscous damper between body corner and contact point
-/// (the damper is zero at a friction corner) and the tyre's stiffness and damping to the road.
+/// (the damper is zero at a friction corner), the tyre's stiffness and damping to the road, and
+/// the tyre's static load.
 pub const INV_MASS: usize = 0;
 pub const CORNER_X: usize = INV_MASS + 7;
 pub const CORNER_Y: usize = CORNER_X + 4;
@@ -44,7 +45,9 @@ pub const SPRING: usize = AXLE_HALF_TRACK + 1;
 pub const DAMPER: usize = SPRING + 4;
 pub const TYRE_STIFFNESS: usize = DAMPER + 4;
 pub const TYRE_DAMPING: usize = TYRE_STIFFNESS + 4;
-pub const VEHICLE_STRIDE: usize = TYRE_DAMPING + 4;
+/// The static load on each tyre, N (the unilateral tyre's limit and the contact test).
+pub const STATIC_LOAD: usize = TYRE_DAMPING + 4;
+pub const VEHICLE_STRIDE: usize = STATIC_LOAD + 4;
 
 /// The Table 1 seven-DOF parameters of an instance.
 pub fn full_car_params(p: &ParamValues) -> FullCarParams {
@@ -92,6 +95,15 @@ pub fn flatten(m: &Matrices) -> Vec<f64> {
         out[TYRE_DAMPING + i] = m.c0[(i + 4, i)];
     }
     out[AXLE_HALF_TRACK] = m.p[(4 + RL, Q_AXLE_ROLL)];
+    // Static loads: the body's weight shared between the axles by the lever rule and equally
+    // between the sides (the car is symmetric), plus each front wheel's weight and half the
+    // rear axle's.
+    let g = super::coeffs::GRAVITY;
+    let (a, b) = (out[CORNER_X], -out[CORNER_X + 2]);
+    let (body, wheel, axle) = (m.m[(0, 0)], m.m[(3, 3)], m.m[(5, 5)]);
+    let front = 0.5 * body * g * b / (a + b) + wheel * g;
+    let rear = 0.5 * body * g * a / (a + b) + 0.5 * axle * g;
+    out[STATIC_LOAD..STATIC_LOAD + 4].copy_from_slice(&[front, front, rear, rear]);
     out
 }
 
@@ -180,6 +192,8 @@ pub struct FullObservables {
     pub tyre_force: [f64; 4],
     /// z_w − z₀ at each wheel.
     pub tyre_deflection: [f64; 4],
+    /// The tyre's total load (static load − k_t(z_w − z₀)) at or below zero.
+    pub contact_lost: [bool; 4],
     /// Friction force of each corner's damper (0 where there is none).
     pub friction_force: [f64; 4],
     pub q1: [f64; 4],
@@ -202,13 +216,15 @@ pub struct PointForces {
     pub tyre_deflection: [f64; 4],
 }
 
-/// [`PointForces`] at coordinates q, rates q̇ and road z₀, ż₀ under each wheel.
+/// [`PointForces`] at coordinates q, rates q̇ and road z₀, ż₀ under each wheel; a `unilateral`
+/// tyre cannot pull (its force stops at minus the static load).
 pub fn point_forces(
     v: &[f64],
     q: &[f64],
     qd: &[f64],
     z0: &[f64; 4],
     z0d: &[f64; 4],
+    unilateral: bool,
 ) -> PointForces {
     let mut out = PointForces {
         fa: [0.0; 4],
@@ -224,10 +240,15 @@ pub fn point_forces(
         // The suspension element pushes body corner and contact point apart; the tyre pushes
         // the contact point up from the road.
         let suspension = -v[SPRING + i] * ws - v[DAMPER + i] * wsd;
+        let tyre = -v[TYRE_STIFFNESS + i] * deflection
+            - v[TYRE_DAMPING + i] * (contact_point(v, qd, i) - z0d[i]);
         out.fa[i] = suspension;
         out.fb[i] = -suspension
-            - v[TYRE_STIFFNESS + i] * deflection
-            - v[TYRE_DAMPING + i] * (contact_point(v, qd, i) - z0d[i]);
+            + if unilateral {
+                tyre.max(-v[STATIC_LOAD + i])
+            } else {
+                tyre
+            };
         out.working_space[i] = ws;
         out.working_rate[i] = wsd;
         out.tyre_deflection[i] = deflection;
@@ -276,12 +297,20 @@ pub fn full_car_rhs(
         working_space,
         working_rate,
         tyre_deflection,
-    } = point_forces(v, q, qd, &road.z0, &road.z0d);
+    } = point_forces(
+        v,
+        q,
+        qd,
+        &road.z0,
+        &road.z0d,
+        c.tyre == super::coeffs::Tyre::Unilateral as u32,
+    );
     obs.working_space = working_space;
     obs.working_rate = working_rate;
     obs.tyre_deflection = tyre_deflection;
     for i in 0..4 {
         obs.tyre_force[i] = v[TYRE_STIFFNESS + i] * tyre_deflection[i];
+        obs.contact_lost[i] = v[STATIC_LOAD + i] - obs.tyre_force[i] <= 0.0;
         if c.friction_mask & (1 << i) != 0 {
             let (ws, wsd) = (working_space[i], working_rate[i]);
             let h = HYD0 + 4 * i;
@@ -348,7 +377,7 @@ pub fn full_car_out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) 
 // slots, so the GPU keeps each group in one vec4: accel², |accel| max, ws², |ws| max, tyre²,
 // P_A − p_ref, P_A max, friction power, hydraulic power, active samples; then (bounce², pitch²,
 // roll², count) and (z₀², z̈₀² of the reference wheel, unused, unused).
-pub const FULL_SUMS_LEN: usize = 48;
+pub const FULL_SUMS_LEN: usize = 52;
 pub const FS_ACCEL_SQ: usize = 0;
 pub const FS_ACCEL_ABS_MAX: usize = 4;
 pub const FS_WS_SQ: usize = 8;
@@ -364,6 +393,8 @@ pub const FS_BODY_SQ: usize = 40;
 pub const FS_COUNT: usize = 43;
 pub const FS_ROAD_SQ: usize = 44;
 pub const FS_ROAD_ACC_SQ: usize = 45;
+/// Samples with each tyre's total load at or below zero.
+pub const FS_CONTACT_LOST: usize = 48;
 
 const fn full_sums() -> [Reduce; FULL_SUMS_LEN] {
     let mut r = [Reduce::Sum; FULL_SUMS_LEN];
@@ -492,6 +523,7 @@ impl Model for FullCar {
             s[FS_FRICTION_POWER + i] += -obs.friction_force[i] * obs.working_rate[i];
             s[FS_HYDRAULIC_POWER + i] += y[h + 3] * obs.q1[i];
             s[FS_ACTIVE + i] += if obs.demand_active[i] { 1.0 } else { 0.0 };
+            s[FS_CONTACT_LOST + i] += if obs.contact_lost[i] { 1.0 } else { 0.0 };
         }
         for j in 0..3 {
             s[FS_BODY_SQ + j] += obs.qdd[j] * obs.qdd[j];
@@ -527,6 +559,7 @@ impl Model for FullCar {
                     CornerQuantity::FrictionPowerMean => Some(s[FS_FRICTION_POWER + i] / n),
                     CornerQuantity::HydraulicPowerMean => Some(s[FS_HYDRAULIC_POWER + i] / n),
                     CornerQuantity::ControlActiveFraction => Some(s[FS_ACTIVE + i] / n),
+                    CornerQuantity::TyreContactLossFraction => Some(s[FS_CONTACT_LOST + i] / n),
                 },
                 Some(FullCarSlot::Body(j)) => Some(rms(s[FS_BODY_SQ + j])),
                 None => match m {

@@ -140,9 +140,9 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
             "demand" => {
                 case.demand = Some(as_choice(&at(k), v, Demand::from_name, &Demand::names())?)
             }
-            "tyre" if model != ModelKind::QuarterCar => {
+            "tyre" if model == ModelKind::HydraulicDrive => {
                 return Err(Error::input(format!(
-                    "`{}` applies to model = \"quarter_car\" only",
+                    "`{}` does not apply to model = \"hydraulic_drive\" (it has no tyre)",
                     at(k)
                 )))
             }

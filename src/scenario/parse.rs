@@ -164,7 +164,11 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         modes.road = as_choice("simulation.road", v, Road::from_name, &Road::names())?;
     }
     if let Some(v) = sim.get("tyre") {
-        car_only("simulation.tyre")?;
+        if model == ModelKind::HydraulicDrive {
+            return Err(Error::input(
+                "`simulation.tyre` does not apply to model = \"hydraulic_drive\" (it has no tyre)",
+            ));
+        }
         modes.tyre = as_choice("simulation.tyre", v, Tyre::from_name, &Tyre::names())?;
     }
     if let Some(v) = sim.get("supply") {

@@ -215,7 +215,7 @@ pub fn mode_fields(model: ModelKind) -> &'static [&'static str] {
     match model {
         ModelKind::QuarterCar => &["model", "control", "road", "supply", "tyre"],
         ModelKind::HydraulicDrive => &["model", "demand", "supply"],
-        ModelKind::FullCar => &["model", "road", "supply"],
+        ModelKind::FullCar => &["model", "road", "supply", "tyre"],
     }
 }
 
@@ -224,7 +224,7 @@ pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
     match ModelKind::ALL[c.model as usize] {
         ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, c.tyre],
         ModelKind::HydraulicDrive => [c.model, 0, 0, c.supply, c.demand],
-        ModelKind::FullCar => [c.model, 0, c.road, c.supply, 0],
+        ModelKind::FullCar => [c.model, 0, c.road, c.supply, c.tyre],
     }
 }
 
