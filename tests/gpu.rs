@@ -174,10 +174,12 @@ const RELATIVE_TOLERANCE: f64 = 0.005;
 /// lightly damped high-frequency mode (a wheel hop at a friction corner, which has no viscous
 /// damper, while its friction is negligible). f32 rounding shifts that oscillation's phase a
 /// little every step, so after 4·10⁴ steps the peak can move by a fraction of the oscillation's
-/// amplitude while every RMS agrees: measured 0.56–0.75 % on a 4.6 m/s² peak with the body
-/// acceleration RMS within 2e-5 and the road, tyre force and working space within 2e-7
-/// (parameter sensitivity ruled out: the f64 reference fed the GPU's f32-rounded coefficients
-/// moves the peak by 7e-8). 1 % for these metrics, the 99th percentile unchanged.
+/// amplitude while every RMS agrees. Examined on one instance: 0.56–0.75 % on a 4.6 m/s² peak
+/// with the body acceleration RMS within 2e-5 and the road, tyre force and working space
+/// within 2e-7 (parameter sensitivity ruled out: the f64 reference fed the GPU's f32-rounded
+/// coefficients moves the peak by 7e-8). Over the 2 000 instances the worst peak is 0.95 %
+/// (rear right, random road), the 99th percentile 5.6e-4. 1 % for these metrics, the 99th
+/// percentile unchanged; a broad loss of precision still fails the percentile.
 const FULL_CAR_PEAK_TOLERANCE: f64 = 0.01;
 /// The 99th percentile of the same relative differences: a quarter of the tolerance.
 const P99_TOLERANCE: f64 = RELATIVE_TOLERANCE / 4.0;

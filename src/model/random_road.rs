@@ -174,6 +174,9 @@ pub fn track_start(c: &Coeffs, track: u32) -> Track {
 }
 
 /// The road (z, ż, z̈) at a grid position, advancing the generator to it (positions only grow).
+/// Within the step limit ([`max_step`]) a sample is at most one interval past the previous
+/// one, and the GPU twin (`road_sample`) advances once with an `if`; this loop gives the same
+/// road there and stays right at any step (a batch built without the stability check).
 pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -> [f64; 3] {
     let Some(pos) = at else {
         return [0.0; 3];
