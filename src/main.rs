@@ -256,11 +256,16 @@ fn run(cli: Cli) -> Result<(), Error> {
             params,
             backend,
             out,
+            seeds,
         } => {
-            let plan =
-                command::simulate::prepare(&scenario, params.as_deref(), out.as_deref(), &|n| {
-                    eprintln!("planning {n} instances (every one is checked and costed first)…")
-                })?;
+            let args = command::simulate::SimulateArgs {
+                params: params.as_deref(),
+                out: out.as_deref(),
+                seeds,
+            };
+            let plan = command::simulate::prepare(&scenario, &args, &|n| {
+                eprintln!("planning {n} instances (every one is checked and costed first)…")
+            })?;
             if let Some(note) = &plan.note {
                 eprintln!("note: {note}");
             }
@@ -328,7 +333,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &objective.metric,
                 objective.case.as_deref(),
                 objective.baseline.as_deref(),
-            )?;
+            )?
+            .with_seeds(&sc, objective.seeds)?;
             settings.check()?;
             study(&out_dir, backend, |backend, progress| {
                 let (result, files) = command::explore::sensitivity(
@@ -355,7 +361,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &objective.metric,
                 objective.case.as_deref(),
                 objective.baseline.as_deref(),
-            )?;
+            )?
+            .with_seeds(&sc, objective.seeds)?;
             frictionmap::explore::map::axes(&sc, &x, &y)?;
             frictionmap::explore::map::check_steps(steps)?;
             study(&out_dir, backend, |backend, progress| {

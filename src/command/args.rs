@@ -77,6 +77,12 @@ pub struct ObjectiveArgs {
     /// The [[case]] whose metric is studied (needed when there are several).
     #[arg(long)]
     pub case: Option<String>,
+    /// Evaluate every point on N road realisations (road_seed, road_seed + 1, …; 2 to 1000;
+    /// random and iso8608 roads) and study their mean (a ratio is taken seed by seed). The
+    /// tables gain the standard error and the 95 % Student-t interval; a ratio map hatches
+    /// the cells whose interval contains 1.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub seeds: Option<usize>,
 }
 
 /// The integrator and, on a GPU, how its pipelines are specialised.
@@ -123,6 +129,12 @@ pub enum Command {
         /// beside it.
         #[arg(long, value_name = "FILE.csv")]
         out: Option<PathBuf>,
+        /// Evaluate every instance on N road realisations (road_seed, road_seed + 1, …; 2 to
+        /// 1000; random and iso8608 roads). Each row then holds the mean of every metric over
+        /// the seeds with METRIC_se, METRIC_ci_low and METRIC_ci_high (standard error, 95 %
+        /// Student-t interval); every replicate's own row goes to FILE.seeds.csv.
+        #[arg(long, value_name = "N", allow_negative_numbers = true)]
+        seeds: Option<usize>,
     },
     /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
     /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.

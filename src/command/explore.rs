@@ -26,6 +26,9 @@ fn study_metadata(
     m.insert("metric".into(), json!(objective.metric.name()));
     m.insert("case".into(), json!(objective.case));
     m.insert("baseline".into(), json!(objective.baseline));
+    if objective.seeds > 1 {
+        m.insert("seeds".into(), json!(objective.seeds));
+    }
     for (k, v) in study {
         m.insert(k.into(), v);
     }
@@ -220,16 +223,24 @@ pub fn map(
         Some(b) => format!("{} / {b}", objective.metric.name()),
         None => format!("{} [{}]", objective.metric.name(), objective.metric.unit()),
     };
-    crate::plot::heatmap(
+    let level = objective.baseline.as_ref().map(|_| 1.0);
+    let hatch = level.map(|l| map.straddles(l)).unwrap_or_default();
+    let seeds = if objective.seeds > 1 {
+        format!(", mean of {} seeds", objective.seeds)
+    } else {
+        String::new()
+    };
+    crate::plot::heatmap_hatched(
         &out_dir.join("map"),
         &map.xs,
         &map.ys,
         &map.values(),
+        &hatch,
         &axis(&map.x),
         &axis(&map.y),
         &z_label,
-        objective.baseline.as_ref().map(|_| 1.0),
-        &format!("{} of {}", objective.label(), sc.source),
+        level,
+        &format!("{} of {}{seeds}", objective.label(), sc.source),
     )?;
     Ok(["map.csv", "map.png", "map.svg", "map.meta.json"]
         .iter()

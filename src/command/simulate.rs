@@ -10,6 +10,7 @@ use crate::model::ModelKind;
 use crate::params::Param;
 use crate::run::output::{csv::write_error, meta::to_json};
 use crate::run::output::{metadata_path, run_metadata, OutputFile, ResultWriter, RunRecord};
+use crate::run::replicates::ReplicateWriter;
 use crate::run::{choose_step, run_streaming, Backend, Job, StreamSummary};
 use crate::scenario::Scenario;
 use std::io::Write;
@@ -25,6 +26,8 @@ pub struct SimulatePlan {
     pub steps: Vec<f64>,
     /// A remark on the input (kept in the metadata too).
     pub note: Option<String>,
+    /// Road realisations per instance (`--seeds`; 1 without).
+    pub seeds: usize,
     out: Option<Outputs>,
 }
 
@@ -32,38 +35,73 @@ struct Outputs {
     csv: OutputFile,
     /// None where the CSV goes to a special file (`/dev/null`, a FIFO).
     meta: Option<OutputFile>,
+    /// With `--seeds`, every replicate's own row (`FILE.seeds.csv`), beside a regular file.
+    per_seed: Option<OutputFile>,
+}
+
+/// What `simulate` was asked for beyond the scenario.
+#[derive(Clone, Copy, Default)]
+pub struct SimulateArgs<'a> {
+    /// `--params FILE.csv`: the instances, replacing the `[sweep]`.
+    pub params: Option<&'a Path>,
+    /// `--out FILE.csv` (standard output without).
+    pub out: Option<&'a Path>,
+    /// `--seeds N`: every instance on N road realisations, summarised.
+    pub seeds: Option<usize>,
 }
 
 /// Instances from which costing a plan takes long enough (seconds) that the caller is told
 /// first.
 pub const LARGE_PLAN: usize = 100_000;
 
+/// The per-seed table beside a result file: `results.csv` → `results.seeds.csv`.
+pub fn per_seed_path(csv_path: &Path) -> PathBuf {
+    csv_path.with_extension("seeds.csv")
+}
+
 /// Reads the scenario (and `--params`), opens the output files and chooses the step.
 /// `large(n)` is called before a plan of at least [`LARGE_PLAN`] instances is costed.
 pub fn prepare(
     scenario: &Path,
-    params: Option<&Path>,
-    out: Option<&Path>,
+    args: &SimulateArgs,
     large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
     let sc = Scenario::load(scenario)?;
-    let job = simulate_job(&sc, params)?;
+    let mut job = simulate_job(&sc, args.params)?;
+    if let Some(n) = args.seeds {
+        let varies = match args.params {
+            Some(_) if job.columns.params.contains(&crate::params::Param::RoadSeed) => {
+                Some("the --params table".to_string())
+            }
+            _ => sc.varies_road_seed(sc.design.is_some()),
+        };
+        job = crate::run::replicates::replicate(job, n, varies.as_deref())?;
+    }
     if job.instances.len() >= LARGE_PLAN {
         large(job.instances.len());
     }
-    let out = match out {
+    let out = match args.out {
         None => None,
         Some(path) => {
             let csv = OutputFile::create(path, "--out")?;
-            let meta = if csv.is_regular() {
-                Some(OutputFile::create(
-                    &metadata_path(path),
-                    &format!("--out {}: its metadata file", path.display()),
-                )?)
-            } else {
-                None
+            let beside = |file: PathBuf, what: &str| {
+                OutputFile::create(&file, &format!("--out {}: its {what}", path.display()))
             };
-            Some(Outputs { csv, meta })
+            let (meta, per_seed) = if csv.is_regular() {
+                (
+                    Some(beside(metadata_path(path), "metadata file")?),
+                    args.seeds
+                        .map(|_| beside(per_seed_path(path), "per-seed table"))
+                        .transpose()?,
+                )
+            } else {
+                (None, None)
+            };
+            Some(Outputs {
+                csv,
+                meta,
+                per_seed,
+            })
         }
     };
     let crate::run::Plan { cost, steps } = choose_step(&job)?;
@@ -74,6 +112,7 @@ pub fn prepare(
         cost,
         steps,
         note,
+        seeds: args.seeds.unwrap_or(1),
         out,
     })
 }
@@ -85,45 +124,82 @@ pub struct SimulateReport {
     pub written: Vec<PathBuf>,
 }
 
+/// Streams the plan's rows into `out` (and the per-seed rows into `per_seed`), flushed;
+/// errors name `shown`.
+fn stream<W: Write, S: Write>(
+    plan: &SimulatePlan,
+    backend: &Backend,
+    out: W,
+    per_seed: Option<S>,
+    shown: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<StreamSummary, Error> {
+    let columns = &plan.job.columns;
+    let precision = backend.precision();
+    let written = |e: csv::Error| naming(write_error(e), shown);
+    let flushed = |w: &mut dyn Write| w.flush().map_err(|e| Error::io(shown, e));
+    if plan.seeds > 1 {
+        let mut writer =
+            ReplicateWriter::new(out, per_seed, columns, precision, plan.seeds).map_err(written)?;
+        let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
+            .map_err(|e| naming(e, shown))?;
+        let (mut out, per_seed) = writer.finish().map_err(written)?;
+        flushed(&mut out)?;
+        if let Some(mut s) = per_seed {
+            flushed(&mut s)?;
+        }
+        Ok(summary)
+    } else {
+        let mut writer = ResultWriter::new(out, columns, precision).map_err(written)?;
+        let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
+            .map_err(|e| naming(e, shown))?;
+        flushed(&mut writer.finish().map_err(written)?)?;
+        Ok(summary)
+    }
+}
+
 /// Runs the plan and writes its files; `progress` gets instance-steps done.
 pub fn run(
     plan: SimulatePlan,
     backend: &Backend,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<SimulateReport, Error> {
-    let columns = &plan.job.columns;
-    let precision = backend.precision();
-    match plan.out {
+    match &plan.out {
         None => {
             let stdout = std::io::stdout();
-            let mut writer =
-                ResultWriter::new(std::io::BufWriter::new(stdout.lock()), columns, precision)
-                    .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
-                .map_err(|e| naming(e, Path::new("standard output")))?;
-            writer
-                .finish()
-                .map_err(|e| naming(write_error(e), Path::new("standard output")))?
-                .flush()
-                .map_err(|e| Error::io(Path::new("standard output"), e))?;
+            let summary = stream(
+                &plan,
+                backend,
+                std::io::BufWriter::new(stdout.lock()),
+                None::<std::io::Sink>,
+                Path::new("standard output"),
+                progress,
+            )?;
             Ok(SimulateReport {
                 summary,
                 written: vec![],
             })
         }
-        Some(Outputs { mut csv, meta }) => {
+        Some(_) => {
+            let mut plan = plan;
+            let Outputs {
+                mut csv,
+                meta,
+                mut per_seed,
+            } = plan.out.take().expect("matched Some");
             let shown = csv.path().to_path_buf();
-            let mut writer =
-                ResultWriter::new(std::io::BufWriter::new(csv.file()), columns, precision)
-                    .map_err(write_error)?;
-            let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
-                .map_err(|e| naming(e, &shown))?;
-            writer
-                .finish()
-                .map_err(|e| naming(write_error(e), &shown))?
-                .flush()
-                .map_err(|e| Error::io(&shown, e))?;
+            let summary = stream(
+                &plan,
+                backend,
+                std::io::BufWriter::new(csv.file()),
+                per_seed.as_mut().map(|f| std::io::BufWriter::new(f.file())),
+                &shown,
+                progress,
+            )?;
             let mut written = vec![shown];
+            if let Some(f) = &per_seed {
+                written.push(f.path().to_path_buf());
+            }
             let record = RunRecord {
                 scenario: &plan.scenario.source,
                 modes: plan.scenario.modes,
@@ -131,6 +207,7 @@ pub fn run(
                 warnings: &plan.job.warnings,
                 backend,
                 timing: plan.job.timing,
+                seeds: plan.seeds,
                 summary,
             };
             if let Some(mut meta) = meta {
@@ -140,6 +217,9 @@ pub fn run(
                     .map_err(|e| Error::io(meta.path(), e))?;
                 written.push(meta.path().to_path_buf());
                 csv.commit()?;
+                if let Some(f) = per_seed {
+                    f.commit()?;
+                }
                 meta.commit()?;
             } else {
                 csv.commit()?;

@@ -110,7 +110,24 @@ impl Map {
             .collect()
     }
 
-    /// `map.csv`: x, y, the output, and the raw metric of each case.
+    /// hatch[iy][ix]: the cell's 95 % interval over the seeds contains `level` (empty without
+    /// replicates).
+    pub fn straddles(&self, level: f64) -> Vec<Vec<bool>> {
+        if self.objective.seeds <= 1 {
+            return vec![];
+        }
+        self.evaluations
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .map(|e| e.ci95.is_some_and(|(lo, hi)| lo <= level && level <= hi))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// `map.csv`: x, y, the output, the raw metric of each case (with several seeds, their
+    /// means over the seeds, then the output's standard error and 95 % interval).
     pub fn csv(&self) -> Result<Vec<u8>, Error> {
         let mut w = csv::Writer::from_writer(Vec::new());
         let err = |e: csv::Error| Error::input(format!("writing map.csv: {e}"));
@@ -126,6 +143,15 @@ impl Map {
                 self.objective.case.clone().unwrap_or_default()
             ));
             header.push(format!("{metric}:{b}"));
+        }
+        let seeds = self.objective.seeds > 1;
+        if seeds {
+            let label = self.objective.label();
+            header.extend([
+                format!("{label}_se"),
+                format!("{label}_ci_low"),
+                format!("{label}_ci_high"),
+            ]);
         }
         w.write_record(&header).map_err(err)?;
         let cell = |v: Option<f64>| {
@@ -143,6 +169,11 @@ impl Map {
                 if self.objective.baseline.is_some() {
                     r.push(cell(e.case_metric));
                     r.push(cell(e.baseline_metric));
+                }
+                if seeds {
+                    r.push(cell(e.se));
+                    r.push(cell(e.ci95.map(|c| c.0)));
+                    r.push(cell(e.ci95.map(|c| c.1)));
                 }
                 w.write_record(&r).map_err(err)?;
             }

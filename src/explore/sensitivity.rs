@@ -100,6 +100,9 @@ pub struct Sensitivity {
     /// (label columns, point, value) of every evaluated point, in evaluation order.
     pub samples: Vec<(Vec<String>, ParamValues, f64)>,
     pub sample_label_columns: Vec<&'static str>,
+    /// With several seeds per point, each sample's standard error over its seeds (its value
+    /// is then their mean); `None` with one seed.
+    pub sample_se: Option<Vec<Option<f64>>>,
     /// What was run (steps, instances, distinct instances computed, time).
     pub stats: super::study::RunStats,
 }
@@ -191,6 +194,7 @@ pub fn run(
                 indices,
                 samples,
                 sample_label_columns: vec!["matrix"],
+                sample_se: (objective.seeds > 1).then(|| evals.iter().map(|e| e.se).collect()),
                 stats,
             })
         }
@@ -234,6 +238,7 @@ pub fn run(
                 indices,
                 samples,
                 sample_label_columns: vec!["trajectory", "step"],
+                sample_se: (objective.seeds > 1).then(|| evals.iter().map(|e| e.se).collect()),
                 stats,
             })
         }
@@ -273,12 +278,18 @@ impl Sensitivity {
         header.extend(self.sample_label_columns.iter().map(|s| s.to_string()));
         header.extend(self.axes.iter().map(|a| a.param.name().to_string()));
         header.push(self.objective.clone());
+        if self.sample_se.is_some() {
+            header.push(format!("{}_se", self.objective));
+        }
         w.write_record(&header).map_err(err)?;
         for (i, (labels, p, v)) in self.samples.iter().enumerate() {
             let mut row = vec![i.to_string()];
             row.extend(labels.iter().cloned());
             row.extend(self.axes.iter().map(|a| format_value(p[a.param])));
             row.push(format_value(*v));
+            if let Some(se) = &self.sample_se {
+                row.push(se[i].map(format_value).unwrap_or_default());
+            }
             w.write_record(&row).map_err(err)?;
         }
         w.into_inner()

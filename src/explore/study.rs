@@ -23,6 +23,10 @@ pub struct Objective {
     /// If set, the output is metric(case) / metric(baseline) at the same point — below 1 the
     /// case beats the baseline ("better than passive").
     pub baseline: Option<String>,
+    /// Road realisations per point (`--seeds`): the output is the mean over seeds
+    /// `road_seed … road_seed + seeds − 1` of its value at each seed (a ratio is taken seed by
+    /// seed, paired), with its standard error and 95 % interval. 1: one road.
+    pub seeds: usize,
 }
 
 impl Objective {
@@ -97,6 +101,7 @@ impl Objective {
             metric,
             case,
             baseline,
+            seeds: 1,
         };
         for inst in obj.instances(scenario, &[scenario.fixed]) {
             if !metric.applies(inst.modes) {
@@ -111,6 +116,21 @@ impl Objective {
             }
         }
         Ok(obj)
+    }
+
+    /// The objective evaluated on `seeds` road realisations per point (checked against the
+    /// scenario: a random road in every case, `road_seed` not varied otherwise).
+    pub fn with_seeds(mut self, scenario: &Scenario, seeds: Option<usize>) -> Result<Self, Error> {
+        if let Some(n) = seeds {
+            let sample = self.instances(scenario, &[scenario.fixed]);
+            crate::run::replicates::check_seeds(
+                n,
+                &sample,
+                scenario.varies_road_seed(true).as_deref(),
+            )?;
+            self.seeds = n;
+        }
+        Ok(self)
     }
 
     /// The column name of the output, e.g. `body_accel_rms` or `body_accel_rms/passive`.
@@ -144,13 +164,38 @@ impl Objective {
     }
 }
 
-/// Values of one evaluated point: the output and the raw metric of each case.
+/// Values of one evaluated point: the output and the raw metric of each case (with several
+/// seeds, their means over the seeds, and the output's standard error and 95 % interval).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Evaluation {
     /// The objective (NaN where an instance diverged or the metric is empty).
     pub value: f64,
     pub case_metric: Option<f64>,
     pub baseline_metric: Option<f64>,
+    /// Standard error of `value` over the seeds (None with one seed, or where undefined).
+    pub se: Option<f64>,
+    /// 95 % Student-t interval of `value` over the seeds.
+    pub ci95: Option<(f64, f64)>,
+}
+
+impl Evaluation {
+    /// The mean of a point's evaluations at its seeds (see [`crate::numerics::stats`]): NaN and
+    /// no interval if any seed gave none.
+    fn over_seeds(at_seeds: &[Evaluation]) -> Evaluation {
+        use crate::numerics::stats::replicates;
+        let mean = |v: Vec<f64>| replicates(&v).map(|r| r.mean);
+        let value = replicates(&at_seeds.iter().map(|e| e.value).collect::<Vec<_>>());
+        let metric = |f: fn(&Evaluation) -> Option<f64>| {
+            mean(at_seeds.iter().map(|e| f(e).unwrap_or(f64::NAN)).collect())
+        };
+        Evaluation {
+            value: value.map_or(f64::NAN, |r| r.mean),
+            case_metric: metric(|e| e.case_metric),
+            baseline_metric: metric(|e| e.baseline_metric),
+            se: value.and_then(|r| r.se),
+            ci95: value.and_then(|r| r.ci95),
+        }
+    }
 }
 
 /// What a study ran: the smallest and largest step, the instances it stands for and the
@@ -164,11 +209,53 @@ pub struct RunStats {
     pub wall_seconds: f64,
 }
 
-/// Evaluates the objective at every point, in batches of [`POINTS_PER_BATCH`], each instance at
-/// its own step (chosen or checked over every instance first) and the plan costed; returns the
-/// evaluations and what was run. `progress` hears the cost first, then points
-/// done after each batch.
+/// Evaluates the objective at every point (at each of its seeds, then their mean), in batches
+/// of [`POINTS_PER_BATCH`], each instance at its own step (chosen or checked over every
+/// instance first) and the plan costed; returns one evaluation per point and what was run.
+/// `progress` hears the cost first, then points done after each batch.
 pub fn evaluate(
+    scenario: &Scenario,
+    objective: &Objective,
+    points: &[ParamValues],
+    backend: &Backend,
+    progress: &dyn crate::run::Progress,
+) -> Result<(Vec<Evaluation>, RunStats), Error> {
+    let n = objective.seeds;
+    if n <= 1 {
+        return evaluate_points(scenario, objective, points, backend, progress);
+    }
+    let at_seeds: Vec<ParamValues> = points
+        .iter()
+        .flat_map(|p| {
+            (0..n).map(move |j| {
+                let mut q = *p;
+                q[crate::params::Param::RoadSeed] += j as f64;
+                q
+            })
+        })
+        .collect();
+    /// Reports points, not point-seeds.
+    struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);
+    impl crate::run::Progress for PerPoint<'_> {
+        fn planned(&self, cost: &crate::engine::plan::Cost) {
+            self.0.planned(cost)
+        }
+        fn advanced(&self, done: usize, total: usize) {
+            self.0.advanced(done / self.1, total / self.1)
+        }
+    }
+    let (evals, stats) = evaluate_points(
+        scenario,
+        objective,
+        &at_seeds,
+        backend,
+        &PerPoint(progress, n),
+    )?;
+    Ok((evals.chunks(n).map(Evaluation::over_seeds).collect(), stats))
+}
+
+/// [`evaluate`] at one seed per point.
+fn evaluate_points(
     scenario: &Scenario,
     objective: &Objective,
     points: &[ParamValues],
@@ -251,6 +338,8 @@ pub fn evaluate(
                 value,
                 case_metric,
                 baseline_metric,
+                se: None,
+                ci95: None,
             });
         }
         progress.advanced(out.len(), n);

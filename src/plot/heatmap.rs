@@ -142,6 +142,8 @@ struct Heatmap<'a> {
     contour: Option<(f64, Vec<Polyline>)>,
     any_missing: bool,
     colours: ColourRange,
+    /// hatch[iy][ix]: the cell's interval straddles the contour level (empty: none hatched).
+    hatch: &'a [Vec<bool>],
 }
 
 /// Heat map of `z[iy][ix]` over the grid `x` × `y` with a colour bar, written to
@@ -168,6 +170,43 @@ pub fn heatmap(
     contour_level: Option<f64>,
     title: &str,
 ) -> Result<(), Error> {
+    heatmap_hatched(
+        out_stem,
+        x,
+        y,
+        z,
+        &[],
+        x_axis,
+        y_axis,
+        z_label,
+        contour_level,
+        title,
+    )
+}
+
+/// [`heatmap`] with the cells where `hatch[iy][ix]` is true hatched (a replicated map's cells
+/// whose 95 % interval contains the contour level: the sign of z − level is not resolved
+/// there), listed in the legend. `hatch` is empty or has the shape of `z`.
+#[allow(clippy::too_many_arguments)]
+pub fn heatmap_hatched(
+    out_stem: &Path,
+    x: &[f64],
+    y: &[f64],
+    z: &[Vec<f64>],
+    hatch: &[Vec<bool>],
+    x_axis: &Axis,
+    y_axis: &Axis,
+    z_label: &str,
+    contour_level: Option<f64>,
+    title: &str,
+) -> Result<(), Error> {
+    if !hatch.is_empty()
+        && (hatch.len() != z.len() || hatch.iter().zip(z).any(|(h, r)| h.len() != r.len()))
+    {
+        return Err(Error::input(
+            "heat map hatch must have the shape of z (one flag per cell)",
+        ));
+    }
     check_coordinates("heat map x", x, x_axis)?;
     check_coordinates("heat map y", y, y_axis)?;
     for (name, v) in [("x", x), ("y", y)] {
@@ -230,9 +269,13 @@ pub fn heatmap(
         contour,
         any_missing: z.iter().flatten().any(|v| !v.is_finite()),
         colours,
+        hatch,
     };
     render(out_stem, &fig)
 }
+
+/// The legend's entry for hatched cells.
+pub const HATCH_LABEL: &str = "95 % interval contains the break-even level";
 
 /// Text of a contour level for the legend.
 fn level_text(c: f64) -> String {
@@ -256,6 +299,9 @@ impl Figure for Heatmap<'_> {
         }
         if self.any_missing {
             legend.push((Swatch::Patch(NO_VALUE_GREY), "no value".to_string()));
+        }
+        if self.hatch.iter().flatten().any(|&h| h) {
+            legend.push((Swatch::Hatch, HATCH_LABEL.to_string()));
         }
         if self.colours.clipped {
             legend.push((
@@ -313,6 +359,33 @@ impl Figure for Heatmap<'_> {
                 )
             })
         }))?;
+        // Hatching: four diagonals per cell, at fractions of its edges (geometric on a log
+        // axis, so they stay straight on the page).
+        let at = |e0: f64, e1: f64, t: f64, log: bool| {
+            if log {
+                e0 * (e1 / e0).powf(t)
+            } else {
+                e0 + (e1 - e0) * t
+            }
+        };
+        for (iy, row) in self.hatch.iter().enumerate() {
+            for (ix, _) in row.iter().enumerate().filter(|(_, &h)| h) {
+                let (x0, x1) = (self.x_edges[ix], self.x_edges[ix + 1]);
+                let (y0, y1) = (self.y_edges[iy], self.y_edges[iy + 1]);
+                let px = |t| at(x0, x1, t, self.x_axis.log);
+                let py = |t| at(y0, y1, t, self.y_axis.log);
+                let lines = [
+                    [(px(0.0), py(0.5)), (px(0.5), py(0.0))],
+                    [(px(0.0), py(1.0)), (px(1.0), py(0.0))],
+                    [(px(0.5), py(1.0)), (px(1.0), py(0.5))],
+                ];
+                chart.draw_series(
+                    lines
+                        .into_iter()
+                        .map(|l| PathElement::new(l.to_vec(), super::style::HATCH.stroke_width(1))),
+                )?;
+            }
+        }
         if let Some((_, lines)) = &self.contour {
             let (under, over) = contour_styles();
             for style in [under, over] {
@@ -419,6 +492,26 @@ mod tests {
                 "break-even (z = 1)",
             ],
         );
+        std::fs::remove_dir_all(stem.parent().unwrap()).unwrap();
+    }
+
+    #[test]
+    fn cells_whose_interval_straddles_the_level_are_hatched_and_said_so() {
+        let (x, y, z) = sample_map();
+        let stem = out_dir("hatched").join("map");
+        let mut hatch: Vec<Vec<bool>> = z.iter().map(|r| vec![false; r.len()]).collect();
+        hatch[0][0] = true;
+        let lx = Axis::log("actuator_volume [m3]");
+        let ly = Axis::linear("body_mass [kg]");
+        heatmap_hatched(&stem, &x, &y, &z, &hatch, &lx, &ly, "ratio", Some(1.0), "").unwrap();
+        check_files(&stem, &[HATCH_LABEL]);
+        // Nothing hatched: no legend entry.
+        let none: Vec<Vec<bool>> = z.iter().map(|r| vec![false; r.len()]).collect();
+        heatmap_hatched(&stem, &x, &y, &z, &none, &lx, &ly, "ratio", Some(1.0), "").unwrap();
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        assert!(!svg.contains(HATCH_LABEL));
+        let e = heatmap_hatched(&stem, &x, &y, &z, &hatch[1..], &lx, &ly, "", None, "");
+        assert!(e.unwrap_err().message.contains("shape of z"));
         std::fs::remove_dir_all(stem.parent().unwrap()).unwrap();
     }
 }

@@ -15,6 +15,8 @@ pub(super) enum Swatch {
     Patch(RGBColor),
     /// The heat map's iso-line.
     Contour,
+    /// Hatched box (cells whose interval straddles the contour level).
+    Hatch,
 }
 
 const SWATCH_W: i32 = 34;
@@ -47,6 +49,25 @@ fn draw_swatch<DB: DrawingBackend>(
             let (under, over) = contour_styles();
             root.draw(&PathElement::new(vec![(x, y), (x + SWATCH_W, y)], under))?;
             root.draw(&PathElement::new(vec![(x, y), (x + SWATCH_W, y)], over))?;
+        }
+        Swatch::Hatch => {
+            let (x0, x1, y0, y1) = (x + 6, x + SWATCH_W - 6, y - 8, y + 8);
+            for k in 1..4 {
+                let t = (x1 - x0) * k / 4;
+                root.draw(&PathElement::new(
+                    vec![(x0 + t, y1), (x0, y1 - (y1 - y0) * k / 4)],
+                    super::style::HATCH.stroke_width(1),
+                ))?;
+                root.draw(&PathElement::new(
+                    vec![(x1, y0 + (y1 - y0) * k / 4), (x0 + t, y0)],
+                    super::style::HATCH.stroke_width(1),
+                ))?;
+            }
+            root.draw(&PathElement::new(
+                vec![(x0, y1), (x1, y0)],
+                super::style::HATCH.stroke_width(1),
+            ))?;
+            root.draw(&Rectangle::new([(x0, y0), (x1, y1)], FRAME.stroke_width(1)))?;
         }
     }
     Ok(())

@@ -16,9 +16,13 @@ use crate::error::Error;
 use crate::model::metrics::Metric;
 use crate::params::{self, Param};
 
+/// Per series, per point: the interval drawn as a band around the line (empty: no bands).
+pub type Bands = [Vec<Option<(f64, f64)>>];
+
 struct Lines<'a> {
     title: &'a str,
     series: &'a [(String, Vec<(f64, f64)>)],
+    bands: &'a Bands,
     x_axis: &'a Axis,
     y_axis: &'a Axis,
     xs: Scale,
@@ -38,6 +42,28 @@ pub fn lines(
     y_axis: &Axis,
     title: &str,
 ) -> Result<(), Error> {
+    lines_with_bands(out_stem, series, &[], x_axis, y_axis, title)
+}
+
+/// [`lines`] with a shaded band around each series where `bands[k][i] = Some((lo, hi))` (an
+/// interval of point i of series k); `bands` is empty or has one entry per point. The axes
+/// take in the bands.
+pub fn lines_with_bands(
+    out_stem: &Path,
+    series: &[(String, Vec<(f64, f64)>)],
+    bands: &Bands,
+    x_axis: &Axis,
+    y_axis: &Axis,
+    title: &str,
+) -> Result<(), Error> {
+    if !bands.is_empty()
+        && (bands.len() != series.len()
+            || bands.iter().zip(series).any(|(b, s)| b.len() != s.1.len()))
+    {
+        return Err(Error::input(
+            "line plot: bands must have one entry per point of each series",
+        ));
+    }
     if series.is_empty() {
         return Err(Error::input("line plot: no series"));
     }
@@ -66,11 +92,24 @@ pub fn lines(
     if finite.is_empty() {
         return Err(Error::input("line plot: no point with finite coordinates"));
     }
+    // The band ends that can be drawn (finite, positive on a log axis).
+    let band_ends = bands
+        .iter()
+        .zip(series)
+        .flat_map(|(b, s)| b.iter().zip(&s.1))
+        .filter(|(_, p)| p.0.is_finite())
+        .flat_map(|(b, _)| b.iter().flat_map(|(lo, hi)| [*lo, *hi]))
+        .filter(|v| v.is_finite() && (!y_axis.log || *v > 0.0));
     let (x_lo, x_hi) = padded_range(finite.iter().map(|p| p.0), x_axis.log, 0.03);
-    let (y_lo, y_hi) = padded_range(finite.iter().map(|p| p.1), y_axis.log, 0.05);
+    let (y_lo, y_hi) = padded_range(
+        finite.iter().map(|p| p.1).chain(band_ends),
+        y_axis.log,
+        0.05,
+    );
     let fig = Lines {
         title,
         series,
+        bands,
         x_axis,
         y_axis,
         xs: Scale::numeric(x_lo, x_hi, x_axis.log, 7),
@@ -115,15 +154,24 @@ pub fn plot_csv(
     };
     let (ix, iy) = (col(x)?, col(y)?);
     let icase = headers.iter().position(|h| h == "case");
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    // An interval written by `--seeds` (METRIC_ci_low, METRIC_ci_high), drawn as a band.
+    let ci_col = |end: &str| headers.iter().position(|h| h == format!("{y}_ci_{end}"));
+    let ici = ci_col("low").zip(ci_col("high"));
+    // (case, [(x, y, interval)]) in first-seen order.
+    type Row = (f64, f64, Option<(f64, f64)>);
+    let mut series: Vec<(String, Vec<Row>)> = Vec::new();
     for (n, rec) in reader.records().enumerate() {
         let rec = rec.map_err(|e| Error::input(format!("{where_}: row {}: {e}", n + 1)))?;
         let case = icase.map(|i| rec[i].to_string()).unwrap_or_default();
-        let num = |i: usize| rec[i].parse::<f64>().unwrap_or(f64::NAN);
-        let (xv, yv) = (num(ix), num(iy));
+        let num = |i: usize| {
+            rec.get(i)
+                .and_then(|c| c.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let row = (num(ix), num(iy), ici.map(|(l, h)| (num(l), num(h))));
         match series.iter_mut().find(|s| s.0 == case) {
-            Some(s) => s.1.push((xv, yv)),
-            None => series.push((case, vec![(xv, yv)])),
+            Some(s) => s.1.push(row),
+            None => series.push((case, vec![row])),
         }
     }
     if !series
@@ -134,12 +182,43 @@ pub fn plot_csv(
             "{where_}: no row has numbers in both `{x}` and `{y}`; choose numeric columns"
         )));
     }
+    // Rows of a case that share x (a road_seed sweep, replicates) are one point: their mean,
+    // with its 95 % interval as the band.
+    let mut repeated = 0;
     for s in &mut series {
         s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
         if s.0.is_empty() {
             s.0 = y.to_string();
         }
+        let mut merged: Vec<Row> = Vec::new();
+        for group in
+            s.1.chunk_by(|a, b| a.0 == b.0 || (a.0.is_nan() && b.0.is_nan()))
+        {
+            if group.len() == 1 || group[0].0.is_nan() {
+                merged.extend_from_slice(group);
+                continue;
+            }
+            repeated = repeated.max(group.len());
+            let ys: Vec<f64> = group.iter().map(|r| r.1).collect();
+            merged.push(match crate::numerics::stats::replicates(&ys) {
+                Some(r) => (group[0].0, r.mean, r.ci95),
+                None => (group[0].0, f64::NAN, None),
+            });
+        }
+        s.1 = merged;
     }
+    let bands: Vec<Vec<Option<(f64, f64)>>> = if ici.is_some() || repeated > 0 {
+        series
+            .iter()
+            .map(|s| s.1.iter().map(|r| r.2).collect())
+            .collect()
+    } else {
+        vec![]
+    };
+    let series: Vec<(String, Vec<(f64, f64)>)> = series
+        .into_iter()
+        .map(|(name, rows)| (name, rows.into_iter().map(|r| (r.0, r.1)).collect()))
+        .collect();
     let label = |name: &str| {
         let unit = Param::from_name(name)
             .map(|p| p.spec().unit)
@@ -155,9 +234,17 @@ pub fn plot_csv(
             csv_path.file_stem().unwrap_or_default().to_string_lossy()
         ))
     });
-    lines(
+    let title = if repeated > 0 {
+        format!("{y} against {x} (mean of {repeated} rows, 95 % interval)")
+    } else if ici.is_some() {
+        format!("{y} against {x} (mean, 95 % interval)")
+    } else {
+        format!("{y} against {x}")
+    };
+    lines_with_bands(
         &stem,
         &series,
+        &bands,
         &Axis {
             label: label(x),
             log: log_x,
@@ -166,7 +253,7 @@ pub fn plot_csv(
             label: label(y),
             log: log_y,
         },
-        &format!("{y} against {x}"),
+        &title,
     )?;
     Ok(stem)
 }
@@ -200,6 +287,38 @@ impl Figure for Lines<'_> {
             .light_line_style(RGBColor(238, 238, 238))
             .set_all_tick_mark_size(TICK_MARK)
             .draw()?;
+        // Bands under the lines: each run of consecutive points with an interval is one
+        // translucent polygon (upper edge forwards, lower edge back).
+        for (k, (band, (_, pts))) in self.bands.iter().zip(self.series).enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let drawable = |(b, p): (&Option<(f64, f64)>, &(f64, f64))| {
+                b.filter(|(lo, hi)| {
+                    p.0.is_finite()
+                        && lo.is_finite()
+                        && hi.is_finite()
+                        && (!self.y_axis.log || *lo > 0.0)
+                })
+                .map(|(lo, hi)| (p.0, lo, hi))
+            };
+            let ends: Vec<Option<(f64, f64, f64)>> = band.iter().zip(pts).map(drawable).collect();
+            for run in ends.split(|e| e.is_none()) {
+                let run: Vec<(f64, f64, f64)> = run.iter().flatten().copied().collect();
+                if run.len() == 1 {
+                    let (x, lo, hi) = run[0];
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        color.stroke_width(2),
+                    )))?;
+                } else if run.len() > 1 {
+                    let mut outline: Vec<(f64, f64)> = run.iter().map(|e| (e.0, e.2)).collect();
+                    outline.extend(run.iter().rev().map(|e| (e.0, e.1)));
+                    chart.draw_series(std::iter::once(Polygon::new(
+                        outline,
+                        color.mix(0.18).filled(),
+                    )))?;
+                }
+            }
+        }
         for (k, (_, pts)) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
             let ok = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
@@ -246,6 +365,41 @@ mod tests {
         .unwrap();
         check_files(&stem, &["frequency [Hz]", "transmissibility [-]", "case 2"]);
         std::fs::remove_dir_all(stem.parent().unwrap()).unwrap();
+    }
+
+    #[test]
+    fn replicates_are_drawn_as_a_mean_with_its_interval() {
+        let d = out_dir("bands");
+        // Rows that share x within a case (a road_seed sweep) are averaged.
+        let csv = d.join("seeds.csv");
+        std::fs::write(
+            &csv,
+            "case,road_cutoff,road_seed,body_accel_rms\n\
+             a,5,1,1.0\na,5,2,2.0\na,5,3,3.0\na,10,1,2.0\na,10,2,2.5\na,10,3,3.0\n",
+        )
+        .unwrap();
+        let stem = plot_csv(&csv, "road_cutoff", "body_accel_rms", None, false, false).unwrap();
+        check_files(&stem, &["mean of 3 rows, 95 % interval"]);
+        // A summary written by --seeds carries its interval in columns.
+        let csv = d.join("summary.csv");
+        std::fs::write(
+            &csv,
+            "case,road_cutoff,body_accel_rms,body_accel_rms_ci_low,body_accel_rms_ci_high\n\
+             a,5,2.0,1.5,2.5\na,10,2.5,2.2,2.8\nb,5,1.0,,\n",
+        )
+        .unwrap();
+        let stem = plot_csv(&csv, "road_cutoff", "body_accel_rms", None, false, true).unwrap();
+        check_files(&stem, &["(mean, 95 % interval)", "b"]);
+        let bad = lines_with_bands(
+            &d.join("x"),
+            &[("a".into(), vec![(1.0, 1.0)])],
+            &[vec![]],
+            &Axis::linear("x"),
+            &Axis::linear("y"),
+            "",
+        );
+        assert!(bad.is_err(), "a band per point");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]

@@ -38,8 +38,8 @@ mod tests;
 
 pub use bars::{index_bars, IndexGroup};
 pub use contour::contour_segments;
-pub use heatmap::heatmap;
-pub use lines::{lines, plot_csv};
+pub use heatmap::{heatmap, heatmap_hatched};
+pub use lines::{lines, lines_with_bands, plot_csv, Bands};
 
 /// One axis of a picture.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -25,6 +25,8 @@ pub(super) const TICK_MARK: i32 = 6;
 pub(super) const MINOR_TICK_MARK: i32 = 3;
 /// Cells without a finite value.
 pub(super) const NO_VALUE_GREY: RGBColor = RGBColor(150, 150, 150);
+/// Hatching of heat-map cells whose interval straddles the contour level.
+pub(super) const HATCH: RGBColor = RGBColor(40, 40, 40);
 pub(super) const FRAME: RGBColor = RGBColor(40, 40, 40);
 /// Tableau 10: distinct, colour-blind tolerant series colours.
 pub(super) const PALETTE: [RGBColor; 10] = [

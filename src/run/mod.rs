@@ -6,6 +6,7 @@ pub mod backend;
 pub mod bench;
 pub mod output;
 pub mod progress;
+pub mod replicates;
 pub mod simulate;
 
 pub use backend::{Backend, BackendChoice, Precision};

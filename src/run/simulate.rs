@@ -3,7 +3,7 @@
 //! share a batch), rows streamed out in run order as each batch finishes.
 
 use super::backend::Backend;
-use super::output::csv::{Columns, ResultWriter};
+use super::output::csv::{Columns, Rows};
 use crate::engine::batch::{
     build_batch, choose_steps, group_by_step, Batch, InstanceResult, InstanceSpec, Timing,
 };
@@ -238,11 +238,11 @@ pub struct StreamSummary {
 /// Runs a job in batches of [`STREAM_CHUNK`], each instance at its step of `steps` (from
 /// [`choose_step`]), writing each batch's rows as it finishes. `progress` gets instance-steps
 /// done.
-pub fn run_streaming<W: std::io::Write>(
+pub fn run_streaming(
     job: &Job,
     steps: &[f64],
     backend: &Backend,
-    writer: &mut ResultWriter<W>,
+    writer: &mut dyn Rows,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StreamSummary, Error> {
     let mut summary = StreamSummary {

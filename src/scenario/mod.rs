@@ -148,6 +148,21 @@ impl Scenario {
         expand::job(self, Crossed::points(self, points), explicit, vec![])
     }
 
+    /// Where the scenario itself varies `road_seed` (its `[sweep]`, its `[space]` when
+    /// `space` is true, a `[[case]]`), named for a message; `None` when it does not.
+    pub fn varies_road_seed(&self, space: bool) -> Option<String> {
+        if self.sweep.iter().any(|a| a.param == Param::RoadSeed) {
+            return Some("the [sweep]".into());
+        }
+        if space && self.space.iter().any(|r| r.param == Param::RoadSeed) {
+            return Some("the [space]".into());
+        }
+        self.cases
+            .iter()
+            .find(|c| c.overrides.iter().any(|(p, _)| *p == Param::RoadSeed))
+            .map(|c| format!("[[case]] \"{}\"", c.name))
+    }
+
     /// Where a value is silently replaced by a later source, one line each. Precedence, lowest
     /// first: the defaults, `[parameters]`, then the points (the `[sweep]` axes, the `--params`
     /// columns or the `[space]` axes of a study, `varied`, each named), then a `[[case]]`'s own

@@ -64,30 +64,87 @@ impl Columns {
     }
 
     pub fn header(&self) -> Vec<String> {
-        let mut h = vec!["instance".to_string(), "case".into(), "control".into()];
-        if self.road {
-            h.push("road".into());
-        }
-        if self.supply {
-            h.push("supply".into());
-        }
-        if self.demand {
-            h.push("demand".into());
-        }
-        if self.tyre {
-            h.push("tyre".into());
-        }
-        if self.full_car {
-            h.push("friction_dampers".into());
-            h.push("input_wheel".into());
-        }
-        h.extend(self.params.iter().map(|p| p.name().to_string()));
+        let mut h = vec!["instance".to_string()];
+        h.extend(prefix_header(self));
         // Each instance's own step (under dt = "auto" instances may differ).
         h.push("dt".into());
         h.extend(self.metrics.iter().map(|m| m.name().to_string()));
         h.push("status".into());
         h
     }
+}
+
+/// The names of the columns that say what an instance is: case, control, the modes that vary,
+/// the seven-DOF corners and the parameters (between `instance` and `dt`).
+pub fn prefix_header(columns: &Columns) -> Vec<String> {
+    let mut h = vec!["case".to_string(), "control".into()];
+    if columns.road {
+        h.push("road".into());
+    }
+    if columns.supply {
+        h.push("supply".into());
+    }
+    if columns.demand {
+        h.push("demand".into());
+    }
+    if columns.tyre {
+        h.push("tyre".into());
+    }
+    if columns.full_car {
+        h.push("friction_dampers".into());
+        h.push("input_wheel".into());
+    }
+    h.extend(columns.params.iter().map(|p| p.name().to_string()));
+    h
+}
+
+/// The cells of [`prefix_header`] for one instance.
+pub fn row_prefix(inst: &InstanceSpec, columns: &Columns) -> Vec<String> {
+    let mut row = vec![inst.case.clone()];
+    row.push(if inst.modes.model == crate::model::ModelKind::QuarterCar {
+        inst.modes.control.name().to_string()
+    } else {
+        String::new()
+    });
+    if columns.road {
+        row.push(inst.modes.road.name().into());
+    }
+    if columns.supply {
+        row.push(inst.modes.supply.name().into());
+    }
+    if columns.demand {
+        row.push(inst.modes.demand.name().into());
+    }
+    if columns.tyre {
+        row.push(inst.modes.tyre.name().into());
+    }
+    if columns.full_car {
+        let corners: Vec<&str> = (0..4)
+            .filter(|&c| inst.modes.has_friction_damper(c))
+            .map(|c| crate::model::coeffs::CORNERS[c])
+            .collect();
+        row.push(corners.join(" "));
+        row.push(if inst.modes.road == crate::model::Road::Sine {
+            crate::model::coeffs::CORNERS[inst.modes.input_wheel as usize].to_string()
+        } else {
+            String::new()
+        });
+    }
+    row.extend(columns.params.iter().map(|&p| match p.spec().kind {
+        crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
+        crate::params::ValueKind::Real => format_value(inst.params[p]),
+    }));
+    row
+}
+
+/// Where a run's rows go as each batch finishes.
+pub trait Rows {
+    /// Appends the rows of the next instances.
+    fn write(
+        &mut self,
+        instances: &[InstanceSpec],
+        results: &[InstanceResult],
+    ) -> Result<(), csv::Error>;
 }
 
 /// Formats a value so that it reads back to the same f64 (shortest round-trip form).
@@ -119,6 +176,8 @@ pub struct ResultWriter<W: Write> {
     columns: Columns,
     precision: Precision,
     next_row: usize,
+    /// Consecutive rows that share an instance number (the replicates of one instance).
+    rows_per_instance: usize,
 }
 
 impl<W: Write> ResultWriter<W> {
@@ -128,6 +187,17 @@ impl<W: Write> ResultWriter<W> {
         columns: &Columns,
         precision: Precision,
     ) -> Result<ResultWriter<W>, csv::Error> {
+        Self::grouped(w, columns, precision, 1)
+    }
+
+    /// As [`ResultWriter::new`], numbering each `rows_per_instance` consecutive rows as one
+    /// instance.
+    pub fn grouped(
+        w: W,
+        columns: &Columns,
+        precision: Precision,
+        rows_per_instance: usize,
+    ) -> Result<ResultWriter<W>, csv::Error> {
         let mut out = csv::Writer::from_writer(w);
         out.write_record(columns.header())?;
         Ok(ResultWriter {
@@ -135,11 +205,20 @@ impl<W: Write> ResultWriter<W> {
             columns: columns.clone(),
             precision,
             next_row: 0,
+            rows_per_instance: rows_per_instance.max(1),
         })
     }
 
-    /// Appends the rows of the next instances.
-    pub fn write(
+    /// Flushes and returns the sink.
+    pub fn finish(self) -> Result<W, csv::Error> {
+        self.out
+            .into_inner()
+            .map_err(|e| csv::Error::from(e.into_error()))
+    }
+}
+
+impl<W: Write> Rows for ResultWriter<W> {
+    fn write(
         &mut self,
         instances: &[InstanceSpec],
         results: &[InstanceResult],
@@ -148,41 +227,9 @@ impl<W: Write> ResultWriter<W> {
         let columns = &self.columns;
         let precision = self.precision;
         for (inst, res) in instances.iter().zip(results) {
-            let mut row = vec![self.next_row.to_string(), inst.case.clone()];
+            let mut row = vec![(self.next_row / self.rows_per_instance).to_string()];
+            row.extend(row_prefix(inst, columns));
             self.next_row += 1;
-            row.push(if inst.modes.model == crate::model::ModelKind::QuarterCar {
-                inst.modes.control.name().to_string()
-            } else {
-                String::new()
-            });
-            if columns.road {
-                row.push(inst.modes.road.name().into());
-            }
-            if columns.supply {
-                row.push(inst.modes.supply.name().into());
-            }
-            if columns.demand {
-                row.push(inst.modes.demand.name().into());
-            }
-            if columns.tyre {
-                row.push(inst.modes.tyre.name().into());
-            }
-            if columns.full_car {
-                let corners: Vec<&str> = (0..4)
-                    .filter(|&c| inst.modes.has_friction_damper(c))
-                    .map(|c| crate::model::coeffs::CORNERS[c])
-                    .collect();
-                row.push(corners.join(" "));
-                row.push(if inst.modes.road == crate::model::Road::Sine {
-                    crate::model::coeffs::CORNERS[inst.modes.input_wheel as usize].to_string()
-                } else {
-                    String::new()
-                });
-            }
-            row.extend(columns.params.iter().map(|&p| match p.spec().kind {
-                crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
-                crate::params::ValueKind::Real => format_value(inst.params[p]),
-            }));
             row.push(format_value(res.dt));
             row.extend(columns.metrics.iter().map(|&m| {
                 res.metrics[m.index()]
@@ -193,13 +240,6 @@ impl<W: Write> ResultWriter<W> {
             self.out.write_record(&row)?;
         }
         Ok(())
-    }
-
-    /// Flushes and returns the sink.
-    pub fn finish(self) -> Result<W, csv::Error> {
-        self.out
-            .into_inner()
-            .map_err(|e| csv::Error::from(e.into_error()))
     }
 }
 

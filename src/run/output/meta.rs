@@ -24,6 +24,8 @@ pub struct RunRecord<'a> {
     pub warnings: &'a [String],
     pub backend: &'a Backend,
     pub timing: Timing,
+    /// Road realisations per instance (1 without `--seeds`).
+    pub seeds: usize,
     pub summary: StreamSummary,
 }
 
@@ -93,6 +95,10 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
         },
     );
     m.insert("diverged".into(), json!(s.diverged));
+    if r.seeds > 1 {
+        // `instances` counts every replicate; the table has one row per `seeds` of them.
+        m.insert("seeds".into(), json!(r.seeds));
+    }
     m
 }
 
