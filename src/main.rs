@@ -257,11 +257,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             backend,
             out,
             seeds,
+            trace,
+            trace_every,
         } => {
             let args = command::simulate::SimulateArgs {
                 params: params.as_deref(),
                 out: out.as_deref(),
                 seeds,
+                trace: &trace,
+                trace_every,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
                 eprintln!("planning {n} instances (every one is checked and costed first)…")
@@ -390,7 +394,22 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             log_x,
             log_y,
+            trace,
+            psd,
         } => {
+            if trace {
+                let signals: Vec<String> = y.split(',').map(|s| s.trim().to_string()).collect();
+                let stems = frictionmap::plot::plot_trace(&csv, &signals, out.as_deref(), psd)?;
+                for stem in stems {
+                    if psd {
+                        eprintln!("wrote {0}.png, {0}.svg and {0}.csv", stem.display());
+                    } else {
+                        eprintln!("wrote {0}.png and {0}.svg", stem.display());
+                    }
+                }
+                return Ok(());
+            }
+            let x = x.expect("clap requires --x without --trace");
             let stem = frictionmap::plot::plot_csv(&csv, &x, &y, out.as_deref(), log_x, log_y)?;
             eprintln!("wrote {0}.png and {0}.svg", stem.display());
             Ok(())

@@ -135,6 +135,28 @@ pub enum Command {
         /// Student-t interval); every replicate's own row goes to FILE.seeds.csv.
         #[arg(long, value_name = "N", allow_negative_numbers = true)]
         seeds: Option<usize>,
+        /// Write the time histories of these instances (numbers of the `instance` column, e.g.
+        /// 0,3) to FILE.trace.csv beside --out: t, window (1 inside the metrics window) and the
+        /// model's signals (body and wheel motion, road, working space, tyre force and load,
+        /// friction force and demand, spool, pressures, flow). Integrated by the f64 reference
+        /// at the instance's own step; with --seeds, the first seed. Draw with `frictionmap
+        /// plot FILE.trace.csv --trace`.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            value_name = "I,J,…",
+            allow_negative_numbers = true
+        )]
+        trace: Vec<usize>,
+        /// Keep every Nth step of a trace (1 to 10^6).
+        #[arg(
+            long,
+            default_value_t = 1,
+            value_name = "N",
+            requires = "trace",
+            allow_negative_numbers = true
+        )]
+        trace_every: u64,
     },
     /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
     /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.
@@ -195,27 +217,40 @@ pub enum Command {
         out_dir: PathBuf,
     },
     /// Plot a metric of a simulate CSV against a swept parameter, one line per case
-    /// (PNG and SVG).
+    /// (PNG and SVG); or, with --trace, the time histories of a `simulate --trace` file.
     ///
     ///   frictionmap plot transmissibility.csv --x road_frequency --y transmissibility
+    ///   frictionmap plot run.trace.csv --trace --y body_accel,working_space
+    ///   frictionmap plot run.trace.csv --trace --psd --y body_accel,road_accel
     Plot {
-        /// A CSV written by `frictionmap simulate`.
+        /// A CSV written by `frictionmap simulate` (or its FILE.trace.csv with --trace).
         csv: PathBuf,
-        /// Column on the horizontal axis (a parameter).
-        #[arg(long)]
-        x: String,
-        /// Column on the vertical axis (a metric).
+        /// Column on the horizontal axis (a parameter); not with --trace (time).
+        #[arg(long, required_unless_present = "trace", conflicts_with = "trace")]
+        x: Option<String>,
+        /// Column on the vertical axis (a metric); with --trace, one or more signals,
+        /// comma-separated.
         #[arg(long)]
         y: String,
         /// Output file stem: STEM.png and STEM.svg (default: the CSV's name with the y column).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Logarithmic horizontal axis.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "trace")]
         log_x: bool,
         /// Logarithmic vertical axis.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "trace")]
         log_y: bool,
+        /// The CSV is a trace: draw each --y signal against time, one line per instance, into
+        /// STEM-SIGNAL.png/.svg.
+        #[arg(long)]
+        trace: bool,
+        /// With --trace: the Welch spectral density (Hann window, half-overlapping segments of
+        /// an eighth of the window) of each --y signal over the metrics
+        /// window, on log–log axes, into STEM-psd.png/.svg/.csv. Signals of one unit only, e.g.
+        /// body_accel against road_accel.
+        #[arg(long, requires = "trace")]
+        psd: bool,
     },
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each
     /// backend, for several batch sizes, and print the GPU/CPU ratio.

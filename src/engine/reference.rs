@@ -129,6 +129,56 @@ fn run_instance_of<M: Model>(batch: &Batch, i: usize) -> InstanceResult {
     }
 }
 
+/// The time history of one instance, integrated by the reference at its batch's step.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    /// Signal names and units, in column order ([`Model::trace_signals`]).
+    pub signals: Vec<(String, &'static str)>,
+    /// The step index of each recorded sample (t = k·dt).
+    pub steps: Vec<u64>,
+    /// Whether each sample lies in the metrics window (the samples the metrics reduce).
+    pub in_window: Vec<bool>,
+    /// The samples, `signals.len()` values per recorded step.
+    pub values: Vec<f64>,
+    pub dt: f64,
+    pub status: Status,
+}
+
+fn trace_of<M: Model>(batch: &Batch, i: usize, every: u64) -> Trace {
+    let c = &batch.coeffs[i];
+    let y0 = batch.initial_state::<M>(i);
+    let data = batch.data(i);
+    let signals = M::trace_signals();
+    let mut trace = Trace {
+        signals,
+        steps: vec![],
+        in_window: vec![],
+        values: vec![],
+        dt: batch.dt,
+        status: Status::Ok,
+    };
+    let (_, status) = integrate_model::<M>(c, data, batch.dt, batch.ring_len, &y0, |k, y, obs| {
+        if k % every == 0 {
+            trace.steps.push(k);
+            trace.in_window.push(k >= c.k_start as u64);
+            M::trace(c, data, y, obs, &mut trace.values);
+        }
+    });
+    trace.status = status;
+    trace
+}
+
+/// Records instance i of a batch every `every` steps from t = 0 (every sample the metrics see
+/// when `every` is 1), on the f64 reference.
+pub fn trace_instance(batch: &Batch, i: usize, every: u64) -> Trace {
+    let every = every.max(1);
+    match batch.model(i) {
+        ModelKind::QuarterCar => trace_of::<QuarterCar>(batch, i, every),
+        ModelKind::HydraulicDrive => trace_of::<HydraulicDrive>(batch, i, every),
+        ModelKind::FullCar => trace_of::<FullCar>(batch, i, every),
+    }
+}
+
 /// Runs one instance of a batch.
 pub fn run_instance(batch: &Batch, i: usize) -> InstanceResult {
     match batch.model(i) {

@@ -145,4 +145,19 @@ impl Model for HydraulicDrive {
         }
         out
     }
+    fn trace_signals() -> Vec<(String, &'static str)> {
+        [
+            ("pressure_demand", "Pa"),
+            ("spool_position", "m"),
+            ("actuator_pressure", "Pa"),
+            ("supply_pressure", "Pa"),
+            ("valve_flow", "m³/s"),
+        ]
+        .iter()
+        .map(|(n, u)| (n.to_string(), *u))
+        .collect()
+    }
+    fn trace(_c: &Coeffs, _data: &[f64], y: &State, obs: &Observables, out: &mut Vec<f64>) {
+        out.extend([obs.p_demand, y[Z], y[PA], y[PS], obs.q1]);
+    }
 }

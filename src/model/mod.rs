@@ -127,6 +127,24 @@ pub trait Model {
     fn accumulate(s: &mut [f64], c: &Coeffs, y: &Self::State, obs: &Self::Obs, k: u64);
     /// Turns the sums of an instance into metric values.
     fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues;
+    /// The signals of a time history (`simulate --trace`): name and unit, in order.
+    fn trace_signals() -> Vec<(String, &'static str)>;
+    /// The trace signals at a step boundary, from the state and the right-hand side's
+    /// observables there (the same samples the metrics are reduced from), appended to `out`.
+    fn trace(c: &Coeffs, data: &[f64], y: &Self::State, obs: &Self::Obs, out: &mut Vec<f64>);
+}
+
+/// The unit of a trace signal of any model (`simulate --trace`), or `None` for another name.
+pub fn trace_unit(name: &str) -> Option<&'static str> {
+    [
+        quarter_car::QuarterCar::trace_signals(),
+        hydraulic_drive::HydraulicDrive::trace_signals(),
+        vehicle::FullCar::trace_signals(),
+    ]
+    .into_iter()
+    .flatten()
+    .find(|(n, _)| n == name)
+    .map(|(_, u)| u)
 }
 
 /// Whether an instance of `modes` can read parameter `p`. Conservative: true except for the

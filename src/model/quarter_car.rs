@@ -39,6 +39,8 @@ pub struct Observables {
     pub demand_active: bool,
     /// Pressure demand (hydraulic drive) or 0.
     pub p_demand: f64,
+    /// The balance logic's friction-force demand (eq. 18), N; 0 for the passive car.
+    pub friction_demand: f64,
 }
 
 /// Quarter car (eq. 1): M₁ẍ₁ = F_f − cẋ − k_s x, M₂ẍ₂ = −F_f + cẋ + k_s x − k_t(x₂ − z₀).
@@ -84,9 +86,32 @@ pub fn quarter_car_rhs(
         q1,
         demand_active: f_demand > 0.0,
         p_demand: 0.0,
+        friction_demand: f_demand,
     };
     (dy, obs)
 }
+
+/// The quarter car's trace signals (name, unit): the body and wheel motion, the road, the
+/// working space, the tyre's dynamic force k_t(x₂ − z₀) (as `tyre_force_rms` takes it) and its
+/// total load (which the unilateral tyre keeps ≥ 0), the friction force and the balance logic's
+/// demand, the spool, the pressures and the valve flow.
+pub const QUARTER_CAR_TRACE: [(&str, &str); 15] = [
+    ("body_displacement", "m"),
+    ("body_velocity", "m/s"),
+    ("body_accel", "m/s²"),
+    ("wheel_displacement", "m"),
+    ("road_displacement", "m"),
+    ("road_accel", "m/s²"),
+    ("working_space", "m"),
+    ("tyre_force", "N"),
+    ("tyre_load", "N"),
+    ("friction_force", "N"),
+    ("friction_demand", "N"),
+    ("spool_position", "m"),
+    ("actuator_pressure", "Pa"),
+    ("supply_pressure", "Pa"),
+    ("valve_flow", "m³/s"),
+];
 
 /// The tyre's force on the wheel about the static load, for a deflection x₂ − z₀: −k_t(x₂ − z₀)
 /// for the linear tyre; the unilateral tyre cannot pull, so its force stops at −(M₁ + M₂)g,
@@ -282,5 +307,31 @@ impl Model for QuarterCar {
             out[m.index()] = v.filter(|x| x.is_finite());
         }
         out
+    }
+    fn trace_signals() -> Vec<(String, &'static str)> {
+        QUARTER_CAR_TRACE
+            .iter()
+            .map(|(n, u)| (n.to_string(), *u))
+            .collect()
+    }
+    fn trace(c: &Coeffs, _data: &[f64], y: &State, obs: &Observables, out: &mut Vec<f64>) {
+        let deflection = y[X2] - obs.z0;
+        out.extend([
+            y[X1],
+            y[V1],
+            obs.body_accel,
+            y[X2],
+            obs.z0,
+            obs.z0_acc,
+            y[X1] - y[X2],
+            c.k_t * deflection,
+            c.wheel_load + tyre_force(c, deflection),
+            obs.friction_force,
+            obs.friction_demand,
+            y[Z],
+            y[PA],
+            y[PS],
+            obs.q1,
+        ]);
     }
 }

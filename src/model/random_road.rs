@@ -99,6 +99,33 @@ pub fn max_step(road: Road, p: &ParamValues) -> Option<f64> {
     matches!(road, Road::Random | Road::Iso8608).then(|| 2.0 * grid_spacing(road, p))
 }
 
+/// The one-sided power spectral density (m²/Hz) of a random road's displacement at frequency
+/// f (Hz), as its shaping filter defines it for unit-intensity white noise (two-sided density 1,
+/// one-sided 2): `random`, 2g² / (1 + (f/f_c)⁴) with g as above, whose integral is road_rms²;
+/// `iso8608`, 2b² / (a² + (2πf)²), which is ISO 8608's G_d(n₀)(n/n₀)⁻² / V at n = f/V above the
+/// cut-on. `None` for the deterministic roads. The grid's interpolation departs from it only
+/// near the grid's own frequency, 1/h.
+pub fn spectral_density(road: Road, p: &ParamValues, f: f64) -> Option<f64> {
+    use std::f64::consts::PI;
+    match road {
+        Road::Random => {
+            let fc = p[Param::RoadCutoff];
+            let g2 = p[Param::RoadRms].powi(2) * 2.0 * 2f64.sqrt() / (2.0 * PI * fc);
+            Some(2.0 * g2 / (1.0 + (f / fc).powi(4)))
+        }
+        Road::Iso8608 => {
+            let speed = p[Param::VehicleSpeed];
+            let a = 2.0 * PI * p[Param::RoadCutOn] * speed;
+            let b2 = (PI * super::coeffs::ISO_N0).powi(2)
+                * 2.0
+                * super::coeffs::iso8608_gd0(p[Param::RoadClass])
+                * speed;
+            Some(2.0 * b2 / (a * a + (2.0 * PI * f).powi(2)))
+        }
+        Road::Sine | Road::Bump => None,
+    }
+}
+
 /// The exact one-interval recursion of a random road: Φ (row-major) and the Cholesky factor of
 /// the interval's noise covariance, (l00, l10, l11).
 pub fn recursion(road: Road, p: &ParamValues, h: f64) -> ([f64; 4], [f64; 3]) {

@@ -49,6 +49,18 @@ pub const TYRE_DAMPING: usize = TYRE_STIFFNESS + 4;
 pub const STATIC_LOAD: usize = TYRE_DAMPING + 4;
 pub const VEHICLE_STRIDE: usize = STATIC_LOAD + 4;
 
+/// The seven-DOF car's per-corner trace signals (name, unit), each written for fl, fr, rl, rr
+/// after the body's heave, pitch and roll with their accelerations and the road at the front
+/// reference wheel (the driven wheel of a sine, else front left): the body acceleration above the wheel, the working space, the tyre's elastic
+/// force (as `tyre_force_rms_*` takes it), the friction force and the actuator pressure.
+pub const FULL_CAR_CORNER_TRACE: [(&str, &str); 5] = [
+    ("body_accel", "m/s²"),
+    ("working_space", "m"),
+    ("tyre_force", "N"),
+    ("friction_force", "N"),
+    ("actuator_pressure", "Pa"),
+];
+
 /// The Table 1 seven-DOF parameters of an instance.
 pub fn full_car_params(p: &ParamValues) -> FullCarParams {
     FullCarParams {
@@ -571,5 +583,35 @@ impl Model for FullCar {
             out[m.index()] = v.filter(|x| x.is_finite());
         }
         out
+    }
+    fn trace_signals() -> Vec<(String, &'static str)> {
+        let mut v: Vec<(String, &'static str)> = [
+            ("heave", "m"),
+            ("pitch", "rad"),
+            ("roll", "rad"),
+            ("heave_accel", "m/s²"),
+            ("pitch_accel", "rad/s²"),
+            ("roll_accel", "rad/s²"),
+            ("road_displacement", "m"),
+            ("road_accel", "m/s²"),
+        ]
+        .iter()
+        .map(|(n, u)| (n.to_string(), *u))
+        .collect();
+        for (name, unit) in FULL_CAR_CORNER_TRACE {
+            for corner in super::coeffs::CORNERS {
+                v.push((format!("{name}_{corner}"), unit));
+            }
+        }
+        v
+    }
+    fn trace(_c: &Coeffs, _data: &[f64], y: &FullState, obs: &FullObservables, out: &mut Vec<f64>) {
+        out.extend([y[0], y[1], y[2], obs.qdd[0], obs.qdd[1], obs.qdd[2]]);
+        out.extend([obs.z0_ref, obs.z0_acc_ref]);
+        out.extend(obs.corner_accel);
+        out.extend(obs.working_space);
+        out.extend(obs.tyre_force);
+        out.extend(obs.friction_force);
+        out.extend((0..4).map(|i| y[HYD0 + 4 * i + 2]));
     }
 }

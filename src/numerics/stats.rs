@@ -51,7 +51,7 @@ pub fn t_two_sided(t: f64, dof: usize) -> f64 {
     let theta = (t.abs() / (dof as f64).sqrt()).atan();
     let (s, c) = theta.sin_cos();
     let c2 = c * c;
-    if dof % 2 == 1 {
+    if !dof.is_multiple_of(2) {
         // (2/π)(θ + sinθ (cosθ + (2/3)cos³θ + … + (2·4⋯(ν−3))/(1·3⋯(ν−2)) cos^{ν−2}θ))
         let mut sum = 0.0;
         if dof > 1 {

@@ -23,6 +23,8 @@ struct Lines<'a> {
     title: &'a str,
     series: &'a [(String, Vec<(f64, f64)>)],
     bands: &'a Bands,
+    /// A marker at every point (false for dense curves: time histories, spectra).
+    markers: bool,
     x_axis: &'a Axis,
     y_axis: &'a Axis,
     xs: Scale,
@@ -55,6 +57,29 @@ pub fn lines_with_bands(
     x_axis: &Axis,
     y_axis: &Axis,
     title: &str,
+) -> Result<(), Error> {
+    line_figure(out_stem, series, bands, x_axis, y_axis, title, true)
+}
+
+/// [`lines`] without markers, for dense curves (time histories, spectra).
+pub fn curves(
+    out_stem: &Path,
+    series: &[(String, Vec<(f64, f64)>)],
+    x_axis: &Axis,
+    y_axis: &Axis,
+    title: &str,
+) -> Result<(), Error> {
+    line_figure(out_stem, series, &[], x_axis, y_axis, title, false)
+}
+
+fn line_figure(
+    out_stem: &Path,
+    series: &[(String, Vec<(f64, f64)>)],
+    bands: &Bands,
+    x_axis: &Axis,
+    y_axis: &Axis,
+    title: &str,
+    markers: bool,
 ) -> Result<(), Error> {
     if !bands.is_empty()
         && (bands.len() != series.len()
@@ -110,6 +135,7 @@ pub fn lines_with_bands(
         title,
         series,
         bands,
+        markers,
         x_axis,
         y_axis,
         xs: Scale::numeric(x_lo, x_hi, x_axis.log, 7),
@@ -329,7 +355,9 @@ impl Figure for Lines<'_> {
                 }
             }
             let finite: Vec<(f64, f64)> = pts.iter().filter(ok).copied().collect();
-            draw_markers(&mut chart, &finite, k, color)?;
+            if self.markers {
+                draw_markers(&mut chart, &finite, k, color)?;
+            }
         }
         let pixels = chart.plotting_area().get_pixel_range();
         frame_and_minor_ticks(root, &pixels, &self.xs, &self.ys)?;

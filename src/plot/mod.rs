@@ -2,8 +2,9 @@
 //! confidence intervals, drawn with `plotters`.
 //!
 //! The figures only know plain numbers and strings; they do not look at scenarios or results.
-//! [`plot_csv`] is the one entry that reads a file: a `simulate` CSV, with the units of the
-//! parameters and metrics it names.
+//! Two entries read a file: [`plot_csv`], a `simulate` CSV, with the units of the parameters
+//! and metrics it names, and [`plot_trace`], a `simulate --trace` file (time histories and
+//! their spectra).
 //!
 //! Output convention: every drawing function takes an output *stem*, a path without extension,
 //! and writes the same picture twice, `<stem>.png` (900×650 px bitmap) and `<stem>.svg`
@@ -22,7 +23,7 @@
 //! Files: `scale.rs` (axis ranges and ticks), `style.rs` (sizes, colours, fonts, markers),
 //! `render.rs` (writing a figure to PNG and SVG), `legend.rs` and `frame.rs` (the furniture
 //! every figure shares), `contour.rs` (iso-lines), and one file per kind of figure:
-//! `heatmap.rs`, `lines.rs`, `bars.rs`.
+//! `heatmap.rs`, `lines.rs`, `bars.rs`, and `trace.rs` (time histories and spectra).
 
 mod bars;
 mod contour;
@@ -35,11 +36,13 @@ mod scale;
 mod style;
 #[cfg(test)]
 mod tests;
+mod trace;
 
 pub use bars::{index_bars, IndexGroup};
 pub use contour::contour_segments;
 pub use heatmap::{heatmap, heatmap_hatched};
-pub use lines::{lines, lines_with_bands, plot_csv, Bands};
+pub use lines::{curves, lines, lines_with_bands, plot_csv, Bands};
+pub use trace::plot_trace;
 
 /// One axis of a picture.
 #[derive(Clone, Debug, PartialEq, Eq)]
