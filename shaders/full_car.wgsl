@@ -128,6 +128,9 @@ fn contact_points(v: InstanceData, qa: vec4<f32>, qb: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(qa.w, qb.x, qb.y + v.half_track * qb.z, qb.y - v.half_track * qb.z);
 }
 
+// coeffs::ALL_WHEELS: input_wheel = "all".
+const ALL_WHEELS: u32 = 4u;
+
 fn has_damper(c: Coeffs, corner: u32) -> bool {
     return (c.friction_mask & (1u << corner)) != 0u;
 }
@@ -189,8 +192,11 @@ fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
 // full_car_road of vehicle.rs for one corner.
 fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, random: vec3<f32>) -> CornerRoad {
     var out = CornerRoad(vec4<f32>(0.0), 0.0);
-    if c.road == ROAD_SINE {
-        if corner == c.input_wheel {
+    let all = c.input_wheel >= ALL_WHEELS;
+    if !all && corner != c.input_wheel {
+        // Still.
+    } else if c.road == ROAD_SINE {
+        {
             let sn = road_sin(c, k, stage);
             out.v = vec4<f32>(c.road_amp * sn, c.road_amp * c.road_omega * road_cos(c, k, stage), 0.0, 0.0);
             out.acc = -c.road_amp * c.road_omega * c.road_omega * sn;
@@ -268,7 +274,7 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     let qddb = v.inv_mass_b * g_rest;
     obs.qdd_body = qdda.xyz;
     obs.corner_accel = body_corners(v, qdda);
-    let reference = select(0u, c.input_wheel, c.road == ROAD_SINE);
+    let reference = select(c.input_wheel, 0u, c.input_wheel >= ALL_WHEELS);
     let refs = array<CornerRoad, 4>(r_fl, r_fr, r_rl, r_rr);
     obs.z0_ref = refs[reference].v.x;
     obs.z0_acc_ref = refs[reference].acc;

@@ -214,8 +214,8 @@ parameter_table! {
         "tyre damping at each wheel";
     CgToFrontAxle "cg_to_front_axle" "a" ["m"] default 1.025 bounds [0.05, 10.0] Real FullCar
         "CG to front axle (Table 1)";
-    CgToRearAxle "cg_to_rear_axle" "b_r" ["m"] default 3.204 bounds [0.05, 10.0] Real FullCar
-        "CG to rear axle (Table 1; the 4.2 m wheelbase is implausible for a small saloon but kept as given)";
+    CgToRearAxle "cg_to_rear_axle" "b_r" ["m"] default 1.5 bounds [0.05, 10.0] Real FullCar
+        "CG to rear axle (Table 1's 3.204 m gives an implausible 4.2 m wheelbase; 1.5 m gives 2.53 m and a 59/41 load split, docs/model.md §7; scenarios/full_car_table1_geometry.toml keeps Table 1's)";
     Track "track" "" ["m"] default 1.462 bounds [0.2, 5.0] Real FullCar
         "axle length, taken for both axles";
 }

@@ -79,8 +79,17 @@ fn converges_pathwise(label: &str, instances: &[InstanceSpec], t: &Timing, toler
             // measured, a peak at a jump 8.5e-5 then 1.06e-4; the mean pressure on the physical
             // supply 4.6e-7 then 4.4e-5; the bump's road_accel_rms 1e-10 then 1.5e-4 (the
             // sample at its start counted at dt/4 and not at dt/2); control_active_fraction,
-            // which counts samples, a few samples per switching instant.
-            let wander = tolerance / 2.0;
+            // which counts samples, a few samples per switching instant. A fraction that counts
+            // samples (control_active_fraction, tyre_contact_loss_fraction) moves by a sample at
+            // every crossing whichever side of the threshold it falls: measured, the seven-DOF
+            // car's tyre_contact_loss_fraction_rl on the random road (contact lost 17 % of the
+            // time) changed 2.3e-4 then 3.4e-4 of the window; such a fraction may wander up to
+            // the whole tolerance.
+            let wander = if m.name().contains("_fraction") {
+                tolerance
+            } else {
+                tolerance / 2.0
+            };
             assert!(
                 d2 <= d1.max(wander),
                 "{label} #{i} {}: {a:e}, {b:e}, {c:e} at dt = {:e}, dt/2, dt/4: the change grew \
@@ -171,7 +180,7 @@ fn every_metric_converges_pathwise_on_the_random_and_iso8608_roads() {
             5e-4,
         );
         let full = vec![spec(
-            Modes::full_car(road, 0, 0b1111),
+            Modes::full_car(road, frictionmap::model::coeffs::ALL_WHEELS, 0b1111),
             &[(Param::RoadSeed, 2.0)],
         )];
         converges_pathwise(

@@ -103,6 +103,12 @@ fn every_model_module_validates_and_its_structs_match_their_rust_twins() {
             "{}",
             model.name()
         );
+        if model == ModelKind::FullCar {
+            assert_eq!(
+                wgsl_const(&module, "ALL_WHEELS"),
+                frictionmap::model::coeffs::ALL_WHEELS as usize
+            );
+        }
         assert_eq!(
             wgsl_const(&module, "ROAD_WORDS"),
             frictionmap::engine::gpu::layout::road_words(model),
@@ -155,7 +161,8 @@ fn random_instance(
         } else {
             Tyre::Linear
         },
-        input_wheel: pick(rng, 4) as u8,
+        // A corner or all of them (coeffs::ALL_WHEELS).
+        input_wheel: pick(rng, 5) as u8,
         friction_mask: pick(rng, 16) as u8,
     };
     InstanceSpec {
@@ -297,7 +304,16 @@ fn full_car_floor(
             Q::WorkingSpaceRms | Q::WorkingSpacePeak => {
                 1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i)) + TRAVEL_FLOOR
             }
-            Q::TyreForceRms => 0.0,
+            // A wheel the road does not drive (input_wheel names another) moves by what the
+            // body passes on, at the rigid rear axle by nanometres: its tyre force is k_t times
+            // the travel floor plus 1e-4 of the largest tyre force (measured: 3.5e-8 N on the
+            // CPU against 1.2e-7 N on the GPU at a rear wheel under a front-left bump).
+            Q::TyreForceRms => {
+                let peak_tyre = (0..4)
+                    .map(|j| get(Metric::at_corner(Q::TyreForceRms, j)))
+                    .fold(0.0, f64::max);
+                1e-4 * peak_tyre + p[Param::TyreStiffness] * TRAVEL_FLOOR
+            }
             Q::Transmissibility => ACCEL_FLOOR / get(Metric::RoadAccelRms).max(1e-30),
             Q::ActuatorPressureMean | Q::ActuatorPressurePeak => 1e-4 * p[Param::CrackingPressure],
             Q::FrictionPowerMean | Q::HydraulicPowerMean => {
@@ -765,7 +781,7 @@ fn every_reachable_specialisation_validates() {
                         .iter()
                         .flat_map(|d| Tyre::ALL.iter().map(move |t| (d, *t)))
                     {
-                        for wheel in 0..4u8 {
+                        for wheel in 0..=frictionmap::model::coeffs::ALL_WHEELS {
                             for mask in 0..16u8 {
                                 // The corners matter to the full car alone, the tyre to the
                                 // quarter car.

@@ -112,7 +112,7 @@ fn no_state_however_wild_aborts_the_full_car() {
     wild_states_never_abort::<FullCar>(
         |rng| {
             let mask = (rng.next_f64() * 16.0) as u8 % 16;
-            let wheel = (rng.next_f64() * 4.0) as u8 % 4;
+            let wheel = (rng.next_f64() * 5.0) as u8 % 5;
             Modes::full_car(pick(rng, Road::ALL), wheel, mask)
         },
         4_000,

@@ -189,7 +189,7 @@ fn symmetric_car_on_a_symmetric_road_does_not_roll() {
         p[Param::VehicleSpeed] = 10.0;
         InstanceSpec {
             case: String::new(),
-            modes: Modes::full_car(Road::Bump, RR as u8, mask),
+            modes: Modes::full_car(Road::Bump, frictionmap::model::coeffs::ALL_WHEELS, mask),
             params: p,
         }
     };
@@ -245,7 +245,11 @@ fn bad_full_car_inputs_get_clear_errors() {
         ),
         (
             "input_wheel = \"back\"",
-            &["simulation.input_wheel", "\"back\"", "fl | fr | rl | rr"],
+            &[
+                "simulation.input_wheel",
+                "\"back\"",
+                "fl | fr | rl | rr | all",
+            ],
         ),
         (
             "control = \"passive\"",
@@ -292,6 +296,7 @@ fn full_car_tyres_leave_the_road_only_on_a_hard_bump() {
     use frictionmap::model::Tyre;
     let run = |tyre, bump: f64| {
         let mut s = passive(&[(Param::BumpHeight, bump)], Road::Bump);
+        s.modes.input_wheel = frictionmap::model::coeffs::ALL_WHEELS;
         s.modes.tyre = tyre;
         s
     };
@@ -325,5 +330,54 @@ fn full_car_tyres_leave_the_road_only_on_a_hard_bump() {
                 assert!((a - b).abs() <= 5e-3 * a, "{}: cpu {a} gpu {b}", m.name());
             }
         }
+    }
+}
+
+/// `input_wheel` on the bump and random roads: one driven wheel (a four-post rig with one post
+/// moving) leaves the others still; unset, they all follow the road; a sine drives the rear
+/// right unless told otherwise.
+#[test]
+fn the_input_wheel_is_applied_on_every_road() {
+    use frictionmap::scenario::Scenario;
+    let modes_of = |road: &str, wheel: &str| {
+        let text = format!(
+            "[simulation]\nmodel = \"full_car\"\nroad = \"{road}\"\n{wheel}\nduration = 1.0\nsettle_time = 0.5\n"
+        );
+        let sc = Scenario::parse(&text, "t.toml").unwrap();
+        sc.instances_from_points(&[sc.fixed])[0].modes.input_wheel
+    };
+    use frictionmap::model::coeffs::ALL_WHEELS;
+    assert_eq!(modes_of("sine", ""), RR as u8);
+    assert_eq!(modes_of("random", ""), ALL_WHEELS);
+    assert_eq!(modes_of("bump", ""), ALL_WHEELS);
+    assert_eq!(modes_of("random", "input_wheel = \"fl\""), 0);
+    assert_eq!(modes_of("sine", "input_wheel = \"all\""), ALL_WHEELS);
+
+    // On the road: the driven corner's tyre works, the others' tyres only carry the body's
+    // motion (and, at the rear left, the rigid axle's), which needs less tyre force than a road
+    // under them.
+    let run = |road: Road, wheel: u8| {
+        let mut s = passive(&[(Param::RoadRms, 0.004), (Param::BumpHeight, 0.02)], road);
+        s.modes.input_wheel = wheel;
+        s
+    };
+    let t = common::timing(3.0, 1.0);
+    for road in [Road::Random, Road::Iso8608, Road::Bump] {
+        let r = common::run_cpu(&[run(road, RR as u8), run(road, ALL_WHEELS)], &t);
+        let tyre = |i: usize, corner: &str| {
+            common::metric(
+                &r[i],
+                Metric::from_name(&format!("tyre_force_rms_{corner}")).unwrap(),
+            )
+        };
+        for (corner, share) in [("fl", 0.3), ("fr", 0.3), ("rl", 0.8)] {
+            assert!(
+                tyre(0, corner) < share * tyre(1, corner),
+                "{road:?}: {corner} {} with rr driven against {} with all",
+                tyre(0, corner),
+                tyre(1, corner)
+            );
+        }
+        assert!(tyre(0, "rr") > 0.3 * tyre(1, "rr"), "{road:?}: rr driven");
     }
 }

@@ -242,7 +242,15 @@ pub fn prepare(
     }
     let crate::run::Plan { cost, steps } = choose_step(&job)?;
     let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;
-    let note = geometry_note(&job.sample);
+    let explicit = |p: crate::params::Param| {
+        sc.overridden.contains(&p)
+            || job.columns.params.contains(&p)
+            || sc
+                .cases
+                .iter()
+                .any(|c| c.overrides.iter().any(|(q, _)| *q == p))
+    };
+    let note = geometry_note(&job.sample, &explicit);
     Ok(SimulatePlan {
         scenario: sc,
         job,
@@ -390,8 +398,13 @@ fn naming(e: Error, path: &Path) -> Error {
 const WHEELBASE: (f64, f64) = (2.0, 3.5);
 const FRONT_SHARE: (f64, f64) = (0.35, 0.65);
 
-/// A note when a full car's CG distances give an implausible wheelbase or load split.
-pub fn geometry_note(sample: &[InstanceSpec]) -> Option<String> {
+/// A note when a full car's CG distances give an implausible wheelbase or load split and were
+/// not both chosen explicitly (`explicit(p)`: the scenario or the run sets p): one set, the
+/// other a default, is likely a mistake; both set is a choice.
+pub fn geometry_note(sample: &[InstanceSpec], explicit: &dyn Fn(Param) -> bool) -> Option<String> {
+    if explicit(Param::CgToFrontAxle) && explicit(Param::CgToRearAxle) {
+        return None;
+    }
     sample
         .iter()
         .filter(|i| i.modes.model == ModelKind::FullCar)
@@ -442,15 +455,39 @@ mod tests {
     }
 
     #[test]
-    fn the_geometry_note_appears_only_for_an_implausible_full_car() {
-        let note = geometry_note(&[car(1.025, 3.204, ModelKind::FullCar)]).unwrap();
+    fn the_geometry_note_appears_only_for_an_implausible_full_car_not_chosen_as_such() {
+        let rear_only = |p: Param| p == Param::CgToRearAxle;
+        let note = geometry_note(&[car(1.025, 3.204, ModelKind::FullCar)], &rear_only).unwrap();
         assert!(note.contains("4.23 m wheelbase"), "{note}");
-        // Plausible: a 2.7 m wheelbase with 56 % on the front axle.
-        assert_eq!(geometry_note(&[car(1.2, 1.5, ModelKind::FullCar)]), None);
-        // A plausible wheelbase with nearly all the load on one axle.
-        assert!(geometry_note(&[car(0.3, 2.5, ModelKind::FullCar)]).is_some());
+        // Both distances set: a choice (Table 1's geometry on purpose), no note.
+        let both = |_: Param| true;
         assert_eq!(
-            geometry_note(&[car(1.025, 3.204, ModelKind::QuarterCar)]),
+            geometry_note(&[car(1.025, 3.204, ModelKind::FullCar)], &both),
+            None
+        );
+        // Plausible: a 2.7 m wheelbase with 56 % on the front axle.
+        let none = |_: Param| false;
+        assert_eq!(
+            geometry_note(&[car(1.2, 1.5, ModelKind::FullCar)], &none),
+            None
+        );
+        // The defaults are plausible.
+        let d = ParamValues::default();
+        assert_eq!(
+            geometry_note(
+                &[car(
+                    d[Param::CgToFrontAxle],
+                    d[Param::CgToRearAxle],
+                    ModelKind::FullCar
+                )],
+                &none
+            ),
+            None
+        );
+        // A plausible wheelbase with nearly all the load on one axle.
+        assert!(geometry_note(&[car(0.3, 2.5, ModelKind::FullCar)], &none).is_some());
+        assert_eq!(
+            geometry_note(&[car(1.025, 3.204, ModelKind::QuarterCar)], &none),
             None
         );
     }

@@ -101,7 +101,8 @@ pub struct Modes {
     pub demand: Demand,
     /// quarter_car and full_car: the tyre law.
     pub tyre: Tyre,
-    /// full_car: the corner a one-wheel sine drives (0 = fl … 3 = rr).
+    /// full_car: the wheel the road drives (0 = fl … 3 = rr; the others stand still, as on a
+    /// four-post rig with one post moving), or [`ALL_WHEELS`].
     pub input_wheel: u8,
     /// full_car: bit i set = a friction damper at corner i (fl, fr, rl, rr); 0 = passive car.
     pub friction_mask: u8,
@@ -111,6 +112,27 @@ pub struct Modes {
 /// the paper's car tests.
 pub const DEFAULT_INPUT_WHEEL: u8 = 3;
 pub const DEFAULT_FRICTION_MASK: u8 = 1 << 3;
+/// `input_wheel = "all"`: the road under every wheel (the rear a wheelbase later on the bump and
+/// the random roads; in phase for a sine).
+pub const ALL_WHEELS: u8 = 4;
+/// A scenario that leaves `input_wheel` unset: each case gets [`default_input_wheel`] of its
+/// road.
+pub const INPUT_WHEEL_BY_ROAD: u8 = u8::MAX;
+
+/// The wheel a road drives when the scenario does not say: the rear right for a sine (the
+/// paper's one-wheel rig tests), every wheel for the bump and the random roads (driving).
+pub fn default_input_wheel(road: Road) -> u8 {
+    if road == Road::Sine {
+        DEFAULT_INPUT_WHEEL
+    } else {
+        ALL_WHEELS
+    }
+}
+
+/// The name of an input wheel: a corner or `all`.
+pub fn input_wheel_name(wheel: u8) -> &'static str {
+    CORNERS.get(wheel as usize).copied().unwrap_or("all")
+}
 
 /// Declares the coefficient record once and generates the f64 CPU struct, its f32 GPU twin and
 /// the conversion, so the two can never list different fields.
@@ -198,7 +220,7 @@ coefficient_record! {
         road_seed: "seed of the white noise",
         k_start: "first step of the metrics window (inclusive)",
         k_end: "end step of the metrics window (exclusive); the instance stops there",
-        input_wheel: "full car: corner of a one-wheel sine (0 = fl … 3 = rr)",
+        input_wheel: "full car: the driven wheel (0 = fl … 3 = rr, 4 = all)",
         friction_mask: "full car: bit i = a friction damper at corner i",
         rear_delay_steps: "full car: steps by which the rear wheels see the front road (wheelbase / speed)",
         road_phase_hi: "sine road: road_frequency·dt as a 64-bit fraction of a cycle, high word",

@@ -141,28 +141,29 @@ fn contact_point(v: &[f64], q: &[f64], i: usize) -> f64 {
 pub struct FullCarRoad {
     pub z0: [f64; 4],
     pub z0d: [f64; 4],
-    /// z₀ and z̈₀ at the reference wheel (the driven wheel of a sine, else front left).
+    /// z₀ and z̈₀ at the reference wheel (the driven wheel, or the front left when all are).
     pub z0_ref: f64,
     pub z0_acc_ref: f64,
 }
 
-/// Road inputs at stage time t_k + stage·dt (docs/model.md §4 at each wheel; the one-wheel sine of
-/// the rig tests on `input_wheel`; the bump and the random roads under all wheels, the rear
-/// delayed).
+/// Road inputs at stage time t_k + stage·dt (docs/model.md §4 at each wheel): under the
+/// `input_wheel` alone (a four-post rig with one post moving) or under all wheels (the bump and
+/// the random roads with the rear delayed, a sine in phase).
 /// `random` holds the random or ISO road's (z₀, ż₀, z̈₀) under each wheel at this time
 /// (random_road.rs: left track under fl and rl, right under fr and rr, the rear a wheelbase
 /// later).
 pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, random: &[[f64; 3]; 4]) -> FullCarRoad {
     let mut out = FullCarRoad::default();
-    let reference = if c.road == Road::Sine as u32 {
-        c.input_wheel as usize
-    } else {
-        0
-    };
+    // One driven wheel (the others stand still) or all of them; the reference is the driven
+    // wheel, or the front left when all are driven.
+    let all = c.input_wheel >= super::coeffs::ALL_WHEELS as u32;
+    let reference = if all { 0 } else { c.input_wheel as usize };
     for (i, under_wheel) in random.iter().enumerate() {
         let mut acc = 0.0;
-        if c.road == Road::Sine as u32 {
-            if i == c.input_wheel as usize {
+        if !all && i != c.input_wheel as usize {
+            // Still.
+        } else if c.road == Road::Sine as u32 {
+            {
                 let (sin, cos) = (
                     phase::sin_at(road_phase_rate(c), k, stage),
                     phase::cos_at(road_phase_rate(c), k, stage),

@@ -51,15 +51,23 @@ impl Case {
         }
     }
 
-    /// The scenario's modes with this case's changes.
+    /// The scenario's modes with this case's changes; an input wheel neither sets follows the
+    /// case's road ([`crate::model::coeffs::default_input_wheel`]).
     pub fn modes(&self, base: Modes) -> Modes {
+        let road = self.road.unwrap_or(base.road);
+        let input_wheel = match self.input_wheel.unwrap_or(base.input_wheel) {
+            crate::model::coeffs::INPUT_WHEEL_BY_ROAD => {
+                crate::model::coeffs::default_input_wheel(road)
+            }
+            w => w,
+        };
         Modes {
             control: self.control.unwrap_or(base.control),
             road: self.road.unwrap_or(base.road),
             supply: self.supply.unwrap_or(base.supply),
             demand: self.demand.unwrap_or(base.demand),
             tyre: self.tyre.unwrap_or(base.tyre),
-            input_wheel: self.input_wheel.unwrap_or(base.input_wheel),
+            input_wheel,
             friction_mask: self.friction_mask.unwrap_or(base.friction_mask),
             ..base
         }

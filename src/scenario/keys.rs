@@ -7,13 +7,16 @@ use crate::params::{suggest, Param, PARAMS};
 use toml::{Table, Value};
 
 pub(super) fn corner_index(key: &str, v: &Value) -> Result<u8, Error> {
-    let allowed = crate::model::coeffs::CORNERS.join(" | ");
+    let allowed = format!("{} | all", crate::model::coeffs::CORNERS.join(" | "));
     let s = v.as_str().ok_or_else(|| {
         Error::input(format!(
             "`{key}` = {v} has the wrong type ({}); expected one of {allowed}",
             v.type_str()
         ))
     })?;
+    if s == "all" {
+        return Ok(crate::model::coeffs::ALL_WHEELS);
+    }
     crate::model::coeffs::CORNERS
         .iter()
         .position(|c| *c == s)

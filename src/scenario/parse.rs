@@ -14,7 +14,7 @@ use crate::engine::batch::{StepChoice, Timing};
 use crate::error::Error;
 use crate::model::coeffs::{
     Control, Demand, ModelKind, Modes, Road, Supply, Tyre, DEFAULT_FRICTION_MASK,
-    DEFAULT_INPUT_WHEEL,
+    INPUT_WHEEL_BY_ROAD,
 };
 use crate::params::ParamValues;
 use toml::{Table, Value};
@@ -122,7 +122,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         supply: Supply::Paper,
         demand: Demand::Pressure,
         tyre: Tyre::Linear,
-        input_wheel: DEFAULT_INPUT_WHEEL,
+        input_wheel: INPUT_WHEEL_BY_ROAD,
         friction_mask: DEFAULT_FRICTION_MASK,
     };
     let car_only = |key: &str| -> Result<(), Error> {

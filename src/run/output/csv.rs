@@ -124,11 +124,7 @@ pub fn row_prefix(inst: &InstanceSpec, columns: &Columns) -> Vec<String> {
             .map(|c| crate::model::coeffs::CORNERS[c])
             .collect();
         row.push(corners.join(" "));
-        row.push(if inst.modes.road == crate::model::Road::Sine {
-            crate::model::coeffs::CORNERS[inst.modes.input_wheel as usize].to_string()
-        } else {
-            String::new()
-        });
+        row.push(crate::model::coeffs::input_wheel_name(inst.modes.input_wheel).to_string());
     }
     row.extend(columns.params.iter().map(|&p| match p.spec().kind {
         crate::params::ValueKind::Integer => format!("{}", inst.params[p] as i64),
