@@ -249,7 +249,11 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     obs.tyre_deflection = zb - z0;
     // f = K₀z₀ + C₀ż₀ − K z − C ż on the body corners (fa) and contact points (fb): the
     // suspension element pushes them apart, the tyre pushes the contact point up from the road.
-    let suspension = -v.spring * obs.working_space - v.damper * obs.working_rate;
+    // The bump stops (bump_stop_force of quarter_car.rs at each corner).
+    let ws = obs.working_space;
+    let clear = vec4<f32>(c.bs_clear);
+    let stops = c.k_bs * (max(ws - clear, vec4<f32>(0.0)) + min(ws + clear, vec4<f32>(0.0)));
+    let suspension = -v.spring * ws - v.damper * obs.working_rate - stops;
     var fa = suspension;
     // The unilateral tyre cannot pull: its force stops at minus the static load.
     let tyre = -v.tyre_k * obs.tyre_deflection - v.tyre_c * (zdb - z0d);
@@ -368,6 +372,8 @@ struct Partial {
     v10: vec4<f32>,
     v11: vec4<f32>,
     v12: vec4<f32>,
+    v13: vec4<f32>,
+    v14: vec4<f32>,
 }
 
 fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
@@ -386,4 +392,6 @@ fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) 
     (*s).v10 += vec4<f32>(obs.qdd_body * obs.qdd_body, 1.0);
     (*s).v11 += vec4<f32>(obs.z0_ref * obs.z0_ref, obs.z0_acc_ref * obs.z0_acc_ref, 0.0, 0.0);
     (*s).v12 += obs.contact_lost;
+    (*s).v13 = max((*s).v13, obs.corner_accel);
+    (*s).v14 = min((*s).v14, obs.corner_accel);
 }

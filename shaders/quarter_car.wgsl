@@ -19,12 +19,17 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
         dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);
         q1 = rates.z;
     }
-    let suspension = f_f - c.c * xd - c.k_s * x;
+    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x);
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension + tyre_force(c, y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
     return RhsOut(dy, obs);
+}
+
+// bump_stop_force of quarter_car.rs: k_bs times the travel beyond the clearance either way.
+fn bump_stop_force(c: Coeffs, x: f32) -> f32 {
+    return c.k_bs * (max(x - c.bs_clear, 0.0) + min(x + c.bs_clear, 0.0));
 }
 
 // tyre_force of quarter_car.rs: the unilateral tyre cannot pull below the static load.

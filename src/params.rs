@@ -115,6 +115,10 @@ parameter_table! {
         "viscous damper of eq. 1, c = 2 ξ ω₁ M₁ with ω₁ = √(k_s/M₁)";
     TyreStiffness "tyre_stiffness" "k_t" ["N/m"] default 143000.0 bounds [1000.0, 1.0e7] Real QuarterCar
         "tyre vertical stiffness";
+    BumpStopStiffness "bump_stop_stiffness" "k_bs" ["N/m"] default 0.0 bounds [0.0, 1.0e7] Real QuarterCar
+        "bump stops: a spring k_bs (|x₁ − x₂| − clearance) against travel beyond the clearance either way, at every suspension (quarter car and each seven-DOF corner); 0 = none, the paper's model";
+    BumpStopClearance "bump_stop_clearance" "x_bs" ["m"] default 0.1 bounds [0.001, 1.0] Real QuarterCar
+        "bump stops: free travel either side of the static position before a stop engages";
 
     Mu "mu" "μ" ["–"] default 0.4 bounds [0.0, 2.0] Real FrictionDamper
         "actual friction coefficient of the pads (eq. 3)";

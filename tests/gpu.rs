@@ -137,6 +137,15 @@ fn random_instance(
     min_frequency: f64,
 ) -> InstanceSpec {
     let mut p = common::random_params(rng);
+    if full_car {
+        // The seven-DOF pool is the one its peak tolerance was measured on, without bump
+        // stops: its body-corner peaks already drift by up to 1 % in f32 (see
+        // FULL_CAR_PEAK_TOLERANCE), and a stop's impacts add to that (measured 1.9 % on a
+        // corner's body_accel_min at 230 kN/m past 22 mm, its RMS within 7e-5). The seven-DOF
+        // stops are held to the reference on a deterministic bump instead
+        // (full_car_bump_stops_agree_with_the_reference).
+        p[Param::BumpStopStiffness] = 0.0;
+    }
     for f in [Param::RoadFrequency, Param::DemandFrequency] {
         p[f] = (min_frequency.ln() + rng.next_f64() * (200.0 / min_frequency).ln()).exp();
     }
@@ -188,6 +197,13 @@ const RELATIVE_TOLERANCE: f64 = 0.005;
 /// (rear right, random road), the 99th percentile 5.6e-4. 1 % for these metrics, the 99th
 /// percentile unchanged; a broad loss of precision still fails the percentile.
 const FULL_CAR_PEAK_TOLERANCE: f64 = 0.01;
+/// The seven-DOF car's signed body-corner extremes (body_accel_max_*, body_accel_min_*): the
+/// same single samples, but of the smaller excursion too, which the phase drift above moves
+/// further in relative terms. Measured over the same 2 000 instances: worst 1.93 % (rear left
+/// minimum, −0.3128 against −0.3248 m/s², random road, no bump stop; its RMS within 7e-5), the
+/// 99th percentile 5.3e-4. 2.5 % for these, the 99th percentile unchanged. Not examined beyond
+/// that: an open question, like the peak's.
+const FULL_CAR_EXTREME_TOLERANCE: f64 = 0.025;
 /// The 99th percentile of the same relative differences: a quarter of the tolerance.
 const P99_TOLERANCE: f64 = RELATIVE_TOLERANCE / 4.0;
 
@@ -300,7 +316,9 @@ fn full_car_floor(
         .fold(0.0, f64::max);
     match m.full_car_slot() {
         Some(FullCarSlot::Corner(q, i)) => match q {
-            Q::BodyAccelRms | Q::BodyAccelPeak => 1e-4 * peak_accel + ACCEL_FLOOR,
+            Q::BodyAccelRms | Q::BodyAccelPeak | Q::BodyAccelMax | Q::BodyAccelMin => {
+                1e-4 * peak_accel + ACCEL_FLOOR
+            }
             Q::WorkingSpaceRms | Q::WorkingSpacePeak => {
                 1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i)) + TRAVEL_FLOOR
             }
@@ -425,6 +443,10 @@ fn check_parity(
         // A 99th percentile needs 100 values; below that the worst case is the test.
         let tolerance = match m.full_car_slot() {
             Some(FullCarSlot::Corner(CornerQuantity::BodyAccelPeak, _)) => FULL_CAR_PEAK_TOLERANCE,
+            Some(FullCarSlot::Corner(
+                CornerQuantity::BodyAccelMax | CornerQuantity::BodyAccelMin,
+                _,
+            )) => FULL_CAR_EXTREME_TOLERANCE,
             _ => RELATIVE_TOLERANCE,
         };
         if worst.0 > tolerance || (d.len() >= 100 && p99 > P99_TOLERANCE) {
@@ -907,5 +929,75 @@ fn specialised_and_generic_pipelines_agree() {
         "specialised and generic differ by {:.2e}: {}",
         worst.0,
         worst.1
+    );
+}
+
+/// Bump stops engaged hard on a deterministic bump (no random road, so no chaos from the road):
+/// the quarter car and the seven-DOF car with stops at every corner, friction dampers at the
+/// rear, on the GPU against the reference. RMS values within RELATIVE_TOLERANCE; peaks within
+/// FULL_CAR_PEAK_TOLERANCE (one sample each, see there).
+#[test]
+fn full_car_bump_stops_agree_with_the_reference() {
+    let Some(ctx) = gpu() else { return };
+    let stops = [
+        (Param::BumpStopStiffness, 5e5),
+        (Param::BumpStopClearance, 0.02),
+        (Param::BumpHeight, 0.08),
+        (Param::BumpFrequency, 4.0),
+        (Param::VehicleSpeed, 10.0),
+    ];
+    let instances = vec![
+        spec(Modes::quarter_car(Control::Balance, Road::Bump), &stops),
+        spec(Modes::quarter_car(Control::Passive, Road::Bump), &stops),
+        spec(
+            Modes::full_car(Road::Bump, frictionmap::model::coeffs::ALL_WHEELS, 0b1100),
+            &stops,
+        ),
+    ];
+    let t = common::timing(2.0, 0.5);
+    let batch = prepare(&instances, &t).unwrap();
+    let cpu = Which::Cpu.run(&batch);
+    let gpu = Which::Gpu(ctx).run(&batch);
+    let mut engaged = 0;
+    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        assert_eq!(c.status, Status::Ok, "instance {i}");
+        assert_eq!(g.status, Status::Ok, "instance {i}");
+        let names: Vec<&str> = if i < 2 {
+            vec![
+                "body_accel_rms",
+                "working_space_rms",
+                "working_space_peak",
+                "body_accel_peak",
+            ]
+        } else {
+            vec![
+                "body_accel_rms_rr",
+                "working_space_rms_rr",
+                "working_space_peak_rr",
+                "working_space_peak_fl",
+                "body_accel_peak_rr",
+                "bounce_accel_rms",
+            ]
+        };
+        for name in names {
+            let m = Metric::from_name(name).unwrap();
+            let (x, y) = (metric(c, m), metric(g, m));
+            if name.starts_with("working_space_peak") && x > 0.02 {
+                engaged += 1;
+            }
+            let tolerance = if name.contains("peak") {
+                FULL_CAR_PEAK_TOLERANCE
+            } else {
+                RELATIVE_TOLERANCE
+            };
+            assert!(
+                (x - y).abs() <= tolerance * x.abs(),
+                "instance {i} {name}: cpu {x:e} gpu {y:e}"
+            );
+        }
+    }
+    assert!(
+        engaged >= 3,
+        "the stops should be reached ({engaged} peaks past them)"
     );
 }

@@ -586,3 +586,77 @@ fn the_unilateral_tyre_lets_the_wheel_leave_the_road_and_only_then_differs() {
         c.k_t * 0.001
     );
 }
+
+/// Bump stops (docs/model.md, "Travel limits"): the force is k_bs times the travel beyond the
+/// clearance and nothing inside it; a car that never reaches a stop is the car without them,
+/// bit for bit at one step; a bump that would overrun the clearance is held near it.
+#[test]
+fn bump_stops_act_beyond_their_clearance_only() {
+    use frictionmap::model::quarter_car::bump_stop_force;
+    use frictionmap::model::Modes;
+    let p = params(&[
+        (Param::BumpStopStiffness, 2e5),
+        (Param::BumpStopClearance, 0.03),
+    ]);
+    let modes = Modes::quarter_car(Control::Passive, Road::Sine);
+    let c = build(modes, &p, 1e-4, (0, 1));
+    for (x, f) in [
+        (0.0, 0.0),
+        (0.029, 0.0),
+        (-0.029, 0.0),
+        (0.04, 2e3),
+        (-0.05, -4e3),
+    ] {
+        let got = bump_stop_force(&c, x);
+        assert!((got - f).abs() < 1e-9, "x = {x}: {got} against {f}");
+    }
+    // Within the clearance: a 7 mm sine moves the suspension by ≈ 10 mm at most.
+    let sine = |stops: bool| {
+        let mut s = spec(modes, &[(Param::RoadFrequency, 1.4)]);
+        if stops {
+            s.params[Param::BumpStopStiffness] = 2e5;
+            s.params[Param::BumpStopClearance] = 0.03;
+        }
+        s
+    };
+    let t = timing(6.0, 3.0);
+    let r = run_cpu_at(&[sine(false), sine(true)], &t, 5e-5);
+    assert!(metric(&r[0], Metric::WorkingSpacePeak) < 0.03);
+    assert_eq!(
+        r[0].metrics, r[1].metrics,
+        "a stop never reached changes nothing"
+    );
+
+    // A 120 mm bump on the passive car: without stops the suspension travels well past 30 mm;
+    // with them the overrun beyond the clearance shrinks several-fold.
+    let bump = |stops: bool| {
+        let mut s = spec(
+            Modes::quarter_car(Control::Passive, Road::Bump),
+            &[(Param::BumpHeight, 0.12), (Param::BumpFrequency, 4.0)],
+        );
+        if stops {
+            s.params[Param::BumpStopStiffness] = 2e6;
+            s.params[Param::BumpStopClearance] = 0.03;
+        }
+        s
+    };
+    let t = timing(3.0, 0.5);
+    let r = run_cpu(&[bump(false), bump(true)], &t);
+    let (free, stopped) = (
+        metric(&r[0], Metric::WorkingSpacePeak),
+        metric(&r[1], Metric::WorkingSpacePeak),
+    );
+    assert!(free > 0.06, "free travel {free}");
+    assert!(
+        stopped - 0.03 < (free - 0.03) / 3.0,
+        "overrun {} with stops against {} without",
+        stopped - 0.03,
+        free - 0.03
+    );
+    // The stops make the step limit stiffer (k_s + k_bs), never looser.
+    let mut very = bump(true);
+    very.params[Param::BumpStopStiffness] = 1e7;
+    let limits = frictionmap::engine::batch::step_limits(&[bump(false), bump(true), very], &t);
+    let dt: Vec<f64> = limits.iter().map(|l| l.dt_max).collect();
+    assert!(dt[2] < dt[1] && dt[1] < dt[0], "step limits {dt:?}");
+}

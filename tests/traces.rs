@@ -174,6 +174,28 @@ road_cutoff = 10.0
             let (rms, _) = window_stats(&trace, 0, &format!("{signal}_{corner}"));
             close(rms, nums(&rows, &format!("{metric}_{corner}"))[0], metric);
         }
+        // The signed extremes (Fig. 24's overshoot and undershoot at a corner).
+        let a = nums(&trace, &format!("body_accel_{corner}"));
+        let inside = |k: &usize| trace["window"][*k] == "1";
+        let max = (0..a.len())
+            .filter(inside)
+            .map(|k| a[k])
+            .fold(f64::MIN, f64::max);
+        let min = (0..a.len())
+            .filter(inside)
+            .map(|k| a[k])
+            .fold(f64::MAX, f64::min);
+        close(
+            max,
+            nums(&rows, &format!("body_accel_max_{corner}"))[0],
+            "max",
+        );
+        close(
+            min,
+            nums(&rows, &format!("body_accel_min_{corner}"))[0],
+            "min",
+        );
+        assert!(min < 0.0 && max > 0.0);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

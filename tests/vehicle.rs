@@ -51,7 +51,7 @@ fn the_sparse_right_hand_side_equals_the_matrices_of_eq_4() {
         let z0d: [f64; 4] = std::array::from_fn(|_| u(0.5));
         let friction: [f64; 4] =
             std::array::from_fn(|i| if mask & (1 << i) != 0 { u(3000.0) } else { 0.0 });
-        let mut f = point_forces(&v, &q, &qd, &z0, &z0d, false);
+        let mut f = point_forces(&v, &q, &qd, &z0, &z0d, false, &|_| 0.0);
         for (i, &f_f) in friction.iter().enumerate() {
             f.fa[i] += f_f;
             f.fb[i] -= f_f;

@@ -53,6 +53,8 @@ base_metrics! {
 pub enum CornerQuantity {
     BodyAccelRms,
     BodyAccelPeak,
+    BodyAccelMax,
+    BodyAccelMin,
     WorkingSpaceRms,
     WorkingSpacePeak,
     TyreForceRms,
@@ -69,9 +71,11 @@ pub enum CornerQuantity {
 pub type FullCarQuantity = CornerQuantity;
 
 impl CornerQuantity {
-    pub const ALL: [CornerQuantity; 12] = [
+    pub const ALL: [CornerQuantity; 14] = [
         CornerQuantity::BodyAccelRms,
         CornerQuantity::BodyAccelPeak,
+        CornerQuantity::BodyAccelMax,
+        CornerQuantity::BodyAccelMin,
         CornerQuantity::WorkingSpaceRms,
         CornerQuantity::WorkingSpacePeak,
         CornerQuantity::TyreForceRms,
@@ -95,6 +99,8 @@ impl CornerQuantity {
         match self {
             BodyAccelRms => ("body_accel_rms", "m/s²", "RMS of the body acceleration above the {corner} wheel"),
             BodyAccelPeak => ("body_accel_peak", "m/s²", "max |body acceleration| above the {corner} wheel"),
+            BodyAccelMax => ("body_accel_max", "m/s²", "largest (signed) body acceleration above the {corner} wheel: the overshoot"),
+            BodyAccelMin => ("body_accel_min", "m/s²", "smallest (signed) body acceleration above the {corner} wheel: the undershoot"),
             WorkingSpaceRms => ("working_space_rms", "m", "RMS of the {corner} working space (body corner − wheel)"),
             WorkingSpacePeak => ("working_space_peak", "m", "max |{corner} working space|"),
             TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out (on the ISO 8608 road ż₀ jumps at every grid point)"),

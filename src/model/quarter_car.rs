@@ -71,7 +71,7 @@ pub fn quarter_car_rhs(
         dy[PS] = dp_s;
         q1 = q;
     }
-    let suspension = f_f - c.c * xd - c.k_s * x;
+    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x);
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension + tyre_force(c, y[X2] - road.z0)) * c.inv_m2;
     dy[X1] = y[V1];
@@ -112,6 +112,12 @@ pub const QUARTER_CAR_TRACE: [(&str, &str); 15] = [
     ("supply_pressure", "Pa"),
     ("valve_flow", "m³/s"),
 ];
+
+/// The bump stops' force against travel x = x₁ − x₂ beyond the clearance either way:
+/// k_bs (x − x_bs) above, k_bs (x + x_bs) below, 0 in between (docs/model.md, "Travel limits").
+pub fn bump_stop_force(c: &Coeffs, x: f64) -> f64 {
+    c.k_bs * ((x - c.bs_clear).max(0.0) + (x + c.bs_clear).min(0.0))
+}
 
 /// The tyre's force on the wheel about the static load, for a deflection x₂ − z₀: −k_t(x₂ − z₀)
 /// for the linear tyre; the unilateral tyre cannot pull, so its force stops at −(M₁ + M₂)g,
@@ -201,10 +207,13 @@ impl Model for QuarterCar {
     }
     fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<Mode> {
         let mut modes = Vec::new();
-        for (re, im) in second_order_modes(c.m1, c.c, c.k_s) {
+        // With the bump stops engaged the suspension is k_s + k_bs stiff: the step must hold
+        // there too.
+        let k_suspension = c.k_s + c.k_bs;
+        for (re, im) in second_order_modes(c.m1, c.c, k_suspension) {
             modes.push(Mode::new("body bounce", re, im));
         }
-        for (re, im) in second_order_modes(c.m2, c.c, c.k_s + c.k_t) {
+        for (re, im) in second_order_modes(c.m2, c.c, k_suspension + c.k_t) {
             modes.push(Mode::new("wheel hop", re, im));
         }
         let balance = c.control == Control::Balance as u32;

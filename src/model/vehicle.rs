@@ -238,6 +238,7 @@ pub fn point_forces(
     z0: &[f64; 4],
     z0d: &[f64; 4],
     unilateral: bool,
+    bump_stop: &dyn Fn(f64) -> f64,
 ) -> PointForces {
     let mut out = PointForces {
         fa: [0.0; 4],
@@ -252,7 +253,7 @@ pub fn point_forces(
         let deflection = contact_point(v, q, i) - z0[i];
         // The suspension element pushes body corner and contact point apart; the tyre pushes
         // the contact point up from the road.
-        let suspension = -v[SPRING + i] * ws - v[DAMPER + i] * wsd;
+        let suspension = -v[SPRING + i] * ws - v[DAMPER + i] * wsd - bump_stop(ws);
         let tyre = -v[TYRE_STIFFNESS + i] * deflection
             - v[TYRE_DAMPING + i] * (contact_point(v, qd, i) - z0d[i]);
         out.fa[i] = suspension;
@@ -317,6 +318,7 @@ pub fn full_car_rhs(
         &road.z0,
         &road.z0d,
         c.tyre == super::coeffs::Tyre::Unilateral as u32,
+        &|ws| super::quarter_car::bump_stop_force(c, ws),
     );
     obs.working_space = working_space;
     obs.working_rate = working_rate;
@@ -389,8 +391,9 @@ pub fn full_car_out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) 
 // The sums record, one quantity for the four corners (fl, fr, rl, rr) in each group of four
 // slots, so the GPU keeps each group in one vec4: accel², |accel| max, ws², |ws| max, tyre²,
 // P_A − p_ref, P_A max, friction power, hydraulic power, active samples; then (bounce², pitch²,
-// roll², count) and (z₀², z̈₀² of the reference wheel, unused, unused).
-pub const FULL_SUMS_LEN: usize = 52;
+// roll², count) and (z₀², z̈₀² of the reference wheel, unused, unused); then contact-lost
+// samples, the largest and the smallest signed corner acceleration.
+pub const FULL_SUMS_LEN: usize = 60;
 pub const FS_ACCEL_SQ: usize = 0;
 pub const FS_ACCEL_ABS_MAX: usize = 4;
 pub const FS_WS_SQ: usize = 8;
@@ -408,6 +411,9 @@ pub const FS_ROAD_SQ: usize = 44;
 pub const FS_ROAD_ACC_SQ: usize = 45;
 /// Samples with each tyre's total load at or below zero.
 pub const FS_CONTACT_LOST: usize = 48;
+/// The signed extremes of each corner's body acceleration.
+pub const FS_ACCEL_MAX: usize = 52;
+pub const FS_ACCEL_MIN: usize = 56;
 
 const fn full_sums() -> [Reduce; FULL_SUMS_LEN] {
     let mut r = [Reduce::Sum; FULL_SUMS_LEN];
@@ -416,6 +422,8 @@ const fn full_sums() -> [Reduce; FULL_SUMS_LEN] {
         r[FS_ACCEL_ABS_MAX + i] = Reduce::Max;
         r[FS_WS_ABS_MAX + i] = Reduce::Max;
         r[FS_PA_MAX + i] = Reduce::Max;
+        r[FS_ACCEL_MAX + i] = Reduce::Max;
+        r[FS_ACCEL_MIN + i] = Reduce::Min;
         i += 1;
     }
     r
@@ -457,7 +465,12 @@ impl Model for FullCar {
     /// working-space inverse mass (W M⁻¹ Wᵀ)ᵢᵢ, the road filter and the hydraulics.
     fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode> {
         use nalgebra::SMatrix;
-        let m = matrices(p, modes.friction_mask);
+        // With the bump stops engaged each suspension is k_s + k_bs stiff: the step must hold
+        // there too.
+        let mut stiff = *p;
+        stiff[Param::FrontSpringRate] += c.k_bs;
+        stiff[Param::RearSpringRate] += c.k_bs;
+        let m = matrices(&stiff, modes.friction_mask);
         let minv = m.mass_inverse();
         let mut a = SMatrix::<f64, 14, 14>::zeros();
         let ak = -(minv * m.stiffness());
@@ -527,6 +540,8 @@ impl Model for FullCar {
             let ws = obs.working_space[i];
             s[FS_ACCEL_SQ + i] += a * a;
             s[FS_ACCEL_ABS_MAX + i] = s[FS_ACCEL_ABS_MAX + i].max(a.abs());
+            s[FS_ACCEL_MAX + i] = s[FS_ACCEL_MAX + i].max(a);
+            s[FS_ACCEL_MIN + i] = s[FS_ACCEL_MIN + i].min(a);
             s[FS_WS_SQ + i] += ws * ws;
             s[FS_WS_ABS_MAX + i] = s[FS_WS_ABS_MAX + i].max(ws.abs());
             s[FS_TYRE_SQ + i] += obs.tyre_force[i] * obs.tyre_force[i];
@@ -561,6 +576,8 @@ impl Model for FullCar {
                 Some(FullCarSlot::Corner(q, i)) => match q {
                     CornerQuantity::BodyAccelRms => Some(rms(s[FS_ACCEL_SQ + i])),
                     CornerQuantity::BodyAccelPeak => Some(s[FS_ACCEL_ABS_MAX + i]),
+                    CornerQuantity::BodyAccelMax => Some(s[FS_ACCEL_MAX + i]),
+                    CornerQuantity::BodyAccelMin => Some(s[FS_ACCEL_MIN + i]),
                     CornerQuantity::WorkingSpaceRms => Some(rms(s[FS_WS_SQ + i])),
                     CornerQuantity::WorkingSpacePeak => Some(s[FS_WS_ABS_MAX + i]),
                     CornerQuantity::TyreForceRms => Some(rms(s[FS_TYRE_SQ + i])),

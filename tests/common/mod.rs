@@ -134,10 +134,28 @@ pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
 pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> ParamValues {
     let mut p = ParamValues::default();
     for s in frictionmap::params::PARAMS {
-        p[s.id] = random_value(rng, s);
+        if !BUMP_STOPS.contains(&s.id) {
+            p[s.id] = random_value(rng, s);
+        }
+    }
+    // The bump stops from a stream of their own, so that the other draws are those the
+    // tolerances were measured on: none for half the instances, else a rubber stop of 10–300
+    // kN/m engaging past 20–100 mm. Not the whole box: a stiff stop a few millimetres from
+    // rest turns the car into an impact oscillator whose f32 and f64 paths part like a
+    // switching one's (measured: 230 kN/m at 5.9 mm on a random road moved a seven-DOF
+    // corner's hydraulic power by 0.92 % while its pressures agreed to 8e-5). Such stops are
+    // held to the reference on a deterministic bump in tests/physics.rs.
+    let mut own = frictionmap::explore::design::SplitMix64::new(p[Param::Mu].to_bits());
+    if own.next_f64() < 0.5 {
+        let log = |u: f64, lo: f64, hi: f64| (lo.ln() + u * (hi / lo).ln()).exp();
+        p[Param::BumpStopStiffness] = log(own.next_f64(), 1e4, 3e5);
+        p[Param::BumpStopClearance] = log(own.next_f64(), 0.02, 0.1);
     }
     p
 }
+
+/// The bump-stop parameters, drawn apart by [`random_params`].
+pub const BUMP_STOPS: [Param; 2] = [Param::BumpStopStiffness, Param::BumpStopClearance];
 
 /// One parameter drawn between its bounds: uniform, log-uniform where the bounds span two
 /// decades or more, whole numbers for integer parameters.
