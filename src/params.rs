@@ -116,7 +116,7 @@ parameter_table! {
     TyreStiffness "tyre_stiffness" "k_t" ["N/m"] default 143000.0 bounds [1000.0, 1.0e7] Real QuarterCar
         "tyre vertical stiffness";
     BumpStopStiffness "bump_stop_stiffness" "k_bs" ["N/m"] default 0.0 bounds [0.0, 1.0e7] Real QuarterCar
-        "bump stops: a spring k_bs (|x₁ − x₂| − clearance) against travel beyond the clearance either way, at every suspension (quarter car and each seven-DOF corner); 0 = none, the paper's model";
+        "bump stops: a spring k_bs against the travel x₁ − x₂ beyond the clearance either way, at every suspension (quarter car and each seven-DOF corner); 0 = none, the paper's model";
     BumpStopClearance "bump_stop_clearance" "x_bs" ["m"] default 0.1 bounds [0.001, 1.0] Real QuarterCar
         "bump stops: free travel either side of the static position before a stop engages";
 
