@@ -397,6 +397,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             trace,
             psd,
         } => {
+            if psd && !trace {
+                return Err(frictionmap::Error::input(
+                    "--psd draws the spectra of a trace: add --trace (and give the trace file written by simulate --trace)",
+                ));
+            }
             if trace {
                 let signals: Vec<String> = y.split(',').map(|s| s.trim().to_string()).collect();
                 let stems = frictionmap::plot::plot_trace(&csv, &signals, out.as_deref(), psd)?;

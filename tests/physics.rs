@@ -370,11 +370,10 @@ fn random_road_rms_equals_road_rms() {
         (rms - 0.004).abs() / 0.004 < 0.03,
         "road displacement RMS {rms} m over 60 s"
     );
-    // The random road's interpolant has a road acceleration (piecewise linear), so its
-    // transmissibility is the ratio of the two RMS values; the ISO 8608 road, linear between
-    // its grid points, has none: those cells are empty.
-    let ratio = metric(r, Metric::BodyAccelRms) / metric(r, Metric::RoadAccelRms);
-    assert!((metric(r, Metric::Transmissibility) - ratio).abs() <= 1e-12 * ratio);
+    // The random road's z̈₀ is white above its cut-off (its RMS would measure the grid), and
+    // the ISO 8608 road, linear between its grid points, has none: those cells are empty.
+    assert_eq!(r.metrics[Metric::Transmissibility.index()], None);
+    assert_eq!(r.metrics[Metric::RoadAccelRms.index()], None);
     let iso = &run_cpu(
         &[spec(
             Modes::quarter_car(Control::Passive, Road::Iso8608),

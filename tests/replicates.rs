@@ -2,29 +2,14 @@
 //! realisations equal those computed from N separate runs, a map's values (and so its
 //! break-even contour) are those means, and bad requests are refused with one clear message.
 
+mod common;
+
 use frictionmap::numerics::stats::replicates;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_frictionmap"))
-}
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "frictionmap-replicates-{name}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Runs a command that must succeed, with its standard error in the failure message.
-fn succeed(cmd: &mut Command) {
-    let o = cmd.output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::scratch_dir("replicates", name)
 }
 
 /// A table as rows of column → cell.
@@ -64,17 +49,12 @@ road_seed = 7
 [space]
 mu = { from = 0.1, to = 0.5 }
 b = { from = 1.0, to = 3.0 }
-
-[[case]]
-name = "friction_damper"
-control = "balance"
-damping_ratio = 0.0
-
-[[case]]
-name = "passive"
-control = "passive"
-damping_ratio = 0.25
 "#;
+
+/// The scenario with its two cases.
+fn scenario() -> String {
+    format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE)
+}
 
 const SEEDS: usize = 4;
 
@@ -82,14 +62,14 @@ const SEEDS: usize = 4;
 fn replicates_summarise_the_separate_runs_and_a_map_draws_their_mean() {
     let dir = scratch("summary");
     let sc = dir.join("s.toml");
-    std::fs::write(&sc, SCENARIO).unwrap();
+    std::fs::write(&sc, scenario()).unwrap();
     let s = |p: &Path| p.to_str().unwrap().to_string();
     // Two points of the μ–b plane, every one on SEEDS roads.
     let points = dir.join("points.csv");
     std::fs::write(&points, "mu,b\n0.1,1.0\n0.5,3.0\n").unwrap();
     let out = dir.join("seeds.csv");
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["simulate", &s(&sc), "--params", &s(&points)])
             .args([
                 "--seeds",
@@ -110,8 +90,8 @@ fn replicates_summarise_the_separate_runs_and_a_map_draws_their_mean() {
     }
     std::fs::write(&separate, rows).unwrap();
     let alone = dir.join("alone.csv");
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["simulate", &s(&sc), "--params", &s(&separate)])
             .args(["--backend", "cpu", "--out", &s(&alone)]),
     );
@@ -162,8 +142,8 @@ fn replicates_summarise_the_separate_runs_and_a_map_draws_their_mean() {
 
     // A 2 × 2 map over the same two corners: each cell's ratio is the mean over the seeds of
     // the seed-by-seed ratio, with that mean's interval; the contour is drawn from these.
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["map", &s(&sc), "--x", "mu", "--y", "b", "--steps", "2"])
             .args(["--metric", "body_accel_rms", "--baseline", "passive"])
             .args(["--seeds", &SEEDS.to_string(), "--backend", "cpu"])
@@ -221,7 +201,7 @@ fn refused(dir: &Path, scenario: &str, extra: &[&str], needles: &[&str]) {
     let sc = dir.join("bad.toml");
     std::fs::write(&sc, scenario).unwrap();
     let out = dir.join("bad.csv");
-    let o = bin()
+    let o = common::frictionmap()
         .args([
             "simulate",
             sc.to_str().unwrap(),
@@ -249,25 +229,25 @@ fn impossible_replicates_are_refused_by_name() {
         &["--seeds", "1"],
         &["--seeds = 1", "2 ≤ seeds ≤ 1000"],
     );
-    refused(&dir, SCENARIO, &["--seeds", "1001"], &["--seeds = 1001"]);
-    refused(&dir, SCENARIO, &["--seeds", "-3"], &["--seeds"]);
-    let sine = SCENARIO.replace("road = \"random\"", "road = \"sine\"");
+    refused(&dir, &scenario(), &["--seeds", "1001"], &["--seeds = 1001"]);
+    refused(&dir, &scenario(), &["--seeds", "-3"], &["--seeds"]);
+    let sine = scenario().replace("road = \"random\"", "road = \"sine\"");
     refused(
         &dir,
         &sine,
         &["--seeds", "3"],
         &["random road", "road = \"sine\""],
     );
-    let swept = format!("{SCENARIO}\n[sweep]\nroad_seed = [1, 2]\n");
+    let swept = format!("{}\n[sweep]\nroad_seed = [1, 2]\n", scenario());
     refused(
         &dir,
         &swept,
         &["--seeds", "3"],
         &["road_seed", "the [sweep]"],
     );
-    let high = SCENARIO.replace("road_seed = 7", "road_seed = 16777214");
+    let high = scenario().replace("road_seed = 7", "road_seed = 16777214");
     refused(&dir, &high, &["--seeds", "3"], &["16777216", "bound"]);
-    let cased = SCENARIO.replace(
+    let cased = scenario().replace(
         "damping_ratio = 0.25",
         "damping_ratio = 0.25\nroad_seed = 2",
     );
@@ -279,10 +259,10 @@ fn impossible_replicates_are_refused_by_name() {
 fn a_sensitivity_study_on_replicates_reports_each_sample_s_standard_error() {
     let dir = scratch("sensitivity");
     let sc = dir.join("s.toml");
-    std::fs::write(&sc, SCENARIO).unwrap();
+    std::fs::write(&sc, scenario()).unwrap();
     let out = dir.join("sens");
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["sensitivity", sc.to_str().unwrap(), "--method", "morris"])
             .args(["--samples", "2", "--metric", "body_accel_rms"])
             .args([

@@ -2,29 +2,16 @@
 //! over the metrics window are the run's metrics; the Welch spectrum of a random road's trace
 //! (`plot --trace --psd`) is the road's defined spectrum within the estimator's error.
 
+mod common;
+
 use frictionmap::model::random_road::spectral_density;
 use frictionmap::model::Road;
 use frictionmap::params::{Param, ParamValues};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_frictionmap"))
-}
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("frictionmap-traces-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn succeed(cmd: &mut Command) -> String {
-    let o = cmd.output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(o.status.success(), "{err}");
-    err
+    common::scratch_dir("traces", name)
 }
 
 /// Column → values of a CSV.
@@ -87,20 +74,14 @@ settle_time = 1.0
 [parameters]
 road_rms = 0.004
 road_cutoff = 12.0
-[[case]]
-name = "friction_damper"
-control = "balance"
-damping_ratio = 0.0
-[[case]]
-name = "passive"
-control = "passive"
-damping_ratio = 0.25
-"#,
+"#
+        .to_string()
+            + common::FRICTION_VS_PASSIVE,
     )
     .unwrap();
     let out = dir.join("r.csv");
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["simulate", sc.to_str().unwrap(), "--backend", "cpu"])
             .args(["--trace", "0,1", "--out", out.to_str().unwrap()]),
     );
@@ -158,8 +139,8 @@ road_cutoff = 10.0
     )
     .unwrap();
     let out = dir.join("full.csv");
-    succeed(
-        bin()
+    common::succeed(
+        common::frictionmap()
             .args(["simulate", full.to_str().unwrap(), "--backend", "cpu"])
             .args(["--trace", "0", "--out", out.to_str().unwrap()]),
     );
@@ -221,15 +202,15 @@ fn the_spectrum_of_a_random_road_trace_is_its_defined_spectrum() {
         )
         .unwrap();
         let out = dir.join(format!("{road}.csv"));
-        succeed(
-            bin()
+        common::succeed(
+            common::frictionmap()
                 .args(["simulate", sc.to_str().unwrap(), "--backend", "cpu"])
                 .args(["--trace", "0", "--trace-every", "4"])
                 .args(["--out", out.to_str().unwrap()]),
         );
         let trace = dir.join(format!("{road}.trace.csv"));
-        succeed(
-            bin()
+        common::succeed(
+            common::frictionmap()
                 .args(["plot", trace.to_str().unwrap(), "--trace", "--psd"])
                 .args(["--y", "road_displacement"]),
         );
@@ -312,7 +293,12 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         ),
         (vec!["--trace", "-1", "--out", &s(&out)], "--trace"),
     ] {
-        let o = bin().arg("simulate").arg(&sc).args(&args).output().unwrap();
+        let o = common::frictionmap()
+            .arg("simulate")
+            .arg(&sc)
+            .args(&args)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
@@ -328,7 +314,7 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         "[simulation]\nmodel = \"quarter_car\"\nduration = 400.0\nsettle_time = 1.0\n",
     )
     .unwrap();
-    let o = bin()
+    let o = common::frictionmap()
         .args(["simulate", &s(&long), "--trace", "0", "--out", &s(&out)])
         .output()
         .unwrap();
@@ -337,14 +323,21 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
     assert!(err.contains("raise --trace-every to at least"), "{err}");
 
     // plot --trace: a missing signal is named with a suggestion; --psd needs one unit.
-    succeed(bin().args(["simulate", &s(&sc), "--trace", "0", "--out", &s(&out)]));
+    common::succeed(common::frictionmap().args([
+        "simulate",
+        &s(&sc),
+        "--trace",
+        "0",
+        "--out",
+        &s(&out),
+    ]));
     let trace = dir.join("r.trace.csv");
     for (args, needle) in [
         (vec!["--y", "body_acel"], "did you mean `body_accel`?"),
         (vec!["--psd", "--y", "body_accel,working_space"], "one unit"),
         (vec!["--x", "t", "--y", "body_accel"], "--x"),
     ] {
-        let o = bin()
+        let o = common::frictionmap()
             .args(["plot", &s(&trace), "--trace"])
             .args(&args)
             .output()
@@ -353,7 +346,7 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
-    succeed(bin().args([
+    common::succeed(common::frictionmap().args([
         "plot",
         &s(&trace),
         "--trace",

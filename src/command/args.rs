@@ -220,13 +220,15 @@ pub enum Command {
     /// (PNG and SVG); or, with --trace, the time histories of a `simulate --trace` file.
     ///
     ///   frictionmap plot transmissibility.csv --x road_frequency --y transmissibility
+    ///
     ///   frictionmap plot run.trace.csv --trace --y body_accel,working_space
-    ///   frictionmap plot run.trace.csv --trace --psd --y body_accel,road_accel
+    ///
+    ///   frictionmap plot run.trace.csv --trace --psd --y road_displacement,working_space
     Plot {
         /// A CSV written by `frictionmap simulate` (or its FILE.trace.csv with --trace).
         csv: PathBuf,
         /// Column on the horizontal axis (a parameter); not with --trace (time).
-        #[arg(long, required_unless_present = "trace", conflicts_with = "trace")]
+        #[arg(long, required_unless_present_any = ["trace", "psd"], conflicts_with = "trace")]
         x: Option<String>,
         /// Column on the vertical axis (a metric); with --trace, one or more signals,
         /// comma-separated.
@@ -248,8 +250,8 @@ pub enum Command {
         /// With --trace: the Welch spectral density (Hann window, half-overlapping segments of
         /// an eighth of the window) of each --y signal over the metrics
         /// window, on log–log axes, into STEM-psd.png/.svg/.csv. Signals of one unit only, e.g.
-        /// body_accel against road_accel.
-        #[arg(long, requires = "trace")]
+        /// road_displacement against working_space.
+        #[arg(long)]
         psd: bool,
     },
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each

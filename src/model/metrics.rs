@@ -31,9 +31,9 @@ base_metrics! {
     BodyAccelPeak "body_accel_peak" ["m/s²"] "max |ẍ₁|";
     BodyAccelMax "body_accel_max" ["m/s²"] "max ẍ₁ (bump overshoot)";
     BodyAccelMin "body_accel_min" ["m/s²"] "min ẍ₁ (bump undershoot)";
-    RoadAccelRms "road_accel_rms" ["m/s²"] "RMS of z̈₀ (sine, bump and random roads; the ISO 8608 road, linear between its grid points, has none)";
+    RoadAccelRms "road_accel_rms" ["m/s²"] "RMS of z̈₀ (sine and bump roads; not the random roads: the 2nd-order filter's z̈₀ is white, so its RMS would be set by the grid, and the ISO 8608 road has none)";
     RoadDisplacementRms "road_displacement_rms" ["m"] "RMS of z₀";
-    Transmissibility "transmissibility" ["–"] "body_accel_rms / road_accel_rms";
+    Transmissibility "transmissibility" ["–"] "body_accel_rms / road_accel_rms (sine and bump roads)";
     WorkingSpaceRms "working_space_rms" ["m"] "RMS of x₁ − x₂";
     WorkingSpacePeak "working_space_peak" ["m"] "max |x₁ − x₂|";
     TyreForceRms "tyre_force_rms" ["N"] "RMS of k_t (x₂ − z₀)";
@@ -104,7 +104,7 @@ impl CornerQuantity {
             WorkingSpaceRms => ("working_space_rms", "m", "RMS of the {corner} working space (body corner − wheel)"),
             WorkingSpacePeak => ("working_space_peak", "m", "max |{corner} working space|"),
             TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out (on the ISO 8608 road ż₀ jumps at every grid point)"),
-            Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine, bump and random roads)"),
+            Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine and bump roads)"),
             TyreContactLossFraction => ("tyre_contact_loss_fraction", "–", "share of the window with the {corner} tyre's total load (static load − k_t(wheel − z₀)) ≤ 0"),
             ActuatorPressureMean => ("actuator_pressure_mean", "Pa", "mean P_A of the {corner} friction damper"),
             ActuatorPressurePeak => ("actuator_pressure_peak", "Pa", "max P_A of the {corner} friction damper"),
@@ -113,6 +113,14 @@ impl CornerQuantity {
             ControlActiveFraction => ("control_active_fraction", "–", "share of the window the {corner} balance law demands a force"),
         }
     }
+}
+
+/// Whether a road has a road acceleration with a finite RMS of its own: the sine and the bump.
+/// The `random` road's z̈₀ is the shaping filter's white input (its spectrum is flat above f_c,
+/// 2g²(2πf_c)⁴), so the RMS of the interpolant's z̈₀ measures the grid, not the road; the ISO
+/// 8608 road has none.
+pub fn road_accel_defined(road: Road) -> bool {
+    matches!(road, Road::Sine | Road::Bump)
 }
 
 /// Long names of the corners, in corner order.
@@ -259,7 +267,7 @@ impl Metric {
                     | Metric::TyreForceRms
                     | Metric::TyreContactLossFraction => true,
                     Metric::RoadAccelRms | Metric::Transmissibility => {
-                        matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
+                        road_accel_defined(modes.road)
                     }
                     Metric::ActuatorPressureMean
                     | Metric::ActuatorPressurePeak
@@ -271,13 +279,9 @@ impl Metric {
             }
             ModelKind::FullCar => match (self, self.full_car_slot()) {
                 (Metric::RoadDisplacementRms, _) => true,
-                (Metric::RoadAccelRms, _) => {
-                    matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
-                }
+                (Metric::RoadAccelRms, _) => road_accel_defined(modes.road),
                 (_, Some(FullCarSlot::Corner(kind, corner))) => match kind {
-                    CornerQuantity::Transmissibility => {
-                        matches!(modes.road, Road::Sine | Road::Bump | Road::Random)
-                    }
+                    CornerQuantity::Transmissibility => road_accel_defined(modes.road),
                     k if k.is_friction() => modes.has_friction_damper(corner),
                     _ => true,
                 },

@@ -345,13 +345,17 @@ impl Figure for Lines<'_> {
                 }
             }
         }
+        // Dense curves at one pixel: plotters leaves gaps in wide, nearly vertical strokes.
+        let width = if self.markers { 2 } else { 1 };
         for (k, (_, pts)) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
             let ok = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
             for run in pts.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
                 if run.len() > 1 {
-                    chart
-                        .draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))?;
+                    chart.draw_series(LineSeries::new(
+                        run.iter().copied(),
+                        color.stroke_width(width),
+                    ))?;
                 }
             }
             let finite: Vec<(f64, f64)> = pts.iter().filter(ok).copied().collect();

@@ -173,3 +173,41 @@ pub fn random_value(
         ValueKind::Real => s.min + u * (s.max - s.min),
     }
 }
+
+/// The `[[case]]` tables of most comparisons: the friction damper (no viscous damper, as in the
+/// paper's car tests) against the conventional car.
+pub const FRICTION_VS_PASSIVE: &str = r#"
+[[case]]
+name = "friction_damper"
+control = "balance"
+damping_ratio = 0.0
+
+[[case]]
+name = "passive"
+control = "passive"
+damping_ratio = 0.25
+"#;
+
+/// The `frictionmap` binary of this build.
+pub fn frictionmap() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+}
+
+/// A fresh scratch folder for one test of `binary`.
+pub fn scratch_dir(binary: &str, name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "frictionmap-{binary}-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs a command that must succeed; returns its standard error (shown if it fails).
+pub fn succeed(cmd: &mut std::process::Command) -> String {
+    let o = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    err
+}
