@@ -42,21 +42,16 @@ fn tyre_force(c: Coeffs, deflection: f32) -> f32 {
 // compensation.
 const ROAD_WORDS: u32 = 6u;
 
-// `last` is the previous step's stage-1 sample, which is this step's stage-0 sample: the same
-// time (k + 1)·dt = (k + 1)·dt formed in the same integers, so reusing it is exact and saves a
-// third of the road's work. It lives in registers only (`have_last` is false after a load).
 struct Roads {
     track: Track,
-    last: vec3<f32>,
-    have_last: bool,
 }
 
 fn road_start(c: Coeffs) -> Roads {
-    return Roads(track_start(c, 0u), vec3<f32>(0.0), false);
+    return Roads(track_start(c, 0u));
 }
 
 fn load_roads(at: u32) -> Roads {
-    return Roads(load_track(at), vec3<f32>(0.0), false);
+    return Roads(load_track(at));
 }
 
 fn store_roads(at: u32, r: Roads) {
@@ -69,14 +64,9 @@ alias Inputs = StageRoad;
 fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
     if c.road >= ROAD_RANDOM {
         var g = (*roads).track;
-        var s0 = (*roads).last;
-        if !(*roads).have_last {
-            s0 = road_sample(c, &g, 0u, grid_position(c, k, 0.0, false));
-        }
-        let sh = road_sample(c, &g, 0u, grid_position(c, k, 0.5, false));
-        let s1 = road_sample(c, &g, 0u, grid_position(c, k, 1.0, false));
-        *roads = Roads(g, s1, true);
-        return StageRoad(s0, sh, s1);
+        let s = stage_samples(c, &g, 0u, k, false);
+        (*roads).track = g;
+        return s;
     }
     return StageRoad(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
 }

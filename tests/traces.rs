@@ -280,7 +280,10 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
     let out = dir.join("r.csv");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     for (args, needle) in [
-        (vec!["--trace", "1", "--out", &s(&out)], "numbered 0 to 0"),
+        (
+            vec!["--trace", "1", "--out", &s(&out)],
+            "one instance, numbered 0",
+        ),
         (vec!["--trace", "0"], "give --out FILE.csv"),
         (
             vec!["--trace", "0", "--trace-every", "0", "--out", &s(&out)],
@@ -356,5 +359,46 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
     for f in ["r.trace-body_accel.png", "r.trace-friction_force.svg"] {
         assert!(dir.join(f).exists(), "{f}");
     }
+    // A trace whose time or values are unusable for a spectrum: one message naming the row or
+    // the signal.
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[1500].split(',').map(String::from).collect();
+    cells[2] = "nan".into();
+    lines[1500] = cells.join(",");
+    let bad_t = dir.join("bad_t.csv");
+    std::fs::write(&bad_t, lines.join("\n")).unwrap();
+    let huge = dir.join("huge.csv");
+    let mut h = String::from("instance,case,t,window,body_accel\n");
+    for i in 0..400 {
+        let sign = if i % 2 == 0 { "" } else { "-" };
+        h += &format!(
+            "0,a,{},{},{sign}1e155\n",
+            i as f64 * 1e-3,
+            u8::from(i >= 100)
+        );
+    }
+    std::fs::write(&huge, h).unwrap();
+    for (file, needle) in [(&bad_t, "row 1500: t = NaN"), (&huge, "overflows")] {
+        let o = common::frictionmap()
+            .args(["plot", &s(file), "--trace", "--psd", "--y", "body_accel"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
+    // No output replaces an input: a --params table named like the trace file.
+    let params = dir.join("p.trace.csv");
+    std::fs::write(&params, "mu\n0.3\n").unwrap();
+    let o = common::frictionmap()
+        .args(["simulate", &s(&sc), "--params", &s(&params), "--trace", "0"])
+        .args(["--out", &s(&dir.join("p.csv"))])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is the --params table"), "{err}");
+    assert_eq!(std::fs::read_to_string(&params).unwrap(), "mu\n0.3\n");
     let _ = std::fs::remove_dir_all(&dir);
 }

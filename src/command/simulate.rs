@@ -102,10 +102,14 @@ fn plan_traces(
     let mut samples = 0u64;
     for &i in args.trace {
         if i >= rows {
-            return Err(Error::input(format!(
-                "--trace {i}: the run has {rows} instances, numbered 0 to {}",
-                rows - 1
-            )));
+            return Err(Error::input(if rows == 1 {
+                format!("--trace {i}: the run has one instance, numbered 0")
+            } else {
+                format!(
+                    "--trace {i}: the run has {rows} instances, numbered 0 to {}",
+                    rows - 1
+                )
+            }));
         }
         // With replicates the trace is of the first seed.
         let j = i * seeds;
@@ -204,6 +208,32 @@ pub fn prepare(
     let out = match args.out {
         None => None,
         Some(path) => {
+            // No output may replace an input.
+            let inputs = [
+                (Some(scenario), "the scenario"),
+                (args.params, "the --params table"),
+            ];
+            let mut outputs = vec![
+                (path.to_path_buf(), "--out"),
+                (metadata_path(path), "its metadata file"),
+            ];
+            if args.seeds.is_some() {
+                outputs.push((per_seed_path(path), "its per-seed table"));
+            }
+            if !args.trace.is_empty() {
+                outputs.push((trace_path(path), "its trace file"));
+            }
+            for (input, what_in) in inputs.iter().filter_map(|(p, w)| p.map(|p| (p, *w))) {
+                for (output, what_out) in &outputs {
+                    if same_file(input, output) {
+                        return Err(Error::input(format!(
+                            "--out {}: {what_out} {} is {what_in}; choose another --out",
+                            path.display(),
+                            output.display()
+                        )));
+                    }
+                }
+            }
             let csv = OutputFile::create(path, "--out")?;
             let beside = |file: PathBuf, what: &str| {
                 OutputFile::create(&file, &format!("--out {}: its {what}", path.display()))
@@ -261,6 +291,15 @@ pub fn prepare(
         traces,
         out,
     })
+}
+
+/// Whether two paths name one existing file (an output that does not exist yet replaces no
+/// input).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 /// What a finished run wrote.

@@ -82,7 +82,14 @@ fn read(csv_path: &Path, ys: &[String]) -> Result<Vec<Traced>, Error> {
             }
         };
         let tr = &mut out[pos].1;
-        tr.t.push(num(it)?);
+        let t = num(it)?;
+        if !t.is_finite() {
+            return Err(Error::input(format!(
+                "{where_}: row {}: t = {t} is not a finite time",
+                n + 1
+            )));
+        }
+        tr.t.push(t);
         tr.window.push(&rec[iw] == "1");
         for (s, &i) in tr.signals.iter_mut().zip(&iys) {
             s.push(num(i)?);
@@ -220,6 +227,14 @@ pub fn plot_trace(
             let x: Vec<f64> = idx.iter().map(|&i| tr.signals[k][i]).collect();
             let s = welch(&x, fs, default_segment(x.len()))
                 .map_err(|e| Error::input(format!("{} {y}: {e}", tr.label)))?;
+            if let Some(k) = s.density.iter().position(|d| !d.is_finite()) {
+                return Err(Error::input(format!(
+                    "{}: {} {y}: the spectral density overflows at {} Hz (the signal's values are too large to square)",
+                    csv_path.display(),
+                    tr.label,
+                    s.frequency[k]
+                )));
+            }
             let pts: Vec<(f64, f64)> = s
                 .frequency
                 .iter()
@@ -254,7 +269,8 @@ pub fn plot_trace(
             "Welch spectral density of {} over the metrics window",
             ys.join(", ")
         ),
-    )?;
+    )
+    .map_err(|e| e.context(csv_path.display()))?;
     let bytes = table
         .into_inner()
         .map_err(|e| Error::input(format!("writing the spectrum table: {e}")))?;
