@@ -264,3 +264,37 @@ fn metrics_converge_toward_the_coulomb_limit_as_v_eps_falls() {
         );
     }
 }
+
+/// The shipped random-road scenario is converged in the friction smoothing: every instance's
+/// body_accel_rms at v_ε/8 (0.3125 mm/s, a step about 7 times smaller) is within 0.5 % of the
+/// default's (measured 0.08 %; docs/model.md §3 has the study over every shipped scenario,
+/// including the sine points where the damper sticks and the smoothing is not converged).
+#[test]
+fn the_random_road_scenario_is_converged_in_v_eps() {
+    use frictionmap::engine::batch::choose_steps;
+    use frictionmap::run::{run_instances, Backend};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/random_road.toml");
+    let sc = frictionmap::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
+    let job = sc.job(None).unwrap();
+    let instances = job.instances.instances(0..job.instances.len()).unwrap();
+    let run = |scale: f64| {
+        let mut inst = instances.clone();
+        for i in &mut inst {
+            i.params[Param::FrictionVelocityScale] *= scale;
+        }
+        let steps = choose_steps(&inst, &sc.timing).unwrap();
+        run_instances(&inst, &steps, &sc.timing, &Backend::Cpu, &|_| {})
+            .unwrap()
+            .results
+    };
+    let (default, fine) = (run(1.0), run(0.125));
+    let m = Metric::BodyAccelRms.index();
+    for (i, (a, b)) in default.iter().zip(&fine).enumerate() {
+        let (a, b) = (a.metrics[m].unwrap(), b.metrics[m].unwrap());
+        assert!(
+            (a - b).abs() <= 0.005 * b,
+            "instance {i} ({}): {a} at the default v_ε against {b} at v_ε/8",
+            instances[i].case
+        );
+    }
+}
