@@ -14,7 +14,7 @@ use super::style::{draw_markers, font, DESC_SIZE, FRAME, PALETTE, TICK_MARK, TIC
 use super::Axis;
 use crate::error::Error;
 use crate::model::metrics::Metric;
-use crate::params::{self, Param};
+use crate::params::Param;
 
 /// Per series, per point: the interval drawn as a band around the line (empty: no bands).
 pub type Bands = [Vec<Option<(f64, f64)>>];
@@ -161,23 +161,8 @@ pub fn plot_csv(
     log_x: bool,
     log_y: bool,
 ) -> Result<PathBuf, Error> {
-    let where_ = csv_path.display().to_string();
-    let mut reader = csv::Reader::from_reader(crate::error::open_input(csv_path, "the table")?);
-    let headers = reader
-        .headers()
-        .map_err(|e| Error::input(format!("{where_}: {e}")))?
-        .clone();
-    let col = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            let hint = params::suggest(name, headers.iter())
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            Error::input(format!(
-                "{where_}: no column `{name}`{hint}; columns: {}",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ))
-        })
-    };
+    let (mut reader, headers, where_) = super::open_table(csv_path, "the table")?;
+    let col = |name: &str| super::column(&headers, &where_, name, "columns");
     let (ix, iy) = (col(x)?, col(y)?);
     let icase = headers.iter().position(|h| h == "case");
     // An interval written by `--seeds` (METRIC_ci_low, METRIC_ci_high), drawn as a band.

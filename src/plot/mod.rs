@@ -44,6 +44,39 @@ pub use heatmap::{heatmap, heatmap_hatched};
 pub use lines::{curves, lines, lines_with_bands, plot_csv, Bands};
 pub use trace::plot_trace;
 
+/// A CSV file opened for a figure: its reader, its header and its name as shown in messages.
+pub(crate) fn open_table(
+    path: &std::path::Path,
+    what: &str,
+) -> Result<(csv::Reader<std::fs::File>, csv::StringRecord, String), crate::error::Error> {
+    let shown = path.display().to_string();
+    let mut reader = csv::Reader::from_reader(crate::error::open_input(path, what)?);
+    let headers = reader
+        .headers()
+        .map_err(|e| crate::error::Error::input(format!("{shown}: {e}")))?
+        .clone();
+    Ok((reader, headers, shown))
+}
+
+/// The index of column `name` of a table's header, or an error that names the file, suggests
+/// the nearest name and lists the columns after `listing`.
+pub(crate) fn column(
+    headers: &csv::StringRecord,
+    shown: &str,
+    name: &str,
+    listing: &str,
+) -> Result<usize, crate::error::Error> {
+    headers.iter().position(|h| h == name).ok_or_else(|| {
+        let hint = crate::params::suggest(name, headers.iter())
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default();
+        crate::error::Error::input(format!(
+            "{shown}: no column `{name}`{hint}; {listing}: {}",
+            headers.iter().collect::<Vec<_>>().join(", ")
+        ))
+    })
+}
+
 /// One axis of a picture.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Axis {

@@ -25,22 +25,14 @@ struct Traced {
 
 /// Reads the columns `ys` of a trace file, grouped by instance in file order.
 fn read(csv_path: &Path, ys: &[String]) -> Result<Vec<Traced>, Error> {
-    let where_ = csv_path.display().to_string();
-    let mut reader = csv::Reader::from_reader(crate::error::open_input(csv_path, "the trace")?);
-    let headers = reader
-        .headers()
-        .map_err(|e| Error::input(format!("{where_}: {e}")))?
-        .clone();
+    let (mut reader, headers, where_) = super::open_table(csv_path, "the trace")?;
     let col = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            let hint = crate::params::suggest(name, headers.iter())
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            Error::input(format!(
-                "{where_}: no column `{name}`{hint}; a trace written by `simulate --trace` has: {}",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ))
-        })
+        super::column(
+            &headers,
+            &where_,
+            name,
+            "a trace written by `simulate --trace` has",
+        )
     };
     let (ii, ic, it, iw) = (col("instance")?, col("case")?, col("t")?, col("window")?);
     let iys: Vec<usize> = ys.iter().map(|y| col(y)).collect::<Result<_, _>>()?;
