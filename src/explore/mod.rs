@@ -3,8 +3,10 @@
 //! Morris elementary-effects screening ([`morris`](mod@morris)) work on plain points and output
 //! values, so they apply to any function of the sample (and are tested on analytic ones). The
 //! studies built on the batch engine: [`study`] (evaluate an output of interest at many points),
-//! [`sensitivity`] and [`map`](mod@map); [`space`] samples a scenario's `[space]`.
+//! [`sensitivity`] and [`map`](mod@map); [`space`] samples a scenario's `[space]`. [`cmaes`] is
+//! the batch ask/tell optimiser (with IPOP restarts) that design optimisation is built on.
 
+pub mod cmaes;
 pub mod design;
 pub mod map;
 pub mod morris;
