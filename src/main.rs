@@ -137,6 +137,50 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+        Command::Pareto {
+            csv,
+            minimise,
+            maximise,
+            out,
+        } => {
+            if let Some(path) = &out {
+                if std::fs::canonicalize(path).ok() == std::fs::canonicalize(&csv).ok()
+                    && path.exists()
+                {
+                    return Err(frictionmap::Error::input(format!(
+                        "--out {} is the input table; choose another file",
+                        path.display()
+                    )));
+                }
+            }
+            let front = command::pareto::front(&csv, &minimise, &maximise)?;
+            match out {
+                Some(path) => {
+                    frictionmap::run::output::write_atomically(&path, &front.csv)?;
+                    eprintln!("wrote {}", path.display());
+                }
+                None => {
+                    use std::io::Write;
+                    std::io::stdout().write_all(&front.csv).map_err(|e| {
+                        frictionmap::Error::io(std::path::Path::new("standard output"), e)
+                    })?;
+                }
+            }
+            eprintln!(
+                "{} of {} rows are non-dominated{}",
+                front.kept,
+                front.rows,
+                if front.skipped > 0 {
+                    format!(
+                        " ({} rows left out: an objective empty or not a number)",
+                        front.skipped
+                    )
+                } else {
+                    String::new()
+                }
+            );
+            Ok(())
+        }
         Command::Metrics { markdown } => {
             if markdown {
                 print!("{}", command::docs::metrics_markdown());

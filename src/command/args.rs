@@ -287,6 +287,24 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "full")]
         specialise: SpecialiseArg,
     },
+    /// The non-dominated rows of a results table (a simulate CSV, map.csv, samples.csv): the
+    /// rows no other row beats in every objective, all columns kept, in input order. Rows with
+    /// an empty or non-numeric objective are left out and counted.
+    ///
+    ///   frictionmap pareto results.csv --minimise body_accel_rms,hydraulic_power_mean
+    Pareto {
+        /// A CSV with a header.
+        csv: PathBuf,
+        /// Columns to minimise, comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        minimise: Vec<String>,
+        /// Columns to maximise, comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        maximise: Vec<String>,
+        /// Output CSV (default: standard output).
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
     /// Print the metric table: name, unit, meaning.
     Metrics {
         /// Print as a Markdown table.

@@ -4,5 +4,6 @@
 pub mod args;
 pub mod docs;
 pub mod explore;
+pub mod pareto;
 pub mod simulate;
 pub mod terminal;
