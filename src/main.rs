@@ -137,6 +137,60 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+        Command::Optimise {
+            scenario,
+            objective,
+            aggregate,
+            constraints,
+            budget,
+            population,
+            seed,
+            backend,
+            out_dir,
+        } => {
+            let sc = Scenario::load(&scenario)?;
+            let seeds = objective.seeds;
+            let objective = Objective::resolve(
+                &sc,
+                &objective.metric,
+                objective.case.as_deref(),
+                objective.baseline.as_deref(),
+            )?
+            .with_seeds(&sc, seeds)?;
+            let args = command::optimise::OptimiseArgs {
+                aggregate: aggregate.aggregate(),
+                constraints: &constraints,
+                budget,
+                population,
+                seed,
+                out_dir: &out_dir,
+            };
+            // Bad constraints are refused before any backend opens.
+            command::optimise::constraints(&sc, &objective, &constraints)?;
+            study(&out_dir, backend, |backend, progress| {
+                let (outcome, files) = command::optimise::optimise(
+                    &scenario,
+                    &sc,
+                    &objective,
+                    &args,
+                    backend,
+                    &|done, total| frictionmap::run::Progress::advanced(progress, done, total),
+                )?;
+                progress.bar.finish_and_clear();
+                match &outcome.best {
+                    Some(b) => eprintln!(
+                        "best feasible objective {:.6} after {} designs in {} runs",
+                        b.objective, outcome.evaluations, outcome.runs
+                    ),
+                    None => eprintln!(
+                        "no feasible design in {} evaluated: summary.json lists the constraints; relax them or widen the [space]",
+                        outcome.evaluations
+                    ),
+                }
+                eprintln!("wrote {}", written(&files));
+                Ok(())
+            })
+        }
         Command::Pareto {
             csv,
             minimise,

@@ -216,6 +216,47 @@ pub enum Command {
         #[arg(long, default_value = "map")]
         out_dir: PathBuf,
     },
+    /// Optimise the design variables of the scenario's [space] with CMA-ES (IPOP restarts):
+    /// the objective is --metric of --case (or its ratio to --baseline at the same condition)
+    /// aggregated over every [sweep] point; each generation is one batch. Writes best.csv (the
+    /// best feasible design re-simulated at every condition, every case), best_params.csv (so
+    /// that `simulate SCENARIO --params best_params.csv` reproduces best.csv), summary.json and
+    /// history.csv.
+    ///
+    ///   frictionmap optimise scenarios/optimise_valve_volume.toml --metric body_accel_rms \
+    ///       --baseline passive --constraint 'working_space_peak<=0.03' --budget 300
+    Optimise {
+        /// Scenario file (TOML) with a [space] table (the design variables) and optionally a
+        /// [sweep] (the conditions).
+        scenario: PathBuf,
+        #[command(flatten)]
+        objective: ObjectiveArgs,
+        /// How the objective is combined over the conditions.
+        #[arg(long, value_enum, default_value = "mean")]
+        aggregate: AggregateArg,
+        /// A bound on a metric of the case over the conditions: 'METRIC<=VALUE' or
+        /// 'METRIC>=VALUE' (the max over the conditions for *_peak and *_max, the min for
+        /// *_min, else the mean; 'max(METRIC)<=VALUE' names it). Repeat for several. An
+        /// infeasible design is never reported as best.
+        #[arg(long = "constraint", value_name = "'METRIC<=VALUE'")]
+        constraints: Vec<String>,
+        /// Designs to evaluate in all (1 to 10^6); each costs one instance per condition and
+        /// case.
+        #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
+        budget: usize,
+        /// Designs per generation of the first run (default: enough to fill the backend; at
+        /// least 4 + ⌊3 ln n⌋); each restart doubles it.
+        #[arg(long, allow_negative_numbers = true)]
+        population: Option<usize>,
+        /// Seed of the search.
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+        seed: u64,
+        #[command(flatten)]
+        backend: BackendOpts,
+        /// Folder for the results (created if missing).
+        #[arg(long, default_value = "optimise")]
+        out_dir: PathBuf,
+    },
     /// Plot a metric of a simulate CSV against a swept parameter, one line per case
     /// (PNG and SVG); or, with --trace, the time histories of a `simulate --trace` file.
     ///
@@ -324,6 +365,27 @@ pub enum Command {
         #[arg(long)]
         markdown: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum AggregateArg {
+    /// The mean over the conditions.
+    Mean,
+    /// The worst (largest) value.
+    Max,
+    /// The root mean square.
+    Rms,
+}
+
+impl AggregateArg {
+    pub fn aggregate(self) -> crate::explore::optimise::Aggregate {
+        use crate::explore::optimise::Aggregate;
+        match self {
+            AggregateArg::Mean => Aggregate::Mean,
+            AggregateArg::Max => Aggregate::Max,
+            AggregateArg::Rms => Aggregate::Rms,
+        }
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]

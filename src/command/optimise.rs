@@ -1,0 +1,240 @@
+//! `frictionmap optimise`: CMA-ES over a scenario's `[space]` at every `[sweep]` condition, the
+//! best feasible design re-simulated into `best.csv` through `simulate --params
+//! best_params.csv` (so that the user's own `simulate` reproduces it), with `summary.json` and
+//! `history.csv`, all in the output folder.
+
+use crate::error::Error;
+use crate::explore::optimise::{
+    default_lambda, evaluate, optimise as search, Aggregate, Constraint, Outcome, Problem, Settings,
+};
+use crate::explore::study::Objective;
+use crate::run::output::csv::format_value;
+use crate::run::output::write_atomically;
+use crate::run::Backend;
+use crate::scenario::Scenario;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// What `optimise` was asked for beyond the scenario and the objective.
+pub struct OptimiseArgs<'a> {
+    pub aggregate: Aggregate,
+    pub constraints: &'a [String],
+    pub budget: usize,
+    pub population: Option<usize>,
+    pub seed: u64,
+    pub out_dir: &'a Path,
+}
+
+/// Instances a generation should hold to fill the backend: thousands on a GPU, a few per core
+/// on the CPU reference.
+fn fill(backend: &Backend) -> usize {
+    match backend {
+        Backend::Gpu(_) => 4096,
+        Backend::Cpu => 8 * rayon::current_num_threads(),
+    }
+}
+
+/// Checks the constraints against the scenario's case (each must be a metric of it).
+pub fn constraints(
+    sc: &Scenario,
+    objective: &Objective,
+    texts: &[String],
+) -> Result<Vec<Constraint>, Error> {
+    let modes = sc
+        .instances_from_points(&[sc.fixed])
+        .into_iter()
+        .find(|i| objective.case.as_deref().is_none_or(|c| i.case == c))
+        .map(|i| i.modes)
+        .unwrap_or(sc.modes);
+    texts
+        .iter()
+        .map(|t| {
+            let c = Constraint::parse(t)?;
+            if !c.metric.applies(modes) {
+                return Err(Error::input(format!(
+                    "--constraint {t:?}: `{}` does not apply to case {:?}",
+                    c.metric.name(),
+                    objective.case.clone().unwrap_or_default()
+                )));
+            }
+            Ok(c)
+        })
+        .collect()
+}
+
+/// Runs the search and writes its files; returns the outcome and the files written.
+pub fn optimise(
+    scenario_path: &Path,
+    sc: &Scenario,
+    objective: &Objective,
+    args: &OptimiseArgs,
+    backend: &Backend,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(Outcome, Vec<PathBuf>), Error> {
+    let constraints = constraints(sc, objective, args.constraints)?;
+    let problem = Problem::new(sc, objective.clone(), args.aggregate, constraints)?;
+    if let Some(p) = args.population {
+        if !(2..=100_000).contains(&p) {
+            return Err(Error::input(format!(
+                "--population = {p} is not allowed; expected 2 ≤ designs ≤ 100000"
+            )));
+        }
+    }
+    let settings = Settings {
+        budget: args.budget,
+        population: args.population,
+        seed: args.seed,
+    };
+    let lambda0 = settings.population.unwrap_or_else(|| {
+        default_lambda(
+            problem.axes.len(),
+            problem.instances_per_design(),
+            fill(backend),
+            settings.budget,
+        )
+    });
+    let outcome = search(sc, &problem, &settings, lambda0, backend, progress)?;
+    let dir = args.out_dir;
+    let mut written = Vec::new();
+
+    let mut history = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::input(format!("writing history.csv: {e}"));
+    history
+        .write_record([
+            "generation",
+            "evaluations",
+            "best",
+            "median",
+            "sigma",
+            "feasible_fraction",
+        ])
+        .map_err(err)?;
+    for g in &outcome.history {
+        let cell = |v: f64| {
+            if v.is_finite() {
+                format_value(v)
+            } else {
+                String::new()
+            }
+        };
+        history
+            .write_record([
+                g.generation.to_string(),
+                g.evaluations.to_string(),
+                cell(g.best),
+                cell(g.median),
+                cell(g.sigma),
+                format_value(g.feasible_fraction),
+            ])
+            .map_err(err)?;
+    }
+    let history = history
+        .into_inner()
+        .map_err(|e| Error::input(format!("writing history.csv: {e}")))?;
+    write_atomically(&dir.join("history.csv"), &history)?;
+    written.push(dir.join("history.csv"));
+
+    let names: Vec<&str> = problem.axes.iter().map(|a| a.param.name()).collect();
+    let mut summary = crate::run::output::meta::header_fields(&sc.source, sc.modes, backend);
+    summary.insert("method".into(), json!("cmaes"));
+    summary.insert("metric".into(), json!(objective.metric.name()));
+    summary.insert("case".into(), json!(objective.case));
+    summary.insert("baseline".into(), json!(objective.baseline));
+    summary.insert("aggregate".into(), json!(args.aggregate.name()));
+    summary.insert("conditions".into(), json!(problem.conditions.len()));
+    summary.insert("evaluations".into(), json!(outcome.evaluations));
+    summary.insert("generations".into(), json!(outcome.history.len()));
+    summary.insert("runs".into(), json!(outcome.runs));
+    summary.insert("population".into(), json!(lambda0));
+    summary.insert("seed".into(), json!(args.seed));
+    summary.insert("instance_steps".into(), json!(outcome.instance_steps));
+    match &outcome.best {
+        None => {
+            summary.insert("feasible".into(), json!(false));
+            summary.insert("design".into(), serde_json::Value::Null);
+            summary.insert("objective".into(), serde_json::Value::Null);
+            summary.insert(
+                "constraints".into(),
+                json!(problem
+                    .constraints
+                    .iter()
+                    .map(|c| json!({"constraint": c.label()}))
+                    .collect::<Vec<_>>()),
+            );
+        }
+        Some(best) => {
+            // The best design re-simulated on its own: its objective and constraints come from
+            // this run, not from the search's memory.
+            let (again, _) = evaluate(sc, &problem, std::slice::from_ref(&best.unit), backend)?;
+            let again = &again[0];
+            let point = problem.point(&best.unit, &sc.fixed);
+            let design: serde_json::Map<String, serde_json::Value> = problem
+                .axes
+                .iter()
+                .map(|a| (a.param.name().to_string(), json!(point[a.param])))
+                .collect();
+            summary.insert("feasible".into(), json!(again.feasible()));
+            summary.insert("design".into(), json!(design));
+            summary.insert("objective".into(), json!(again.objective));
+            summary.insert("objective_in_search".into(), json!(best.objective));
+            summary.insert(
+                "constraints".into(),
+                json!(problem
+                    .constraints
+                    .iter()
+                    .zip(&again.constraint_values)
+                    .map(|(c, &v)| json!({
+                        "constraint": c.label(),
+                        "value": v,
+                        "satisfied": c.violation(v) == 0.0,
+                    }))
+                    .collect::<Vec<_>>()),
+            );
+
+            // best_params.csv: one row per condition, the design variables and the swept
+            // parameters, so that `simulate SCENARIO --params best_params.csv` reproduces
+            // best.csv.
+            let swept: Vec<&str> = sc.sweep.iter().map(|a| a.param.name()).collect();
+            let mut params = csv::Writer::from_writer(Vec::new());
+            let err = |e: csv::Error| Error::input(format!("writing best_params.csv: {e}"));
+            params
+                .write_record(names.iter().chain(&swept))
+                .map_err(err)?;
+            for c in &problem.conditions {
+                let p = problem.point(&best.unit, c);
+                params
+                    .write_record(
+                        problem
+                            .axes
+                            .iter()
+                            .map(|a| a.param)
+                            .chain(sc.sweep.iter().map(|a| a.param))
+                            .map(|q| format_value(p[q])),
+                    )
+                    .map_err(err)?;
+            }
+            let params = params
+                .into_inner()
+                .map_err(|e| Error::input(format!("writing best_params.csv: {e}")))?;
+            let params_path = dir.join("best_params.csv");
+            write_atomically(&params_path, &params)?;
+            written.push(params_path.clone());
+            let best_csv = dir.join("best.csv");
+            let plan = super::simulate::prepare(
+                scenario_path,
+                &super::simulate::SimulateArgs {
+                    params: Some(&params_path),
+                    out: Some(&best_csv),
+                    ..Default::default()
+                },
+                &|_| {},
+            )?;
+            let report = super::simulate::run(plan, backend, &|_| {})?;
+            written.extend(report.written);
+        }
+    }
+    let text = crate::run::output::meta::to_json(&summary);
+    write_atomically(&dir.join("summary.json"), text.as_bytes())?;
+    written.push(dir.join("summary.json"));
+    Ok((outcome, written))
+}

@@ -1,0 +1,201 @@
+//! `frictionmap optimise` on the model: the best design satisfies its constraint when
+//! re-simulated, beats the best point of a Sobol' design of the same budget, and its files
+//! reproduce: `simulate --params best_params.csv` gives best.csv byte for byte.
+
+mod common;
+
+use frictionmap::explore::optimise::{
+    evaluate, optimise, Aggregate, Constraint, Problem, Settings,
+};
+use frictionmap::explore::study::Objective;
+use frictionmap::run::Backend;
+use frictionmap::scenario::Scenario;
+
+const SCENARIO: &str = r#"
+[simulation]
+model = "quarter_car"
+road = "sine"
+duration = 4.0
+settle_time = 2.0
+
+[parameters]
+road_amplitude = 0.007
+
+[sweep]
+road_frequency = [1.2, 2.0]
+
+[space]
+b = { from = 0.5, to = 5.0 }
+actuator_volume = { from = 2e-5, to = 1e-3, scale = "log" }
+"#;
+
+fn scenario_text() -> String {
+    format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE)
+}
+
+#[test]
+fn the_optimum_is_feasible_and_beats_a_sobol_design_of_the_same_budget() {
+    let sc = Scenario::parse(&scenario_text(), "opt.toml").unwrap();
+    let objective = Objective::resolve(&sc, "body_accel_rms", None, Some("passive")).unwrap();
+    let constraint = Constraint::parse("working_space_peak<=0.011").unwrap();
+    let problem = Problem::new(&sc, objective, Aggregate::Mean, vec![constraint.clone()]).unwrap();
+    // Measured: 0.64358 against the Sobol' design's 0.64459 (one run, 25 generations of 6
+    // after an initial design of 6). Started from the centre instead, CMA-ES settled in the
+    // other basin at 0.64672 and lost.
+    let budget = 150;
+    let settings = Settings {
+        budget,
+        population: None,
+        seed: 3,
+    };
+    let backend = Backend::Cpu;
+    let lambda0 = 6;
+    let out = optimise(&sc, &problem, &settings, lambda0, &backend, &|_, _| {}).unwrap();
+    assert_eq!(out.evaluations, budget);
+    let best = out.best.expect("a feasible design");
+    // Re-simulated on its own, the design keeps its objective and its constraint.
+    let (again, _) = evaluate(&sc, &problem, std::slice::from_ref(&best.unit), &backend).unwrap();
+    assert!(again[0].feasible(), "{:?}", again[0]);
+    assert_eq!(again[0].objective, best.objective);
+    assert!(again[0].constraint_values[0] <= 0.011);
+    // A Sobol' design of the same budget, its best feasible point.
+    let unit = frictionmap::explore::sobol(budget, 2, 3).unwrap();
+    let (sobol, _) = evaluate(&sc, &problem, &unit, &backend).unwrap();
+    let sobol_best = sobol
+        .iter()
+        .filter(|e| e.feasible())
+        .map(|e| e.objective)
+        .fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "CMA-ES {} against the Sobol' design's {sobol_best} ({} runs, {} generations)",
+        best.objective,
+        out.runs,
+        out.history.len()
+    );
+    assert!(best.objective <= sobol_best);
+    // The history is the search's own: evaluations grow, the best never worsens.
+    assert!(out
+        .history
+        .windows(2)
+        .all(|w| w[1].evaluations > w[0].evaluations
+            && w[1].best.partial_cmp(&w[0].best) != Some(std::cmp::Ordering::Greater)));
+    assert!(
+        out.history[0].sigma.is_nan(),
+        "the initial Sobol' design has no σ"
+    );
+    // The same seed gives the same search.
+    let again = optimise(&sc, &problem, &settings, lambda0, &backend, &|_, _| {}).unwrap();
+    // (Debug text: the initial design's σ is NaN, which no NaN equals.)
+    assert_eq!(format!("{:?}", again.history), format!("{:?}", out.history));
+}
+
+#[test]
+fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
+    let dir = common::scratch_dir("optimise", "files");
+    let sc = dir.join("opt.toml");
+    std::fs::write(&sc, scenario_text()).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let out = dir.join("out");
+    common::succeed(
+        common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args([
+                "--baseline",
+                "passive",
+                "--budget",
+                "24",
+                "--population",
+                "6",
+            ])
+            .args([
+                "--constraint",
+                "working_space_peak<=0.011",
+                "--backend",
+                "cpu",
+            ])
+            .args(["--out-dir", &s(&out)]),
+    );
+    for f in ["best.csv", "best_params.csv", "summary.json", "history.csv"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"feasible\": true") && summary.contains("\"evaluations\": 24"),
+        "{summary}"
+    );
+    let again = dir.join("again.csv");
+    common::succeed(
+        common::frictionmap()
+            .args([
+                "simulate",
+                &s(&sc),
+                "--params",
+                &s(&out.join("best_params.csv")),
+            ])
+            .args(["--backend", "cpu", "--out", &s(&again)]),
+    );
+    assert_eq!(
+        std::fs::read(&again).unwrap(),
+        std::fs::read(out.join("best.csv")).unwrap()
+    );
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 1 + 4, "{history}");
+
+    // No design can keep the travel under a micrometre: none is reported.
+    let none = dir.join("none");
+    common::succeed(
+        common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args([
+                "--budget",
+                "12",
+                "--population",
+                "6",
+                "--case",
+                "friction_damper",
+            ])
+            .args([
+                "--constraint",
+                "working_space_peak<=1e-6",
+                "--backend",
+                "cpu",
+            ])
+            .args(["--out-dir", &s(&none)]),
+    );
+    let summary = std::fs::read_to_string(none.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"feasible\": false") && summary.contains("\"design\": null"),
+        "{summary}"
+    );
+    assert!(!none.join("best.csv").exists());
+
+    let fd = "friction_damper";
+    for (args, needle) in [
+        (
+            vec!["--case", fd, "--constraint", "working_space_peek<=1"],
+            "did you mean",
+        ),
+        (vec!["--case", fd, "--budget", "0"], "--budget = 0"),
+        (vec!["--case", fd, "--population", "1"], "--population = 1"),
+        (
+            vec![
+                "--constraint",
+                "actuator_pressure_mean<=1e5",
+                "--case",
+                "passive",
+            ],
+            "does not apply",
+        ),
+    ] {
+        let o = common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
+            .args(&args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
