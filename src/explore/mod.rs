@@ -10,6 +10,7 @@ pub mod cmaes;
 pub mod design;
 pub mod map;
 pub mod morris;
+pub mod nsga2;
 pub mod optimise;
 pub mod pareto;
 pub mod sensitivity;
