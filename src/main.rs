@@ -141,6 +141,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             scenario,
             objective,
             aggregate,
+            objectives,
             constraints,
             budget,
             population,
@@ -158,6 +159,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             )?
             .with_seeds(&sc, seeds)?;
             let args = command::optimise::OptimiseArgs {
+                extra_objectives: &objectives,
                 aggregate: aggregate.aggregate(),
                 constraints: &constraints,
                 budget,
@@ -178,6 +180,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 )?;
                 progress.bar.finish_and_clear();
                 match &outcome.best {
+                    _ if !objectives.is_empty() => eprintln!(
+                        "front of {} designs evaluated ({} generations)",
+                        outcome.evaluations,
+                        outcome.history.len()
+                    ),
                     Some(b) => eprintln!(
                         "best feasible objective {:.6} after {} designs in {} runs",
                         b.objective, outcome.evaluations, outcome.runs

@@ -199,3 +199,74 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_two_objective_front_is_non_dominated_and_feasible() {
+    let dir = common::scratch_dir("optimise", "front");
+    let sc = dir.join("opt.toml");
+    std::fs::write(&sc, scenario_text()).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let out = dir.join("out");
+    common::succeed(
+        common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args([
+                "--baseline",
+                "passive",
+                "--objectives",
+                "hydraulic_power_mean",
+            ])
+            .args(["--budget", "40", "--population", "8", "--backend", "cpu"])
+            .args(["--constraint", "working_space_peak<=0.011"])
+            .args(["--out-dir", &s(&out)]),
+    );
+    let text = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "b,actuator_volume,mean(body_accel_rms/passive),mean(hydraulic_power_mean),max(working_space_peak)<=0.011"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(!rows.is_empty());
+    for a in &rows {
+        assert!(a[4] <= 0.011, "feasible: {a:?}");
+        for b in &rows {
+            let dominates = b[2] <= a[2] && b[3] <= a[3] && (b[2] < a[2] || b[3] < a[3]);
+            assert!(!dominates, "{b:?} dominates {a:?}");
+        }
+    }
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"method\": \"nsga2\"")
+            && summary.contains(&format!("\"front_size\": {}", rows.len())),
+        "{summary}"
+    );
+    for (args, needle) in [
+        (vec!["--objectives", "hydraulic_power_meen"], "did you mean"),
+        (
+            vec!["--objectives", "body_accel_rms"],
+            "already the --metric",
+        ),
+        (vec!["--objectives", "a,b,c"], "two or three objectives"),
+    ] {
+        let o = common::frictionmap()
+            .args([
+                "optimise",
+                &s(&sc),
+                "--metric",
+                "body_accel_rms",
+                "--case",
+                "friction_damper",
+            ])
+            .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
+            .args(&args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

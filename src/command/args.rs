@@ -234,6 +234,12 @@ pub enum Command {
         /// How the objective is combined over the conditions.
         #[arg(long, value_enum, default_value = "mean")]
         aggregate: AggregateArg,
+        /// A front instead of one best design: NSGA-II on --metric (with --baseline, its
+        /// ratio) and these one or two further metrics of the case (e.g.
+        /// hydraulic_power_mean,working_space_rms), each aggregated like --metric; writes
+        /// pareto.csv (the final front, re-simulated) instead of best.csv.
+        #[arg(long, value_delimiter = ',', value_name = "M2[,M3]")]
+        objectives: Vec<String>,
         /// A bound on a metric of the case over the conditions: 'METRIC<=VALUE' or
         /// 'METRIC>=VALUE' (the max over the conditions for *_peak and *_max, the min for
         /// *_min, else the mean; 'max(METRIC)<=VALUE' names it). Repeat for several. An

@@ -17,6 +17,9 @@ use std::path::{Path, PathBuf};
 
 /// What `optimise` was asked for beyond the scenario and the objective.
 pub struct OptimiseArgs<'a> {
+    /// NSGA-II on these further objectives (metrics of the case) besides the first; empty:
+    /// CMA-ES on the first alone.
+    pub extra_objectives: &'a [String],
     pub aggregate: Aggregate,
     pub constraints: &'a [String],
     pub budget: usize,
@@ -72,7 +75,8 @@ pub fn optimise(
     progress: &dyn Fn(usize, usize),
 ) -> Result<(Outcome, Vec<PathBuf>), Error> {
     let constraints = constraints(sc, objective, args.constraints)?;
-    let problem = Problem::new(sc, objective.clone(), args.aggregate, constraints)?;
+    let mut problem = Problem::new(sc, objective.clone(), args.aggregate, constraints)?;
+    problem.extra_objectives = extra_objectives(sc, objective, args.extra_objectives)?;
     if let Some(p) = args.population {
         if !(2..=100_000).contains(&p) {
             return Err(Error::input(format!(
@@ -93,45 +97,14 @@ pub fn optimise(
             settings.budget,
         )
     });
+    if !problem.extra_objectives.is_empty() {
+        return front(sc, &problem, &settings, lambda0, args, backend, progress);
+    }
     let outcome = search(sc, &problem, &settings, lambda0, backend, progress)?;
     let dir = args.out_dir;
     let mut written = Vec::new();
 
-    let mut history = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| Error::input(format!("writing history.csv: {e}"));
-    history
-        .write_record([
-            "generation",
-            "evaluations",
-            "best",
-            "median",
-            "sigma",
-            "feasible_fraction",
-        ])
-        .map_err(err)?;
-    for g in &outcome.history {
-        let cell = |v: f64| {
-            if v.is_finite() {
-                format_value(v)
-            } else {
-                String::new()
-            }
-        };
-        history
-            .write_record([
-                g.generation.to_string(),
-                g.evaluations.to_string(),
-                cell(g.best),
-                cell(g.median),
-                cell(g.sigma),
-                format_value(g.feasible_fraction),
-            ])
-            .map_err(err)?;
-    }
-    let history = history
-        .into_inner()
-        .map_err(|e| Error::input(format!("writing history.csv: {e}")))?;
-    write_atomically(&dir.join("history.csv"), &history)?;
+    write_history(dir, &outcome.history)?;
     written.push(dir.join("history.csv"));
 
     let names: Vec<&str> = problem.axes.iter().map(|a| a.param.name()).collect();
@@ -237,4 +210,190 @@ pub fn optimise(
     write_atomically(&dir.join("summary.json"), text.as_bytes())?;
     written.push(dir.join("summary.json"));
     Ok((outcome, written))
+}
+
+/// `history.csv`: generation, evaluations, best, median, sigma, feasible_fraction (an empty
+/// cell where a value is undefined: no feasible design yet, the initial design's σ).
+fn write_history(
+    dir: &Path,
+    generations: &[crate::explore::optimise::Generation],
+) -> Result<(), Error> {
+    let mut history = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::input(format!("writing history.csv: {e}"));
+    history
+        .write_record([
+            "generation",
+            "evaluations",
+            "best",
+            "median",
+            "sigma",
+            "feasible_fraction",
+        ])
+        .map_err(err)?;
+    for g in generations {
+        let cell = |v: f64| {
+            if v.is_finite() {
+                format_value(v)
+            } else {
+                String::new()
+            }
+        };
+        history
+            .write_record([
+                g.generation.to_string(),
+                g.evaluations.to_string(),
+                cell(g.best),
+                cell(g.median),
+                cell(g.sigma),
+                format_value(g.feasible_fraction),
+            ])
+            .map_err(err)?;
+    }
+    let history = history
+        .into_inner()
+        .map_err(|e| Error::input(format!("writing history.csv: {e}")))?;
+    write_atomically(&dir.join("history.csv"), &history)
+}
+
+/// The further objectives of `--objectives`, each a metric of the case.
+fn extra_objectives(
+    sc: &Scenario,
+    objective: &Objective,
+    names: &[String],
+) -> Result<Vec<crate::model::metrics::Metric>, Error> {
+    let modes = sc
+        .instances_from_points(&[sc.fixed])
+        .into_iter()
+        .find(|i| objective.case.as_deref().is_none_or(|c| i.case == c))
+        .map(|i| i.modes)
+        .unwrap_or(sc.modes);
+    if names.len() > 2 {
+        return Err(Error::input(format!(
+            "--objectives names {} further objectives; a front takes two or three objectives in all",
+            names.len()
+        )));
+    }
+    names
+        .iter()
+        .map(|n| {
+            let m = crate::model::metrics::Metric::from_name(n).ok_or_else(|| {
+                let hint = crate::params::suggest(
+                    n,
+                    crate::model::metrics::Metric::ALL.iter().map(|m| m.name()),
+                )
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+                Error::input(format!("--objectives: `{n}` is not a metric{hint}"))
+            })?;
+            if !m.applies(modes) || m == objective.metric {
+                return Err(Error::input(format!(
+                    "--objectives: `{n}` {}",
+                    if m == objective.metric {
+                        "is already the --metric"
+                    } else {
+                        "does not apply to the case"
+                    }
+                )));
+            }
+            Ok(m)
+        })
+        .collect()
+}
+
+/// The multi-objective search: NSGA-II, its final front re-simulated into `pareto.csv` (the
+/// design variables, each objective, each constraint's value), with `summary.json` and
+/// `history.csv`.
+#[allow(clippy::too_many_arguments)]
+fn front(
+    sc: &Scenario,
+    problem: &Problem,
+    settings: &Settings,
+    lambda0: usize,
+    args: &OptimiseArgs,
+    backend: &Backend,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(Outcome, Vec<PathBuf>), Error> {
+    let population = lambda0.max(4).min(settings.budget.max(4));
+    let out = crate::explore::optimise::optimise_front(
+        sc, problem, settings, population, backend, progress,
+    )?;
+    let dir = args.out_dir;
+    write_history(dir, &out.history)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::input(format!("writing pareto.csv: {e}"));
+    let mut header: Vec<String> = problem
+        .axes
+        .iter()
+        .map(|a| a.param.name().to_string())
+        .collect();
+    header.push(format!(
+        "{}({})",
+        problem.aggregate.name(),
+        problem.objective.label()
+    ));
+    header.extend(
+        problem
+            .extra_objectives
+            .iter()
+            .map(|m| format!("{}({})", problem.aggregate.name(), m.name())),
+    );
+    header.extend(problem.constraints.iter().map(|c| c.label()));
+    w.write_record(&header).map_err(err)?;
+    for e in &out.front {
+        let p = problem.point(&e.unit, &sc.fixed);
+        let mut row: Vec<String> = problem
+            .axes
+            .iter()
+            .map(|a| format_value(p[a.param]))
+            .collect();
+        row.push(format_value(e.objective));
+        row.extend(e.extra.iter().map(|v| format_value(*v)));
+        row.extend(e.constraint_values.iter().map(|v| format_value(*v)));
+        w.write_record(&row).map_err(err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::input(format!("writing pareto.csv: {e}")))?;
+    write_atomically(&dir.join("pareto.csv"), &bytes)?;
+    let mut summary = crate::run::output::meta::header_fields(&sc.source, sc.modes, backend);
+    summary.insert("method".into(), json!("nsga2"));
+    summary.insert(
+        "objectives".into(),
+        json!(
+            header[problem.axes.len()..problem.axes.len() + 1 + problem.extra_objectives.len()]
+                .to_vec()
+        ),
+    );
+    summary.insert(
+        "constraints".into(),
+        json!(problem
+            .constraints
+            .iter()
+            .map(|c| c.label())
+            .collect::<Vec<_>>()),
+    );
+    summary.insert("conditions".into(), json!(problem.conditions.len()));
+    summary.insert("evaluations".into(), json!(out.evaluations));
+    summary.insert("generations".into(), json!(out.history.len()));
+    summary.insert("population".into(), json!(population));
+    summary.insert("seed".into(), json!(args.seed));
+    summary.insert("front_size".into(), json!(out.front.len()));
+    summary.insert("feasible".into(), json!(!out.front.is_empty()));
+    summary.insert("instance_steps".into(), json!(out.instance_steps));
+    let text = crate::run::output::meta::to_json(&summary);
+    write_atomically(&dir.join("summary.json"), text.as_bytes())?;
+    let outcome = Outcome {
+        best: None,
+        history: out.history,
+        evaluations: out.evaluations,
+        runs: 1,
+        instance_steps: out.instance_steps,
+    };
+    Ok((
+        outcome,
+        ["pareto.csv", "history.csv", "summary.json"]
+            .iter()
+            .map(|f| dir.join(f))
+            .collect(),
+    ))
 }

@@ -172,6 +172,9 @@ pub struct Problem {
     pub axes: Vec<Range>,
     /// The operating conditions: the `[sweep]` points (the fixed values alone without one).
     pub conditions: Vec<ParamValues>,
+    /// Further objectives of a multi-objective search: metrics of the case, each aggregated
+    /// like the first.
+    pub extra_objectives: Vec<Metric>,
 }
 
 /// The `[sweep]`'s points over the fixed values, first axis slowest.
@@ -227,6 +230,7 @@ impl Problem {
             constraints,
             axes: scenario.space.clone(),
             conditions: conditions(scenario),
+            extra_objectives: vec![],
         })
     }
 
@@ -258,6 +262,8 @@ pub struct Evaluated {
     pub objective: f64,
     /// Each constraint's aggregated value.
     pub constraint_values: Vec<f64>,
+    /// The further objectives' aggregated values ([`Problem::extra_objectives`]).
+    pub extra: Vec<f64>,
     /// Σ of the constraints' relative violations (0: feasible).
     pub violation: f64,
 }
@@ -320,6 +326,15 @@ pub fn evaluate(
                     .of(&(0..nc).map(|c| metric(at(c), k.metric)).collect::<Vec<_>>())
             })
             .collect();
+        let extra: Vec<f64> = problem
+            .extra_objectives
+            .iter()
+            .map(|&m| {
+                problem
+                    .aggregate
+                    .of(&(0..nc).map(|c| metric(at(c), m)).collect::<Vec<_>>())
+            })
+            .collect();
         let violation = problem
             .constraints
             .iter()
@@ -330,6 +345,7 @@ pub fn evaluate(
             unit: unit.clone(),
             objective,
             constraint_values,
+            extra,
             violation: if objective.is_finite() {
                 violation
             } else {
@@ -406,6 +422,82 @@ fn fitness(gen: &[Evaluated]) -> Vec<f64> {
             }
         })
         .collect()
+}
+
+/// What a multi-objective search found: the final front of feasible designs (empty if none was
+/// feasible) and the history (`best` and `median` of the first objective).
+#[derive(Clone, Debug)]
+pub struct FrontOutcome {
+    pub front: Vec<Evaluated>,
+    pub history: Vec<Generation>,
+    pub evaluations: usize,
+    pub instance_steps: u64,
+}
+
+/// NSGA-II on the problem's objectives (the first, then [`Problem::extra_objectives`]) under
+/// its constraints, `population` designs a generation, until `settings.budget` designs are
+/// evaluated.
+pub fn optimise_front(
+    scenario: &Scenario,
+    problem: &Problem,
+    settings: &Settings,
+    population: usize,
+    backend: &Backend,
+    progress: &dyn Fn(usize, usize),
+) -> Result<FrontOutcome, Error> {
+    if !(1..=MAX_BUDGET).contains(&settings.budget) {
+        return Err(Error::input(format!(
+            "--budget = {} is not allowed; expected 1 ≤ designs ≤ {MAX_BUDGET}",
+            settings.budget
+        )));
+    }
+    let mut ga = super::nsga2::Nsga2::new(problem.axes.len(), population, settings.seed);
+    let mut tracker = Outcome {
+        best: None,
+        history: vec![],
+        evaluations: 0,
+        runs: 1,
+        instance_steps: 0,
+    };
+    while tracker.evaluations + ga.size() <= settings.budget.max(ga.size()) {
+        let xs = ga.ask();
+        let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
+        tracker.evaluations += xs.len();
+        tracker.instance_steps += steps;
+        record(&mut tracker, &evals, f64::NAN);
+        progress(tracker.evaluations.min(settings.budget), settings.budget);
+        let f: Vec<Vec<f64>> = evals
+            .iter()
+            .map(|e| {
+                std::iter::once(e.objective)
+                    .chain(e.extra.iter().copied())
+                    .collect()
+            })
+            .collect();
+        let v: Vec<f64> = evals.iter().map(|e| e.violation).collect();
+        ga.tell(&f, &v);
+        if tracker.evaluations >= settings.budget {
+            break;
+        }
+    }
+    let front = ga
+        .front()
+        .into_iter()
+        .filter(|i| i.violation == 0.0 && i.f.iter().all(|v| *v < f64::MAX))
+        .map(|i| i.x)
+        .collect::<Vec<_>>();
+    // The front re-simulated, its values from this run.
+    let front = if front.is_empty() {
+        vec![]
+    } else {
+        evaluate(scenario, problem, &front, backend)?.0
+    };
+    Ok(FrontOutcome {
+        front: front.into_iter().filter(|e| e.feasible()).collect(),
+        history: tracker.history,
+        evaluations: tracker.evaluations,
+        instance_steps: tracker.instance_steps,
+    })
 }
 
 /// Takes a generation into the outcome: the best feasible design so far and a history row
@@ -568,6 +660,7 @@ mod tests {
             unit: vec![],
             objective,
             constraint_values: vec![],
+            extra: vec![],
             violation,
         };
         // Feasible by objective, then infeasible by violation, then no value.
