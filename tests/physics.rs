@@ -370,6 +370,11 @@ fn random_road_rms_equals_road_rms() {
         (rms - 0.004).abs() / 0.004 < 0.03,
         "road displacement RMS {rms} m over 60 s"
     );
+    // The dynamic tyre load over the static one, (M₁ + M₂)g with g = 9.80665 m/s².
+    let p = params(&[]);
+    let static_load = (p[Param::SprungMass] + p[Param::UnsprungMass]) * 9.80665;
+    let ratio = metric(r, Metric::TyreForceRms) / static_load;
+    assert!((metric(r, Metric::TyreLoadRatio) - ratio).abs() <= 1e-14 * ratio);
     // The random road's z̈₀ is white above its cut-off (its RMS would measure the grid), and
     // the ISO 8608 road, linear between its grid points, has none: those cells are empty.
     assert_eq!(r.metrics[Metric::Transmissibility.index()], None);

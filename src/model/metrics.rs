@@ -37,6 +37,7 @@ base_metrics! {
     WorkingSpaceRms "working_space_rms" ["m"] "RMS of x₁ − x₂";
     WorkingSpacePeak "working_space_peak" ["m"] "max |x₁ − x₂|";
     TyreForceRms "tyre_force_rms" ["N"] "RMS of k_t (x₂ − z₀)";
+    TyreLoadRatio "tyre_load_ratio" ["–"] "tyre_force_rms / (M₁ + M₂)g, the dynamic tyre load over the static one (quarter car)";
     TyreContactLossFraction "tyre_contact_loss_fraction" ["–"] "share of the window with the total tyre load (M₁ + M₂)g − k_t(x₂ − z₀) ≤ 0: the wheel off the road (unilateral tyre) or pulled down by a linear tyre";
     ActuatorPressureMean "actuator_pressure_mean" ["Pa"] "mean of P_A";
     ActuatorPressurePeak "actuator_pressure_peak" ["Pa"] "max of P_A";
@@ -265,6 +266,7 @@ impl Metric {
                     | Metric::WorkingSpaceRms
                     | Metric::WorkingSpacePeak
                     | Metric::TyreForceRms
+                    | Metric::TyreLoadRatio
                     | Metric::TyreContactLossFraction => true,
                     Metric::RoadAccelRms | Metric::Transmissibility => {
                         road_accel_defined(modes.road)

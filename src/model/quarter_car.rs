@@ -305,6 +305,7 @@ impl Model for QuarterCar {
                 Metric::WorkingSpaceRms => Some(rms(s[S_WS_SQ])),
                 Metric::WorkingSpacePeak => Some(s[S_WS_ABS_MAX]),
                 Metric::TyreForceRms => Some(rms(s[S_TYRE_SQ])),
+                Metric::TyreLoadRatio => Some(rms(s[S_TYRE_SQ]) / c.wheel_load),
                 Metric::ActuatorPressureMean => Some(c.p_ref + s[S_PA_REL] / n),
                 Metric::ActuatorPressurePeak => Some(s[S_PA_MAX]),
                 Metric::FrictionPowerMean => Some(s[S_FRICTION_POWER] / n),
