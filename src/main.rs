@@ -141,6 +141,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             scenario,
             objective,
             aggregate,
+            method,
             objectives,
             constraints,
             budget,
@@ -149,6 +150,20 @@ fn run(cli: Cli) -> Result<(), Error> {
             backend,
             out_dir,
         } => {
+            use frictionmap::command::args::OptimiseMethodArg;
+            match (method, objectives.is_empty()) {
+                (OptimiseMethodArg::Nsga2, true) => {
+                    return Err(Error::input(
+                        "--method nsga2 makes a front: name the further objectives with --objectives M2[,M3]",
+                    ))
+                }
+                (OptimiseMethodArg::Cmaes, false) => {
+                    return Err(Error::input(
+                        "--objectives asks for a front: add --method nsga2 (cmaes optimises --metric alone)",
+                    ))
+                }
+                _ => {}
+            }
             let sc = Scenario::load(&scenario)?;
             let seeds = objective.seeds;
             let objective = Objective::resolve(

@@ -210,12 +210,8 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
     common::succeed(
         common::frictionmap()
             .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
-            .args([
-                "--baseline",
-                "passive",
-                "--objectives",
-                "hydraulic_power_mean",
-            ])
+            .args(["--baseline", "passive", "--method", "nsga2"])
+            .args(["--objectives", "hydraulic_power_mean"])
             .args(["--budget", "40", "--population", "8", "--backend", "cpu"])
             .args(["--constraint", "working_space_peak<=0.011"])
             .args(["--out-dir", &s(&out)]),
@@ -244,12 +240,23 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
         "{summary}"
     );
     for (args, needle) in [
-        (vec!["--objectives", "hydraulic_power_meen"], "did you mean"),
         (
-            vec!["--objectives", "body_accel_rms"],
+            vec!["--method", "nsga2", "--objectives", "hydraulic_power_meen"],
+            "did you mean",
+        ),
+        (
+            vec!["--method", "nsga2", "--objectives", "body_accel_rms"],
             "already the --metric",
         ),
-        (vec!["--objectives", "a,b,c"], "two or three objectives"),
+        (
+            vec!["--method", "nsga2", "--objectives", "a,b,c"],
+            "two or three objectives",
+        ),
+        (vec!["--method", "nsga2"], "name the further objectives"),
+        (
+            vec!["--objectives", "hydraulic_power_mean"],
+            "add --method nsga2",
+        ),
     ] {
         let o = common::frictionmap()
             .args([

@@ -234,10 +234,14 @@ pub enum Command {
         /// How the objective is combined over the conditions.
         #[arg(long, value_enum, default_value = "mean")]
         aggregate: AggregateArg,
-        /// A front instead of one best design: NSGA-II on --metric (with --baseline, its
-        /// ratio) and these one or two further metrics of the case (e.g.
-        /// hydraulic_power_mean,working_space_rms), each aggregated like --metric; writes
-        /// pareto.csv (the final front, re-simulated) instead of best.csv.
+        /// cmaes: one best design (CMA-ES with IPOP restarts). nsga2: a front (NSGA-II) over
+        /// --metric and --objectives.
+        #[arg(long, value_enum, default_value = "cmaes")]
+        method: OptimiseMethodArg,
+        /// With --method nsga2: the one or two further metrics of the case besides --metric
+        /// (with --baseline, its ratio), e.g. hydraulic_power_mean,working_space_rms, each
+        /// aggregated like --metric; writes pareto.csv (the final front, re-simulated) instead
+        /// of best.csv.
         #[arg(long, value_delimiter = ',', value_name = "M2[,M3]")]
         objectives: Vec<String>,
         /// A bound on a metric of the case over the conditions: 'METRIC<=VALUE' or
@@ -371,6 +375,14 @@ pub enum Command {
         #[arg(long)]
         markdown: bool,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OptimiseMethodArg {
+    /// CMA-ES on one objective (IPOP restarts).
+    Cmaes,
+    /// NSGA-II on two or three objectives.
+    Nsga2,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
