@@ -182,8 +182,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                 seed,
                 out_dir: &out_dir,
             };
-            // Bad constraints are refused before any backend opens.
+            // Bad constraints and output names are refused before any backend opens.
             command::optimise::constraints(&sc, &objective, &constraints)?;
+            command::optimise::check_outputs(&scenario, &out_dir)?;
             study(&out_dir, backend, |backend, progress| {
                 let (outcome, files) = command::optimise::optimise(
                     &scenario,
@@ -203,6 +204,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                     Some(b) => eprintln!(
                         "best feasible objective {:.6} after {} designs in {} runs",
                         b.objective, outcome.evaluations, outcome.runs
+                    ),
+                    None if constraints.is_empty() => eprintln!(
+                        "no design of the {} evaluated has a value of the objective (each diverged or its metric is undefined there); summary.json has no design",
+                        outcome.evaluations
                     ),
                     None => eprintln!(
                         "no feasible design in {} evaluated: summary.json lists the constraints; relax them or widen the [space]",

@@ -141,8 +141,9 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 1 + 4, "{history}");
 
-    // No design can keep the travel under a micrometre: none is reported.
-    let none = dir.join("none");
+    // No design can keep the travel under a micrometre: none is reported, and the earlier
+    // run's best design in the same folder is gone.
+    let none = out.clone();
     common::succeed(
         common::frictionmap()
             .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
@@ -186,6 +187,23 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
             ],
             "does not apply",
         ),
+        (
+            vec!["--case", "passive", "--baseline", "passive"],
+            "both \"passive\"",
+        ),
+        (
+            vec![
+                "--case",
+                fd,
+                "--method",
+                "nsga2",
+                "--objectives",
+                "hydraulic_power_mean",
+                "--budget",
+                "2",
+            ],
+            "too small for a front",
+        ),
     ] {
         let o = common::frictionmap()
             .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
@@ -197,6 +215,55 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
         assert!(e.contains(needle), "{args:?}: {e}");
     }
+    // A scenario the outputs would overwrite, a whole-number design variable, a case that
+    // pins a design variable: refused before anything runs, no file written.
+    let trap = dir.join("trap");
+    std::fs::create_dir_all(&trap).unwrap();
+    std::fs::write(trap.join("summary.json"), scenario_text()).unwrap();
+    let seeded = scenario_text().replace(
+        "b = { from = 0.5, to = 5.0 }",
+        "road_seed = { from = 0, to = 9 }",
+    );
+    std::fs::write(dir.join("seeded.toml"), seeded).unwrap();
+    let pinned = scenario_text().replace("damping_ratio = 0.0", "damping_ratio = 0.0\nb = 2.0");
+    std::fs::write(dir.join("pinned.toml"), pinned).unwrap();
+    for (scenario, out_dir, needle) in [
+        (trap.join("summary.json"), trap.clone(), "is the scenario"),
+        (dir.join("seeded.toml"), dir.join("o1"), "whole number"),
+        (
+            dir.join("pinned.toml"),
+            dir.join("o2"),
+            "a design variable of the [space]",
+        ),
+    ] {
+        let o = common::frictionmap()
+            .args([
+                "optimise",
+                &s(&scenario),
+                "--metric",
+                "body_accel_rms",
+                "--case",
+                fd,
+            ])
+            .args([
+                "--budget",
+                "8",
+                "--backend",
+                "cpu",
+                "--out-dir",
+                &s(&out_dir),
+            ])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(needle), "{e}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(trap.join("summary.json")).unwrap(),
+        scenario_text()
+    );
+    assert!(!dir.join("o1").exists() && !dir.join("o2").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -84,5 +84,20 @@ fn the_front_of_a_table_is_the_definition() {
         text,
         "input untouched"
     );
+    let dup = dir.join("dup.csv");
+    std::fs::write(&dup, "a,a,b\n1,2,3\n").unwrap();
+    for (file, args, needle) in [
+        (&dup, vec!["--minimise", "a,b"], "more than once"),
+        (&table, vec!["--minimise", ","], "empty"),
+    ] {
+        let o = common::frictionmap()
+            .args(["pareto", &s(file)])
+            .args(&args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -65,6 +65,51 @@ pub fn constraints(
         .collect()
 }
 
+/// The files `optimise` writes into its folder.
+pub const OUTPUTS: [&str; 6] = [
+    "best.csv",
+    "best.meta.json",
+    "best_params.csv",
+    "summary.json",
+    "history.csv",
+    "pareto.csv",
+];
+
+/// Refuses an output folder where an output name is a folder or is the scenario itself, before
+/// anything runs.
+pub fn check_outputs(scenario_path: &Path, dir: &Path) -> Result<(), Error> {
+    for name in OUTPUTS {
+        let p = dir.join(name);
+        if p.is_dir() {
+            return Err(Error::input(format!(
+                "--out-dir {}: {name} there is a folder; optimise writes a file of that name",
+                dir.display()
+            )));
+        }
+        if super::simulate::same_file(scenario_path, &p) {
+            return Err(Error::input(format!(
+                "--out-dir {}: {name} there is the scenario; choose another folder",
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Removes outputs of an earlier run that this one does not write, so that a folder never
+/// pairs a new summary with an old best design.
+fn remove_stale(dir: &Path, keep: &[&str]) -> Result<(), Error> {
+    for name in OUTPUTS.iter().filter(|n| !keep.contains(n)) {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::io(&p, e)),
+        }
+    }
+    Ok(())
+}
+
 /// Runs the search and writes its files; returns the outcome and the files written.
 pub fn optimise(
     scenario_path: &Path,
@@ -103,6 +148,20 @@ pub fn optimise(
     let outcome = search(sc, &problem, &settings, lambda0, backend, progress)?;
     let dir = args.out_dir;
     let mut written = Vec::new();
+    remove_stale(
+        dir,
+        if outcome.best.is_some() {
+            &[
+                "best.csv",
+                "best.meta.json",
+                "best_params.csv",
+                "summary.json",
+                "history.csv",
+            ]
+        } else {
+            &["summary.json", "history.csv"]
+        },
+    )?;
 
     write_history(dir, &outcome.history)?;
     written.push(dir.join("history.csv"));
@@ -313,11 +372,19 @@ fn front(
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
 ) -> Result<(Outcome, Vec<PathBuf>), Error> {
-    let population = lambda0.max(4).min(settings.budget.max(4));
+    if settings.budget < 4 {
+        return Err(Error::input(format!(
+            "--budget = {} is too small for a front: NSGA-II needs a population of at least 4 designs",
+            settings.budget
+        )));
+    }
+    // An even population within the budget.
+    let population = (lambda0.min(settings.budget) / 2 * 2).max(4);
     let out = crate::explore::optimise::optimise_front(
         sc, problem, settings, population, backend, progress,
     )?;
     let dir = args.out_dir;
+    remove_stale(dir, &["pareto.csv", "summary.json", "history.csv"])?;
     write_history(dir, &out.history)?;
     let mut w = csv::Writer::from_writer(Vec::new());
     let err = |e: csv::Error| Error::input(format!("writing pareto.csv: {e}"));

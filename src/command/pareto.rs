@@ -27,6 +27,11 @@ pub fn front(table: &Path, minimise: &[String], maximise: &[String]) -> Result<F
             "pareto needs objectives: --minimise a,b and/or --maximise c",
         ));
     }
+    if let Some((_, _)) = objectives.iter().find(|(n, _)| n.trim().is_empty()) {
+        return Err(Error::input(
+            "an objective name is empty; list columns as --minimise a,b",
+        ));
+    }
     for (i, (name, _)) in objectives.iter().enumerate() {
         if objectives[..i].iter().any(|(n, _)| n == name) {
             return Err(Error::input(format!(
@@ -35,6 +40,13 @@ pub fn front(table: &Path, minimise: &[String], maximise: &[String]) -> Result<F
         }
     }
     let (mut reader, headers, shown) = crate::plot::open_table(table, "the table")?;
+    for (name, _) in &objectives {
+        if headers.iter().filter(|h| h == name).count() > 1 {
+            return Err(Error::input(format!(
+                "{shown}: column `{name}` appears more than once in the header; which one is meant is unclear"
+            )));
+        }
+    }
     let cols: Vec<(usize, f64)> = objectives
         .iter()
         .map(|(n, sign)| crate::plot::column(&headers, &shown, n, "columns").map(|c| (c, *sign)))

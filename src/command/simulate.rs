@@ -295,7 +295,7 @@ pub fn prepare(
 
 /// Whether two paths name one existing file (an output that does not exist yet replaces no
 /// input).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(x), Ok(y)) => x == y,
         _ => false,

@@ -219,6 +219,27 @@ impl Problem {
                 a.param.name()
             )));
         }
+        if let Some(r) = scenario
+            .space
+            .iter()
+            .find(|r| r.param.spec().kind == crate::params::ValueKind::Integer)
+        {
+            return Err(Error::input(format!(
+                "`{}` is a whole number and optimise searches continuous variables; put it in the [sweep] as a list instead",
+                r.param.name()
+            )));
+        }
+        if let Some((case, p)) = scenario.cases.iter().find_map(|c| {
+            c.overrides
+                .iter()
+                .find(|(p, _)| scenario.space.iter().any(|r| r.param == *p))
+                .map(|(p, _)| (c.name.clone(), *p))
+        }) {
+            return Err(Error::input(format!(
+                "[[case]] \"{case}\" sets `{}`, a design variable of the [space]: the search could not move it there; remove it from the case",
+                p.name()
+            )));
+        }
         if objective.seeds > 1 {
             return Err(Error::input(
                 "optimise takes its road realisations from the [sweep] (a road_seed list there)",

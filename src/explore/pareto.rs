@@ -18,6 +18,28 @@ pub fn non_dominated(points: &[Vec<f64>]) -> Vec<usize> {
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     let mut front: Vec<usize> = Vec::new();
+    if points.first().is_some_and(|p| p.len() == 2) {
+        // Two objectives: in f₁ order a point is non-dominated when it has the smallest f₂ of
+        // its f₁ and that f₂ is below every earlier f₁'s: one pass.
+        let mut best_before = f64::INFINITY;
+        let mut k = 0;
+        while k < order.len() {
+            let f1 = points[order[k]][0];
+            let mut end = k;
+            while end < order.len() && points[order[end]][0] == f1 {
+                end += 1;
+            }
+            // Sorted by f₂ within the group: its first is its smallest.
+            let m = points[order[k]][1];
+            if m < best_before {
+                front.extend(order[k..end].iter().copied().filter(|&i| points[i][1] == m));
+            }
+            best_before = best_before.min(m);
+            k = end;
+        }
+        front.sort_unstable();
+        return front;
+    }
     for &i in &order {
         if !front.iter().any(|&j| dominates(&points[j], &points[i])) {
             front.push(i);
@@ -66,6 +88,14 @@ mod tests {
                 .collect();
             assert_eq!(non_dominated(&points), brute_force(&points), "{points:?}");
         }
+    }
+
+    #[test]
+    fn a_large_two_objective_front_is_filtered_in_one_pass() {
+        // 100 000 points all on one front (f₂ = −f₁) and one dominated point.
+        let mut p: Vec<Vec<f64>> = (0..100_000).map(|i| vec![i as f64, -(i as f64)]).collect();
+        p.push(vec![5.5, 0.0]);
+        assert_eq!(non_dominated(&p).len(), 100_000);
     }
 
     #[test]

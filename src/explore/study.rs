@@ -74,6 +74,13 @@ impl Objective {
             }
         };
         let baseline = baseline.map(|b| known(b, "baseline")).transpose()?;
+        if let (Some(c), Some(b)) = (case, &baseline) {
+            if c == b {
+                return Err(Error::input(format!(
+                    "--case and --baseline are both \"{c}\"; the ratio would be 1 everywhere"
+                )));
+            }
+        }
         let case = match case {
             Some(c) => Some(known(c, "case")?),
             None => {
