@@ -205,15 +205,13 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
             "too small for a front",
         ),
     ] {
-        let o = common::frictionmap()
-            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
-            .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
-            .args(&args)
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-        assert!(e.contains(needle), "{args:?}: {e}");
+        common::refused(
+            common::frictionmap()
+                .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+                .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
+                .args(&args),
+            needle,
+        );
     }
     // A scenario the outputs would overwrite, a whole-number design variable, a case that
     // pins a design variable: refused before anything runs, no file written.
@@ -236,28 +234,26 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
             "a design variable of the [space]",
         ),
     ] {
-        let o = common::frictionmap()
-            .args([
-                "optimise",
-                &s(&scenario),
-                "--metric",
-                "body_accel_rms",
-                "--case",
-                fd,
-            ])
-            .args([
-                "--budget",
-                "8",
-                "--backend",
-                "cpu",
-                "--out-dir",
-                &s(&out_dir),
-            ])
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{e}");
-        assert!(e.contains(needle), "{e}");
+        common::refused(
+            common::frictionmap()
+                .args([
+                    "optimise",
+                    &s(&scenario),
+                    "--metric",
+                    "body_accel_rms",
+                    "--case",
+                    fd,
+                ])
+                .args([
+                    "--budget",
+                    "8",
+                    "--backend",
+                    "cpu",
+                    "--out-dir",
+                    &s(&out_dir),
+                ]),
+            needle,
+        );
     }
     assert_eq!(
         std::fs::read_to_string(trap.join("summary.json")).unwrap(),
@@ -325,22 +321,20 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
             "add --method nsga2",
         ),
     ] {
-        let o = common::frictionmap()
-            .args([
-                "optimise",
-                &s(&sc),
-                "--metric",
-                "body_accel_rms",
-                "--case",
-                "friction_damper",
-            ])
-            .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
-            .args(&args)
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-        assert!(e.contains(needle), "{args:?}: {e}");
+        common::refused(
+            common::frictionmap()
+                .args([
+                    "optimise",
+                    &s(&sc),
+                    "--metric",
+                    "body_accel_rms",
+                    "--case",
+                    "friction_damper",
+                ])
+                .args(["--backend", "cpu", "--out-dir", &s(&dir.join("bad"))])
+                .args(&args),
+            needle,
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

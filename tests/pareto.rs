@@ -70,14 +70,12 @@ fn the_front_of_a_table_is_the_definition() {
             "is the input table",
         ),
     ] {
-        let o = common::frictionmap()
-            .args(["pareto", &s(&table)])
-            .args(&args)
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-        assert!(e.contains(needle), "{args:?}: {e}");
+        common::refused(
+            common::frictionmap()
+                .args(["pareto", &s(&table)])
+                .args(&args),
+            needle,
+        );
     }
     assert_eq!(
         std::fs::read_to_string(&table).unwrap(),
@@ -90,14 +88,10 @@ fn the_front_of_a_table_is_the_definition() {
         (&dup, vec!["--minimise", "a,b"], "more than once"),
         (&table, vec!["--minimise", ","], "empty"),
     ] {
-        let o = common::frictionmap()
-            .args(["pareto", &s(file)])
-            .args(&args)
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-        assert!(e.contains(needle), "{args:?}: {e}");
+        common::refused(
+            common::frictionmap().args(["pareto", &s(file)]).args(&args),
+            needle,
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -296,15 +296,10 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         ),
         (vec!["--trace", "-1", "--out", &s(&out)], "--trace"),
     ] {
-        let o = common::frictionmap()
-            .arg("simulate")
-            .arg(&sc)
-            .args(&args)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
+        let err = common::refused(
+            common::frictionmap().arg("simulate").arg(&sc).args(&args),
+            needle,
+        );
         assert_eq!(err.matches("error").count(), 1, "{args:?}: {err}");
         assert!(
             !out.exists() && !dir.join("r.trace.csv").exists(),
@@ -317,13 +312,10 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         "[simulation]\nmodel = \"quarter_car\"\nduration = 400.0\nsettle_time = 1.0\n",
     )
     .unwrap();
-    let o = common::frictionmap()
-        .args(["simulate", &s(&long), "--trace", "0", "--out", &s(&out)])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("raise --trace-every to at least"), "{err}");
+    common::refused(
+        common::frictionmap().args(["simulate", &s(&long), "--trace", "0", "--out", &s(&out)]),
+        "raise --trace-every to at least",
+    );
 
     // plot --trace: a missing signal is named with a suggestion; --psd needs one unit.
     common::succeed(common::frictionmap().args([
@@ -340,14 +332,12 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
         (vec!["--psd", "--y", "body_accel,working_space"], "one unit"),
         (vec!["--x", "t", "--y", "body_accel"], "--x"),
     ] {
-        let o = common::frictionmap()
-            .args(["plot", &s(&trace), "--trace"])
-            .args(&args)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
+        common::refused(
+            common::frictionmap()
+                .args(["plot", &s(&trace), "--trace"])
+                .args(&args),
+            needle,
+        );
     }
     common::succeed(common::frictionmap().args([
         "plot",
@@ -380,25 +370,20 @@ fn impossible_traces_are_refused_with_one_message_and_no_file() {
     }
     std::fs::write(&huge, h).unwrap();
     for (file, needle) in [(&bad_t, "row 1500: t = NaN"), (&huge, "overflows")] {
-        let o = common::frictionmap()
-            .args(["plot", &s(file), "--trace", "--psd", "--y", "body_accel"])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains(needle), "{err}");
+        common::refused(
+            common::frictionmap().args(["plot", &s(file), "--trace", "--psd", "--y", "body_accel"]),
+            needle,
+        );
     }
     // No output replaces an input: a --params table named like the trace file.
     let params = dir.join("p.trace.csv");
     std::fs::write(&params, "mu\n0.3\n").unwrap();
-    let o = common::frictionmap()
-        .args(["simulate", &s(&sc), "--params", &s(&params), "--trace", "0"])
-        .args(["--out", &s(&dir.join("p.csv"))])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("is the --params table"), "{err}");
+    common::refused(
+        common::frictionmap()
+            .args(["simulate", &s(&sc), "--params", &s(&params), "--trace", "0"])
+            .args(["--out", &s(&dir.join("p.csv"))]),
+        "is the --params table",
+    );
     assert_eq!(std::fs::read_to_string(&params).unwrap(), "mu\n0.3\n");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -37,18 +37,22 @@ fn fill(backend: &Backend) -> usize {
     }
 }
 
+/// The modes of the objective's case (what its metrics apply to).
+fn case_modes(sc: &Scenario, objective: &Objective) -> crate::model::Modes {
+    sc.instances_from_points(&[sc.fixed])
+        .into_iter()
+        .find(|i| objective.case.as_deref().is_none_or(|c| i.case == c))
+        .map(|i| i.modes)
+        .unwrap_or(sc.modes)
+}
+
 /// Checks the constraints against the scenario's case (each must be a metric of it).
 pub fn constraints(
     sc: &Scenario,
     objective: &Objective,
     texts: &[String],
 ) -> Result<Vec<Constraint>, Error> {
-    let modes = sc
-        .instances_from_points(&[sc.fixed])
-        .into_iter()
-        .find(|i| objective.case.as_deref().is_none_or(|c| i.case == c))
-        .map(|i| i.modes)
-        .unwrap_or(sc.modes);
+    let modes = case_modes(sc, objective);
     texts
         .iter()
         .map(|t| {
@@ -320,12 +324,7 @@ fn extra_objectives(
     objective: &Objective,
     names: &[String],
 ) -> Result<Vec<crate::model::metrics::Metric>, Error> {
-    let modes = sc
-        .instances_from_points(&[sc.fixed])
-        .into_iter()
-        .find(|i| objective.case.as_deref().is_none_or(|c| i.case == c))
-        .map(|i| i.modes)
-        .unwrap_or(sc.modes);
+    let modes = case_modes(sc, objective);
     if names.len() > 2 {
         return Err(Error::input(format!(
             "--objectives names {} further objectives; a front takes two or three objectives in all",

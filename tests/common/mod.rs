@@ -211,3 +211,16 @@ pub fn succeed(cmd: &mut std::process::Command) -> String {
     assert!(o.status.success(), "{err}");
     err
 }
+
+/// Runs a command that must be refused as bad input: exit code 2 and a message holding
+/// `needle` (shown with the arguments if not); returns the standard error.
+pub fn refused(cmd: &mut std::process::Command, needle: &str) -> String {
+    let o = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{cmd:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{cmd:?}: message lacks {needle:?}: {err}"
+    );
+    err
+}
