@@ -225,9 +225,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
         } => {
             if let Some(path) = &out {
-                if std::fs::canonicalize(path).ok() == std::fs::canonicalize(&csv).ok()
-                    && path.exists()
-                {
+                if frictionmap::run::output::same_file(path, &csv) {
                     return Err(frictionmap::Error::input(format!(
                         "--out {} is the input table; choose another file",
                         path.display()

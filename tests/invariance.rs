@@ -126,20 +126,8 @@ fn an_instance_takes_its_own_step_whatever_runs_beside_it() {
     assert_eq!(c[0], b.results[0]);
 }
 
-/// Runs a command that must succeed, with its standard error in the failure message.
-fn succeed(cmd: &mut Command) {
-    let o = cmd.output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
 fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "frictionmap-invariance-{name}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch_dir("invariance", name)
 }
 
 #[test]
@@ -165,21 +153,13 @@ road_seed = 3
 [space]
 bulk_modulus = { from = 2e8, to = 1.4e9, scale = "log" }
 actuator_volume = { from = 2e-5, to = 2e-4, scale = "log" }
-
-[[case]]
-name = "friction_damper"
-control = "balance"
-damping_ratio = 0.0
-
-[[case]]
-name = "passive"
-control = "passive"
-damping_ratio = 0.25
-"#,
+"#
+        .to_string()
+            + common::FRICTION_VS_PASSIVE,
     )
     .unwrap();
     let bin = env!("CARGO_BIN_EXE_frictionmap");
-    succeed(
+    common::succeed(
         Command::new(bin)
             .args([
                 "map",
@@ -222,7 +202,7 @@ damping_ratio = 0.25
     }
     w.flush().unwrap();
     let out = dir.join("simulate.csv");
-    succeed(
+    common::succeed(
         Command::new(bin)
             .args([
                 "simulate",
@@ -309,7 +289,7 @@ fn a_map_computes_its_baseline_once_and_gets_what_it_would_alone() {
     let bin = env!("CARGO_BIN_EXE_frictionmap");
     let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/map_mu_b.toml");
     let out = dir.join("map");
-    succeed(
+    common::succeed(
         Command::new(bin)
             .args([
                 "map",

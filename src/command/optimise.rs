@@ -90,7 +90,7 @@ pub fn check_outputs(scenario_path: &Path, dir: &Path) -> Result<(), Error> {
                 dir.display()
             )));
         }
-        if super::simulate::same_file(scenario_path, &p) {
+        if crate::run::output::same_file(scenario_path, &p) {
             return Err(Error::input(format!(
                 "--out-dir {}: {name} there is the scenario; choose another folder",
                 dir.display()

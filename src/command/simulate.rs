@@ -225,7 +225,7 @@ pub fn prepare(
             }
             for (input, what_in) in inputs.iter().filter_map(|(p, w)| p.map(|p| (p, *w))) {
                 for (output, what_out) in &outputs {
-                    if same_file(input, output) {
+                    if crate::run::output::same_file(input, output) {
                         return Err(Error::input(format!(
                             "--out {}: {what_out} {} is {what_in}; choose another --out",
                             path.display(),
@@ -291,15 +291,6 @@ pub fn prepare(
         traces,
         out,
     })
-}
-
-/// Whether two paths name one existing file (an output that does not exist yet replaces no
-/// input).
-pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
 }
 
 /// What a finished run wrote.

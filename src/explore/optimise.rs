@@ -18,7 +18,7 @@
 
 use super::cmaes::{default_population, Cmaes};
 use super::design::map_unit;
-use crate::engine::batch::{choose_steps, InstanceSpec};
+use crate::engine::batch::choose_steps;
 use crate::error::Error;
 use crate::model::metrics::Metric;
 use crate::params::ParamValues;
@@ -177,24 +177,6 @@ pub struct Problem {
     pub extra_objectives: Vec<Metric>,
 }
 
-/// The `[sweep]`'s points over the fixed values, first axis slowest.
-pub fn conditions(scenario: &Scenario) -> Vec<ParamValues> {
-    let mut points = vec![scenario.fixed];
-    for axis in &scenario.sweep {
-        points = points
-            .iter()
-            .flat_map(|p| {
-                axis.values.iter().map(move |&v| {
-                    let mut q = *p;
-                    q[axis.param] = v;
-                    q
-                })
-            })
-            .collect();
-    }
-    points
-}
-
 impl Problem {
     /// Checks the problem against the scenario: a `[space]`, no design variable also swept.
     pub fn new(
@@ -250,7 +232,7 @@ impl Problem {
             aggregate,
             constraints,
             axes: scenario.space.clone(),
-            conditions: conditions(scenario),
+            conditions: scenario.sweep_points()?,
             extra_objectives: vec![],
         })
     }
@@ -302,9 +284,6 @@ pub fn evaluate(
     designs: &[Vec<f64>],
     backend: &Backend,
 ) -> Result<(Vec<Evaluated>, u64), Error> {
-    let cases: Vec<Option<&str>> = std::iter::once(problem.objective.case.as_deref())
-        .chain(problem.objective.baseline.as_deref().map(Some))
-        .collect();
     let nc = problem.conditions.len();
     let points: Vec<ParamValues> = designs
         .iter()
@@ -313,15 +292,8 @@ pub fn evaluate(
     for p in &points {
         crate::scenario::check_consistency(p)?;
     }
-    let all = scenario.instances_from_points(&points);
-    let mut instances: Vec<InstanceSpec> = Vec::with_capacity(points.len() * cases.len());
-    for case in &cases {
-        instances.extend(
-            all.iter()
-                .filter(|i| case.is_none_or(|c| i.case == c))
-                .cloned(),
-        );
-    }
+    // Every point for the case, then every point for the baseline.
+    let instances = problem.objective.instances(scenario, &points);
     let steps = choose_steps(&instances, &scenario.timing)?;
     let run = crate::run::run_instances(&instances, &steps, &scenario.timing, backend, &|_| {})?;
     let n = points.len();

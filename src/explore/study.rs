@@ -157,7 +157,11 @@ impl Objective {
     }
 
     /// The instances that evaluate `points`: for each needed case, every point.
-    fn instances(&self, scenario: &Scenario, points: &[ParamValues]) -> Vec<InstanceSpec> {
+    pub(crate) fn instances(
+        &self,
+        scenario: &Scenario,
+        points: &[ParamValues],
+    ) -> Vec<InstanceSpec> {
         let all = scenario.instances_from_points(points);
         let mut out = Vec::with_capacity(points.len() * 2);
         for case in self.cases() {
@@ -233,13 +237,7 @@ pub fn evaluate(
     }
     let at_seeds: Vec<ParamValues> = points
         .iter()
-        .flat_map(|p| {
-            (0..n).map(move |j| {
-                let mut q = *p;
-                q[crate::params::Param::RoadSeed] += j as f64;
-                q
-            })
-        })
+        .flat_map(|p| (0..n).map(move |j| crate::run::replicates::at_seed(p, j)))
         .collect();
     /// Reports points, not point-seeds.
     struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);

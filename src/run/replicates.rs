@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::model::metrics::Status;
 use crate::model::Road;
 use crate::numerics::stats::replicates;
-use crate::params::Param;
+use crate::params::{Param, ParamValues};
 use std::io::Write;
 use std::ops::Range;
 
@@ -78,26 +78,19 @@ impl InstanceSource for Replicated {
         Ok(range
             .map(|i| {
                 let mut s = inner[i / n - first].clone();
-                s.params[Param::RoadSeed] += (i % n) as f64;
+                s.params = at_seed(&s.params, i % n);
                 s
             })
             .collect())
     }
 }
 
-/// The instances of `instances`, each repeated with seeds `road_seed + 0 … N − 1`, in the
-/// order [`Replicated`] numbers them.
-pub fn replicate_instances(instances: &[InstanceSpec], seeds: usize) -> Vec<InstanceSpec> {
-    instances
-        .iter()
-        .flat_map(|s| {
-            (0..seeds).map(move |j| {
-                let mut r = s.clone();
-                r.params[Param::RoadSeed] += j as f64;
-                r
-            })
-        })
-        .collect()
+/// A point's replicate j: the same parameters on road `road_seed + j`. Every replicated run
+/// (`simulate --seeds`, the studies' seeds) numbers its seeds this way.
+pub fn at_seed(p: &ParamValues, j: usize) -> ParamValues {
+    let mut q = *p;
+    q[Param::RoadSeed] += j as f64;
+    q
 }
 
 /// The job with every instance replicated on `seeds` roads (checked with [`check_seeds`];

@@ -69,6 +69,11 @@ impl Crossed {
         }
     }
 
+    /// Every parameter point, in order (without the cases).
+    pub fn point_list(&self) -> Vec<ParamValues> {
+        (0..self.per_case).map(|k| self.point(k)).collect()
+    }
+
     fn instance(&self, i: usize) -> InstanceSpec {
         let (case, modes) = &self.cases[i / self.per_case];
         case.instance(*modes, &self.point(i % self.per_case))

@@ -89,6 +89,12 @@ impl Scenario {
         crossed.instances(0..crossed.len())
     }
 
+    /// The `[sweep]`'s points over the fixed values, first axis slowest (the fixed values alone
+    /// without a sweep), as the run of the scenario takes them.
+    pub fn sweep_points(&self) -> Result<Vec<ParamValues>, Error> {
+        Ok(Crossed::sweep(self)?.point_list())
+    }
+
     /// Crosses the cases with a list of parameter points (a sweep, a `--params` CSV, a design).
     pub fn instances_from_points(&self, points: &[ParamValues]) -> Vec<InstanceSpec> {
         let mut out = Vec::with_capacity(self.case_list().len() * points.len());

@@ -32,6 +32,15 @@ fn refused(what: &str, path: &Path, problem: impl std::fmt::Display) -> Error {
     Error::input(format!("{what} {} {problem}", path.display()))
 }
 
+/// Whether two paths name one existing file (an output that does not exist yet replaces no
+/// input): the check that no output is written over an input.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
 impl OutputFile {
     /// Checks `path` and opens the file that will become it. `what` names the path in messages
     /// (`--out`, `the metadata file`).
