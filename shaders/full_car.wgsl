@@ -12,9 +12,10 @@
 
 const N_RINGS: u32 = 4u;
 // State layout (N_FULL_STATES, QD0, HYD0 in vehicle.rs).
-const STATE_WORDS: u32 = 30u;
+const STATE_WORDS: u32 = 54u;
 const QD0: u32 = 7u;
 const HYD0: u32 = 14u;
+const WK0: u32 = 30u;
 // The vehicle record (INV_MASS … VEHICLE_STRIDE in vehicle.rs).
 const V_INV_MASS: u32 = 0u;
 const V_CORNER_X: u32 = 7u;
@@ -27,7 +28,8 @@ const V_TYRE_DAMPING: u32 = 28u;
 const V_STATIC_LOAD: u32 = 32u;
 const VEHICLE_STRIDE: u32 = 36u;
 // q = (qa.xyzw, qb.xyz) = (z, θ, φ, z_fl, z_fr, z_ax, φ_ax); v the same for q̇; h0..h3 the
-// hydraulics (z, ż, P_A, P_s) of each corner.
+// hydraulics (z, ż, P_A, P_s) of each corner; w0, w1, w2 the W_k filters of the heave, pitch
+// and roll accelerations (weighting.wgsl).
 struct State {
     qa: vec4<f32>,
     qb: vec4<f32>,
@@ -37,10 +39,15 @@ struct State {
     h1: vec4<f32>,
     h2: vec4<f32>,
     h3: vec4<f32>,
+    w0: Wk,
+    w1: Wk,
+    w2: Wk,
 }
 
 struct Obs {
     corner_accel: vec4<f32>,
+    corner_accel_wk: vec4<f32>,
+    tyre_load_ratio: vec4<f32>,
     working_space: vec4<f32>,
     working_rate: vec4<f32>,
     tyre_force: vec4<f32>,
@@ -261,6 +268,7 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     // The tyre's elastic force only (as vehicle.rs: on the ISO road ż₀ jumps at its grid points).
     obs.tyre_force = v.tyre_k * obs.tyre_deflection;
     obs.contact_lost = select(vec4<f32>(0.0), vec4<f32>(1.0), v.static_load - obs.tyre_force <= vec4<f32>(0.0));
+    obs.tyre_load_ratio = obs.tyre_force / v.static_load;
     let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
     let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
     let d2 = corner_damper(c, v.spring.z, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
@@ -278,6 +286,8 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     let qddb = v.inv_mass_b * g_rest;
     obs.qdd_body = qdda.xyz;
     obs.corner_accel = body_corners(v, qdda);
+    let weighted = vec4<f32>(wk_output(y.w0), wk_output(y.w1), wk_output(y.w2), 0.0);
+    obs.corner_accel_wk = body_corners(v, weighted);
     let reference = select(c.input_wheel, 0u, c.input_wheel >= ALL_WHEELS);
     let refs = array<CornerRoad, 4>(r_fl, r_fr, r_rl, r_rr);
     obs.z0_ref = refs[reference].v.x;
@@ -285,6 +295,7 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     let dy = State(
         y.va, y.vb, qdda, qddb,
         d0.dh, d1.dh, d2.dh, d3.dh,
+        wk_rates(y.w0, qdda.x), wk_rates(y.w1, qdda.y), wk_rates(y.w2, qdda.z),
     );
     return RhsOut(dy, obs);
 }
@@ -306,12 +317,12 @@ fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
 
 fn state_finite(y: State) -> bool {
     return finite4(y.qa) && finite4(y.qb) && finite4(y.va) && finite4(y.vb) && finite4(y.h0) && finite4(y.h1)
-        && finite4(y.h2) && finite4(y.h3);
+        && finite4(y.h2) && finite4(y.h3) && wk_finite(y.w0) && wk_finite(y.w1) && wk_finite(y.w2);
 }
 
 fn zero_state() -> State {
     let z = vec4<f32>(0.0);
-    return State(z, z, z, z, z, z, z, z);
+    return State(z, z, z, z, z, z, z, z, wk_zero(), wk_zero(), wk_zero());
 }
 
 fn load_state(b: u32) -> State {
@@ -325,6 +336,9 @@ fn load_state(b: u32) -> State {
         vec4<f32>(states[s + 4u], states[s + 5u], states[s + 6u], states[s + 7u]),
         vec4<f32>(states[s + 8u], states[s + 9u], states[s + 10u], states[s + 11u]),
         vec4<f32>(states[s + 12u], states[s + 13u], states[s + 14u], states[s + 15u]),
+        wk_load(b + WK0),
+        wk_load(b + WK0 + 8u),
+        wk_load(b + WK0 + 16u),
     );
 }
 
@@ -344,17 +358,22 @@ fn store_state(b: u32, y: State) {
     store4(b + HYD0 + 4u, y.h1, 4u);
     store4(b + HYD0 + 8u, y.h2, 4u);
     store4(b + HYD0 + 12u, y.h3, 4u);
+    wk_store(b + WK0, y.w0);
+    wk_store(b + WK0 + 8u, y.w1);
+    wk_store(b + WK0 + 16u, y.w2);
 }
 
 // a + h·b
 fn state_axpy(a: State, h: f32, b: State) -> State {
     return State(a.qa + h * b.qa, a.qb + h * b.qb, a.va + h * b.va, a.vb + h * b.vb,
-        a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3);
+        a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3,
+        wk_axpy(a.w0, h, b.w0), wk_axpy(a.w1, h, b.w1), wk_axpy(a.w2, h, b.w2));
 }
 
 // h·a
 fn state_scale(a: State, h: f32) -> State {
-    return State(h * a.qa, h * a.qb, h * a.va, h * a.vb, h * a.h0, h * a.h1, h * a.h2, h * a.h3);
+    return State(h * a.qa, h * a.qb, h * a.va, h * a.vb, h * a.h0, h * a.h1, h * a.h2, h * a.h3,
+        wk_scale(a.w0, h), wk_scale(a.w1, h), wk_scale(a.w2, h));
 }
 
 // The sums record of vehicle.rs, one quantity of the four corners a vec4 (FS_* there).
@@ -374,6 +393,9 @@ struct Partial {
     v12: vec4<f32>,
     v13: vec4<f32>,
     v14: vec4<f32>,
+    v15: vec4<f32>,
+    v16: vec4<f32>,
+    v17: vec4<f32>,
 }
 
 fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
@@ -394,4 +416,8 @@ fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) 
     (*s).v12 += obs.contact_lost;
     (*s).v13 = max((*s).v13, obs.corner_accel);
     (*s).v14 = min((*s).v14, obs.corner_accel);
+    let a_w2 = obs.corner_accel_wk * obs.corner_accel_wk;
+    (*s).v15 += a_w2;
+    (*s).v16 += a_w2 * a_w2;
+    (*s).v17 += obs.tyre_load_ratio * obs.tyre_load_ratio;
 }

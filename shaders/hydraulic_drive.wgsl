@@ -1,6 +1,9 @@
 // The hydraulic drive alone, actuator blocked (Figs. 7–12): the model functions the driver
 // composes (twin of src/model/hydraulic_drive.rs). Nothing is delayed, so there is no ring.
 
+// No body, so no comfort filter (quarter_car_state.wgsl).
+const HAS_WK: bool = false;
+
 const N_RINGS: u32 = 0u;
 
 fn hydraulic_drive_rhs(c: Coeffs, y: State, k: u32, stage: f32) -> RhsOut {

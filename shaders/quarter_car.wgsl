@@ -2,6 +2,8 @@
 // model functions the driver composes (twin of src/model/quarter_car.rs).
 
 const N_RINGS: u32 = 1u;
+// The body acceleration's W_k filter is part of the state (quarter_car_state.wgsl).
+const HAS_WK: bool = true;
 
 fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f_n_delayed: f32) -> RhsOut {
     var dy = zero_state();
@@ -23,6 +25,7 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension + tyre_force(c, y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
+    dy.wk = wk_rates(y.wk, a1);
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
     return RhsOut(dy, obs);
 }
@@ -95,12 +98,14 @@ fn out_of_bounds(c: Coeffs, y: State, obs: Obs) -> bool {
 
 // The sums record of quarter_car.rs, four slots a vec4: v0 = (count, accel², |accel| max,
 // accel max), v1 = (accel min, z₀², z̈₀², ws²), v2 = (|ws| max, tyre², P_A − p_ref, P_A max),
-// v3 = (friction power, hydraulic power, active samples, samples with the tyre load ≤ 0).
+// v3 = (friction power, hydraulic power, active samples, samples with the tyre load ≤ 0),
+// v4 = (W_k-weighted accel², its fourth power, unused, unused).
 struct Partial {
     v0: vec4<f32>,
     v1: vec4<f32>,
     v2: vec4<f32>,
     v3: vec4<f32>,
+    v4: vec4<f32>,
 }
 
 fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) {
@@ -116,4 +121,7 @@ fn accumulate(s: ptr<function, Partial>, c: Coeffs, y: State, obs: Obs, k: u32) 
         (*s).v3.z + select(0.0, 1.0, obs.demand_active),
         (*s).v3.w + select(0.0, 1.0, c.wheel_load - tyre <= 0.0),
     );
+    let a_w = wk_output(y.wk);
+    let a_w2 = a_w * a_w;
+    (*s).v4 += vec4<f32>(a_w2, a_w2 * a_w2, 0.0, 0.0);
 }

@@ -1,21 +1,30 @@
 // The state layout shared by the quarter car and the hydraulic drive alone (quarter_car.rs):
-// car = (x₁, ẋ₁, x₂, ẋ₂), hyd = (z, ż, P_A, P_s); eight words in the state buffer.
+// car = (x₁, ẋ₁, x₂, ẋ₂), hyd = (z, ż, P_A, P_s), wk = the body acceleration's W_k filter
+// (weighting.wgsl); sixteen words in the state buffer. The model's file says whether it has the
+// filter (HAS_WK): the hydraulic drive alone has no body, and its filter words stay zero
+// without costing a step anything.
 
-const STATE_WORDS: u32 = 8u;
+const STATE_WORDS: u32 = 16u;
 
 struct State {
     car: vec4<f32>,
     hyd: vec4<f32>,
+    wk: Wk,
 }
 
 fn zero_state() -> State {
-    return State(vec4<f32>(0.0), vec4<f32>(0.0));
+    return State(vec4<f32>(0.0), vec4<f32>(0.0), wk_zero());
 }
 
 fn load_state(at: u32) -> State {
+    var wk = wk_zero();
+    if HAS_WK {
+        wk = wk_load(at + 8u);
+    }
     return State(
         vec4<f32>(states[at], states[at + 1u], states[at + 2u], states[at + 3u]),
         vec4<f32>(states[at + 4u], states[at + 5u], states[at + 6u], states[at + 7u]),
+        wk,
     );
 }
 
@@ -28,20 +37,31 @@ fn store_state(at: u32, y: State) {
     states[at + 5u] = y.hyd.y;
     states[at + 6u] = y.hyd.z;
     states[at + 7u] = y.hyd.w;
+    if HAS_WK {
+        wk_store(at + 8u, y.wk);
+    }
 }
 
 // a + h·b
 fn state_axpy(a: State, h: f32, b: State) -> State {
-    return State(a.car + h * b.car, a.hyd + h * b.hyd);
+    var wk = wk_zero();
+    if HAS_WK {
+        wk = wk_axpy(a.wk, h, b.wk);
+    }
+    return State(a.car + h * b.car, a.hyd + h * b.hyd, wk);
 }
 
 // h·a
 fn state_scale(a: State, h: f32) -> State {
-    return State(h * a.car, h * a.hyd);
+    var wk = wk_zero();
+    if HAS_WK {
+        wk = wk_scale(a.wk, h);
+    }
+    return State(h * a.car, h * a.hyd, wk);
 }
 
 fn state_finite(y: State) -> bool {
-    return finite4(y.car) && finite4(y.hyd);
+    return finite4(y.car) && finite4(y.hyd) && (!HAS_WK || wk_finite(y.wk));
 }
 
 // What the metrics need at a step boundary (twin of `Observables`).

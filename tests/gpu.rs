@@ -230,7 +230,14 @@ fn absolute_floor(
         Metric::BodyAccelRms
         | Metric::BodyAccelPeak
         | Metric::BodyAccelMax
-        | Metric::BodyAccelMin => 1e-4 * get(Metric::BodyAccelPeak) + accel_floor,
+        | Metric::BodyAccelMin
+        | Metric::BodyAccelWkRms => 1e-4 * get(Metric::BodyAccelPeak) + accel_floor,
+        // The weighted RMS's floor scaled by the instance's own VDV/RMS ratio (its window's
+        // fourth root and crest).
+        Metric::BodyAccelVdv => {
+            (1e-4 * get(Metric::BodyAccelPeak) + accel_floor)
+                * ratio(get(Metric::BodyAccelVdv), get(Metric::BodyAccelWkRms))
+        }
         Metric::WorkingSpaceRms | Metric::WorkingSpacePeak => {
             1e-4 * get(Metric::WorkingSpacePeak) + TRAVEL_FLOOR
         }
@@ -268,6 +275,15 @@ fn absolute_floor(
         Metric::Transmissibility => accel_floor / get(Metric::RoadAccelRms).max(1e-30),
         Metric::RoadAccelRms | Metric::RoadDisplacementRms | Metric::TyreForceRms => 0.0,
         _ => full_car_floor(m, cpu, spec),
+    }
+}
+
+/// a / b, or 1 where b is 0 (a floor scaled by a ratio of the instance's own metrics).
+fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 {
+        a / b
+    } else {
+        1.0
     }
 }
 
@@ -316,8 +332,17 @@ fn full_car_floor(
         .fold(0.0, f64::max);
     match m.full_car_slot() {
         Some(FullCarSlot::Corner(q, i)) => match q {
-            Q::BodyAccelRms | Q::BodyAccelPeak | Q::BodyAccelMax | Q::BodyAccelMin => {
-                1e-4 * peak_accel + ACCEL_FLOOR
+            Q::BodyAccelRms
+            | Q::BodyAccelPeak
+            | Q::BodyAccelMax
+            | Q::BodyAccelMin
+            | Q::BodyAccelWkRms => 1e-4 * peak_accel + ACCEL_FLOOR,
+            Q::BodyAccelVdv => {
+                (1e-4 * peak_accel + ACCEL_FLOOR)
+                    * ratio(
+                        get(Metric::at_corner(Q::BodyAccelVdv, i)),
+                        get(Metric::at_corner(Q::BodyAccelWkRms, i)),
+                    )
             }
             Q::WorkingSpaceRms | Q::WorkingSpacePeak => {
                 1e-4 * get(Metric::at_corner(Q::WorkingSpacePeak, i)) + TRAVEL_FLOOR
@@ -326,11 +351,21 @@ fn full_car_floor(
             // body passes on, at the rigid rear axle by nanometres: its tyre force is k_t times
             // the travel floor plus 1e-4 of the largest tyre force (measured: 3.5e-8 N on the
             // CPU against 1.2e-7 N on the GPU at a rear wheel under a front-left bump).
-            Q::TyreForceRms => {
+            Q::TyreForceRms | Q::TyreLoadRatio => {
                 let peak_tyre = (0..4)
                     .map(|j| get(Metric::at_corner(Q::TyreForceRms, j)))
                     .fold(0.0, f64::max);
-                1e-4 * peak_tyre + p[Param::TyreStiffness] * TRAVEL_FLOOR
+                let force_floor = 1e-4 * peak_tyre + p[Param::TyreStiffness] * TRAVEL_FLOOR;
+                if q == Q::TyreLoadRatio {
+                    // Over the corner's static load, as the ratio itself is.
+                    force_floor
+                        * ratio(
+                            get(Metric::at_corner(Q::TyreLoadRatio, i)),
+                            get(Metric::at_corner(Q::TyreForceRms, i)),
+                        )
+                } else {
+                    force_floor
+                }
             }
             Q::Transmissibility => ACCEL_FLOOR / get(Metric::RoadAccelRms).max(1e-30),
             Q::ActuatorPressureMean | Q::ActuatorPressurePeak => 1e-4 * p[Param::CrackingPressure],

@@ -43,6 +43,43 @@ fn passive_transmissibility_equals_the_exact_transfer_function() {
     eprintln!("passive transmissibility, 0.5–20 Hz: worst relative error {worst:.2e}");
 }
 
+/// The passive car is linear: in steady state on a sine road its body acceleration is a sine,
+/// and the comfort filter scales it by |W_k(f)| (ISO 2631-1's transfer function). The VDV of a
+/// sine of amplitude A over T is A (3T/8)^¼.
+#[test]
+fn weighted_body_acceleration_of_the_linear_car_is_scaled_by_the_standards_weighting() {
+    use frictionmap::model::weighting::wk_magnitude;
+    let freqs = [0.5, 0.8, 1.5, 3.0, 5.0, 8.0, 12.0, 20.0];
+    let modes = Modes::quarter_car(Control::Passive, Road::Sine);
+    let instances: Vec<InstanceSpec> = freqs
+        .iter()
+        .map(|&f| spec(modes, &[(Param::RoadFrequency, f)]))
+        .collect();
+    // The body mode and the 0.4 Hz high pass both decay as e^(−1.8 t): 8 s leaves e^(−14).
+    let (settle, duration) = (8.0, 14.0);
+    let results = run_cpu(&instances, &timing(duration, settle));
+    for (&f, r) in freqs.iter().zip(&results) {
+        let (plain, weighted, vdv) = (
+            metric(r, Metric::BodyAccelRms),
+            metric(r, Metric::BodyAccelWkRms),
+            metric(r, Metric::BodyAccelVdv),
+        );
+        let ratio = weighted / plain;
+        assert!(
+            (ratio / wk_magnitude(f) - 1.0).abs() < 1e-3,
+            "{f} Hz: weighted/plain {ratio} against |W_k| {}",
+            wk_magnitude(f)
+        );
+        // The window is a whole number of road periods (docs/model.md §5).
+        let window = ((duration - settle) * f + 1e-9).floor() / f;
+        let expected = weighted * 2f64.sqrt() * (3.0 * window / 8.0).powf(0.25);
+        assert!(
+            (vdv / expected - 1.0).abs() < 1e-3,
+            "{f} Hz: VDV {vdv} against {expected}"
+        );
+    }
+}
+
 #[test]
 fn static_characteristic_inverse_round_trips() {
     let c = build(
@@ -657,10 +694,18 @@ fn bump_stops_act_beyond_their_clearance_only() {
         stopped - 0.03,
         free - 0.03
     );
-    // The stops make the step limit stiffer (k_s + k_bs), never looser.
-    let mut very = bump(true);
-    very.params[Param::BumpStopStiffness] = 1e7;
-    let limits = frictionmap::engine::batch::step_limits(&[bump(false), bump(true), very], &t);
+    // The stops make the step limit stiffer (k_s + k_bs), never looser. Below about 1e7 N/m the
+    // passive car's binding mode is the comfort filter's 100 Hz low pass, so the stops are
+    // taken stiffer than that, where the wheel hop binds.
+    let stiff = |k_bs: f64| {
+        let mut s = bump(true);
+        s.params[Param::BumpStopStiffness] = k_bs;
+        s
+    };
+    let limits =
+        frictionmap::engine::batch::step_limits(&[bump(false), stiff(1e7), stiff(4e7)], &t);
     let dt: Vec<f64> = limits.iter().map(|l| l.dt_max).collect();
     assert!(dt[2] < dt[1] && dt[1] < dt[0], "step limits {dt:?}");
+    assert_eq!(limits[0].mode, "comfort weighting filter");
+    assert_eq!((limits[1].mode, limits[2].mode), ("wheel hop", "wheel hop"));
 }

@@ -36,6 +36,19 @@ fn nums(cols: &HashMap<String, Vec<String>>, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// The vibration dose value (Σ a⁴ dt)^¼ of `signal` of instance `i` over the window.
+fn window_vdv(trace: &HashMap<String, Vec<String>>, i: usize, signal: &str, dt: f64) -> f64 {
+    let values = nums(trace, signal);
+    let mut sum = 0.0;
+    for (k, v) in values.iter().enumerate() {
+        if trace["instance"][k] == i.to_string() && trace["window"][k] == "1" {
+            let v2 = v * v;
+            sum += v2 * v2;
+        }
+    }
+    (sum * dt).powf(0.25)
+}
+
 /// RMS and peak of `signal` of instance `i` over the samples marked in the window.
 fn window_stats(trace: &HashMap<String, Vec<String>>, i: usize, signal: &str) -> (f64, f64) {
     let values = nums(trace, signal);
@@ -97,6 +110,7 @@ road_cutoff = 12.0
             ),
             ("tyre_force", "tyre_force_rms", None),
             ("road_displacement", "road_displacement_rms", None),
+            ("body_accel_wk", "body_accel_wk_rms", None),
         ] {
             let (rms, peak) = window_stats(&trace, i, signal);
             close(
@@ -112,6 +126,25 @@ road_cutoff = 12.0
     // The trace starts at t = 0, one row per step, and marks the window from settle_time.
     let t = nums(&trace, "t");
     let dt: f64 = rows["dt"][0].parse().unwrap();
+    for i in 0..2 {
+        // Each instance at its own step.
+        let dt_i: f64 = rows["dt"][i].parse().unwrap();
+        close(
+            window_vdv(&trace, i, "body_accel_wk", dt_i),
+            nums(&rows, "body_accel_vdv")[i],
+            &format!("body_accel_vdv of {i}"),
+        );
+        // The tyre's load ratio is its force over the static load (M₁ + M₂)g.
+        use frictionmap::params::{Param, ParamValues};
+        let defaults = ParamValues::default();
+        let m = defaults[Param::SprungMass] + defaults[Param::UnsprungMass];
+        let (tyre, _) = window_stats(&trace, i, "tyre_force");
+        close(
+            tyre / (m * frictionmap::model::coeffs::GRAVITY),
+            nums(&rows, "tyre_load_ratio")[i],
+            "tyre_load_ratio",
+        );
+    }
     assert_eq!(t[0], 0.0);
     assert!((t[1] - dt).abs() < 1e-15);
     let first_in = trace["window"].iter().position(|w| w == "1").unwrap();
@@ -149,12 +182,19 @@ road_cutoff = 10.0
     for corner in ["fl", "rr"] {
         for (signal, metric) in [
             ("body_accel", "body_accel_rms"),
+            ("body_accel_wk", "body_accel_wk_rms"),
             ("working_space", "working_space_rms"),
             ("tyre_force", "tyre_force_rms"),
         ] {
             let (rms, _) = window_stats(&trace, 0, &format!("{signal}_{corner}"));
             close(rms, nums(&rows, &format!("{metric}_{corner}"))[0], metric);
         }
+        let dt: f64 = rows["dt"][0].parse().unwrap();
+        close(
+            window_vdv(&trace, 0, &format!("body_accel_wk_{corner}"), dt),
+            nums(&rows, &format!("body_accel_vdv_{corner}"))[0],
+            "body_accel_vdv",
+        );
         // The signed extremes (Fig. 24's overshoot and undershoot at a corner).
         let a = nums(&trace, &format!("body_accel_{corner}"));
         let inside = |k: &usize| trace["window"][*k] == "1";

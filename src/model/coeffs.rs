@@ -287,6 +287,7 @@ coefficient_record! {
         inv_k_rv: "1/k_rv",
         sat_lo: "P_ss(−u) = P_t + (P_s − P_t)·sat_lo: r(−u)²/(1 + r(−u)²), r(−u) = 1/(2(1 + k_ls))",
         sat_hi: "P_ss(u) = P_t + (P_s − P_t)·sat_hi: r(u)²/(1 + r(u)²), r(u) = 2(1 + k_ls)",
+        dt: "step [s]: the time measure of the vibration dose value",
     }
 }
 
@@ -503,5 +504,6 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         spool_mean: p[Param::SpoolMean],
         spool_amp: p[Param::SpoolAmplitude],
         p_ref: 0.0,
+        dt,
     }
 }

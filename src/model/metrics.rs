@@ -31,13 +31,15 @@ base_metrics! {
     BodyAccelPeak "body_accel_peak" ["m/s²"] "max |ẍ₁|";
     BodyAccelMax "body_accel_max" ["m/s²"] "max ẍ₁ (bump overshoot)";
     BodyAccelMin "body_accel_min" ["m/s²"] "min ẍ₁ (bump undershoot)";
+    BodyAccelWkRms "body_accel_wk_rms" ["m/s²"] "RMS of ẍ₁ weighted by ISO 2631-1 W_k (vertical comfort; the standard's analogue filter, started at rest at t = 0)";
+    BodyAccelVdv "body_accel_vdv" ["m/s^1.75"] "vibration dose value (∫ a_w⁴ dt)^¼ of the W_k-weighted ẍ₁ over the window (ISO 2631-1 §6.3.2)";
     RoadAccelRms "road_accel_rms" ["m/s²"] "RMS of z̈₀ (sine and bump roads; not the random roads: the 2nd-order filter's z̈₀ is white, so its RMS would be set by the grid, and the ISO 8608 road has none)";
     RoadDisplacementRms "road_displacement_rms" ["m"] "RMS of z₀";
     Transmissibility "transmissibility" ["–"] "body_accel_rms / road_accel_rms (sine and bump roads)";
     WorkingSpaceRms "working_space_rms" ["m"] "RMS of x₁ − x₂";
     WorkingSpacePeak "working_space_peak" ["m"] "max |x₁ − x₂|";
     TyreForceRms "tyre_force_rms" ["N"] "RMS of k_t (x₂ − z₀)";
-    TyreLoadRatio "tyre_load_ratio" ["–"] "tyre_force_rms / (M₁ + M₂)g, the dynamic tyre load over the static one (quarter car)";
+    TyreLoadRatio "tyre_load_ratio" ["–"] "tyre_force_rms / (M₁ + M₂)g, the dynamic tyre load over the static one";
     TyreContactLossFraction "tyre_contact_loss_fraction" ["–"] "share of the window with the total tyre load (M₁ + M₂)g − k_t(x₂ − z₀) ≤ 0: the wheel off the road (unilateral tyre) or pulled down by a linear tyre";
     ActuatorPressureMean "actuator_pressure_mean" ["Pa"] "mean of P_A";
     ActuatorPressurePeak "actuator_pressure_peak" ["Pa"] "max of P_A";
@@ -56,9 +58,12 @@ pub enum CornerQuantity {
     BodyAccelPeak,
     BodyAccelMax,
     BodyAccelMin,
+    BodyAccelWkRms,
+    BodyAccelVdv,
     WorkingSpaceRms,
     WorkingSpacePeak,
     TyreForceRms,
+    TyreLoadRatio,
     Transmissibility,
     TyreContactLossFraction,
     ActuatorPressureMean,
@@ -72,14 +77,17 @@ pub enum CornerQuantity {
 pub type FullCarQuantity = CornerQuantity;
 
 impl CornerQuantity {
-    pub const ALL: [CornerQuantity; 14] = [
+    pub const ALL: [CornerQuantity; 17] = [
         CornerQuantity::BodyAccelRms,
         CornerQuantity::BodyAccelPeak,
         CornerQuantity::BodyAccelMax,
         CornerQuantity::BodyAccelMin,
+        CornerQuantity::BodyAccelWkRms,
+        CornerQuantity::BodyAccelVdv,
         CornerQuantity::WorkingSpaceRms,
         CornerQuantity::WorkingSpacePeak,
         CornerQuantity::TyreForceRms,
+        CornerQuantity::TyreLoadRatio,
         CornerQuantity::Transmissibility,
         CornerQuantity::TyreContactLossFraction,
         CornerQuantity::ActuatorPressureMean,
@@ -102,9 +110,12 @@ impl CornerQuantity {
             BodyAccelPeak => ("body_accel_peak", "m/s²", "max |body acceleration| above the {corner} wheel"),
             BodyAccelMax => ("body_accel_max", "m/s²", "largest (signed) body acceleration above the {corner} wheel: the overshoot"),
             BodyAccelMin => ("body_accel_min", "m/s²", "smallest (signed) body acceleration above the {corner} wheel: the undershoot"),
+            BodyAccelWkRms => ("body_accel_wk_rms", "m/s²", "RMS of the body acceleration above the {corner} wheel weighted by ISO 2631-1 W_k (the heave, pitch and roll accelerations each filtered from rest at t = 0, then combined)"),
+            BodyAccelVdv => ("body_accel_vdv", "m/s^1.75", "vibration dose value (∫ a_w⁴ dt)^¼ of the W_k-weighted body acceleration above the {corner} wheel over the window"),
             WorkingSpaceRms => ("working_space_rms", "m", "RMS of the {corner} working space (body corner − wheel)"),
             WorkingSpacePeak => ("working_space_peak", "m", "max |{corner} working space|"),
             TyreForceRms => ("tyre_force_rms", "N", "RMS of the {corner} tyre's elastic force k_t (wheel − z₀); the tyre damping force is left out (on the ISO 8608 road ż₀ jumps at every grid point)"),
+            TyreLoadRatio => ("tyre_load_ratio", "–", "tyre_force_rms at the {corner} wheel over its static load (the body's weight by the lever rule, plus the wheel's or half the axle's)"),
             Transmissibility => ("transmissibility", "–", "body_accel_rms at the {corner} corner / road_accel_rms (sine and bump roads)"),
             TyreContactLossFraction => ("tyre_contact_loss_fraction", "–", "share of the window with the {corner} tyre's total load (static load − k_t(wheel − z₀)) ≤ 0"),
             ActuatorPressureMean => ("actuator_pressure_mean", "Pa", "mean P_A of the {corner} friction damper"),
@@ -262,6 +273,8 @@ impl Metric {
                     | Metric::BodyAccelPeak
                     | Metric::BodyAccelMax
                     | Metric::BodyAccelMin
+                    | Metric::BodyAccelWkRms
+                    | Metric::BodyAccelVdv
                     | Metric::RoadDisplacementRms
                     | Metric::WorkingSpaceRms
                     | Metric::WorkingSpacePeak

@@ -15,6 +15,7 @@
 //! - [`quarter_car`], [`hydraulic_drive`], [`vehicle`]: the three models.
 //! - [`equilibrium`]: the static hydraulic equilibrium that starts every run (docs/model.md §3).
 //! - [`full_car`]: the linear seven-DOF ride model of eq. 4 (matrices, modes, linear response).
+//! - [`weighting`]: the ISO 2631-1 W_k comfort filter appended to the car models' states.
 //! - [`metrics`]: metric names, units and when they apply; the run status.
 
 pub mod coeffs;
@@ -29,6 +30,7 @@ pub mod quarter_car;
 pub mod random_road;
 pub mod road;
 pub mod vehicle;
+pub mod weighting;
 
 pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
 pub use metrics::{Metric, MetricValues, Status};

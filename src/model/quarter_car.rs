@@ -9,13 +9,15 @@ use super::metrics::{Metric, MetricValues, Status, N_METRICS};
 use super::modes::{hydraulic_modes, second_order_modes};
 use super::random_road::{stage_index, stage_samples, track_start, Track};
 use super::road::road_input;
+use super::weighting::{vibration_dose_value, wk_modes, wk_output, wk_rates, WK_STATES};
 use super::{Forces, Mode, Model, Reduce};
 use crate::params::ParamValues;
 
 /// State vector, shared with the hydraulic drive alone (unused entries stay 0):
-/// x₁, ẋ₁, x₂, ẋ₂ (car), z, ż (spool), P_A, P_s (pressures). The random roads are not
+/// x₁, ẋ₁, x₂, ẋ₂ (car), z, ż (spool), P_A, P_s (pressures), then the body acceleration's
+/// ISO 2631-1 W_k filter (weighting.rs, WK_STATES words from [`WK0`]). The random roads are not
 /// integrated: they are functions of time (random_road.rs).
-pub const N_STATES: usize = 8;
+pub const N_STATES: usize = WK0 + WK_STATES;
 pub type State = [f64; N_STATES];
 
 pub const X1: usize = 0;
@@ -26,6 +28,8 @@ pub const Z: usize = 4;
 pub const ZD: usize = 5;
 pub const PA: usize = 6;
 pub const PS: usize = 7;
+/// The first of the W_k filter's states.
+pub const WK0: usize = 8;
 
 /// What the metrics need at a step boundary, evaluated with the right-hand side (the quarter
 /// car and the hydraulic drive alone).
@@ -78,6 +82,7 @@ pub fn quarter_car_rhs(
     dy[V1] = a1;
     dy[X2] = y[V2];
     dy[V2] = a2;
+    wk_rates(&y[WK0..], a1, &mut dy[WK0..]);
     let obs = Observables {
         body_accel: a1,
         z0: road.z0,
@@ -95,10 +100,11 @@ pub fn quarter_car_rhs(
 /// working space, the tyre's dynamic force k_t(x₂ − z₀) (as `tyre_force_rms` takes it) and its
 /// total load (which the unilateral tyre keeps ≥ 0), the friction force and the balance logic's
 /// demand, the spool, the pressures and the valve flow.
-pub const QUARTER_CAR_TRACE: [(&str, &str); 15] = [
+pub const QUARTER_CAR_TRACE: [(&str, &str); 16] = [
     ("body_displacement", "m"),
     ("body_velocity", "m/s"),
     ("body_accel", "m/s²"),
+    ("body_accel_wk", "m/s²"),
     ("wheel_displacement", "m"),
     ("road_displacement", "m"),
     ("road_accel", "m/s²"),
@@ -160,6 +166,9 @@ pub const S_HYDRAULIC_POWER: usize = 13;
 pub const S_ACTIVE: usize = 14;
 /// Samples with the total tyre load (M₁ + M₂)g − k_t(x₂ − z₀) at or below zero.
 pub const S_CONTACT_LOST: usize = 15;
+/// The W_k-weighted body acceleration's square and fourth power.
+pub const S_WK_SQ: usize = 16;
+pub const S_WK_4: usize = 17;
 pub const QUARTER_CAR_SUMS: &[Reduce] = &[
     Reduce::Sum,
     Reduce::Sum,
@@ -173,6 +182,8 @@ pub const QUARTER_CAR_SUMS: &[Reduce] = &[
     Reduce::Sum,
     Reduce::Sum,
     Reduce::Max,
+    Reduce::Sum,
+    Reduce::Sum,
     Reduce::Sum,
     Reduce::Sum,
     Reduce::Sum,
@@ -226,6 +237,7 @@ impl Model for QuarterCar {
         if balance {
             modes.extend(hydraulic_modes(c));
         }
+        modes.extend(wk_modes());
         modes
     }
     fn road_start(c: &Coeffs) -> Track {
@@ -279,6 +291,10 @@ impl Model for QuarterCar {
         // The load the road would have to pull with (the linear tyre's deflection force), so
         // that both tyres say how often contact is, or would be, lost.
         s[S_CONTACT_LOST] += if c.wheel_load - tyre <= 0.0 { 1.0 } else { 0.0 };
+        let a_w = wk_output(&y[WK0..]);
+        let a_w2 = a_w * a_w;
+        s[S_WK_SQ] += a_w2;
+        s[S_WK_4] += a_w2 * a_w2;
     }
     fn finish(c: &Coeffs, s: &[f64], status: Status) -> MetricValues {
         let mut out: MetricValues = [None; N_METRICS];
@@ -299,6 +315,8 @@ impl Model for QuarterCar {
                 Metric::BodyAccelPeak => Some(s[S_ACCEL_ABS_MAX]),
                 Metric::BodyAccelMax => Some(s[S_ACCEL_MAX]),
                 Metric::BodyAccelMin => Some(s[S_ACCEL_MIN]),
+                Metric::BodyAccelWkRms => Some(rms(s[S_WK_SQ])),
+                Metric::BodyAccelVdv => Some(vibration_dose_value(s[S_WK_4], c.dt)),
                 Metric::RoadAccelRms => Some(road_acc_rms),
                 Metric::RoadDisplacementRms => Some(rms(s[S_ROAD_SQ])),
                 Metric::Transmissibility => (road_acc_rms > 0.0).then(|| body_rms / road_acc_rms),
@@ -330,6 +348,7 @@ impl Model for QuarterCar {
             y[X1],
             y[V1],
             obs.body_accel,
+            wk_output(&y[WK0..]),
             y[X2],
             obs.z0,
             obs.z0_acc,

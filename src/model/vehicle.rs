@@ -19,17 +19,23 @@ use super::modes::hydraulic_modes;
 use super::quarter_car::pressures_out_of_bounds;
 use super::random_road::{stage_index, stage_samples, track_start, Track};
 use super::road::{bump_steps_in, road_phase_rate};
+use super::weighting::{vibration_dose_value, wk_modes, wk_output, wk_rates, WK_STATES};
 use super::{Forces, Mode, Model, Reduce};
 use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
 use std::f64::consts::PI;
 
-/// State: q (7), q̇ (7), then per corner the hydraulics (z, ż, P_A, P_s). The random roads are
-/// not integrated: they are functions of time (random_road.rs).
-pub const N_FULL_STATES: usize = 30;
+/// State: q (7), q̇ (7), per corner the hydraulics (z, ż, P_A, P_s), then the ISO 2631-1 W_k
+/// filters (weighting.rs) of the heave, pitch and roll accelerations: the weighting is linear,
+/// so a corner's weighted acceleration is the same combination z − x_i θ + y_i φ of the three
+/// filters' outputs as its acceleration is of q̈, and three filters serve the four corners.
+/// The random roads are not integrated: they are functions of time (random_road.rs).
+pub const N_FULL_STATES: usize = WK0 + 3 * WK_STATES;
 pub type FullState = [f64; N_FULL_STATES];
 pub const QD0: usize = 7;
 pub const HYD0: usize = 14;
+/// The first state of the heave filter (then pitch, then roll, WK_STATES each).
+pub const WK0: usize = 30;
 
 /// The per-instance vehicle record, read from the matrices of eq. 4 by [`flatten`]: the
 /// diagonal of M⁻¹; the body corners' positions (x_i, y_i) from the CG, so that row i of P is
@@ -53,8 +59,9 @@ pub const VEHICLE_STRIDE: usize = STATIC_LOAD + 4;
 /// after the body's heave, pitch and roll with their accelerations and the road at the front
 /// reference wheel (the driven wheel of a sine, else front left): the body acceleration above the wheel, the working space, the tyre's elastic
 /// force (as `tyre_force_rms_*` takes it), the friction force and the actuator pressure.
-pub const FULL_CAR_CORNER_TRACE: [(&str, &str); 5] = [
+pub const FULL_CAR_CORNER_TRACE: [(&str, &str); 6] = [
     ("body_accel", "m/s²"),
+    ("body_accel_wk", "m/s²"),
     ("working_space", "m"),
     ("tyre_force", "N"),
     ("friction_force", "N"),
@@ -197,6 +204,10 @@ pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, random: &[[f64; 3]; 4]) -> 
 pub struct FullObservables {
     /// Body acceleration at the four corners, (P q̈)₁…₄.
     pub corner_accel: [f64; 4],
+    /// The same, W_k-weighted: P applied to the heave, pitch and roll filters' outputs.
+    pub corner_accel_wk: [f64; 4],
+    /// The tyre's elastic force over its static load.
+    pub tyre_load_ratio: [f64; 4],
     pub working_space: [f64; 4],
     pub working_rate: [f64; 4],
     /// The tyre's elastic force k_t (z_w − z₀) at each wheel. The tyre damping c₀(ż_w − ż₀) acts in
@@ -326,6 +337,7 @@ pub fn full_car_rhs(
     for i in 0..4 {
         obs.tyre_force[i] = v[TYRE_STIFFNESS + i] * tyre_deflection[i];
         obs.contact_lost[i] = v[STATIC_LOAD + i] - obs.tyre_force[i] <= 0.0;
+        obs.tyre_load_ratio[i] = obs.tyre_force[i] / v[STATIC_LOAD + i];
         if c.friction_mask & (1 << i) != 0 {
             let (ws, wsd) = (working_space[i], working_rate[i]);
             let h = HYD0 + 4 * i;
@@ -347,8 +359,19 @@ pub fn full_car_rhs(
     obs.qdd = accelerations(v, &fa, &fb);
     dy[..QD0].copy_from_slice(qd);
     dy[QD0..QD0 + 7].copy_from_slice(&obs.qdd);
+    let mut weighted = [0.0; 3];
+    for (j, w) in weighted.iter_mut().enumerate() {
+        let at = WK0 + WK_STATES * j;
+        wk_rates(
+            &y[at..at + WK_STATES],
+            obs.qdd[j],
+            &mut dy[at..at + WK_STATES],
+        );
+        *w = wk_output(&y[at..at + WK_STATES]);
+    }
     for i in 0..4 {
         obs.corner_accel[i] = body_corner(v, &obs.qdd, i);
+        obs.corner_accel_wk[i] = body_corner(v, &weighted, i);
     }
     obs.z0_ref = road.z0_ref;
     obs.z0_acc_ref = road.z0_acc_ref;
@@ -392,8 +415,9 @@ pub fn full_car_out_of_bounds(c: &Coeffs, y: &FullState, obs: &FullObservables) 
 // slots, so the GPU keeps each group in one vec4: accel², |accel| max, ws², |ws| max, tyre²,
 // P_A − p_ref, P_A max, friction power, hydraulic power, active samples; then (bounce², pitch²,
 // roll², count) and (z₀², z̈₀² of the reference wheel, unused, unused); then contact-lost
-// samples, the largest and the smallest signed corner acceleration.
-pub const FULL_SUMS_LEN: usize = 60;
+// samples, the largest and the smallest signed corner acceleration, the W_k-weighted corner
+// acceleration's square and fourth power, and the square of the tyre load ratio.
+pub const FULL_SUMS_LEN: usize = 72;
 pub const FS_ACCEL_SQ: usize = 0;
 pub const FS_ACCEL_ABS_MAX: usize = 4;
 pub const FS_WS_SQ: usize = 8;
@@ -414,6 +438,9 @@ pub const FS_CONTACT_LOST: usize = 48;
 /// The signed extremes of each corner's body acceleration.
 pub const FS_ACCEL_MAX: usize = 52;
 pub const FS_ACCEL_MIN: usize = 56;
+pub const FS_WK_SQ: usize = 60;
+pub const FS_WK_4: usize = 64;
+pub const FS_TYRE_LOAD_SQ: usize = 68;
 
 const fn full_sums() -> [Reduce; FULL_SUMS_LEN] {
     let mut r = [Reduce::Sum; FULL_SUMS_LEN];
@@ -499,6 +526,7 @@ impl Model for FullCar {
         if c.friction_mask != 0 {
             out.extend(hydraulic_modes(c));
         }
+        out.extend(wk_modes());
         out
     }
     fn road_start(c: &Coeffs) -> [Track; 4] {
@@ -552,6 +580,10 @@ impl Model for FullCar {
             s[FS_HYDRAULIC_POWER + i] += y[h + 3] * obs.q1[i];
             s[FS_ACTIVE + i] += if obs.demand_active[i] { 1.0 } else { 0.0 };
             s[FS_CONTACT_LOST + i] += if obs.contact_lost[i] { 1.0 } else { 0.0 };
+            let a_w2 = obs.corner_accel_wk[i] * obs.corner_accel_wk[i];
+            s[FS_WK_SQ + i] += a_w2;
+            s[FS_WK_4 + i] += a_w2 * a_w2;
+            s[FS_TYRE_LOAD_SQ + i] += obs.tyre_load_ratio[i] * obs.tyre_load_ratio[i];
         }
         for j in 0..3 {
             s[FS_BODY_SQ + j] += obs.qdd[j] * obs.qdd[j];
@@ -578,6 +610,11 @@ impl Model for FullCar {
                     CornerQuantity::BodyAccelPeak => Some(s[FS_ACCEL_ABS_MAX + i]),
                     CornerQuantity::BodyAccelMax => Some(s[FS_ACCEL_MAX + i]),
                     CornerQuantity::BodyAccelMin => Some(s[FS_ACCEL_MIN + i]),
+                    CornerQuantity::BodyAccelWkRms => Some(rms(s[FS_WK_SQ + i])),
+                    CornerQuantity::BodyAccelVdv => {
+                        Some(vibration_dose_value(s[FS_WK_4 + i], c.dt))
+                    }
+                    CornerQuantity::TyreLoadRatio => Some(rms(s[FS_TYRE_LOAD_SQ + i])),
                     CornerQuantity::WorkingSpaceRms => Some(rms(s[FS_WS_SQ + i])),
                     CornerQuantity::WorkingSpacePeak => Some(s[FS_WS_ABS_MAX + i]),
                     CornerQuantity::TyreForceRms => Some(rms(s[FS_TYRE_SQ + i])),
@@ -627,6 +664,7 @@ impl Model for FullCar {
         out.extend([y[0], y[1], y[2], obs.qdd[0], obs.qdd[1], obs.qdd[2]]);
         out.extend([obs.z0_ref, obs.z0_acc_ref]);
         out.extend(obs.corner_accel);
+        out.extend(obs.corner_accel_wk);
         out.extend(obs.working_space);
         out.extend(obs.tyre_force);
         out.extend(obs.friction_force);

@@ -58,6 +58,10 @@ const FULL_CAR: (&str, &str) = (
     "full_car.wgsl",
     include_str!("../../../shaders/full_car.wgsl"),
 );
+const WEIGHTING: (&str, &str) = (
+    "weighting.wgsl",
+    include_str!("../../../shaders/weighting.wgsl"),
+);
 const DRIVER: (&str, &str) = ("driver.wgsl", include_str!("../../../shaders/driver.wgsl"));
 
 /// The WGSL files of a model's module, in the order they are joined (the driver last).
@@ -68,6 +72,7 @@ pub fn shader_files(model: ModelKind) -> Vec<(&'static str, &'static str)> {
             HYDRAULICS,
             FRICTION,
             ROAD,
+            WEIGHTING,
             QUARTER_CAR_STATE,
             QUARTER_CAR,
             DRIVER,
@@ -76,11 +81,14 @@ pub fn shader_files(model: ModelKind) -> Vec<(&'static str, &'static str)> {
             TYPES,
             HYDRAULICS,
             ROAD,
+            WEIGHTING,
             QUARTER_CAR_STATE,
             HYDRAULIC_DRIVE,
             DRIVER,
         ],
-        ModelKind::FullCar => vec![TYPES, HYDRAULICS, FRICTION, ROAD, FULL_CAR, DRIVER],
+        ModelKind::FullCar => vec![
+            TYPES, HYDRAULICS, FRICTION, ROAD, WEIGHTING, FULL_CAR, DRIVER,
+        ],
     }
 }
 
