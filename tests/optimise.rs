@@ -115,7 +115,14 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
             ])
             .args(["--out-dir", &s(&out)]),
     );
-    for f in ["best.csv", "best_params.csv", "summary.json", "history.csv"] {
+    for f in [
+        "best.csv",
+        "best_params.csv",
+        "summary.json",
+        "history.csv",
+        "convergence.png",
+        "convergence.svg",
+    ] {
         assert!(out.join(f).exists(), "{f}");
     }
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
@@ -296,12 +303,38 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
             assert!(!dominates, "{b:?} dominates {a:?}");
         }
     }
+    // The pictures: the front of two objectives and the convergence of the first.
+    let nonempty = |name: &str| std::fs::metadata(out.join(name)).is_ok_and(|m| m.len() > 0);
+    for name in [
+        "front.png",
+        "front.svg",
+        "convergence.png",
+        "convergence.svg",
+    ] {
+        assert!(nonempty(name), "{name}");
+    }
+    let svg = std::fs::read_to_string(out.join("front.svg")).unwrap();
+    assert!(svg.contains("non-dominated designs"), "the front's legend");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(
         summary.contains("\"method\": \"nsga2\"")
             && summary.contains(&format!("\"front_size\": {}", rows.len())),
         "{summary}"
     );
+    // Three objectives into the same folder: pairwise panels, and the two-objective picture
+    // of the run before is gone.
+    common::succeed(
+        common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args(["--baseline", "passive", "--method", "nsga2"])
+            .args(["--objectives", "hydraulic_power_mean,working_space_peak"])
+            .args(["--budget", "16", "--population", "8", "--backend", "cpu"])
+            .args(["--out-dir", &s(&out)]),
+    );
+    for name in ["front-1-2.svg", "front-1-3.svg", "front-2-3.png"] {
+        assert!(nonempty(name), "{name}");
+    }
+    assert!(!out.join("front.png").exists() && !out.join("front.svg").exists());
     for (args, needle) in [
         (
             vec!["--method", "nsga2", "--objectives", "hydraulic_power_meen"],

@@ -69,15 +69,103 @@ pub fn constraints(
         .collect()
 }
 
-/// The files `optimise` writes into its folder.
-pub const OUTPUTS: [&str; 6] = [
+/// The files `optimise` writes into its folder (the pictures as `<stem>.png` and `.svg`).
+pub const OUTPUTS: [&str; 16] = [
     "best.csv",
     "best.meta.json",
     "best_params.csv",
     "summary.json",
     "history.csv",
     "pareto.csv",
+    "convergence.png",
+    "convergence.svg",
+    "front.png",
+    "front.svg",
+    "front-1-2.png",
+    "front-1-2.svg",
+    "front-1-3.png",
+    "front-1-3.svg",
+    "front-2-3.png",
+    "front-2-3.svg",
 ];
+
+/// `convergence.png/.svg`: the best feasible objective so far and each generation's median
+/// against the designs evaluated, from the history. None where no generation has a value to
+/// draw (no candidate had an objective).
+fn draw_convergence(
+    dir: &Path,
+    history: &[crate::explore::optimise::Generation],
+    objective: &str,
+) -> Result<Option<PathBuf>, Error> {
+    let series = vec![
+        (
+            "best feasible so far".to_string(),
+            history
+                .iter()
+                .map(|g| (g.evaluations as f64, g.best))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "generation median".to_string(),
+            history
+                .iter()
+                .map(|g| (g.evaluations as f64, g.median))
+                .collect(),
+        ),
+    ];
+    if !series
+        .iter()
+        .flat_map(|s| &s.1)
+        .any(|p| p.0.is_finite() && p.1.is_finite())
+    {
+        return Ok(None);
+    }
+    let stem = dir.join("convergence");
+    crate::plot::lines(
+        &stem,
+        &series,
+        &crate::plot::Axis::linear("designs evaluated"),
+        &crate::plot::Axis::linear(objective),
+        &format!("convergence: {objective}"),
+    )?;
+    Ok(Some(stem))
+}
+
+/// The front's pictures: `front.png/.svg` for two objectives, and for three the pairwise
+/// panels `front-1-2`, `front-1-3` and `front-2-3` (objectives numbered as in pareto.csv),
+/// each the front's points joined in order of the first of the pair.
+fn draw_front(dir: &Path, names: &[String], points: &[Vec<f64>]) -> Result<Vec<PathBuf>, Error> {
+    let n = names.len();
+    let mut stems = Vec::new();
+    if points.is_empty() {
+        return Ok(stems);
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let mut xy: Vec<(f64, f64)> = points.iter().map(|p| (p[i], p[j])).collect();
+            xy.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let stem = if n == 2 {
+                dir.join("front")
+            } else {
+                dir.join(format!("front-{}-{}", i + 1, j + 1))
+            };
+            crate::plot::lines(
+                &stem,
+                &[(format!("{} non-dominated designs", points.len()), xy)],
+                &crate::plot::Axis::linear(names[i].clone()),
+                &crate::plot::Axis::linear(names[j].clone()),
+                &format!("Pareto front: {} against {}", names[j], names[i]),
+            )?;
+            stems.push(stem);
+        }
+    }
+    Ok(stems)
+}
+
+/// A picture stem's two files.
+fn picture_files(stem: &Path) -> [PathBuf; 2] {
+    ["png", "svg"].map(|ext| stem.with_extension(ext))
+}
 
 /// Refuses an output folder where an output name is a folder or is the scenario itself, before
 /// anything runs.
@@ -163,12 +251,17 @@ pub fn optimise(
                 "history.csv",
             ]
         } else {
+            // The pictures go too, and are redrawn below where there is something to draw.
             &["summary.json", "history.csv"]
         },
     )?;
 
     write_history(dir, &outcome.history)?;
     written.push(dir.join("history.csv"));
+    let objective_label = format!("{}({})", args.aggregate.name(), problem.objective.label());
+    if let Some(stem) = draw_convergence(dir, &outcome.history, &objective_label)? {
+        written.extend(picture_files(&stem));
+    }
 
     let names: Vec<&str> = problem.axes.iter().map(|a| a.param.name()).collect();
     let mut summary = crate::run::output::meta::header_fields(&sc.source, sc.modes, backend);
@@ -383,6 +476,8 @@ fn front(
         sc, problem, settings, population, backend, progress,
     )?;
     let dir = args.out_dir;
+    // Every picture is removed here and redrawn below: one of another number of objectives
+    // (or of a run with no front) is stale.
     remove_stale(dir, &["pareto.csv", "summary.json", "history.csv"])?;
     write_history(dir, &out.history)?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -448,6 +543,28 @@ fn front(
     summary.insert("instance_steps".into(), json!(out.instance_steps));
     let text = crate::run::output::meta::to_json(&summary);
     write_atomically(&dir.join("summary.json"), text.as_bytes())?;
+    let mut written: Vec<PathBuf> = ["pareto.csv", "history.csv", "summary.json"]
+        .iter()
+        .map(|f| dir.join(f))
+        .collect();
+    let first = header[problem.axes.len()].clone();
+    if let Some(stem) = draw_convergence(dir, &out.history, &first)? {
+        written.extend(picture_files(&stem));
+    }
+    let objectives = 1 + problem.extra_objectives.len();
+    let names = header[problem.axes.len()..problem.axes.len() + objectives].to_vec();
+    let points: Vec<Vec<f64>> = out
+        .front
+        .iter()
+        .map(|e| {
+            std::iter::once(e.objective)
+                .chain(e.extra.iter().copied())
+                .collect()
+        })
+        .collect();
+    for stem in draw_front(dir, &names, &points)? {
+        written.extend(picture_files(&stem));
+    }
     let outcome = Outcome {
         best: None,
         history: out.history,
@@ -455,11 +572,5 @@ fn front(
         runs: 1,
         instance_steps: out.instance_steps,
     };
-    Ok((
-        outcome,
-        ["pareto.csv", "history.csv", "summary.json"]
-            .iter()
-            .map(|f| dir.join(f))
-            .collect(),
-    ))
+    Ok((outcome, written))
 }
