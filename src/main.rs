@@ -186,7 +186,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             command::optimise::constraints(&sc, &objective, &constraints)?;
             command::optimise::check_outputs(&scenario, &out_dir)?;
             study(&out_dir, backend, |backend, progress| {
-                let (outcome, files) = command::optimise::optimise(
+                let done = command::optimise::optimise(
                     &scenario,
                     &sc,
                     &objective,
@@ -195,6 +195,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     &|done, total| frictionmap::run::Progress::advanced(progress, done, total),
                 )?;
                 progress.bar.finish_and_clear();
+                let outcome = &done.outcome;
                 match &outcome.best {
                     _ if !objectives.is_empty() => eprintln!(
                         "front of {} designs evaluated ({} generations)",
@@ -214,7 +215,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                         outcome.evaluations
                     ),
                 }
-                eprintln!("wrote {}", written(&files));
+                if let Some(r) = &done.reference {
+                    eprintln!(
+                        "the scenario's own design gives {:.6}{} (summary.json: reference)",
+                        r.objective,
+                        if r.feasible { "" } else { ", infeasible" }
+                    );
+                }
+                eprintln!("wrote {}", written(&done.written));
                 Ok(())
             })
         }

@@ -148,6 +148,37 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 1 + 4, "{history}");
 
+    // The reference: the scenario's own design (the defaults b = 2, V_t = 1e-4 m³), whose
+    // objective is the mean over the sweep of the ratio in the scenario's own simulate run.
+    let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let reference = &json["reference"];
+    assert_eq!(reference["design"]["b"], 2.0);
+    assert_eq!(reference["design"]["actuator_volume"], 1e-4);
+    let plain = dir.join("plain.csv");
+    common::succeed(
+        common::frictionmap()
+            .args(["simulate", &s(&sc), "--backend", "cpu"])
+            .args(["--out", &s(&plain)]),
+    );
+    let mut rdr = csv::Reader::from_path(&plain).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (icase, iacc) = (col("case"), col("body_accel_rms"));
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let value = |case: &str| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| &r[icase] == case)
+            .map(|r| r[iacc].parse().unwrap())
+            .collect()
+    };
+    let (fd, passive) = (value("friction_damper"), value("passive"));
+    let mean = fd.iter().zip(&passive).map(|(a, b)| a / b).sum::<f64>() / fd.len() as f64;
+    let got = reference["objective"].as_f64().unwrap();
+    assert!(
+        (got / mean - 1.0).abs() < 1e-6,
+        "reference {got} against {mean}"
+    );
+
     // No design can keep the travel under a micrometre: none is reported, and the earlier
     // run's best design in the same folder is gone.
     let none = out.clone();

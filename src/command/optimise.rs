@@ -202,7 +202,15 @@ fn remove_stale(dir: &Path, keep: &[&str]) -> Result<(), Error> {
     Ok(())
 }
 
-/// Runs the search and writes its files; returns the outcome and the files written.
+/// What a search found and wrote.
+pub struct Optimised {
+    pub outcome: Outcome,
+    pub written: Vec<PathBuf>,
+    /// The scenario's own design, evaluated like a candidate (single-objective searches).
+    pub reference: Option<Reference>,
+}
+
+/// Runs the search and writes its files.
 pub fn optimise(
     scenario_path: &Path,
     sc: &Scenario,
@@ -210,7 +218,7 @@ pub fn optimise(
     args: &OptimiseArgs,
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
-) -> Result<(Outcome, Vec<PathBuf>), Error> {
+) -> Result<Optimised, Error> {
     let constraints = constraints(sc, objective, args.constraints)?;
     let mut problem = Problem::new(sc, objective.clone(), args.aggregate, constraints)?;
     problem.extra_objectives = extra_objectives(sc, objective, args.extra_objectives)?;
@@ -235,7 +243,12 @@ pub fn optimise(
         )
     });
     if !problem.extra_objectives.is_empty() {
-        return front(sc, &problem, &settings, lambda0, args, backend, progress);
+        let (outcome, written) = front(sc, &problem, &settings, lambda0, args, backend, progress)?;
+        return Ok(Optimised {
+            outcome,
+            written,
+            reference: None,
+        });
     }
     let outcome = search(sc, &problem, &settings, lambda0, backend, progress)?;
     let dir = args.out_dir;
@@ -277,6 +290,8 @@ pub fn optimise(
     summary.insert("population".into(), json!(lambda0));
     summary.insert("seed".into(), json!(args.seed));
     summary.insert("instance_steps".into(), json!(outcome.instance_steps));
+    let reference = reference_design(sc, &problem, backend)?;
+    summary.insert("reference".into(), reference.json.clone());
     match &outcome.best {
         None => {
             summary.insert("feasible".into(), json!(false));
@@ -365,7 +380,63 @@ pub fn optimise(
     let text = crate::run::output::meta::to_json(&summary);
     write_atomically(&dir.join("summary.json"), text.as_bytes())?;
     written.push(dir.join("summary.json"));
-    Ok((outcome, written))
+    Ok(Optimised {
+        outcome,
+        written,
+        reference: Some(reference),
+    })
+}
+
+/// The scenario's own design (the `[parameters]` values of the design variables, else the
+/// model's defaults: for the shipped scenarios the paper's) evaluated like a candidate, so the
+/// optimum can be read against it.
+pub struct Reference {
+    pub objective: f64,
+    pub feasible: bool,
+    pub json: serde_json::Value,
+}
+
+fn reference_design(
+    sc: &Scenario,
+    problem: &Problem,
+    backend: &Backend,
+) -> Result<Reference, Error> {
+    let unit: Vec<f64> = problem
+        .axes
+        .iter()
+        .map(|a| crate::explore::design::unit_of(sc.fixed[a.param], a.from, a.to, a.log))
+        .collect();
+    let (e, _) = evaluate(sc, problem, std::slice::from_ref(&unit), backend)?;
+    let e = &e[0];
+    let design: serde_json::Map<String, serde_json::Value> = problem
+        .axes
+        .iter()
+        .map(|a| (a.param.name().to_string(), json!(sc.fixed[a.param])))
+        .collect();
+    let objective = if e.objective.is_finite() {
+        json!(e.objective)
+    } else {
+        serde_json::Value::Null
+    };
+    Ok(Reference {
+        objective: e.objective,
+        feasible: e.feasible(),
+        json: json!({
+            "design": design,
+            "objective": objective,
+            "feasible": e.feasible(),
+            "constraints": problem
+                .constraints
+                .iter()
+                .zip(&e.constraint_values)
+                .map(|(c, &v)| json!({
+                    "constraint": c.label(),
+                    "value": if v.is_finite() { json!(v) } else { serde_json::Value::Null },
+                    "satisfied": c.violation(v) == 0.0,
+                }))
+                .collect::<Vec<_>>(),
+        }),
+    })
 }
 
 /// `history.csv`: generation, evaluations, best, median, sigma, feasible_fraction (an empty

@@ -14,6 +14,19 @@ pub const SOBOL_MAX_DIMENSIONS: usize = sobol_burley::NUM_DIMENSIONS as usize;
 /// Most points [`grid`] builds; a larger full grid could never be evaluated anyway.
 pub const GRID_MAX_POINTS: usize = u32::MAX as usize;
 
+/// The inverse of [`map_unit`]: the unit coordinate of `v` on the range (outside [0, 1] for a
+/// value outside it; NaN on a log range with an end or `v` ≤ 0).
+pub fn unit_of(v: f64, from: f64, to: f64, log: bool) -> f64 {
+    if log {
+        if from <= 0.0 || to <= 0.0 || v <= 0.0 {
+            return f64::NAN;
+        }
+        (v.ln() - from.ln()) / (to.ln() - from.ln())
+    } else {
+        (v - from) / (to - from)
+    }
+}
+
 /// Maps a unit coordinate `u` in [0, 1] onto the range `from`..`to`, linearly or, with `log`,
 /// uniformly in the logarithm (then both ends must be > 0; see [`check_range`]).
 ///
@@ -383,6 +396,20 @@ mod tests {
 
     fn in_unit(points: &[Vec<f64>]) -> bool {
         points.iter().flatten().all(|&x| (0.0..1.0).contains(&x))
+    }
+
+    #[test]
+    fn unit_of_inverts_map_unit() {
+        for (from, to, log) in [(2e-5, 1e-3, true), (-1.0, 3.0, false)] {
+            for u in [0.0, 0.3, 1.0, 1.7, -0.4] {
+                let v = map_unit(u, from, to, log);
+                assert!(
+                    (unit_of(v, from, to, log) - u).abs() < 1e-12,
+                    "{u} {from} {to}"
+                );
+            }
+        }
+        assert!(unit_of(-1.0, 1.0, 2.0, true).is_nan());
     }
 
     #[test]
