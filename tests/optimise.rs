@@ -89,6 +89,48 @@ fn the_optimum_is_feasible_and_beats_a_sobol_design_of_the_same_budget() {
     assert_eq!(format!("{:?}", again.history), format!("{:?}", out.history));
 }
 
+/// The same search on the GPU (f32) and on the CPU reference (f64) from the same seed: the
+/// designs each reaches, re-simulated on the reference, have objectives within the GPU parity
+/// tolerance of each other (tests/gpu.rs: 0.5 % relative on a metric; here a mean of ratios).
+/// Measured on lavapipe: both searches took the same path to the same design, 0.6438836 re-
+/// simulated (0.6438835 in f32 in the GPU's own search).
+#[test]
+fn gpu_and_cpu_searches_from_one_seed_reach_designs_of_the_same_objective() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let gpu = Backend::open(frictionmap::run::BackendChoice::Gpu, &mut None).unwrap();
+    let sc = Scenario::parse(&scenario_text(), "opt.toml").unwrap();
+    let objective = Objective::resolve(&sc, "body_accel_rms", None, Some("passive")).unwrap();
+    let constraint = Constraint::parse("working_space_peak<=0.011").unwrap();
+    let problem = Problem::new(&sc, objective, Aggregate::Mean, vec![constraint]).unwrap();
+    let settings = Settings {
+        budget: 90,
+        population: None,
+        seed: 5,
+    };
+    let run = |backend: &Backend| {
+        optimise(&sc, &problem, &settings, 6, backend, &|_, _| {})
+            .unwrap()
+            .best
+            .expect("a feasible design")
+    };
+    let (on_gpu, on_cpu) = (run(&gpu), run(&Backend::Cpu));
+    let resimulated = |unit: &[f64]| {
+        let (e, _) = evaluate(&sc, &problem, &[unit.to_vec()], &Backend::Cpu).unwrap();
+        assert!(e[0].feasible(), "{:?}", e[0]);
+        e[0].objective
+    };
+    let (g, c) = (resimulated(&on_gpu.unit), resimulated(&on_cpu.unit));
+    eprintln!(
+        "GPU search {g} (in its own search {}), CPU search {c}",
+        on_gpu.objective
+    );
+    assert!((g - c).abs() <= 0.005 * c, "GPU {g} against CPU {c}");
+    // The GPU's own value of its design is within the parity tolerance of the reference's.
+    assert!((on_gpu.objective - g).abs() <= 0.005 * g);
+}
+
 #[test]
 fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
     let dir = common::scratch_dir("optimise", "files");
