@@ -140,7 +140,6 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Optimise {
             scenario,
             objective,
-            aggregate,
             method,
             objectives,
             constraints,
@@ -166,6 +165,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let sc = Scenario::load(&scenario)?;
             let seeds = objective.seeds;
+            let aggregate_over_conditions = objective.aggregate();
             let objective = Objective::resolve(
                 &sc,
                 &objective.metric,
@@ -175,7 +175,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             .with_seeds(&sc, seeds)?;
             let args = command::optimise::OptimiseArgs {
                 extra_objectives: &objectives,
-                aggregate: aggregate.aggregate(),
+                aggregate: aggregate_over_conditions,
                 constraints: &constraints,
                 budget,
                 population,
@@ -463,13 +463,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 bootstrap,
             };
             let sc = Scenario::load(&scenario)?;
-            let objective = Objective::resolve(
+            let resolved = Objective::resolve(
                 &sc,
                 &objective.metric,
                 objective.case.as_deref(),
                 objective.baseline.as_deref(),
             )?
             .with_seeds(&sc, objective.seeds)?;
+            let studied: Vec<frictionmap::params::Param> =
+                sc.space.iter().map(|r| r.param).collect();
+            let objective = objective.over_sweep(&sc, resolved, &studied)?;
             settings.check()?;
             study(&out_dir, backend, |backend, progress| {
                 let (result, files) = command::explore::sensitivity(
@@ -491,14 +494,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             out_dir,
         } => {
             let sc = Scenario::load(&scenario)?;
-            let objective = Objective::resolve(
+            let resolved = Objective::resolve(
                 &sc,
                 &objective.metric,
                 objective.case.as_deref(),
                 objective.baseline.as_deref(),
             )?
             .with_seeds(&sc, objective.seeds)?;
-            frictionmap::explore::map::axes(&sc, &x, &y)?;
+            let (xr, yr) = frictionmap::explore::map::axes(&sc, &x, &y)?;
+            let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
             frictionmap::explore::map::check_steps(steps)?;
             study(&out_dir, backend, |backend, progress| {
                 let files = command::explore::map(

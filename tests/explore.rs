@@ -153,6 +153,99 @@ fn break_even_contour_sits_where_direct_simulations_say() {
     }
 }
 
+/// A map over a frequency band: each cell's output is the aggregate over the [sweep] of the
+/// ratios a map at each frequency alone gives (the same instances, so exactly), and the
+/// columns say so.
+#[test]
+fn a_map_over_a_sweep_aggregates_the_maps_at_each_condition() {
+    use frictionmap::explore::optimise::Aggregate;
+    let band = MU_B_MAP.replace(
+        "road_frequency = 1.4\n",
+        "road_frequency = 1.4\n[sweep]\nroad_frequency = [1.0, 2.0, 3.0]\n",
+    );
+    let sc = Scenario::parse(&band, "band").unwrap();
+    let plain = Objective::resolve(&sc, "body_accel_rms", None, Some("passive")).unwrap();
+    let params = [
+        frictionmap::params::Param::Mu,
+        frictionmap::params::Param::B,
+    ];
+    for aggregate in [Aggregate::Max, Aggregate::Mean] {
+        let objective = plain.clone().over_sweep(&sc, aggregate, &params).unwrap();
+        let m = map::run(&sc, &objective, "mu", "b", 3, &Backend::Cpu, &|_, _| {}).unwrap();
+        let at: Vec<Vec<f64>> = [1.0, 2.0, 3.0]
+            .iter()
+            .map(|f| {
+                let one =
+                    MU_B_MAP.replace("road_frequency = 1.4", &format!("road_frequency = {f}"));
+                let sc1 = Scenario::parse(&one, "one").unwrap();
+                let o = Objective::resolve(&sc1, "body_accel_rms", None, Some("passive")).unwrap();
+                map::run(&sc1, &o, "mu", "b", 3, &Backend::Cpu, &|_, _| {})
+                    .unwrap()
+                    .values()
+                    .into_iter()
+                    .flatten()
+                    .collect()
+            })
+            .collect();
+        let values: Vec<f64> = m.values().into_iter().flatten().collect();
+        for (k, v) in values.iter().enumerate() {
+            let expected = aggregate.of(&[at[0][k], at[1][k], at[2][k]]);
+            assert_eq!(*v, expected, "cell {k}, {}", aggregate.name());
+        }
+        let (h, _) = parse_csv(&m.csv().unwrap());
+        let name = aggregate.name();
+        assert_eq!(
+            h[2..],
+            [
+                format!("{name}(body_accel_rms/passive)"),
+                format!("{name}(body_accel_rms):friction_damper"),
+                format!("{name}(body_accel_rms):passive"),
+            ]
+        );
+    }
+    // A map axis that is also swept, --seeds with a sweep, --aggregate without one: refused.
+    let swept_axis = plain.clone().over_sweep(
+        &sc,
+        Aggregate::Mean,
+        &[frictionmap::params::Param::RoadFrequency],
+    );
+    assert!(swept_axis
+        .unwrap_err()
+        .message
+        .contains("`road_frequency` is both studied and a condition of the [sweep]"));
+    let with_seeds = frictionmap::explore::study::Objective {
+        seeds: 4,
+        ..plain.clone()
+    }
+    .over_sweep(&sc, Aggregate::Mean, &params);
+    assert!(with_seeds
+        .unwrap_err()
+        .message
+        .contains("list the road_seed values in the [sweep]"));
+    let (code, err, _) = cli(
+        &[
+            "map",
+            "--x",
+            "mu",
+            "--y",
+            "b",
+            "--metric",
+            "body_accel_rms",
+            "--baseline",
+            "passive",
+            "--aggregate",
+            "max",
+        ],
+        MU_B_MAP,
+        "aggregate",
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--aggregate combines the [sweep]'s conditions"),
+        "{err}"
+    );
+}
+
 fn cli(args: &[&str], scenario: &str, name: &str) -> (Option<i32>, String, std::path::PathBuf) {
     let dir =
         std::env::temp_dir().join(format!("frictionmap-explore-{name}-{}", std::process::id()));

@@ -42,6 +42,16 @@ fn the_optimum_is_feasible_and_beats_a_sobol_design_of_the_same_budget() {
     // Measured: 0.64358 against the Sobol' design's 0.64459 (one run, 25 generations of 6
     // after an initial design of 6). Started from the centre instead, CMA-ES settled in the
     // other basin at 0.64672 and lost.
+    // The passive car reads neither design variable: refused, not searched.
+    let passive = Objective::resolve(&sc, "body_accel_rms", Some("passive"), None).unwrap();
+    let refused = Problem::new(&sc, passive, Aggregate::Mean, vec![]).unwrap_err();
+    assert!(
+        refused
+            .message
+            .contains("`b` in the [space] is not read by case \"passive\""),
+        "{}",
+        refused.message
+    );
     let budget = 150;
     let settings = Settings {
         budget,

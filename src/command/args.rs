@@ -83,6 +83,11 @@ pub struct ObjectiveArgs {
     /// the cells whose interval contains 1.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
+    /// How the output is combined over the scenario's [sweep] conditions: every point (every
+    /// candidate design) is evaluated at each of them, e.g. a whole frequency band or several
+    /// road seeds [default: mean].
+    #[arg(long, value_enum)]
+    pub aggregate: Option<AggregateArg>,
 }
 
 /// The integrator and, on a GPU, how its pipelines are specialised.
@@ -231,9 +236,6 @@ pub enum Command {
         scenario: PathBuf,
         #[command(flatten)]
         objective: ObjectiveArgs,
-        /// How the objective is combined over the conditions.
-        #[arg(long, value_enum, default_value = "mean")]
-        aggregate: AggregateArg,
         /// cmaes: one best design (CMA-ES with IPOP restarts). nsga2: a front (NSGA-II) over
         /// --metric and --objectives.
         #[arg(long, value_enum, default_value = "cmaes")]
@@ -393,6 +395,31 @@ pub enum AggregateArg {
     Max,
     /// The root mean square.
     Rms,
+}
+
+impl ObjectiveArgs {
+    /// The aggregate over the [sweep] (mean unless given).
+    pub fn aggregate(&self) -> crate::explore::optimise::Aggregate {
+        self.aggregate
+            .map_or(crate::explore::optimise::Aggregate::Mean, |a| a.aggregate())
+    }
+
+    /// A map's or a sensitivity study's objective combined over the scenario's [sweep];
+    /// `--aggregate` without a [sweep] is refused (there is nothing to combine).
+    pub fn over_sweep(
+        &self,
+        scenario: &crate::scenario::Scenario,
+        objective: crate::explore::study::Objective,
+        studied: &[crate::params::Param],
+    ) -> Result<crate::explore::study::Objective, crate::Error> {
+        if self.aggregate.is_some() && scenario.sweep.is_empty() {
+            return Err(crate::Error::input(format!(
+                "--aggregate combines the [sweep]'s conditions, and {} has no [sweep]",
+                scenario.source
+            )));
+        }
+        objective.over_sweep(scenario, self.aggregate(), studied)
+    }
 }
 
 impl AggregateArg {

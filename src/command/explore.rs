@@ -29,6 +29,14 @@ fn study_metadata(
     if objective.seeds > 1 {
         m.insert("seeds".into(), json!(objective.seeds));
     }
+    if let Some(a) = objective.over_sweep {
+        // Each point's output is this aggregate over the [sweep]'s conditions.
+        m.insert("aggregate".into(), json!(a.name()));
+        m.insert(
+            "conditions".into(),
+            json!(sc.sweep_points().map(|c| c.len()).unwrap_or(0)),
+        );
+    }
     for (k, v) in study {
         m.insert(k.into(), v);
     }
@@ -219,9 +227,13 @@ pub fn map(
         label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
         log: r.log,
     };
-    let z_label = match &objective.baseline {
+    let plain = match &objective.baseline {
         Some(b) => format!("{} / {b}", objective.metric.name()),
         None => format!("{} [{}]", objective.metric.name(), objective.metric.unit()),
+    };
+    let z_label = match objective.over_sweep {
+        Some(a) => format!("{}({plain}) over the [sweep]", a.name()),
+        None => plain,
     };
     let level = objective.baseline.as_ref().map(|_| 1.0);
     let hatch = level.map(|l| map.straddles(l)).unwrap_or_default();

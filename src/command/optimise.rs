@@ -154,7 +154,7 @@ fn draw_front(dir: &Path, names: &[String], points: &[Vec<f64>]) -> Result<Vec<P
                 &[(format!("{} non-dominated designs", points.len()), xy)],
                 &crate::plot::Axis::linear(names[i].clone()),
                 &crate::plot::Axis::linear(names[j].clone()),
-                &format!("Pareto front: {} against {}", names[j], names[i]),
+                "Pareto front (both minimised)",
             )?;
             stems.push(stem);
         }

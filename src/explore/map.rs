@@ -127,11 +127,16 @@ impl Map {
     }
 
     /// `map.csv`: x, y, the output, the raw metric of each case (with several seeds, their
-    /// means over the seeds, then the output's standard error and 95 % interval).
+    /// means over the seeds, then the output's standard error and 95 % interval; over a
+    /// `[sweep]`, each aggregated over its conditions like the output).
     pub fn csv(&self) -> Result<Vec<u8>, Error> {
         let mut w = csv::Writer::from_writer(Vec::new());
         let err = |e: csv::Error| Error::input(format!("writing map.csv: {e}"));
-        let metric = self.objective.metric.name();
+        // Over a [sweep], each case's metric is aggregated like the output: max(M):case.
+        let metric = match self.objective.over_sweep {
+            Some(a) => format!("{}({})", a.name(), self.objective.metric.name()),
+            None => self.objective.metric.name().to_string(),
+        };
         let mut header = vec![
             self.x.param.name().to_string(),
             self.y.param.name().to_string(),

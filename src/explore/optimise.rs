@@ -25,47 +25,7 @@ use crate::params::ParamValues;
 use crate::run::Backend;
 use crate::scenario::{Range, Scenario};
 
-/// How values over the conditions are combined.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Aggregate {
-    Mean,
-    Max,
-    Min,
-    Rms,
-}
-
-impl Aggregate {
-    pub fn name(self) -> &'static str {
-        match self {
-            Aggregate::Mean => "mean",
-            Aggregate::Max => "max",
-            Aggregate::Min => "min",
-            Aggregate::Rms => "rms",
-        }
-    }
-    fn from_name(s: &str) -> Option<Aggregate> {
-        Some(match s {
-            "mean" => Aggregate::Mean,
-            "max" => Aggregate::Max,
-            "min" => Aggregate::Min,
-            "rms" => Aggregate::Rms,
-            _ => return None,
-        })
-    }
-    /// The aggregate of `values`; NaN if any is not finite or there are none.
-    pub fn of(self, values: &[f64]) -> f64 {
-        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
-            return f64::NAN;
-        }
-        let n = values.len() as f64;
-        match self {
-            Aggregate::Mean => values.iter().sum::<f64>() / n,
-            Aggregate::Max => values.iter().copied().fold(f64::MIN, f64::max),
-            Aggregate::Min => values.iter().copied().fold(f64::MAX, f64::min),
-            Aggregate::Rms => (values.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
-        }
-    }
-}
+pub use super::study::Aggregate;
 
 /// A bound on a metric of the case aggregated over the conditions.
 #[derive(Clone, Debug, PartialEq)]
@@ -226,6 +186,22 @@ impl Problem {
             return Err(Error::input(
                 "optimise takes its road realisations from the [sweep] (a road_seed list there)",
             ));
+        }
+        // A design variable the case never reads cannot move its objective or its constraints
+        // (the passive car reads no hydraulic parameter): the search would wander along it.
+        if let Some(case) = objective.instances(scenario, &[scenario.fixed]).first() {
+            if let Some(r) = scenario
+                .space
+                .iter()
+                .find(|r| !crate::model::reads(case.modes, r.param))
+            {
+                return Err(Error::input(format!(
+                    "`{}` in the [space] is not read by case \"{}\" ({} control): it cannot change the objective; remove it or optimise another case",
+                    r.param.name(),
+                    case.case,
+                    case.modes.control.name()
+                )));
+            }
         }
         Ok(Problem {
             objective,

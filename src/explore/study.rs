@@ -14,6 +14,48 @@ pub use super::space::points_from_unit;
 /// Points per engine batch: large enough to fill a GPU, small enough to bound memory.
 pub const POINTS_PER_BATCH: usize = 1 << 16;
 
+/// How values over the conditions are combined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aggregate {
+    Mean,
+    Max,
+    Min,
+    Rms,
+}
+
+impl Aggregate {
+    pub fn name(self) -> &'static str {
+        match self {
+            Aggregate::Mean => "mean",
+            Aggregate::Max => "max",
+            Aggregate::Min => "min",
+            Aggregate::Rms => "rms",
+        }
+    }
+    pub(crate) fn from_name(s: &str) -> Option<Aggregate> {
+        Some(match s {
+            "mean" => Aggregate::Mean,
+            "max" => Aggregate::Max,
+            "min" => Aggregate::Min,
+            "rms" => Aggregate::Rms,
+            _ => return None,
+        })
+    }
+    /// The aggregate of `values`; NaN if any is not finite or there are none.
+    pub fn of(self, values: &[f64]) -> f64 {
+        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+            return f64::NAN;
+        }
+        let n = values.len() as f64;
+        match self {
+            Aggregate::Mean => values.iter().sum::<f64>() / n,
+            Aggregate::Max => values.iter().copied().fold(f64::MIN, f64::max),
+            Aggregate::Min => values.iter().copied().fold(f64::MAX, f64::min),
+            Aggregate::Rms => (values.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+        }
+    }
+}
+
 /// What a study measures at each point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Objective {
@@ -27,6 +69,11 @@ pub struct Objective {
     /// `road_seed … road_seed + seeds − 1` of its value at each seed (a ratio is taken seed by
     /// seed, paired), with its standard error and 95 % interval. 1: one road.
     pub seeds: usize,
+    /// How a study (map, sensitivity) combines a point's values over the scenario's `[sweep]`
+    /// conditions: every point is evaluated at every condition and the output is this
+    /// aggregate of its values there (a robustness map over a frequency band). None: the
+    /// scenario has no `[sweep]`, or the caller combines the conditions itself (optimise).
+    pub over_sweep: Option<Aggregate>,
 }
 
 impl Objective {
@@ -109,6 +156,7 @@ impl Objective {
             case,
             baseline,
             seeds: 1,
+            over_sweep: None,
         };
         for inst in obj.instances(scenario, &[scenario.fixed]) {
             if !metric.applies(inst.modes) {
@@ -140,11 +188,47 @@ impl Objective {
         Ok(self)
     }
 
-    /// The column name of the output, e.g. `body_accel_rms` or `body_accel_rms/passive`.
+    /// The output combined over the scenario's `[sweep]` by `aggregate` (where it has one),
+    /// checked: not with `--seeds` (the seeds then belong in the `[sweep]`, as a `road_seed`
+    /// list, and are aggregated with the rest), and no parameter of `studied` (the map's axes,
+    /// the `[space]`) also swept.
+    pub fn over_sweep(
+        mut self,
+        scenario: &Scenario,
+        aggregate: Aggregate,
+        studied: &[crate::params::Param],
+    ) -> Result<Self, Error> {
+        if scenario.sweep.is_empty() {
+            return Ok(self);
+        }
+        if self.seeds > 1 {
+            return Err(Error::input(
+                "--seeds with a [sweep]: each point is already evaluated at every [sweep] condition; list the road_seed values in the [sweep] and they are aggregated with the rest",
+            ));
+        }
+        if let Some(p) = studied
+            .iter()
+            .find(|p| scenario.sweep.iter().any(|a| a.param == **p))
+        {
+            return Err(Error::input(format!(
+                "`{}` is both studied and a condition of the [sweep]; keep it in one",
+                p.name()
+            )));
+        }
+        self.over_sweep = Some(aggregate);
+        Ok(self)
+    }
+
+    /// The column name of the output, e.g. `body_accel_rms`, `body_accel_rms/passive` or,
+    /// combined over a `[sweep]`, `mean(body_accel_rms/passive)`.
     pub fn label(&self) -> String {
-        match &self.baseline {
+        let plain = match &self.baseline {
             Some(b) => format!("{}/{}", self.metric.name(), b),
             None => self.metric.name().to_string(),
+        };
+        match self.over_sweep {
+            Some(a) => format!("{}({plain})", a.name()),
+            None => plain,
         }
     }
 
@@ -231,6 +315,9 @@ pub fn evaluate(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
+    if let Some(aggregate) = objective.over_sweep {
+        return evaluate_over_sweep(scenario, objective, aggregate, points, backend, progress);
+    }
     let n = objective.seeds;
     if n <= 1 {
         return evaluate_points(scenario, objective, points, backend, progress);
@@ -257,6 +344,71 @@ pub fn evaluate(
         &PerPoint(progress, n),
     )?;
     Ok((evals.chunks(n).map(Evaluation::over_seeds).collect(), stats))
+}
+
+/// [`evaluate`] with every point at every `[sweep]` condition (the condition's swept values
+/// over the point), combined by `aggregate`: the output, and the case's and the baseline's
+/// metric each the same way (no interval: the conditions are not replicates).
+fn evaluate_over_sweep(
+    scenario: &Scenario,
+    objective: &Objective,
+    aggregate: Aggregate,
+    points: &[ParamValues],
+    backend: &Backend,
+    progress: &dyn crate::run::Progress,
+) -> Result<(Vec<Evaluation>, RunStats), Error> {
+    let conditions = scenario.sweep_points()?;
+    let nc = conditions.len();
+    let expanded: Vec<ParamValues> = points
+        .iter()
+        .flat_map(|p| {
+            conditions.iter().map(move |c| {
+                let mut q = *p;
+                for a in &scenario.sweep {
+                    q[a.param] = c[a.param];
+                }
+                q
+            })
+        })
+        .collect();
+    /// Reports points, not point-conditions.
+    struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);
+    impl crate::run::Progress for PerPoint<'_> {
+        fn planned(&self, cost: &crate::engine::plan::Cost) {
+            self.0.planned(cost)
+        }
+        fn advanced(&self, done: usize, total: usize) {
+            self.0.advanced(done / self.1, total / self.1)
+        }
+    }
+    let plain = Objective {
+        over_sweep: None,
+        ..objective.clone()
+    };
+    let (evals, stats) = evaluate_points(
+        scenario,
+        &plain,
+        &expanded,
+        backend,
+        &PerPoint(progress, nc),
+    )?;
+    let combine = |v: Vec<Option<f64>>| {
+        let v: Option<Vec<f64>> = v.into_iter().collect();
+        v.map(|v| aggregate.of(&v)).filter(|x| x.is_finite())
+    };
+    Ok((
+        evals
+            .chunks(nc)
+            .map(|at| Evaluation {
+                value: aggregate.of(&at.iter().map(|e| e.value).collect::<Vec<_>>()),
+                case_metric: combine(at.iter().map(|e| e.case_metric).collect()),
+                baseline_metric: combine(at.iter().map(|e| e.baseline_metric).collect()),
+                se: None,
+                ci95: None,
+            })
+            .collect(),
+        stats,
+    ))
 }
 
 /// [`evaluate`] at one seed per point.
