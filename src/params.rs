@@ -275,6 +275,17 @@ impl std::ops::IndexMut<Param> for ParamValues {
 
 /// Names close to `name` (by Levenshtein distance), for "did you mean" hints.
 pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let candidates: Vec<&str> = candidates.into_iter().collect();
+    // A name that begins exactly one candidate (`body_accel_wk` → `body_accel_wk_rms`) means
+    // that one, however far it is in edits.
+    let starting: Vec<&str> = candidates
+        .iter()
+        .copied()
+        .filter(|c| name.len() >= 4 && c.starts_with(name))
+        .collect();
+    if let [only] = starting[..] {
+        return Some(only);
+    }
     candidates
         .into_iter()
         .map(|c| (strsim::levenshtein(name, c), c))

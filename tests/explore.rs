@@ -244,6 +244,35 @@ fn a_map_over_a_sweep_aggregates_the_maps_at_each_condition() {
         err.contains("--aggregate combines the [sweep]'s conditions"),
         "{err}"
     );
+    // A swept parameter asked for as a map axis is told to move, not to gain a range.
+    let (code, err, _) = cli(
+        &[
+            "map",
+            "--x",
+            "mu",
+            "--y",
+            "road_frequency",
+            "--metric",
+            "body_accel_rms",
+            "--baseline",
+            "passive",
+        ],
+        &band,
+        "swept-axis",
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("is a condition of the scenario's [sweep]"),
+        "{err}"
+    );
+    // A metric's unambiguous beginning is suggested whole.
+    let (code, err, _) = cli(
+        &["map", "--x", "mu", "--y", "b", "--metric", "body_accel_wk"],
+        MU_B_MAP,
+        "prefix",
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("did you mean `body_accel_wk_rms`"), "{err}");
 }
 
 fn cli(args: &[&str], scenario: &str, name: &str) -> (Option<i32>, String, std::path::PathBuf) {

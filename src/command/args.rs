@@ -225,11 +225,10 @@ pub enum Command {
     /// the objective is --metric of --case (or its ratio to --baseline at the same condition)
     /// aggregated over every [sweep] point; each generation is one batch. Writes best.csv (the
     /// best feasible design re-simulated at every condition, every case), best_params.csv (so
-    /// that `simulate SCENARIO --params best_params.csv` reproduces best.csv), summary.json and
-    /// history.csv.
-    ///
-    ///   frictionmap optimise scenarios/optimise_valve_volume.toml --metric body_accel_rms \
-    ///       --baseline passive --constraint 'working_space_peak<=0.03' --budget 300
+    /// that `simulate SCENARIO --params best_params.csv` reproduces best.csv), summary.json,
+    /// history.csv and convergence.png/.svg; with --method nsga2, pareto.csv and front.png/.svg
+    /// instead of the best design. Example:
+    /// `frictionmap optimise scenarios/design_sine_sweep.toml --metric body_accel_wk_rms --baseline passive --constraint 'working_space_peak<=0.02' --budget 600`
     Optimise {
         /// Scenario file (TOML) with a [space] table (the design variables) and optionally a
         /// [sweep] (the conditions).

@@ -242,8 +242,25 @@ pub fn optimise(
             settings.budget,
         )
     });
+    // The scenario's own design first: the yardstick of the result, and the plan's size.
+    let reference = reference_design(sc, &problem, backend)?;
+    eprintln!(
+        "plan: {} designs in generations of {}, {} instances each ({} conditions, {}); at the scenario's own design's steps that is about {:.2e} instance-steps (each design takes its own step)",
+        settings.budget,
+        lambda0,
+        problem.instances_per_design(),
+        problem.conditions.len(),
+        if objective.baseline.is_some() {
+            "the case and the baseline"
+        } else {
+            "the case"
+        },
+        reference.instance_steps as f64 * settings.budget as f64,
+    );
     if !problem.extra_objectives.is_empty() {
-        let (outcome, written) = front(sc, &problem, &settings, lambda0, args, backend, progress)?;
+        let (outcome, written) = front(
+            sc, &problem, &settings, lambda0, args, backend, progress, &reference,
+        )?;
         return Ok(Optimised {
             outcome,
             written,
@@ -290,7 +307,6 @@ pub fn optimise(
     summary.insert("population".into(), json!(lambda0));
     summary.insert("seed".into(), json!(args.seed));
     summary.insert("instance_steps".into(), json!(outcome.instance_steps));
-    let reference = reference_design(sc, &problem, backend)?;
     summary.insert("reference".into(), reference.json.clone());
     match &outcome.best {
         None => {
@@ -394,6 +410,8 @@ pub struct Reference {
     pub objective: f64,
     pub feasible: bool,
     pub json: serde_json::Value,
+    /// What evaluating it took (every condition, case and baseline).
+    pub instance_steps: u64,
 }
 
 fn reference_design(
@@ -406,7 +424,7 @@ fn reference_design(
         .iter()
         .map(|a| crate::explore::design::unit_of(sc.fixed[a.param], a.from, a.to, a.log))
         .collect();
-    let (e, _) = evaluate(sc, problem, std::slice::from_ref(&unit), backend)?;
+    let (e, instance_steps) = evaluate(sc, problem, std::slice::from_ref(&unit), backend)?;
     let e = &e[0];
     let design: serde_json::Map<String, serde_json::Value> = problem
         .axes
@@ -419,6 +437,7 @@ fn reference_design(
         serde_json::Value::Null
     };
     Ok(Reference {
+        instance_steps,
         objective: e.objective,
         feasible: e.feasible(),
         json: json!({
@@ -534,6 +553,7 @@ fn front(
     args: &OptimiseArgs,
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
+    reference: &Reference,
 ) -> Result<(Outcome, Vec<PathBuf>), Error> {
     if settings.budget < 4 {
         return Err(Error::input(format!(
@@ -610,6 +630,7 @@ fn front(
     summary.insert("population".into(), json!(population));
     summary.insert("seed".into(), json!(args.seed));
     summary.insert("front_size".into(), json!(out.front.len()));
+    summary.insert("reference".into(), reference.json.clone());
     summary.insert("feasible".into(), json!(!out.front.is_empty()));
     summary.insert("instance_steps".into(), json!(out.instance_steps));
     let text = crate::run::output::meta::to_json(&summary);

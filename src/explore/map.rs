@@ -32,6 +32,11 @@ fn axis(scenario: &Scenario, p: &str, flag: &str) -> Result<Range, Error> {
         Error::input(format!("{flag} `{p}` is not a parameter{hint}"))
     })?;
     scenario.space.iter().find(|r| r.param == param).cloned().ok_or_else(|| {
+        if scenario.sweep.iter().any(|a| a.param == param) {
+            return Error::input(format!(
+                "{flag} `{p}` is a condition of the scenario's [sweep]; a map axis cannot also be swept: move `{p}` from the [sweep] into the [space] as {p} = {{ from = …, to = … }}"
+            ));
+        }
         let names: Vec<&str> = scenario.space.iter().map(|r| r.param.name()).collect();
         Error::input(format!(
             "{flag} `{p}` has no range in the scenario's [space] (it has: {}); add e.g. {p} = {{ from = …, to = … }}",
