@@ -226,6 +226,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 Ok(())
             })
         }
+        Command::Merge { inputs, out } => {
+            let merged = command::merge::merge(&inputs, &out)?;
+            eprintln!(
+                "merged {} shards, {} rows; wrote {}",
+                merged.shards,
+                merged.rows,
+                written(&merged.written)
+            );
+            Ok(())
+        }
         Command::Pareto {
             csv,
             minimise,
@@ -390,13 +400,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             seeds,
             trace,
             trace_every,
+            shard,
         } => {
+            let shard = shard
+                .map(|s| frictionmap::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
+                .transpose()?;
             let args = command::simulate::SimulateArgs {
                 params: params.as_deref(),
                 out: out.as_deref(),
                 seeds,
                 trace: &trace,
                 trace_every,
+                shard,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
                 eprintln!("planning {n} instances (every one is checked and costed first)…")
@@ -406,6 +421,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             for w in &plan.job.warnings {
                 eprintln!("warning: {w}");
+            }
+            if let Some(s) = &plan.shard {
+                eprintln!(
+                    "shard {} of {}: instances {} to {} of the run's {} (content hash {})",
+                    s.shard.index,
+                    s.shard.count,
+                    s.range.start,
+                    s.range.end,
+                    s.total,
+                    plan.content_hash
+                );
             }
             let backend = open_backend(backend)?;
             eprintln!("{}", plan_line(&plan.cost, &backend));

@@ -162,6 +162,24 @@ pub enum Command {
             allow_negative_numbers = true
         )]
         trace_every: u64,
+        /// Run only shard K of N of the instances (0 ≤ K < N): contiguous parts balanced by
+        /// work (instance-steps), decided from the scenario alone, for the tasks of an array
+        /// job; join the tables with `frictionmap merge`. `auto` takes K and N from a Slurm
+        /// array task (SLURM_ARRAY_TASK_ID, _MIN, _MAX or _COUNT), `auto/N` K from a
+        /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Needs --out.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+    },
+    /// Join the tables of a sharded simulate run (simulate --shard K/N) into the table the
+    /// unsharded run writes, after checking that they are one run's shards (the same content
+    /// hash), each once, all of them. Takes the tables, or a folder holding them.
+    Merge {
+        /// The shard tables (FILE.csv, each with FILE.meta.json beside it), or folders of them.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The merged table (its metadata is written beside it).
+        #[arg(long, value_name = "FILE.csv")]
+        out: PathBuf,
     },
     /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
     /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.

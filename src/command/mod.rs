@@ -4,6 +4,7 @@
 pub mod args;
 pub mod docs;
 pub mod explore;
+pub mod merge;
 pub mod optimise;
 pub mod pareto;
 pub mod simulate;

@@ -28,6 +28,10 @@ pub struct SimulatePlan {
     pub note: Option<String>,
     /// Road realisations per instance (`--seeds`; 1 without).
     pub seeds: usize,
+    /// The whole run's content hash (the same for its shards).
+    pub content_hash: String,
+    /// Where this run sits in a sharded one.
+    pub shard: Option<crate::run::shard::ShardRecord>,
     traces: Option<TracePlan>,
     out: Option<Outputs>,
 }
@@ -55,6 +59,8 @@ pub struct SimulateArgs<'a> {
     /// written, every `trace_every` steps.
     pub trace: &'a [usize],
     pub trace_every: u64,
+    /// `--shard K/N`: this task's part of the run (crate::run::shard).
+    pub shard: Option<crate::run::shard::Shard>,
 }
 
 /// Instances one run may trace.
@@ -191,6 +197,24 @@ pub fn prepare(
     args: &SimulateArgs,
     large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
+    if args.shard.is_some() {
+        let refuse = |what: &str| {
+            Err(Error::input(format!(
+                "--shard with {what} is not supported yet: shard the run without it"
+            )))
+        };
+        if args.seeds.is_some() {
+            return refuse("--seeds");
+        }
+        if !args.trace.is_empty() {
+            return refuse("--trace");
+        }
+        if args.out.is_none() {
+            return Err(Error::input(
+                "--shard writes a table for `frictionmap merge`, with its metadata beside it: give --out FILE.csv",
+            ));
+        }
+    }
     let sc = Scenario::load(scenario)?;
     let mut job = simulate_job(&sc, args.params)?;
     if let Some(n) = args.seeds {
@@ -271,6 +295,42 @@ pub fn prepare(
         ));
     }
     let crate::run::Plan { cost, steps } = choose_step(&job)?;
+    let (work, content_hash) = crate::run::shard::work_and_hash(&job, &steps)?;
+    let (job, cost, steps, shard) = match args.shard {
+        None => (job, cost, steps, None),
+        Some(shard) => {
+            let range = shard.range(&work);
+            let record = crate::run::shard::ShardRecord {
+                shard,
+                range: range.clone(),
+                total: work.len(),
+            };
+            let crate::run::Job {
+                instances,
+                timing,
+                columns,
+                sample,
+                warnings,
+            } = job;
+            let part = crate::run::Job {
+                instances: Box::new(crate::run::shard::ShardSource {
+                    inner: instances,
+                    range: range.clone(),
+                }),
+                timing,
+                columns,
+                sample,
+                warnings,
+            };
+            // Each instance's step is its own: the shard's are the whole run's, costed anew.
+            let cost = if range.is_empty() {
+                Cost::none()
+            } else {
+                choose_step(&part)?.cost
+            };
+            (part, cost, steps[range].to_vec(), Some(record))
+        }
+    };
     let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;
     let explicit = |p: crate::params::Param| {
         sc.overridden.contains(&p)
@@ -288,6 +348,8 @@ pub fn prepare(
         steps,
         note,
         seeds: args.seeds.unwrap_or(1),
+        content_hash,
+        shard,
         traces,
         out,
     })
@@ -326,7 +388,10 @@ fn stream<W: Write, S: Write>(
         }
         Ok(summary)
     } else {
-        let mut writer = ResultWriter::new(out, columns, precision).map_err(written)?;
+        let first = plan.shard.as_ref().map_or(0, |s| s.range.start);
+        let mut writer = ResultWriter::new(out, columns, precision)
+            .map_err(written)?
+            .starting_at(first);
         let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
             .map_err(|e| naming(e, shown))?;
         flushed(&mut writer.finish().map_err(written)?)?;
@@ -394,6 +459,8 @@ pub fn run(
                 timing: plan.job.timing,
                 seeds: plan.seeds,
                 summary,
+                content_hash: &plan.content_hash,
+                shard: plan.shard.as_ref(),
             };
             if let Some(mut meta) = meta {
                 let text = to_json(&run_metadata(&record));

@@ -7,6 +7,7 @@ pub mod bench;
 pub mod output;
 pub mod progress;
 pub mod replicates;
+pub mod shard;
 pub mod simulate;
 
 pub use backend::{Backend, BackendChoice, Precision};

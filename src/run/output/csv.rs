@@ -205,6 +205,12 @@ impl<W: Write> ResultWriter<W> {
         })
     }
 
+    /// Numbers the rows from instance `first` on (a shard of a larger run).
+    pub fn starting_at(mut self, first: usize) -> ResultWriter<W> {
+        self.next_row = first * self.rows_per_instance;
+        self
+    }
+
     /// Flushes and returns the sink.
     pub fn finish(self) -> Result<W, csv::Error> {
         self.out

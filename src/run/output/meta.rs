@@ -27,6 +27,10 @@ pub struct RunRecord<'a> {
     /// Road realisations per instance (1 without `--seeds`).
     pub seeds: usize,
     pub summary: StreamSummary,
+    /// The content hash of the whole run (crate::run::shard::work_and_hash).
+    pub content_hash: &'a str,
+    /// Where this table sits in a sharded run.
+    pub shard: Option<&'a crate::run::shard::ShardRecord>,
 }
 
 /// The fields every sidecar opens with (`simulate`'s, `map`'s and `sensitivity`'s): version,
@@ -98,6 +102,20 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
     if r.seeds > 1 {
         // `instances` counts every replicate; the table has one row per `seeds` of them.
         m.insert("seeds".into(), json!(r.seeds));
+    }
+    // The same for every shard of one run and for the run unsharded: what `merge` checks.
+    m.insert("content_hash".into(), json!(r.content_hash));
+    if let Some(sh) = r.shard {
+        m.insert(
+            "shard".into(),
+            json!({
+                "index": sh.shard.index,
+                "count": sh.shard.count,
+                "first_instance": sh.range.start,
+                "end_instance": sh.range.end,
+                "total_instances": sh.total,
+            }),
+        );
     }
     m
 }

@@ -1,0 +1,292 @@
+//! `frictionmap merge`: the tables of a sharded `simulate` run (`--shard K/N`), checked to be
+//! one run's complete, non-overlapping set, joined in shard order into the table the
+//! unsharded run writes, with a metadata file beside it.
+
+use crate::error::Error;
+use crate::run::output::meta::{metadata_path, to_json};
+use crate::run::output::write_atomically;
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+
+/// One shard's table and what its metadata says.
+struct Part {
+    csv: PathBuf,
+    meta: Map<String, Value>,
+    index: usize,
+    count: usize,
+    first: usize,
+    end: usize,
+    total: usize,
+    hash: String,
+}
+
+/// The tables named: files as given, and in a folder every `*.csv` with a metadata file
+/// beside it that says it is a shard (other tables there are left alone).
+fn inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| Error::io(p, e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.extension().is_some_and(|x| x == "csv"))
+                .filter(|f| {
+                    std::fs::read_to_string(metadata_path(f))
+                        .ok()
+                        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+                        .is_some_and(|v| v.get("shard").is_some())
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(Error::input(format!(
+                    "{}: no shard tables there (a FILE.csv with FILE.meta.json written by simulate --shard)",
+                    p.display()
+                )));
+            }
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    if out.is_empty() {
+        return Err(Error::input("merge: name the shard tables or their folder"));
+    }
+    Ok(out)
+}
+
+fn read_part(csv: &Path) -> Result<Part, Error> {
+    let meta_path = metadata_path(csv);
+    let text = std::fs::read_to_string(&meta_path).map_err(|e| {
+        Error::io(&meta_path, e).context(format!(
+            "{}: its metadata file is needed to merge it",
+            csv.display()
+        ))
+    })?;
+    let meta: Map<String, Value> = serde_json::from_str(&text)
+        .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
+    let not_shard = || {
+        Error::input(format!(
+            "{}: not a shard (its metadata has no \"shard\" record); merge takes the tables of simulate --shard K/N",
+            csv.display()
+        ))
+    };
+    let shard = meta.get("shard").ok_or_else(not_shard)?;
+    let field = |k: &str| -> Result<usize, Error> {
+        shard
+            .get(k)
+            .and_then(Value::as_u64)
+            .map(|v| v as usize)
+            .ok_or_else(not_shard)
+    };
+    let hash = meta
+        .get("content_hash")
+        .and_then(Value::as_str)
+        .ok_or_else(not_shard)?
+        .to_string();
+    Ok(Part {
+        csv: csv.to_path_buf(),
+        index: field("index")?,
+        count: field("count")?,
+        first: field("first_instance")?,
+        end: field("end_instance")?,
+        total: field("total_instances")?,
+        hash,
+        meta,
+    })
+}
+
+/// What `merge` wrote.
+pub struct Merged {
+    pub shards: usize,
+    pub rows: usize,
+    pub written: Vec<PathBuf>,
+}
+
+/// Checks the shards (one run: the same content hash and shard count; each shard once; all of
+/// them; their instance ranges contiguous and their row counts theirs) and writes the joined
+/// table to `out` and its metadata beside it.
+pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
+    let files = inputs(paths)?;
+    for f in &files {
+        if crate::run::output::same_file(f, out)
+            || crate::run::output::same_file(&metadata_path(f), out)
+        {
+            return Err(Error::input(format!(
+                "--out {} is one of the inputs; choose another file",
+                out.display()
+            )));
+        }
+    }
+    let mut parts: Vec<Part> = files
+        .iter()
+        .map(|f| read_part(f))
+        .collect::<Result<_, _>>()?;
+    let first = &parts[0];
+    let (hash, count, total) = (first.hash.clone(), first.count, first.total);
+    for p in &parts[1..] {
+        if p.hash != hash || p.total != total {
+            return Err(Error::input(format!(
+                "{} comes from another run than {} (content hash {} against {}): a different scenario, parameters, version or step; merge the shards of one run",
+                p.csv.display(),
+                parts[0].csv.display(),
+                p.hash,
+                hash
+            )));
+        }
+        let backend = |q: &Part| {
+            q.meta
+                .get("backend")
+                .and_then(Value::as_str)
+                .unwrap_or("")
+                .to_string()
+        };
+        if backend(p) != backend(&parts[0]) {
+            return Err(Error::input(format!(
+                "{} ran on the {} backend and {} on the {}: their digits differ (f32 against f64); run every shard on one backend",
+                p.csv.display(),
+                backend(p),
+                parts[0].csv.display(),
+                backend(&parts[0])
+            )));
+        }
+        if p.count != count {
+            return Err(Error::input(format!(
+                "{} is shard {} of {}, but {} is of {count}: the run was split differently",
+                p.csv.display(),
+                p.index,
+                p.count,
+                parts[0].csv.display()
+            )));
+        }
+    }
+    parts.sort_by_key(|p| p.index);
+    for w in parts.windows(2) {
+        if w[0].index == w[1].index {
+            return Err(Error::input(format!(
+                "shard {} of {count} appears twice: {} and {}",
+                w[0].index,
+                w[0].csv.display(),
+                w[1].csv.display()
+            )));
+        }
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|k| !parts.iter().any(|p| p.index == *k))
+        .map(|k| k.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::input(format!(
+            "shard{} {} of {count} missing (0 … {} are needed); {} given",
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", "),
+            count - 1,
+            parts.len()
+        )));
+    }
+    let mut joined: Vec<u8> = Vec::new();
+    let mut header: Option<String> = None;
+    let mut next = 0;
+    let mut rows = 0;
+    for p in &parts {
+        if p.first != next {
+            return Err(Error::input(format!(
+                "{}: shard {} starts at instance {} where {next} was expected; the shards overlap or leave a gap",
+                p.csv.display(),
+                p.index,
+                p.first
+            )));
+        }
+        next = p.end;
+        let text = std::fs::read_to_string(&p.csv).map_err(|e| Error::io(&p.csv, e))?;
+        let (head, body) = text.split_once('\n').ok_or_else(|| {
+            Error::input(format!("{}: empty, not a result table", p.csv.display()))
+        })?;
+        match &header {
+            None => header = Some(head.to_string()),
+            Some(h) if h != head => {
+                return Err(Error::input(format!(
+                    "{}: its columns differ from {}'s",
+                    p.csv.display(),
+                    parts[0].csv.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        let n = body.lines().count();
+        if n != p.end - p.first {
+            return Err(Error::input(format!(
+                "{}: {n} rows where shard {} holds instances {} to {} ({} rows): the table is incomplete or was edited",
+                p.csv.display(),
+                p.index,
+                p.first,
+                p.end,
+                p.end - p.first
+            )));
+        }
+        if joined.is_empty() {
+            joined.extend_from_slice(head.as_bytes());
+            joined.push(b'\n');
+        }
+        joined.extend_from_slice(body.as_bytes());
+        rows += n;
+    }
+    if next != total {
+        return Err(Error::input(format!(
+            "the shards end at instance {next} of {total}"
+        )));
+    }
+    // The merged run's metadata: the first shard's, without its shard record, with the counts
+    // and times summed over the shards and the tables it was joined from.
+    let mut meta = parts[0].meta.clone();
+    meta.remove("shard");
+    for key in [
+        "instances",
+        "instances_computed",
+        "instance_steps",
+        "diverged",
+    ] {
+        let sum: u64 = parts
+            .iter()
+            .filter_map(|p| p.meta.get(key).and_then(Value::as_u64))
+            .sum();
+        if meta.contains_key(key) {
+            meta.insert(key.into(), json!(sum));
+        }
+    }
+    for (key, smallest) in [("dt", true), ("dt_largest", false)] {
+        let values = parts
+            .iter()
+            .filter_map(|p| p.meta.get(key).and_then(Value::as_f64));
+        let v = if smallest {
+            values.fold(f64::INFINITY, f64::min)
+        } else {
+            values.fold(0.0, f64::max)
+        };
+        if meta.contains_key(key) && v.is_finite() {
+            meta.insert(key.into(), json!(v));
+        }
+    }
+    if meta.contains_key("wall_time_s") {
+        let wall: f64 = parts
+            .iter()
+            .filter_map(|p| p.meta.get("wall_time_s").and_then(Value::as_f64))
+            .sum();
+        meta.insert("wall_time_s".into(), json!((wall * 1e3).round() / 1e3));
+    }
+    meta.insert(
+        "merged_from".into(),
+        json!(parts
+            .iter()
+            .map(|p| p.csv.display().to_string())
+            .collect::<Vec<_>>()),
+    );
+    write_atomically(out, &joined)?;
+    let meta_out = metadata_path(out);
+    write_atomically(&meta_out, to_json(&meta).as_bytes())?;
+    Ok(Merged {
+        shards: parts.len(),
+        rows,
+        written: vec![out.to_path_buf(), meta_out],
+    })
+}

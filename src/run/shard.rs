@@ -1,0 +1,338 @@
+//! Shards: one run's instances split into N contiguous parts, one per task of a batch system's
+//! array job (a Slurm job array, a Kubernetes Indexed Job), balanced by work (instance-steps
+//! weighted by the model's step cost), decided from the scenario alone; and the content hash
+//! that tells `merge` the shards belong together.
+//!
+//! Contiguous ranges keep the run order: the shards' tables, concatenated in shard order, are
+//! the unsharded table row for row (each row is a function of its instance alone).
+
+use super::simulate::{Job, STREAM_CHUNK};
+use crate::engine::batch::InstanceSpec;
+use crate::engine::plan::relative_step_cost;
+use crate::error::Error;
+use crate::model::coeffs::metrics_window;
+use std::ops::Range;
+
+/// Task `index` of `count` (0 ≤ index < count).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+/// The most shards a run may be split into.
+pub const MAX_SHARDS: usize = 100_000;
+
+impl Shard {
+    /// `--shard K/N` (0 ≤ K < N), or `auto` / `auto/N`: K (and N) from the batch system's
+    /// environment, read through `env`: a Slurm array task (K = SLURM_ARRAY_TASK_ID −
+    /// SLURM_ARRAY_TASK_MIN, N = SLURM_ARRAY_TASK_COUNT, else MAX − MIN + 1) or a Kubernetes
+    /// Indexed Job (K = JOB_COMPLETION_INDEX, N given as `auto/N`).
+    pub fn parse(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, Error> {
+        let bad = |why: String| {
+            Error::input(format!(
+                "--shard {spec:?}: {why}; expected K/N with 0 ≤ K < N ≤ {MAX_SHARDS} (e.g. 0/4), auto (a Slurm array task) or auto/N (a Kubernetes Indexed Job)"
+            ))
+        };
+        let number = |text: &str, what: &str| -> Result<usize, Error> {
+            text.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(format!("{what} {text:?} is not a whole number")))
+        };
+        let (k, n) = match spec.split_once('/') {
+            None if spec.trim() == "auto" => from_env(None, env).map_err(bad)?,
+            None => return Err(bad("no /".into())),
+            Some((k, n)) => {
+                let n = number(n, "N")?;
+                if k.trim() == "auto" {
+                    from_env(Some(n), env).map_err(bad)?
+                } else {
+                    (number(k, "K")?, n)
+                }
+            }
+        };
+        if !(1..=MAX_SHARDS).contains(&n) {
+            return Err(bad(format!("N = {n} is out of range")));
+        }
+        if k >= n {
+            return Err(bad(format!(
+                "K = {k} is not below N = {n} (shards are numbered from 0)"
+            )));
+        }
+        Ok(Shard { index: k, count: n })
+    }
+
+    /// This shard's instances of a run whose instances weigh `work` (see [`instance_work`]).
+    pub fn range(&self, work: &[f64]) -> Range<usize> {
+        partition(work, self.count)[self.index].clone()
+    }
+}
+
+/// K and N from the batch system's environment; N, if given, must agree.
+fn from_env(
+    n_given: Option<usize>,
+    env: &dyn Fn(&str) -> Option<String>,
+) -> Result<(usize, usize), String> {
+    let var = |name: &str| -> Result<Option<usize>, String> {
+        match env(name) {
+            None => Ok(None),
+            Some(v) => v
+                .trim()
+                .parse::<usize>()
+                .map(Some)
+                .map_err(|_| format!("{name} = {v:?} is not a whole number")),
+        }
+    };
+    if let Some(id) = var("SLURM_ARRAY_TASK_ID")? {
+        let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let count = match (var("SLURM_ARRAY_TASK_COUNT")?, var("SLURM_ARRAY_TASK_MAX")?) {
+            (Some(c), _) => c,
+            (None, Some(max)) if max >= min => max - min + 1,
+            _ => {
+                return Err(
+                    "SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is".into(),
+                )
+            }
+        };
+        if id < min {
+            return Err(format!(
+                "SLURM_ARRAY_TASK_ID = {id} is below SLURM_ARRAY_TASK_MIN = {min}"
+            ));
+        }
+        if let Some(n) = n_given {
+            if n != count {
+                return Err(format!("N = {n} but the Slurm array has {count} tasks"));
+            }
+        }
+        return Ok((id - min, count));
+    }
+    if let Some(k) = var("JOB_COMPLETION_INDEX")? {
+        return match n_given {
+            Some(n) => Ok((k, n)),
+            None => Err(
+                "JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job) but the number of shards is not: give --shard auto/N with N = the Job's completions".into(),
+            ),
+        };
+    }
+    Err("neither SLURM_ARRAY_TASK_ID (a Slurm array task) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set".into())
+}
+
+/// `count` contiguous ranges covering `0..work.len()` in order, each holding as near a
+/// `count`-th of the total work as whole instances allow: range j ends at the first instance
+/// where the running total reaches (j + 1)/count of the whole. Some ranges are empty where
+/// there are fewer instances than shards.
+pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
+    let total: f64 = work.iter().sum();
+    let mut out = Vec::with_capacity(count);
+    let mut start = 0;
+    let mut running = 0.0;
+    let mut i = 0;
+    for j in 0..count {
+        let target = total * (j + 1) as f64 / count as f64;
+        if j + 1 == count {
+            i = work.len();
+        } else {
+            // Take instances while the running total stays nearer the target with them.
+            while i < work.len() && running + 0.5 * work[i] <= target {
+                running += work[i];
+                i += 1;
+            }
+        }
+        out.push(start..i);
+        start = i;
+    }
+    out
+}
+
+/// Each instance's work: its steps (to the end of its window) times its model's relative step
+/// cost.
+pub fn instance_work(instances: &[InstanceSpec], steps: &[f64], job: &Job) -> Vec<f64> {
+    instances
+        .iter()
+        .zip(steps)
+        .map(|(s, &dt)| {
+            let (_, k_end) = metrics_window(
+                s.modes,
+                &s.params,
+                dt,
+                job.timing.settle_time,
+                job.timing.duration,
+            );
+            k_end as f64 * relative_step_cost(s.modes.model)
+        })
+        .collect()
+}
+
+/// 64-bit FNV-1a, over bytes fed in order.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn f64(&mut self, v: f64) {
+        self.bytes(&v.to_bits().to_le_bytes());
+    }
+}
+
+/// The run's work per instance and its content hash: the tool's version, the table's header,
+/// the timing and every instance (case, modes, every parameter, its step) in run order, so
+/// shards of the same resolved scenario (whatever its file is called) carry the same hash and
+/// any change to what is computed changes it.
+pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Error> {
+    let mut h = Fnv::new();
+    h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
+    h.bytes(job.columns.header().join(",").as_bytes());
+    h.f64(job.timing.duration);
+    h.f64(job.timing.settle_time);
+    let n = job.instances.len();
+    let mut work = Vec::with_capacity(n);
+    for start in (0..n).step_by(STREAM_CHUNK) {
+        let range = start..(start + STREAM_CHUNK).min(n);
+        let chunk = job.instances.instances(range.clone())?;
+        let chunk_steps = &steps[range];
+        for (s, &dt) in chunk.iter().zip(chunk_steps) {
+            h.bytes(s.case.as_bytes());
+            h.bytes(format!("{:?}", s.modes).as_bytes());
+            for p in crate::params::PARAMS {
+                h.f64(s.params[p.id]);
+            }
+            h.f64(dt);
+        }
+        work.extend(instance_work(&chunk, chunk_steps, job));
+    }
+    Ok((work, format!("{:016x}", h.0)))
+}
+
+/// Where a shard sits in its run, for the metadata and `merge`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardRecord {
+    pub shard: Shard,
+    /// Its instances in the whole run's numbering.
+    pub range: Range<usize>,
+    /// Instances of the whole run.
+    pub total: usize,
+}
+
+/// A job's instances `range` of another source, renumbered from 0.
+pub struct ShardSource {
+    pub inner: Box<dyn super::simulate::InstanceSource>,
+    pub range: Range<usize>,
+}
+
+impl super::simulate::InstanceSource for ShardSource {
+    fn len(&self) -> usize {
+        self.range.len()
+    }
+    fn instances(&self, r: Range<usize>) -> Result<Vec<InstanceSpec>, Error> {
+        self.inner
+            .instances(self.range.start + r.start..self.range.start + r.end)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env_of(vars: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> {
+        let vars: Vec<(String, String)> = vars
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        move |k| vars.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone())
+    }
+
+    #[test]
+    fn shards_parse_from_the_flag_and_the_batch_systems() {
+        let none = env_of(&[]);
+        assert_eq!(
+            Shard::parse("2/4", &none).unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        for bad in ["4/4", "a/4", "1/0", "3", "-1/4", "auto", "1/100001"] {
+            let e = Shard::parse(bad, &none).unwrap_err();
+            assert!(e.message.contains("--shard"), "{bad}: {}", e.message);
+        }
+        let slurm = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "4"),
+        ]);
+        assert_eq!(
+            Shard::parse("auto", &slurm).unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        let counted = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "8"),
+        ]);
+        assert_eq!(
+            Shard::parse("auto", &counted).unwrap(),
+            Shard { index: 0, count: 8 }
+        );
+        let e = Shard::parse("auto/5", &slurm).unwrap_err();
+        assert!(
+            e.message.contains("the Slurm array has 4 tasks"),
+            "{}",
+            e.message
+        );
+        let k8s = env_of(&[("JOB_COMPLETION_INDEX", "3")]);
+        assert_eq!(
+            Shard::parse("auto/4", &k8s).unwrap(),
+            Shard { index: 3, count: 4 }
+        );
+        let e = Shard::parse("auto", &k8s).unwrap_err();
+        assert!(e.message.contains("give --shard auto/N"), "{}", e.message);
+        let e = Shard::parse("auto/2", &k8s).unwrap_err();
+        assert!(
+            e.message.contains("K = 3 is not below N = 2"),
+            "{}",
+            e.message
+        );
+    }
+
+    #[test]
+    fn a_partition_covers_in_order_and_balances_the_work() {
+        // Work between 1 and 10 from a small LCG (any spread will do).
+        let mut state = 7u64;
+        let mut draw = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            1.0 + 9.0 * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for count in [1, 2, 3, 4, 7, 16] {
+            for n in [0, 1, 3, 10, 100] {
+                let work: Vec<f64> = (0..n).map(|_| draw()).collect();
+                let parts = partition(&work, count);
+                assert_eq!(parts.len(), count);
+                let mut next = 0;
+                for p in &parts {
+                    assert_eq!(p.start, next);
+                    next = p.end;
+                }
+                assert_eq!(next, n);
+                // Each part's work is within the largest instance of an equal share.
+                let total: f64 = work.iter().sum();
+                let largest = work.iter().copied().fold(0.0, f64::max);
+                for p in &parts {
+                    let w: f64 = work[p.clone()].iter().sum();
+                    assert!(
+                        (w - total / count as f64).abs() <= largest + 1e-9,
+                        "{count} shards of {n}: {w} against {}",
+                        total / count as f64
+                    );
+                }
+            }
+        }
+        // Heavy instances first: the split follows the work, not the count.
+        let parts = partition(&[10.0, 10.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], 2);
+        assert_eq!(parts, vec![0..1, 1..10]);
+    }
+}

@@ -1,0 +1,251 @@
+//! Shards (`simulate --shard K/N`) and `merge`: four shards merged are the unsharded table byte
+//! for byte, on the CPU reference and on the GPU; the split follows the work; the batch
+//! systems' variables name the shard; a missing, duplicate, foreign or mixed-backend shard is
+//! refused with a message naming it.
+
+mod common;
+
+use common::{frictionmap, refused, scratch_dir, succeed};
+use std::path::{Path, PathBuf};
+
+/// 30 instances of unequal work: the friction damper runs at a third of the passive car's step.
+const SCENARIO: &str = r#"
+[simulation]
+model = "quarter_car"
+road = "sine"
+duration = 3.0
+settle_time = 1.5
+[sweep]
+road_frequency = [1.0, 1.5, 2.0, 3.0, 4.0]
+mu = [0.2, 0.4, 0.6]
+[[case]]
+name = "friction_damper"
+control = "balance"
+damping_ratio = 0.0
+[[case]]
+name = "passive"
+control = "passive"
+damping_ratio = 0.25
+"#;
+
+fn s(p: &Path) -> String {
+    p.to_str().unwrap().to_string()
+}
+
+fn meta(csv: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(csv.with_extension("meta.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Runs the scenario whole and in `n` shards on `backend`; returns the whole table and the
+/// shards' tables.
+fn run(dir: &Path, scenario: &Path, backend: &str, n: usize) -> (PathBuf, Vec<PathBuf>) {
+    let whole = dir.join(format!("whole-{backend}.csv"));
+    succeed(
+        frictionmap()
+            .args(["simulate", &s(scenario), "--backend", backend])
+            .args(["--out", &s(&whole)]),
+    );
+    let parts: Vec<PathBuf> = (0..n)
+        .map(|k| {
+            let part = dir.join(format!("{backend}-shards/part{k}.csv"));
+            std::fs::create_dir_all(part.parent().unwrap()).unwrap();
+            succeed(
+                frictionmap()
+                    .args(["simulate", &s(scenario), "--backend", backend])
+                    .args(["--shard", &format!("{k}/{n}"), "--out", &s(&part)]),
+            );
+            part
+        })
+        .collect();
+    (whole, parts)
+}
+
+#[test]
+fn merged_shards_are_the_unsharded_table_byte_for_byte() {
+    let dir = scratch_dir("shards", "merge");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, SCENARIO).unwrap();
+    let mut backends = vec!["cpu"];
+    if common::gpu().is_some() {
+        backends.push("gpu");
+    }
+    for backend in backends {
+        let (whole, parts) = run(&dir, &sc, backend, 4);
+        let merged = dir.join(format!("merged-{backend}.csv"));
+        // The folder of shards, as an array job leaves it.
+        succeed(
+            frictionmap()
+                .args(["merge", &s(parts[0].parent().unwrap())])
+                .args(["--out", &s(&merged)]),
+        );
+        assert_eq!(
+            std::fs::read(&whole).unwrap(),
+            std::fs::read(&merged).unwrap(),
+            "{backend}: merged shards against the whole run"
+        );
+        // Every shard carries the whole run's content hash; the ranges tile the run.
+        let hash = meta(&whole)["content_hash"].clone();
+        let mut next = 0;
+        let mut steps = Vec::new();
+        for (k, p) in parts.iter().enumerate() {
+            let m = meta(p);
+            assert_eq!(m["content_hash"], hash);
+            assert_eq!(m["shard"]["index"], k);
+            assert_eq!(m["shard"]["first_instance"], next);
+            next = m["shard"]["end_instance"].as_u64().unwrap();
+            steps.push(m["instance_steps"].as_u64().unwrap() as f64);
+        }
+        assert_eq!(next, 30);
+        // Balanced by work: the 15 friction-damper instances take three times the passive
+        // car's steps, so the shards' instance counts differ while their steps stay within
+        // one instance's of a quarter each.
+        let total: f64 = steps.iter().sum();
+        let largest = 3.0 * 3.0 / 3.333_333_333e-5;
+        for w in &steps {
+            assert!(
+                (w - total / 4.0).abs() <= largest,
+                "{steps:?} against {}",
+                total / 4.0
+            );
+        }
+        let merged_meta = meta(&merged);
+        assert!(merged_meta.get("shard").is_none());
+        assert_eq!(merged_meta["instances"], 30);
+        // (instance_steps counts what was computed: the whole run computes the passive car
+        // once for its three values of μ, which it does not read; shards may each compute it.)
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_shards_are_refused_naming_them() {
+    let dir = scratch_dir("shards", "refusals");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, SCENARIO).unwrap();
+    let (_, parts) = run(&dir, &sc, "cpu", 4);
+    let out = dir.join("merged.csv");
+    let merge = |inputs: &[&PathBuf]| {
+        let mut c = frictionmap();
+        c.arg("merge");
+        for i in inputs {
+            c.arg(i);
+        }
+        c.args(["--out", &s(&out)]);
+        c
+    };
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &parts[3]]),
+        "shard 2 of 4 missing",
+    );
+    // A copy of shard 1 beside the original.
+    let copy = dir.join("copy.csv");
+    std::fs::copy(&parts[1], &copy).unwrap();
+    std::fs::copy(
+        parts[1].with_extension("meta.json"),
+        copy.with_extension("meta.json"),
+    )
+    .unwrap();
+    let err = refused(
+        &mut merge(&[&parts[0], &parts[1], &copy, &parts[2], &parts[3]]),
+        "shard 1 of 4 appears twice",
+    );
+    assert!(err.contains("copy.csv"), "{err}");
+    // A shard of another run (a longer duration).
+    let other = dir.join("other.toml");
+    std::fs::write(&other, SCENARIO.replace("duration = 3.0", "duration = 3.5")).unwrap();
+    let foreign = dir.join("foreign.csv");
+    succeed(
+        frictionmap()
+            .args(["simulate", &s(&other), "--backend", "cpu"])
+            .args(["--shard", "2/4", "--out", &s(&foreign)]),
+    );
+    let err = refused(
+        &mut merge(&[&parts[0], &parts[1], &foreign, &parts[3]]),
+        "comes from another run",
+    );
+    assert!(err.contains("foreign.csv"), "{err}");
+    // A table cut short.
+    let cut = dir.join("cut.csv");
+    let text = std::fs::read_to_string(&parts[2]).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    std::fs::write(&cut, lines[..lines.len() - 1].join("\n") + "\n").unwrap();
+    std::fs::copy(
+        parts[2].with_extension("meta.json"),
+        cut.with_extension("meta.json"),
+    )
+    .unwrap();
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &cut, &parts[3]]),
+        "the table is incomplete or was edited",
+    );
+    // An unsharded table, and a shard on another backend.
+    let whole = dir.join("whole-cpu.csv");
+    refused(&mut merge(&[&whole]), "not a shard");
+    if common::gpu().is_some() {
+        let on_gpu = dir.join("gpu2.csv");
+        succeed(
+            frictionmap()
+                .args(["simulate", &s(&sc), "--backend", "gpu"])
+                .args(["--shard", "2/4", "--out", &s(&on_gpu)]),
+        );
+        refused(
+            &mut merge(&[&parts[0], &parts[1], &on_gpu, &parts[3]]),
+            "run every shard on one backend",
+        );
+    }
+    // The flag itself.
+    for (args, needle) in [
+        (vec!["--shard", "4/4"], "K = 4 is not below N = 4"),
+        (vec!["--shard", "x/4"], "is not a whole number"),
+        (vec!["--shard", "auto"], "neither SLURM_ARRAY_TASK_ID"),
+        (
+            vec!["--shard", "0/2", "--seeds", "2"],
+            "--shard with --seeds",
+        ),
+    ] {
+        let mut c = frictionmap();
+        c.args(["simulate", &s(&sc), "--backend", "cpu"])
+            .args(&args)
+            .args(["--out", &s(&dir.join("x.csv"))])
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("JOB_COMPLETION_INDEX");
+        refused(&mut c, needle);
+    }
+    refused(
+        frictionmap().args(["simulate", &s(&sc), "--backend", "cpu", "--shard", "0/2"]),
+        "give --out FILE.csv",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_slurm_array_task_and_a_kubernetes_index_name_their_shard() {
+    let dir = scratch_dir("shards", "env");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, SCENARIO).unwrap();
+    let slurm = dir.join("slurm.csv");
+    let err = succeed(
+        frictionmap()
+            .args(["simulate", &s(&sc), "--backend", "cpu", "--shard", "auto"])
+            .args(["--out", &s(&slurm)])
+            .env("SLURM_ARRAY_TASK_ID", "3")
+            .env("SLURM_ARRAY_TASK_MIN", "1")
+            .env("SLURM_ARRAY_TASK_MAX", "4")
+            .env_remove("SLURM_ARRAY_TASK_COUNT"),
+    );
+    assert!(err.contains("shard 2 of 4"), "{err}");
+    assert_eq!(meta(&slurm)["shard"]["index"], 2);
+    let k8s = dir.join("k8s.csv");
+    let err = succeed(
+        frictionmap()
+            .args(["simulate", &s(&sc), "--backend", "cpu", "--shard", "auto/4"])
+            .args(["--out", &s(&k8s)])
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env("JOB_COMPLETION_INDEX", "2"),
+    );
+    assert!(err.contains("shard 2 of 4"), "{err}");
+    // The same shard either way.
+    assert_eq!(std::fs::read(&slurm).unwrap(), std::fs::read(&k8s).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
