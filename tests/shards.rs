@@ -249,3 +249,28 @@ fn a_slurm_array_task_and_a_kubernetes_index_name_their_shard() {
     assert_eq!(std::fs::read(&slurm).unwrap(), std::fs::read(&k8s).unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The shipped Kubernetes manifest: an Indexed Job whose pods take `--shard auto/N` with N its
+/// completions, and name their tables by the index (the mapping the test above runs).
+#[test]
+fn the_kubernetes_manifest_shards_by_its_completion_index() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/kubernetes/indexed-job.yaml"),
+    )
+    .unwrap();
+    let value = |key: &str| -> usize {
+        text.lines()
+            .find_map(|l| l.trim().strip_prefix(key))
+            .unwrap_or_else(|| panic!("no {key}"))
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    let completions = value("completions:");
+    assert!(text.contains("completionMode: Indexed"));
+    assert!(
+        text.contains(&format!("--shard auto/{completions}")),
+        "--shard auto/N must name the Job's {completions} completions"
+    );
+    assert!(text.contains("part-${JOB_COMPLETION_INDEX}.csv"));
+}
