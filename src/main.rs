@@ -164,6 +164,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 _ => {}
             }
             let sc = Scenario::load(&scenario)?;
+            if objective.aggregate.is_some() && sc.sweep.is_empty() {
+                return Err(Error::input(format!(
+                    "--aggregate combines the [sweep]'s conditions, and {} has no [sweep]",
+                    sc.source
+                )));
+            }
             let seeds = objective.seeds;
             let aggregate_over_conditions = objective.aggregate();
             let objective = Objective::resolve(
@@ -198,9 +204,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let outcome = &done.outcome;
                 match &outcome.best {
                     _ if !objectives.is_empty() => eprintln!(
-                        "front of {} designs evaluated ({} generations)",
+                        "front of {} designs evaluated ({} generations){}",
                         outcome.evaluations,
-                        outcome.history.len()
+                        outcome.history.len(),
+                        if done.front_size == Some(0) {
+                            ": no design is feasible with a value of every objective, so pareto.csv has its header alone; relax the constraints, widen the [space], or check that the objectives are defined (a ratio to a baseline of 0 is not)"
+                        } else {
+                            ""
+                        }
                     ),
                     Some(b) => eprintln!(
                         "best feasible objective {:.6} after {} designs in {} runs",
@@ -216,11 +227,17 @@ fn run(cli: Cli) -> Result<(), Error> {
                     ),
                 }
                 if let Some(r) = &done.reference {
-                    eprintln!(
-                        "the scenario's own design gives {:.6}{} (summary.json: reference)",
-                        r.objective,
-                        if r.feasible { "" } else { ", infeasible" }
-                    );
+                    if r.objective.is_finite() {
+                        eprintln!(
+                            "the scenario's own design gives {:.6}{} (summary.json: reference)",
+                            r.objective,
+                            if r.feasible { "" } else { ", infeasible" }
+                        );
+                    } else {
+                        eprintln!(
+                            "the scenario's own design has no value of the objective (it diverged, or the metric or its baseline is 0 or undefined there)"
+                        );
+                    }
                 }
                 eprintln!("wrote {}", written(&done.written));
                 Ok(())

@@ -433,6 +433,19 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
         ),
         (vec!["--method", "nsga2"], "name the further objectives"),
         (
+            vec![
+                "--method",
+                "nsga2",
+                "--objectives",
+                "hydraulic_power_mean,hydraulic_power_mean",
+            ],
+            "names `hydraulic_power_mean` twice",
+        ),
+        (
+            vec!["--population", "50", "--budget", "3"],
+            "is more than --budget = 3",
+        ),
+        (
             vec!["--objectives", "hydraulic_power_mean"],
             "add --method nsga2",
         ),

@@ -59,9 +59,12 @@ pub fn constraints(
             let c = Constraint::parse(t)?;
             if !c.metric.applies(modes) {
                 return Err(Error::input(format!(
-                    "--constraint {t:?}: `{}` does not apply to case {:?}",
+                    "--constraint {t:?}: `{}` does not apply to {}",
                     c.metric.name(),
-                    objective.case.clone().unwrap_or_default()
+                    crate::explore::study::describe_case(
+                        objective.case.as_deref().unwrap_or_default(),
+                        modes
+                    )
                 )));
             }
             Ok(c)
@@ -208,6 +211,8 @@ pub struct Optimised {
     pub written: Vec<PathBuf>,
     /// The scenario's own design, evaluated like a candidate (single-objective searches).
     pub reference: Option<Reference>,
+    /// Designs on the front (multi-objective searches).
+    pub front_size: Option<usize>,
 }
 
 /// Runs the search and writes its files.
@@ -228,6 +233,12 @@ pub fn optimise(
                 "--population = {p} is not allowed; expected 2 ≤ designs ≤ 100000"
             )));
         }
+        if p > args.budget {
+            return Err(Error::input(format!(
+                "--population = {p} is more than --budget = {}: a generation cannot hold more designs than the whole search; raise --budget or lower --population",
+                args.budget
+            )));
+        }
     }
     let settings = Settings {
         budget: args.budget,
@@ -244,8 +255,21 @@ pub fn optimise(
     });
     // The scenario's own design first: the yardstick of the result, and the plan's size.
     let reference = reference_design(sc, &problem, backend)?;
+    let planned = reference.instance_steps as f64 * settings.budget as f64;
+    let estimate = backend.estimate(&crate::engine::plan::Cost {
+        instance_steps: planned as u64,
+        work: planned,
+        ..crate::engine::plan::Cost::none()
+    });
+    if planned > crate::engine::plan::MAX_INSTANCE_STEPS as f64 {
+        return Err(Error::input(format!(
+            "--budget = {}: about {planned:.2e} instance-steps at the scenario's own design's steps, more than the {:e} one plan may take; lower --budget or shorten the scenario",
+            settings.budget,
+            crate::engine::plan::MAX_INSTANCE_STEPS as f64
+        )));
+    }
     eprintln!(
-        "plan: {} designs in generations of {}, {} instances each ({} conditions, {}); at the scenario's own design's steps that is about {:.2e} instance-steps (each design takes its own step)",
+        "plan: {} designs in generations of {}, {} instances each ({} conditions, {}); at the scenario's own design's steps that is about {:.2e} instance-steps, estimated {estimate} on this backend (each design takes its own step)",
         settings.budget,
         lambda0,
         problem.instances_per_design(),
@@ -255,16 +279,17 @@ pub fn optimise(
         } else {
             "the case"
         },
-        reference.instance_steps as f64 * settings.budget as f64,
+        planned,
     );
     if !problem.extra_objectives.is_empty() {
-        let (outcome, written) = front(
+        let (outcome, written, size) = front(
             sc, &problem, &settings, lambda0, args, backend, progress, &reference,
         )?;
         return Ok(Optimised {
             outcome,
             written,
             reference: None,
+            front_size: Some(size),
         });
     }
     let outcome = search(sc, &problem, &settings, lambda0, backend, progress)?;
@@ -400,6 +425,7 @@ pub fn optimise(
         outcome,
         written,
         reference: Some(reference),
+        front_size: None,
     })
 }
 
@@ -514,6 +540,15 @@ fn extra_objectives(
             names.len()
         )));
     }
+    if let Some(n) = names
+        .iter()
+        .enumerate()
+        .find_map(|(i, n)| names[..i].contains(n).then_some(n))
+    {
+        return Err(Error::input(format!(
+            "--objectives names `{n}` twice; each objective once"
+        )));
+    }
     names
         .iter()
         .map(|n| {
@@ -530,9 +565,15 @@ fn extra_objectives(
                 return Err(Error::input(format!(
                     "--objectives: `{n}` {}",
                     if m == objective.metric {
-                        "is already the --metric"
+                        "is already the --metric".to_string()
                     } else {
-                        "does not apply to the case"
+                        format!(
+                            "does not apply to {}",
+                            crate::explore::study::describe_case(
+                                objective.case.as_deref().unwrap_or_default(),
+                                modes
+                            )
+                        )
                     }
                 )));
             }
@@ -554,7 +595,7 @@ fn front(
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
     reference: &Reference,
-) -> Result<(Outcome, Vec<PathBuf>), Error> {
+) -> Result<(Outcome, Vec<PathBuf>, usize), Error> {
     if settings.budget < 4 {
         return Err(Error::input(format!(
             "--budget = {} is too small for a front: NSGA-II needs a population of at least 4 designs",
@@ -657,6 +698,7 @@ fn front(
     for stem in draw_front(dir, &names, &points)? {
         written.extend(picture_files(&stem));
     }
+    let size = out.front.len();
     let outcome = Outcome {
         best: None,
         history: out.history,
@@ -664,5 +706,5 @@ fn front(
         runs: 1,
         instance_steps: out.instance_steps,
     };
-    Ok((outcome, written))
+    Ok((outcome, written, size))
 }

@@ -56,6 +56,41 @@ impl Aggregate {
     }
 }
 
+/// A case and the modes that decide which metrics apply to it, for messages: `case "passive"
+/// (quarter car, passive control, sine road)`, or `the scenario (hydraulic drive, spool
+/// demand: pressure_gain and pressure_phase_deg need demand = "pressure")` where it has no
+/// named case.
+pub fn describe_case(case: &str, modes: crate::model::Modes) -> String {
+    use crate::model::{Demand, ModelKind};
+    let what = if case.is_empty() {
+        "the scenario".to_string()
+    } else {
+        format!("case \"{case}\"")
+    };
+    let model = modes.model.name().replace('_', " ");
+    let details = match modes.model {
+        ModelKind::QuarterCar => format!(
+            "{model}, {} control, {} road",
+            modes.control.name(),
+            modes.road.name()
+        ),
+        ModelKind::HydraulicDrive => format!(
+            "{model} alone, {} demand; it has no car: no body, wheel or tyre metrics{}",
+            modes.demand.name(),
+            if modes.demand == Demand::Spool {
+                "; pressure_gain and pressure_phase_deg need demand = \"pressure\""
+            } else {
+                ""
+            }
+        ),
+        ModelKind::FullCar => format!(
+            "{model}, {} road; its metrics are per corner (_fl, _fr, _rl, _rr) or of the body",
+            modes.road.name()
+        ),
+    };
+    format!("{what} ({details})")
+}
+
 /// What a study measures at each point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Objective {
@@ -161,12 +196,9 @@ impl Objective {
         for inst in obj.instances(scenario, &[scenario.fixed]) {
             if !metric.applies(inst.modes) {
                 return Err(Error::input(format!(
-                    "metric `{}` does not apply to case \"{}\" ({} model, {} control, {} road)",
+                    "metric `{}` does not apply to {}",
                     metric.name(),
-                    inst.case,
-                    inst.modes.model.name(),
-                    inst.modes.control.name(),
-                    inst.modes.road.name()
+                    describe_case(&inst.case, inst.modes)
                 )));
             }
         }
