@@ -18,15 +18,11 @@ settle_time = 1.5
 [sweep]
 road_frequency = [1.0, 1.5, 2.0, 3.0, 4.0]
 mu = [0.2, 0.4, 0.6]
-[[case]]
-name = "friction_damper"
-control = "balance"
-damping_ratio = 0.0
-[[case]]
-name = "passive"
-control = "passive"
-damping_ratio = 0.25
 "#;
+
+fn scenario() -> String {
+    format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE)
+}
 
 fn s(p: &Path) -> String {
     p.to_str().unwrap().to_string()
@@ -65,7 +61,7 @@ fn run(dir: &Path, scenario: &Path, backend: &str, n: usize) -> (PathBuf, Vec<Pa
 fn merged_shards_are_the_unsharded_table_byte_for_byte() {
     let dir = scratch_dir("shards", "merge");
     let sc = dir.join("s.toml");
-    std::fs::write(&sc, SCENARIO).unwrap();
+    std::fs::write(&sc, scenario()).unwrap();
     let mut backends = vec!["cpu"];
     if common::gpu().is_some() {
         backends.push("gpu");
@@ -122,7 +118,7 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
 fn bad_shards_are_refused_naming_them() {
     let dir = scratch_dir("shards", "refusals");
     let sc = dir.join("s.toml");
-    std::fs::write(&sc, SCENARIO).unwrap();
+    std::fs::write(&sc, scenario()).unwrap();
     let (_, parts) = run(&dir, &sc, "cpu", 4);
     let out = dir.join("merged.csv");
     let merge = |inputs: &[&PathBuf]| {
@@ -153,7 +149,11 @@ fn bad_shards_are_refused_naming_them() {
     assert!(err.contains("copy.csv"), "{err}");
     // A shard of another run (a longer duration).
     let other = dir.join("other.toml");
-    std::fs::write(&other, SCENARIO.replace("duration = 3.0", "duration = 3.5")).unwrap();
+    std::fs::write(
+        &other,
+        scenario().replace("duration = 3.0", "duration = 3.5"),
+    )
+    .unwrap();
     let foreign = dir.join("foreign.csv");
     succeed(
         frictionmap()
@@ -223,7 +223,7 @@ fn bad_shards_are_refused_naming_them() {
 fn a_slurm_array_task_and_a_kubernetes_index_name_their_shard() {
     let dir = scratch_dir("shards", "env");
     let sc = dir.join("s.toml");
-    std::fs::write(&sc, SCENARIO).unwrap();
+    std::fs::write(&sc, scenario()).unwrap();
     let slurm = dir.join("slurm.csv");
     let err = succeed(
         frictionmap()

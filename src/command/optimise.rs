@@ -689,11 +689,7 @@ fn front(
     let points: Vec<Vec<f64>> = out
         .front
         .iter()
-        .map(|e| {
-            std::iter::once(e.objective)
-                .chain(e.extra.iter().copied())
-                .collect()
-        })
+        .map(crate::explore::optimise::Evaluated::objectives)
         .collect();
     for stem in draw_front(dir, &names, &points)? {
         written.extend(picture_files(&stem));

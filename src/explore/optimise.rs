@@ -248,6 +248,13 @@ pub struct Evaluated {
 }
 
 impl Evaluated {
+    /// The objective, then the further objectives: the point a front is drawn in.
+    pub fn objectives(&self) -> Vec<f64> {
+        std::iter::once(self.objective)
+            .chain(self.extra.iter().copied())
+            .collect()
+    }
+
     pub fn feasible(&self) -> bool {
         self.violation == 0.0 && self.objective.is_finite()
     }
@@ -435,14 +442,7 @@ pub fn optimise_front(
         tracker.instance_steps += steps;
         record(&mut tracker, &evals, f64::NAN);
         progress(tracker.evaluations.min(settings.budget), settings.budget);
-        let f: Vec<Vec<f64>> = evals
-            .iter()
-            .map(|e| {
-                std::iter::once(e.objective)
-                    .chain(e.extra.iter().copied())
-                    .collect()
-            })
-            .collect();
+        let f: Vec<Vec<f64>> = evals.iter().map(Evaluated::objectives).collect();
         let v: Vec<f64> = evals.iter().map(|e| e.violation).collect();
         ga.tell(&f, &v);
         if tracker.evaluations >= settings.budget {

@@ -358,16 +358,6 @@ pub fn evaluate(
         .iter()
         .flat_map(|p| (0..n).map(move |j| crate::run::replicates::at_seed(p, j)))
         .collect();
-    /// Reports points, not point-seeds.
-    struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);
-    impl crate::run::Progress for PerPoint<'_> {
-        fn planned(&self, cost: &crate::engine::plan::Cost) {
-            self.0.planned(cost)
-        }
-        fn advanced(&self, done: usize, total: usize) {
-            self.0.advanced(done / self.1, total / self.1)
-        }
-    }
     let (evals, stats) = evaluate_points(
         scenario,
         objective,
@@ -376,6 +366,19 @@ pub fn evaluate(
         &PerPoint(progress, n),
     )?;
     Ok((evals.chunks(n).map(Evaluation::over_seeds).collect(), stats))
+}
+
+/// Progress in points where each point is evaluated `.1` times in a row (at its seeds, or at
+/// its conditions).
+struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);
+
+impl crate::run::Progress for PerPoint<'_> {
+    fn planned(&self, cost: &crate::engine::plan::Cost) {
+        self.0.planned(cost)
+    }
+    fn advanced(&self, done: usize, total: usize) {
+        self.0.advanced(done / self.1, total / self.1)
+    }
 }
 
 /// [`evaluate`] with every point at every `[sweep]` condition (the condition's swept values
@@ -403,16 +406,6 @@ fn evaluate_over_sweep(
             })
         })
         .collect();
-    /// Reports points, not point-conditions.
-    struct PerPoint<'a>(&'a dyn crate::run::Progress, usize);
-    impl crate::run::Progress for PerPoint<'_> {
-        fn planned(&self, cost: &crate::engine::plan::Cost) {
-            self.0.planned(cost)
-        }
-        fn advanced(&self, done: usize, total: usize) {
-            self.0.advanced(done / self.1, total / self.1)
-        }
-    }
     let plain = Objective {
         over_sweep: None,
         ..objective.clone()
