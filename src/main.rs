@@ -243,6 +243,33 @@ fn run(cli: Cli) -> Result<(), Error> {
                 Ok(())
             })
         }
+        Command::Rerun { meta, out } => {
+            use command::rerun::Rerun;
+            match command::rerun::rerun(&meta, &out)? {
+                Rerun::Identical { rows } => {
+                    eprintln!("reproduced: the same inputs and the same table, {rows} rows, byte for byte");
+                    Ok(())
+                }
+                Rerun::Ran { out } => {
+                    eprintln!("ran again into {}", out.display());
+                    Ok(())
+                }
+                Rerun::Differs { original, again } => {
+                    eprintln!(
+                        "not reproduced: the same inputs, but {} differs from {} (another backend or adapter rounds f32 differently)",
+                        again.display(),
+                        original.display()
+                    );
+                    std::process::exit(1)
+                }
+                Rerun::InputsChanged { original, again } => {
+                    eprintln!(
+                        "not reproduced: the inputs changed since (content hash {original} then, {again} now): the scenario, a parameter table or the version differs"
+                    );
+                    std::process::exit(1)
+                }
+            }
+        }
         Command::Merge { inputs, out } => {
             let merged = command::merge::merge(&inputs, &out)?;
             eprintln!(

@@ -181,6 +181,18 @@ pub enum Command {
         #[arg(long, value_name = "FILE.csv")]
         out: PathBuf,
     },
+    /// Run the command recorded in an output's metadata again (the same subcommand and options,
+    /// from the folder it was run in, by this binary), into --out instead, and say whether the
+    /// result is reproduced: for simulate, the same content hash and the same table byte for
+    /// byte (exit 1 where not).
+    Rerun {
+        /// A metadata file (FILE.meta.json beside a simulate table; map.meta.json, …).
+        meta: PathBuf,
+        /// Where the run writes now: a file for simulate, a folder for map, sensitivity and
+        /// optimise.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Sobol' or Morris sensitivity of a metric (or its ratio to a baseline case) over the
     /// scenario's [space]; writes indices.csv, samples.csv and a bar chart.
     ///

@@ -7,5 +7,6 @@ pub mod explore;
 pub mod merge;
 pub mod optimise;
 pub mod pareto;
+pub mod rerun;
 pub mod simulate;
 pub mod terminal;

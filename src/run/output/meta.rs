@@ -33,14 +33,38 @@ pub struct RunRecord<'a> {
     pub shard: Option<&'a crate::run::shard::ShardRecord>,
 }
 
-/// The fields every sidecar opens with (`simulate`'s, `map`'s and `sensitivity`'s): version,
-/// scenario, model, supply, backend and adapter.
+/// The host this process runs on (its kernel's host name, else $HOSTNAME, else "unknown").
+pub fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The fields every sidecar opens with (`simulate`'s, `map`'s, `sensitivity`'s, `optimise`'s):
+/// version and git revision, the command line that made it (what `frictionmap rerun` runs
+/// again), the host, the scenario, model, supply, backend and adapter.
 pub fn header_fields(scenario: &str, modes: Modes, backend: &Backend) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert(
         "frictionmap_version".into(),
         json!(env!("CARGO_PKG_VERSION")),
     );
+    m.insert(
+        "git_revision".into(),
+        json!(env!("FRICTIONMAP_GIT_REVISION")),
+    );
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    m.insert("command_line".into(), json!(args));
+    m.insert(
+        "working_directory".into(),
+        json!(std::env::current_dir()
+            .map(|d| d.display().to_string())
+            .unwrap_or_default()),
+    );
+    m.insert("host".into(), json!(host_name()));
     m.insert("scenario".into(), json!(scenario));
     m.insert("model".into(), json!(modes.model.name()));
     m.insert("supply".into(), json!(modes.supply.name()));

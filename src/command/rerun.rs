@@ -1,0 +1,188 @@
+//! `frictionmap rerun META.json --out PATH`: runs the command recorded in an output's metadata
+//! again (the same subcommand and options, from the same working directory), writing to PATH
+//! instead, and says whether the result is reproduced: for `simulate`, the same content hash
+//! (the same resolved inputs) and the same table byte for byte.
+
+use crate::error::Error;
+use crate::run::output::meta::metadata_path;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// The subcommands whose outputs can be rerun, with the option that names their output.
+const RERUNNABLE: [(&str, &str); 4] = [
+    ("simulate", "--out"),
+    ("map", "--out-dir"),
+    ("sensitivity", "--out-dir"),
+    ("optimise", "--out-dir"),
+];
+
+/// What a rerun found.
+pub enum Rerun {
+    /// `simulate`: the same content hash and the same table.
+    Identical { rows: usize },
+    /// `simulate`: the same inputs, a different table (another backend or adapter, f32).
+    Differs { original: PathBuf, again: PathBuf },
+    /// `simulate`: the inputs changed since (the scenario, a parameter table, the version).
+    InputsChanged { original: String, again: String },
+    /// Another subcommand: run again into the folder (its files to compare by hand).
+    Ran { out: PathBuf },
+}
+
+/// The recorded command line with its output option pointed at `out`.
+fn with_output(args: &[String], flag: &str, out: &Path) -> Vec<String> {
+    let mut v = Vec::with_capacity(args.len() + 2);
+    let mut i = 0;
+    let mut replaced = false;
+    while i < args.len() {
+        let a = &args[i];
+        if a == flag {
+            v.push(a.clone());
+            v.push(out.display().to_string());
+            i += 2;
+            replaced = true;
+            continue;
+        }
+        if let Some(_rest) = a.strip_prefix(&format!("{flag}=")) {
+            v.push(format!("{flag}={}", out.display()));
+            replaced = true;
+        } else {
+            v.push(a.clone());
+        }
+        i += 1;
+    }
+    if !replaced {
+        v.push(flag.to_string());
+        v.push(out.display().to_string());
+    }
+    v
+}
+
+pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
+    let text = std::fs::read_to_string(meta_path).map_err(|e| Error::io(meta_path, e))?;
+    let meta: Value = serde_json::from_str(&text)
+        .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
+    let args: Vec<String> = meta
+        .get("command_line")
+        .and_then(Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(Value::as_str)
+                .map(String::from)
+                .collect()
+        })
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{}: it records no command line (written by an older version, or not by frictionmap)",
+                meta_path.display()
+            ))
+        })?;
+    let sub = args.first().map(String::as_str).unwrap_or("");
+    let (_, flag) = RERUNNABLE
+        .iter()
+        .find(|(name, _)| *name == sub)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{}: its command `{sub}` is not one rerun repeats (simulate, map, sensitivity, optimise)",
+                meta_path.display()
+            ))
+        })?;
+    let dir = meta
+        .get("working_directory")
+        .and_then(Value::as_str)
+        .map(PathBuf::from)
+        .filter(|d| d.is_dir())
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{}: the folder it was run from is gone; the recorded command names its inputs relative to it",
+                meta_path.display()
+            ))
+        })?;
+    // The output as the user named it, made absolute here (the run starts in `dir`).
+    let out = if out.is_absolute() {
+        out.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .map_err(|e| Error::io(Path::new("."), e))?
+            .join(out)
+    };
+    let again = with_output(&args, flag, &out);
+    let exe = std::env::current_exe().map_err(|e| Error::io(Path::new("frictionmap"), e))?;
+    let status = std::process::Command::new(&exe)
+        .args(&again)
+        .current_dir(&dir)
+        .status()
+        .map_err(|e| Error::io(&exe, e))?;
+    if !status.success() {
+        return Err(Error::input(format!(
+            "the recorded command failed when run again (exit {}): frictionmap {}",
+            status
+                .code()
+                .map_or("by a signal".into(), |c| c.to_string()),
+            again.join(" ")
+        )));
+    }
+    if sub != "simulate" {
+        return Ok(Rerun::Ran { out });
+    }
+    // The original table: the metadata file's own name less `.meta.json`.
+    let original = {
+        let name = meta_path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_suffix(".meta.json"))
+            .unwrap_or("");
+        meta_path.with_file_name(format!("{name}.csv"))
+    };
+    let hash_of = |m: &Value| {
+        m.get("content_hash")
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string()
+    };
+    let new_meta: Value = std::fs::read_to_string(metadata_path(&out))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
+    let (h0, h1) = (hash_of(&meta), hash_of(&new_meta));
+    if h0 != h1 {
+        return Ok(Rerun::InputsChanged {
+            original: h0,
+            again: h1,
+        });
+    }
+    let a = std::fs::read(&original).map_err(|e| Error::io(&original, e))?;
+    let b = std::fs::read(&out).map_err(|e| Error::io(&out, e))?;
+    if a == b {
+        Ok(Rerun::Identical {
+            rows: b.iter().filter(|&&c| c == b'\n').count().saturating_sub(1),
+        })
+    } else {
+        Ok(Rerun::Differs {
+            original,
+            again: out,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_output_option_is_replaced_or_added() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let out = Path::new("/x/new.csv");
+        assert_eq!(
+            with_output(&s(&["simulate", "a.toml", "--out", "r.csv"]), "--out", out),
+            s(&["simulate", "a.toml", "--out", "/x/new.csv"])
+        );
+        assert_eq!(
+            with_output(&s(&["simulate", "a.toml", "--out=r.csv"]), "--out", out),
+            s(&["simulate", "a.toml", "--out=/x/new.csv"])
+        );
+        assert_eq!(
+            with_output(&s(&["simulate", "a.toml"]), "--out", out),
+            s(&["simulate", "a.toml", "--out", "/x/new.csv"])
+        );
+    }
+}
