@@ -445,6 +445,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             trace,
             trace_every,
             shard,
+            batch_size,
+            resume,
         } => {
             let shard = shard
                 .map(|s| frictionmap::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
@@ -456,6 +458,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 trace: &trace,
                 trace_every,
                 shard,
+                batch_size,
+                resume,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
                 eprintln!("planning {n} instances (every one is checked and costed first)…")
@@ -480,6 +484,16 @@ fn run(cli: Cli) -> Result<(), Error> {
             let backend = open_backend(backend)?;
             eprintln!("{}", plan_line(&plan.cost, &backend));
             let bar = progress_bar(plan.cost.instance_steps);
+            if let Some(cp) = &plan.checkpoint {
+                if cp.done_rows > 0 {
+                    eprintln!(
+                        "resuming: {} rows of completed batches kept from {}; running the other {}",
+                        cp.done_rows,
+                        cp.table.display(),
+                        plan.job.instances.len().saturating_sub(cp.done_rows)
+                    );
+                }
+            }
             let report = command::simulate::run(plan, &backend, &|done| bar.set_position(done))?;
             bar.finish_and_clear();
             let s = report.summary;

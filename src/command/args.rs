@@ -169,6 +169,17 @@ pub enum Command {
         /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Needs --out.
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
+        /// Stream the instances in batches of N (1 to 2^20) and checkpoint after each: its rows
+        /// go to FILE.partial.csv, flushed and synced, and FILE.partial.json records how far
+        /// the run got, so that a run killed at any point can continue with --resume. At the
+        /// end the table is renamed onto --out. Needs --out.
+        #[arg(long, value_name = "N", allow_negative_numbers = true)]
+        batch_size: Option<usize>,
+        /// Continue the run that left FILE.partial.json from its last complete batch; the
+        /// table comes out byte for byte as an uninterrupted run's. The scenario must be the
+        /// same (the checkpoint records the run's content hash).
+        #[arg(long)]
+        resume: bool,
     },
     /// Join the tables of a sharded simulate run (simulate --shard K/N) into the table the
     /// unsharded run writes, after checking that they are one run's shards (the same content

@@ -2,6 +2,7 @@
 //! command line calls. Nothing prints but `terminal`, which formats what the calls return.
 
 pub mod args;
+pub mod checkpoint;
 pub mod docs;
 pub mod explore;
 pub mod merge;

@@ -32,6 +32,8 @@ pub struct SimulatePlan {
     pub content_hash: String,
     /// Where this run sits in a sharded one.
     pub shard: Option<crate::run::shard::ShardRecord>,
+    /// A checkpointed run's table and state (`--batch-size`, `--resume`).
+    pub checkpoint: Option<super::checkpoint::Checkpoint>,
     traces: Option<TracePlan>,
     out: Option<Outputs>,
 }
@@ -61,6 +63,10 @@ pub struct SimulateArgs<'a> {
     pub trace_every: u64,
     /// `--shard K/N`: this task's part of the run (crate::run::shard).
     pub shard: Option<crate::run::shard::Shard>,
+    /// `--batch-size N`: instances per streamed batch, each checkpointed (super::checkpoint).
+    pub batch_size: Option<usize>,
+    /// `--resume`: continue the checkpoint an interrupted run left.
+    pub resume: bool,
 }
 
 /// Instances one run may trace.
@@ -197,6 +203,24 @@ pub fn prepare(
     args: &SimulateArgs,
     large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
+    if args.batch_size.is_some() || args.resume {
+        let refuse = |what: &str| {
+            Err(Error::input(format!(
+                "--batch-size and --resume with {what} are not supported yet: checkpoint the run without it"
+            )))
+        };
+        if args.seeds.is_some() {
+            return refuse("--seeds");
+        }
+        if !args.trace.is_empty() {
+            return refuse("--trace");
+        }
+        if args.out.is_none() {
+            return Err(Error::input(
+                "--batch-size and --resume keep a checkpoint beside the results: give --out FILE.csv",
+            ));
+        }
+    }
     if args.shard.is_some() {
         let refuse = |what: &str| {
             Err(Error::input(format!(
@@ -332,6 +356,23 @@ pub fn prepare(
         }
     };
     let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;
+    let checkpoint = match (args.out, args.batch_size.is_some() || args.resume) {
+        (Some(path), true) => {
+            if !out.as_ref().is_some_and(|o| o.csv.is_regular()) {
+                return Err(Error::input(format!(
+                    "--batch-size and --resume need --out to name a regular file, and {} is not one",
+                    path.display()
+                )));
+            }
+            Some(super::checkpoint::plan(
+                path,
+                &checkpoint_key(&content_hash, shard.as_ref()),
+                args.batch_size.unwrap_or(crate::run::STREAM_CHUNK),
+                args.resume,
+            )?)
+        }
+        _ => None,
+    };
     let explicit = |p: crate::params::Param| {
         sc.overridden.contains(&p)
             || job.columns.params.contains(&p)
@@ -350,13 +391,24 @@ pub fn prepare(
         seeds: args.seeds.unwrap_or(1),
         content_hash,
         shard,
+        checkpoint,
         traces,
         out,
     })
 }
 
+/// What a checkpoint is of: the run's content hash and, for a shard, which one.
+fn checkpoint_key(hash: &str, shard: Option<&crate::run::shard::ShardRecord>) -> String {
+    match shard {
+        Some(s) => format!("{hash}/shard-{}-of-{}", s.shard.index, s.shard.count),
+        None => hash.to_string(),
+    }
+}
+
 /// What a finished run wrote.
 pub struct SimulateReport {
+    /// Rows of completed batches a resumed run took from its checkpoint.
+    pub resumed_rows: usize,
     pub summary: StreamSummary,
     /// The files written (none for standard output).
     pub written: Vec<PathBuf>,
@@ -417,6 +469,7 @@ pub fn run(
                 progress,
             )?;
             Ok(SimulateReport {
+                resumed_rows: 0,
                 summary,
                 written: vec![],
             })
@@ -430,14 +483,58 @@ pub fn run(
                 trace,
             } = plan.out.take().expect("matched Some");
             let shown = csv.path().to_path_buf();
-            let summary = stream(
-                &plan,
-                backend,
-                std::io::BufWriter::new(csv.file()),
-                per_seed.as_mut().map(|f| std::io::BufWriter::new(f.file())),
-                &shown,
-                progress,
-            )?;
+            let mut resumed_rows = 0;
+            let summary = match plan.checkpoint.clone() {
+                None => stream(
+                    &plan,
+                    backend,
+                    std::io::BufWriter::new(csv.file()),
+                    per_seed.as_mut().map(|f| std::io::BufWriter::new(f.file())),
+                    &shown,
+                    progress,
+                )?,
+                Some(cp) => {
+                    // The table builds up in the checkpoint instead of the temporary file,
+                    // which goes unused; the instances of completed batches are not run again.
+                    resumed_rows = cp.done_rows;
+                    let key = checkpoint_key(&plan.content_hash, plan.shard.as_ref());
+                    let first = plan.shard.as_ref().map_or(0, |s| s.range.start);
+                    let mut rows = super::checkpoint::CheckpointRows::open(
+                        &cp,
+                        &key,
+                        &plan.job.columns,
+                        backend.precision(),
+                        first,
+                    )?;
+                    let n = plan.job.instances.len();
+                    let source = std::mem::replace(
+                        &mut plan.job.instances,
+                        Box::new(Vec::<InstanceSpec>::new()),
+                    );
+                    let rest = crate::run::Job {
+                        instances: Box::new(crate::run::shard::ShardSource {
+                            inner: source,
+                            range: cp.done_rows.min(n)..n,
+                        }),
+                        timing: plan.job.timing,
+                        columns: plan.job.columns.clone(),
+                        sample: Vec::new(),
+                        warnings: Vec::new(),
+                    };
+                    let mut summary = crate::run::run_streaming_in(
+                        &rest,
+                        &plan.steps[cp.done_rows.min(n)..],
+                        backend,
+                        &mut rows,
+                        progress,
+                        cp.batch,
+                    )
+                    .map_err(|e| naming(e, &cp.table))?;
+                    summary.instances += cp.done_rows;
+                    rows.finish(&cp.table, &shown)?;
+                    summary
+                }
+            };
             let mut written = vec![shown];
             if let Some(f) = &per_seed {
                 written.push(f.path().to_path_buf());
@@ -468,7 +565,10 @@ pub fn run(
                     .write_all(text.as_bytes())
                     .map_err(|e| Error::io(meta.path(), e))?;
                 written.push(meta.path().to_path_buf());
-                csv.commit()?;
+                // A checkpointed table is in place already; its temporary file goes unused.
+                if plan.checkpoint.is_none() {
+                    csv.commit()?;
+                }
                 for f in per_seed.into_iter().chain(trace) {
                     f.commit()?;
                 }
@@ -476,7 +576,11 @@ pub fn run(
             } else {
                 csv.commit()?;
             }
-            Ok(SimulateReport { summary, written })
+            Ok(SimulateReport {
+                resumed_rows,
+                summary,
+                written,
+            })
         }
     }
 }

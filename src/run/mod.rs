@@ -13,6 +13,6 @@ pub mod simulate;
 pub use backend::{Backend, BackendChoice, Precision};
 pub use progress::Progress;
 pub use simulate::{
-    choose_step, cost_at_steps, run_batch, run_instances, run_streaming, GroupedOutput,
-    InstanceSource, Job, Plan, RunOutput, StreamSummary, STREAM_CHUNK,
+    choose_step, cost_at_steps, run_batch, run_instances, run_streaming, run_streaming_in,
+    GroupedOutput, InstanceSource, Job, Plan, RunOutput, StreamSummary, STREAM_CHUNK,
 };

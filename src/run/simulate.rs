@@ -245,6 +245,18 @@ pub fn run_streaming(
     writer: &mut dyn Rows,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StreamSummary, Error> {
+    run_streaming_in(job, steps, backend, writer, progress, STREAM_CHUNK)
+}
+
+/// [`run_streaming`] in batches of `batch` instances (each handed to `writer` as it finishes).
+pub fn run_streaming_in(
+    job: &Job,
+    steps: &[f64],
+    backend: &Backend,
+    writer: &mut dyn Rows,
+    progress: &(dyn Fn(u64) + Sync),
+    batch: usize,
+) -> Result<StreamSummary, Error> {
     let mut summary = StreamSummary {
         dt: steps.iter().copied().fold(f64::INFINITY, f64::min),
         dt_largest: steps.iter().copied().fold(0.0, f64::max),
@@ -254,7 +266,9 @@ pub fn run_streaming(
         diverged: 0,
         wall_seconds: 0.0,
     };
-    for range in chunks(job.instances.len()) {
+    let n = job.instances.len();
+    let batch = batch.max(1);
+    for range in (0..n).step_by(batch).map(|s| s..(s + batch).min(n)) {
         let chunk_steps = &steps[range.clone()];
         let chunk = job.instances.instances(range)?;
         let before = summary.instance_steps;

@@ -205,6 +205,23 @@ impl<W: Write> ResultWriter<W> {
         })
     }
 
+    /// As [`ResultWriter::new`] without the header: rows appended to a table that has it.
+    pub fn continuing(w: W, columns: &Columns, precision: Precision) -> ResultWriter<W> {
+        ResultWriter {
+            out: csv::Writer::from_writer(w),
+            columns: columns.clone(),
+            precision,
+            next_row: 0,
+            rows_per_instance: 1,
+        }
+    }
+
+    /// Writes out what is buffered and returns the sink (to sync it).
+    pub fn flush(&mut self) -> std::io::Result<&W> {
+        self.out.flush()?;
+        Ok(self.out.get_ref())
+    }
+
     /// Numbers the rows from instance `first` on (a shard of a larger run).
     pub fn starting_at(mut self, first: usize) -> ResultWriter<W> {
         self.next_row = first * self.rows_per_instance;

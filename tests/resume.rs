@@ -1,0 +1,146 @@
+//! Checkpoint and resume (`simulate --batch-size N`, `--resume`): a run killed with SIGKILL at
+//! several points, once with a half-written row after its last complete batch, and resumed
+//! each time, writes the table of an uninterrupted run byte for byte, without running the
+//! completed batches again; nothing ever appears at the final name before the end; a checkpoint
+//! of another run, a missing one, or one left unresumed is refused.
+
+mod common;
+
+use common::{frictionmap, refused, scratch_dir, succeed};
+use std::path::Path;
+
+/// 30 instances, about half a second on the CPU reference: fifteen batches of two.
+const SCENARIO: &str = r#"
+[simulation]
+model = "quarter_car"
+road = "sine"
+duration = 12.0
+settle_time = 2.0
+[sweep]
+road_frequency = [1.0, 1.5, 2.0, 3.0, 4.0]
+mu = [0.2, 0.4, 0.6]
+"#;
+
+fn rows_done(state: &Path) -> usize {
+    std::fs::read_to_string(state)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["rows"].as_u64())
+        .unwrap_or(0) as usize
+}
+
+fn s(p: &Path) -> String {
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_uninterrupted_table() {
+    let dir = scratch_dir("resume", "kill");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE)).unwrap();
+    let whole = dir.join("whole.csv");
+    succeed(frictionmap().args(["simulate", &s(&sc), "--backend", "cpu", "--out", &s(&whole)]));
+    let out = dir.join("r.csv");
+    let state = dir.join("r.partial.json");
+    let table = dir.join("r.partial.csv");
+    let run = |resume: bool| {
+        let mut c = frictionmap();
+        c.args(["simulate", &s(&sc), "--backend", "cpu", "--batch-size", "2"])
+            .args(["--out", &s(&out)]);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    };
+    let mut kept = Vec::new();
+    // Killed after 2, then 10, then 20 rows: each run resumes the one before.
+    for (k, target) in [2usize, 10, 20].into_iter().enumerate() {
+        let mut child = run(k > 0)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let finished = loop {
+            if rows_done(&state) >= target {
+                break false;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break true;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        };
+        child.kill().ok(); // SIGKILL
+        child.wait().unwrap();
+        if finished {
+            break;
+        }
+        assert!(!out.exists(), "nothing at the final name before the end");
+        kept.push(rows_done(&state));
+        if k == 1 {
+            // A batch killed while being written: a half row after the complete ones.
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&table)
+                .unwrap();
+            f.write_all(b"12,friction_damper,0.4,1.").unwrap();
+        }
+    }
+    assert!(
+        !kept.is_empty(),
+        "the run finished before it could be killed"
+    );
+    let err = succeed(&mut run(true));
+    let last = *kept.last().unwrap();
+    assert!(
+        err.contains(&format!("resuming: {last} rows of completed batches kept")),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&out).unwrap(),
+        "resumed after kills at {kept:?} rows"
+    );
+    assert!(!state.exists() && !table.exists(), "the checkpoint is gone");
+    eprintln!("killed at {kept:?} rows; {last} reused by the last resume");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn checkpoints_that_do_not_fit_are_refused() {
+    let dir = scratch_dir("resume", "refusals");
+    let sc = dir.join("s.toml");
+    let text = format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE);
+    std::fs::write(&sc, &text).unwrap();
+    let out = dir.join("r.csv");
+    let cmd = |extra: &[&str]| {
+        let mut c = frictionmap();
+        c.args(["simulate", &s(&sc), "--backend", "cpu", "--out", &s(&out)])
+            .args(extra);
+        c
+    };
+    refused(&mut cmd(&["--resume"]), "nothing to resume");
+    refused(
+        &mut cmd(&["--batch-size", "0"]),
+        "--batch-size = 0 is not allowed",
+    );
+    refused(
+        &mut cmd(&["--batch-size", "2", "--seeds", "2"]),
+        "with --seeds",
+    );
+    // A checkpoint left behind (as a killed run leaves it).
+    std::fs::write(
+        dir.join("r.partial.json"),
+        "{\"content_hash\": \"0000000000000000\", \"rows\": 0, \"bytes\": 0}",
+    )
+    .unwrap();
+    std::fs::write(dir.join("r.partial.csv"), "").unwrap();
+    refused(
+        &mut cmd(&["--batch-size", "2"]),
+        "add --resume to continue it",
+    );
+    refused(
+        &mut cmd(&["--batch-size", "2", "--resume"]),
+        "is of another run",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
