@@ -116,7 +116,10 @@ fn study(
 /// Opens the backend and says on standard error which one runs.
 fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
     let mut note = None;
-    let mut backend = Backend::open(opts.backend.choice(), &mut note)?;
+    let choice = opts.backend.choice();
+    // With auto, a GPU that fails mid-run hands the remaining batches to the CPU.
+    frictionmap::run::fallback::allow(choice == frictionmap::run::BackendChoice::Auto);
+    let mut backend = Backend::open(choice, &mut note)?;
     if let Backend::Gpu(ctx) = &mut backend {
         ctx.specialisation = specialisation(opts.specialise);
     }

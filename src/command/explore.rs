@@ -40,6 +40,7 @@ fn study_metadata(
     for (k, v) in study {
         m.insert(k.into(), v);
     }
+    crate::run::output::meta::insert_fallback(&mut m);
     if !warnings.is_empty() {
         m.insert("warnings".into(), json!(warnings));
     }

@@ -418,6 +418,7 @@ pub fn optimise(
             written.extend(report.written);
         }
     }
+    crate::run::output::meta::insert_fallback(&mut summary);
     let text = crate::run::output::meta::to_json(&summary);
     write_atomically(&dir.join("summary.json"), text.as_bytes())?;
     written.push(dir.join("summary.json"));

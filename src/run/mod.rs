@@ -4,6 +4,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod fallback;
 pub mod output;
 pub mod progress;
 pub mod replicates;

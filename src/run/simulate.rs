@@ -62,14 +62,33 @@ pub fn run_batch(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunOutput, Error> {
     let start = std::time::Instant::now();
-    let results = match backend {
-        Backend::Cpu => crate::engine::reference::run_batch(&batch, progress),
-        Backend::Gpu(ctx) => crate::engine::gpu::runner::run_batch(ctx, &batch, progress)?,
+    let on_gpu = match backend {
+        Backend::Cpu => None,
+        Backend::Gpu(_) if super::fallback::fell_back() => None,
+        Backend::Gpu(ctx) => Some(
+            super::fallback::injected()
+                .and_then(|_| crate::engine::gpu::runner::run_batch(ctx, &batch, progress)),
+        ),
+    };
+    let (results, described) = match on_gpu {
+        Some(Ok(r)) => (r, backend.describe()),
+        Some(Err(e)) => {
+            // Lost device, failed submission, out of memory: the CPU finishes (auto mode).
+            super::fallback::take_over(e)?;
+            (
+                crate::engine::reference::run_batch(&batch, progress),
+                Backend::Cpu.describe(),
+            )
+        }
+        None => (
+            crate::engine::reference::run_batch(&batch, progress),
+            Backend::Cpu.describe(),
+        ),
     };
     Ok(RunOutput {
         batch,
         results,
-        backend: backend.describe(),
+        backend: described,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
 }

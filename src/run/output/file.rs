@@ -124,11 +124,20 @@ impl OutputFile {
             // As `File::create`: the process's umask decides.
             builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        let temp = builder.tempfile_in(&parent).map_err(|e| {
+        let mut temp = builder.tempfile_in(&parent).map_err(|e| {
             refused(
                 what,
                 path,
                 format!("cannot be created in {}: {}", parent.display(), short(&e)),
+            )
+        })?;
+        // A probe write: a full disk or a quota is found now, before the computing, not when
+        // the first rows are written.
+        probe(temp.as_file_mut()).map_err(|e| {
+            refused(
+                what,
+                path,
+                format!("cannot be written in {}: {}", parent.display(), short(&e)),
             )
         })?;
         pending().register(temp.path());
@@ -193,6 +202,16 @@ impl Drop for OutputFile {
             pending().unregister(t.path());
         }
     }
+}
+
+/// Writes and syncs 64 KiB into a new, empty file and empties it again.
+fn probe(f: &mut File) -> std::io::Result<()> {
+    use std::io::{Seek, SeekFrom};
+    f.write_all(&[0u8; 1 << 16])?;
+    f.sync_data()?;
+    f.set_len(0)?;
+    f.seek(SeekFrom::Start(0))?;
+    Ok(())
 }
 
 /// Writes `bytes` to `path` (through a temporary file when it is a regular file).

@@ -74,6 +74,19 @@ pub fn header_fields(scenario: &str, modes: Modes, backend: &Backend) -> Map<Str
     m
 }
 
+/// Records a move to the CPU during the run (crate::run::fallback) in a sidecar.
+pub fn insert_fallback(m: &mut Map<String, Value>) {
+    if let Some(reason) = crate::run::fallback::failure() {
+        m.insert(
+            "fallback_to_cpu".into(),
+            json!({
+                "reason": reason,
+                "note": "the GPU failed during the run; the batches from the failed one on ran on the f64 CPU reference",
+            }),
+        );
+    }
+}
+
 /// What every sidecar says of the run itself.
 pub struct RunFields {
     /// The smallest and largest step.
@@ -123,6 +136,7 @@ pub fn run_metadata(r: &RunRecord) -> Map<String, Value> {
         },
     );
     m.insert("diverged".into(), json!(s.diverged));
+    insert_fallback(&mut m);
     if r.seeds > 1 {
         // `instances` counts every replicate; the table has one row per `seeds` of them.
         m.insert("seeds".into(), json!(r.seeds));
