@@ -450,7 +450,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             shard,
             batch_size,
             resume,
+            format,
         } => {
+            let parquet = command::simulate::wants_parquet(format.as_deref(), out.as_deref())?;
             let shard = shard
                 .map(|s| frictionmap::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
                 .transpose()?;
@@ -463,6 +465,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 shard,
                 batch_size,
                 resume,
+                parquet,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
                 eprintln!("planning {n} instances (every one is checked and costed first)…")

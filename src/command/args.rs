@@ -180,6 +180,11 @@ pub enum Command {
         /// same (the checkpoint records the run's content hash).
         #[arg(long)]
         resume: bool,
+        /// The table's format: csv, or parquet (typed columns, units in the file's metadata,
+        /// a row group per streamed batch). Default: parquet for an --out ending in .parquet,
+        /// else csv.
+        #[arg(long, value_name = "csv|parquet")]
+        format: Option<String>,
     },
     /// Join the tables of a sharded simulate run (simulate --shard K/N) into the table the
     /// unsharded run writes, after checking that they are one run's shards (the same content

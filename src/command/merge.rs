@@ -56,6 +56,15 @@ fn inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
 }
 
 fn read_part(csv: &Path) -> Result<Part, Error> {
+    if csv
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
+    {
+        return Err(Error::input(format!(
+            "{}: merge joins CSV shards; write the shards as CSV (Parquet shards are not supported yet)",
+            csv.display()
+        )));
+    }
     let meta_path = metadata_path(csv);
     let text = std::fs::read_to_string(&meta_path).map_err(|e| {
         Error::io(&meta_path, e).context(format!(

@@ -28,6 +28,8 @@ pub struct SimulatePlan {
     pub note: Option<String>,
     /// Road realisations per instance (`--seeds`; 1 without).
     pub seeds: usize,
+    /// The table as Parquet.
+    pub parquet: bool,
     /// The whole run's content hash (the same for its shards).
     pub content_hash: String,
     /// Where this run sits in a sharded one.
@@ -67,6 +69,22 @@ pub struct SimulateArgs<'a> {
     pub batch_size: Option<usize>,
     /// `--resume`: continue the checkpoint an interrupted run left.
     pub resume: bool,
+    /// `--format parquet` (or an `.parquet` --out): the table as Parquet.
+    pub parquet: bool,
+}
+
+/// Whether a run into `out` writes Parquet: asked for, or named so.
+pub fn wants_parquet(format: Option<&str>, out: Option<&Path>) -> Result<bool, Error> {
+    match format {
+        Some("parquet") => Ok(true),
+        Some("csv") => Ok(false),
+        Some(f) => Err(Error::input(format!(
+            "--format {f:?} is not a format; expected csv or parquet"
+        ))),
+        None => Ok(out
+            .and_then(|p| p.extension())
+            .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))),
+    }
 }
 
 /// Instances one run may trace.
@@ -203,6 +221,24 @@ pub fn prepare(
     args: &SimulateArgs,
     large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
+    if args.parquet {
+        let refuse = |what: &str| {
+            Err(Error::input(format!(
+                "Parquet output with {what} is not supported yet: write CSV (--format csv)"
+            )))
+        };
+        if args.out.is_none() {
+            return Err(Error::input(
+                "Parquet is a binary file: give --out FILE.parquet (standard output takes CSV)",
+            ));
+        }
+        if args.seeds.is_some() {
+            return refuse("--seeds");
+        }
+        if args.batch_size.is_some() || args.resume {
+            return refuse("--batch-size or --resume");
+        }
+    }
     if args.batch_size.is_some() || args.resume {
         let refuse = |what: &str| {
             Err(Error::input(format!(
@@ -389,6 +425,7 @@ pub fn prepare(
         steps,
         note,
         seeds: args.seeds.unwrap_or(1),
+        parquet: args.parquet,
         content_hash,
         shard,
         checkpoint,
@@ -451,6 +488,30 @@ fn stream<W: Write, S: Write>(
     }
 }
 
+/// [`stream`] as Parquet (always into a file: the format is binary).
+fn stream_parquet<W: Write + Send>(
+    plan: &SimulatePlan,
+    backend: &Backend,
+    out: W,
+    shown: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<StreamSummary, Error> {
+    let written = |e: csv::Error| naming(write_error(e), shown);
+    let first = plan.shard.as_ref().map_or(0, |s| s.range.start);
+    let mut writer =
+        crate::run::output::parquet::ParquetRows::new(out, &plan.job.columns, backend.precision())
+            .map_err(written)?
+            .starting_at(first);
+    let summary = run_streaming(&plan.job, &plan.steps, backend, &mut writer, progress)
+        .map_err(|e| naming(e, shown))?;
+    writer
+        .finish()
+        .map_err(written)?
+        .flush()
+        .map_err(|e| Error::io(shown, e))?;
+    Ok(summary)
+}
+
 /// Runs the plan and writes its files; `progress` gets instance-steps done.
 pub fn run(
     plan: SimulatePlan,
@@ -485,6 +546,13 @@ pub fn run(
             let shown = csv.path().to_path_buf();
             let mut resumed_rows = 0;
             let summary = match plan.checkpoint.clone() {
+                None if plan.parquet => stream_parquet(
+                    &plan,
+                    backend,
+                    std::io::BufWriter::new(csv.file()),
+                    &shown,
+                    progress,
+                )?,
                 None => stream(
                     &plan,
                     backend,

@@ -4,6 +4,7 @@
 pub mod csv;
 pub mod file;
 pub mod meta;
+pub mod parquet;
 
 pub use self::csv::{format_result, format_value, Columns, ResultWriter};
 pub use file::{prepare_dir, same_file, write_atomically, OutputFile};
