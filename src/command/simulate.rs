@@ -205,6 +205,26 @@ fn write_traces(
         .map_err(|e| Error::io(&shown, e))
 }
 
+/// An option of streamed runs (shards, checkpoints) that does not combine with `--seeds` or
+/// `--trace` yet and needs `--out` (`why` it does).
+fn streamed_option(args: &SimulateArgs, what: &str, why: &str) -> Result<(), Error> {
+    let refuse = |other: &str| {
+        Err(Error::input(format!(
+            "{what} with {other} is not supported yet: run without it"
+        )))
+    };
+    if args.seeds.is_some() {
+        return refuse("--seeds");
+    }
+    if !args.trace.is_empty() {
+        return refuse("--trace");
+    }
+    if args.out.is_none() {
+        return Err(Error::input(format!("{what} {why}: give --out FILE.csv")));
+    }
+    Ok(())
+}
+
 /// Instances from which costing a plan takes long enough (seconds) that the caller is told
 /// first.
 pub const LARGE_PLAN: usize = 100_000;
@@ -240,40 +260,18 @@ pub fn prepare(
         }
     }
     if args.batch_size.is_some() || args.resume {
-        let refuse = |what: &str| {
-            Err(Error::input(format!(
-                "--batch-size and --resume with {what} are not supported yet: checkpoint the run without it"
-            )))
-        };
-        if args.seeds.is_some() {
-            return refuse("--seeds");
-        }
-        if !args.trace.is_empty() {
-            return refuse("--trace");
-        }
-        if args.out.is_none() {
-            return Err(Error::input(
-                "--batch-size and --resume keep a checkpoint beside the results: give --out FILE.csv",
-            ));
-        }
+        streamed_option(
+            args,
+            "--batch-size and --resume",
+            "keep a checkpoint beside the results",
+        )?;
     }
     if args.shard.is_some() {
-        let refuse = |what: &str| {
-            Err(Error::input(format!(
-                "--shard with {what} is not supported yet: shard the run without it"
-            )))
-        };
-        if args.seeds.is_some() {
-            return refuse("--seeds");
-        }
-        if !args.trace.is_empty() {
-            return refuse("--trace");
-        }
-        if args.out.is_none() {
-            return Err(Error::input(
-                "--shard writes a table for `frictionmap merge`, with its metadata beside it: give --out FILE.csv",
-            ));
-        }
+        streamed_option(
+            args,
+            "--shard",
+            "writes a table for `frictionmap merge`, with its metadata beside it",
+        )?;
     }
     let sc = Scenario::load(scenario)?;
     let mut job = simulate_job(&sc, args.params)?;
