@@ -275,6 +275,58 @@ fn a_map_over_a_sweep_aggregates_the_maps_at_each_condition() {
     assert!(err.contains("did you mean `body_accel_wk_rms`"), "{err}");
 }
 
+/// A case that sets a swept parameter sees one value at every condition: map and optimise say
+/// so on standard error and in their metadata.
+#[test]
+fn a_case_that_sets_a_swept_parameter_is_warned_of() {
+    let swept = MU_B_MAP.replace(
+        "road_frequency = 1.4\n",
+        "road_frequency = 1.4\n[sweep]\ndamping_ratio = [0.1, 0.9]\n",
+    );
+    let needle =
+        "case `friction_damper` sets `damping_ratio` = 0, which replaces the [sweep] condition";
+    let (code, err, dir) = cli(
+        &[
+            "map",
+            "--x",
+            "mu",
+            "--y",
+            "b",
+            "--metric",
+            "body_accel_rms",
+            "--baseline",
+            "passive",
+            "--steps",
+            "2",
+        ],
+        &swept,
+        "swept-case-map",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains(needle), "{err}");
+    let meta = std::fs::read_to_string(dir.join("out/map.meta.json")).unwrap();
+    assert!(meta.contains(needle), "{meta}");
+    let (code, err, dir) = cli(
+        &[
+            "optimise",
+            "--metric",
+            "body_accel_rms",
+            "--baseline",
+            "passive",
+            "--budget",
+            "4",
+            "--population",
+            "2",
+        ],
+        &swept,
+        "swept-case-optimise",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains(needle), "{err}");
+    let summary = std::fs::read_to_string(dir.join("out/summary.json")).unwrap();
+    assert!(summary.contains(needle), "{summary}");
+}
+
 fn cli(args: &[&str], scenario: &str, name: &str) -> (Option<i32>, String, std::path::PathBuf) {
     let dir =
         std::env::temp_dir().join(format!("frictionmap-explore-{name}-{}", std::process::id()));

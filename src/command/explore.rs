@@ -58,6 +58,21 @@ fn study_metadata(
     crate::run::output::meta::to_json(&m)
 }
 
+/// The [sweep]'s parameters where the study aggregates over it: a case that sets one sees the
+/// same value at every condition, which the user is warned of.
+pub fn sweep_varied(
+    sc: &Scenario,
+    objective: &Objective,
+) -> Vec<(crate::params::Param, &'static str)> {
+    if objective.over_sweep.is_none() {
+        return Vec::new();
+    }
+    sc.sweep
+        .iter()
+        .map(|a| (a.param, "the [sweep] condition"))
+        .collect()
+}
+
 /// Runs a sensitivity study and writes `indices.csv`, `samples.csv`, `indices.png`/`.svg` and
 /// `sensitivity.meta.json` to `out_dir`; returns the study and the files written.
 pub fn sensitivity(
@@ -70,11 +85,12 @@ pub fn sensitivity(
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
-    let varied: Vec<_> = sc
+    let mut varied: Vec<_> = sc
         .space
         .iter()
         .map(|r| (r.param, "the [space] axis"))
         .collect();
+    varied.extend(sweep_varied(sc, objective));
     let warnings = sc.overridden(&varied);
     for w in &warnings {
         eprintln!("warning: {w}");
@@ -195,12 +211,13 @@ pub fn map(
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;
-    let varied: Vec<_> = sc
+    let mut varied: Vec<_> = sc
         .space
         .iter()
         .filter(|r| r.param.name() == args.x || r.param.name() == args.y)
         .map(|r| (r.param, "the map axis"))
         .collect();
+    varied.extend(sweep_varied(sc, objective));
     let warnings = sc.overridden(&varied);
     for w in &warnings {
         eprintln!("warning: {w}");

@@ -253,6 +253,17 @@ pub fn optimise(
             settings.budget,
         )
     });
+    // A case that sets a design variable is refused (Problem::new); one that sets a condition
+    // sees the same value at every condition: said, and kept in summary.json.
+    let conditions: Vec<_> = sc
+        .sweep
+        .iter()
+        .map(|a| (a.param, "the [sweep] condition"))
+        .collect();
+    let warnings = sc.overridden(&conditions);
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     // The scenario's own design first: the yardstick of the result, and the plan's size.
     let reference = reference_design(sc, &problem, backend)?;
     let planned = reference.instance_steps as f64 * settings.budget as f64;
@@ -333,6 +344,9 @@ pub fn optimise(
     summary.insert("seed".into(), json!(args.seed));
     summary.insert("instance_steps".into(), json!(outcome.instance_steps));
     summary.insert("reference".into(), reference.json.clone());
+    if !warnings.is_empty() {
+        summary.insert("warnings".into(), json!(warnings));
+    }
     match &outcome.best {
         None => {
             summary.insert("feasible".into(), json!(false));
