@@ -83,25 +83,34 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
         // Every shard carries the whole run's content hash; the ranges tile the run.
         let hash = meta(&whole)["content_hash"].clone();
         let mut next = 0;
-        let mut steps = Vec::new();
+        // Each shard's work: its rows' steps, duration/dt (the partition's measure, before
+        // equal instances are computed once).
+        let mut work = Vec::new();
+        let mut largest: f64 = 0.0;
         for (k, p) in parts.iter().enumerate() {
             let m = meta(p);
             assert_eq!(m["content_hash"], hash);
             assert_eq!(m["shard"]["index"], k);
             assert_eq!(m["shard"]["first_instance"], next);
             next = m["shard"]["end_instance"].as_u64().unwrap();
-            steps.push(m["instance_steps"].as_u64().unwrap() as f64);
+            let mut r = csv::Reader::from_path(p).unwrap();
+            let idt = r.headers().unwrap().iter().position(|h| h == "dt").unwrap();
+            let rows: Vec<f64> = r
+                .records()
+                .map(|x| 3.0 / x.unwrap()[idt].parse::<f64>().unwrap())
+                .collect();
+            largest = rows.iter().copied().fold(largest, f64::max);
+            work.push(rows.iter().sum::<f64>());
         }
         assert_eq!(next, 30);
         // Balanced by work: the 15 friction-damper instances take three times the passive
-        // car's steps, so the shards' instance counts differ while their steps stay within
+        // car's steps, so the shards' instance counts differ while their work stays within
         // one instance's of a quarter each.
-        let total: f64 = steps.iter().sum();
-        let largest = 3.0 * 3.0 / 3.333_333_333e-5;
-        for w in &steps {
+        let total: f64 = work.iter().sum();
+        for w in &work {
             assert!(
                 (w - total / 4.0).abs() <= largest,
-                "{steps:?} against {}",
+                "{work:?} against {} (largest instance {largest})",
                 total / 4.0
             );
         }

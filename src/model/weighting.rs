@@ -75,7 +75,7 @@ pub fn wk_rates(w: &[f64], u: f64, dw: &mut [f64]) {
 pub fn wk_output(w: &[f64]) -> f64 {
     let ratio = omega(F5) / omega(F6);
     let u4 = transition_output(w);
-    (u4 - w[7] / Q6 - w[3]) + (ratio / Q5) * w[7] + ratio * ratio * w[3]
+    (u4 - w[7] * (1.0 / Q6) - w[3]) + (ratio / Q5) * w[7] + ratio * ratio * w[3]
 }
 
 /// The filter's eigenvalues (the roots of its four denominators), for the step limit.

@@ -1,0 +1,87 @@
+//! The pictures `optimise` writes into its folder: the convergence of a search and the
+//! front of a multi-objective one.
+
+use crate::error::Error;
+use std::path::{Path, PathBuf};
+
+/// `convergence.png/.svg`: the best feasible objective so far and each generation's median
+/// against the designs evaluated, from the history. None where no generation has a value to
+/// draw (no candidate had an objective).
+pub(super) fn draw_convergence(
+    dir: &Path,
+    history: &[crate::explore::optimise::Generation],
+    objective: &str,
+) -> Result<Option<PathBuf>, Error> {
+    let series = vec![
+        (
+            "best feasible so far".to_string(),
+            history
+                .iter()
+                .map(|g| (g.evaluations as f64, g.best))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "generation median".to_string(),
+            history
+                .iter()
+                .map(|g| (g.evaluations as f64, g.median))
+                .collect(),
+        ),
+    ];
+    if !series
+        .iter()
+        .flat_map(|s| &s.1)
+        .any(|p| p.0.is_finite() && p.1.is_finite())
+    {
+        return Ok(None);
+    }
+    let stem = dir.join("convergence");
+    crate::plot::lines(
+        &stem,
+        &series,
+        &crate::plot::Axis::linear("designs evaluated"),
+        &crate::plot::Axis::linear(objective),
+        &format!("convergence: {objective}"),
+    )?;
+    Ok(Some(stem))
+}
+
+/// The front's pictures: `front.png/.svg` for two objectives, and for three the pairwise
+/// panels `front-1-2`, `front-1-3` and `front-2-3` (objectives numbered as in pareto.csv),
+/// each the front's points joined in order of the first of the pair.
+pub(super) fn draw_front(
+    dir: &Path,
+    names: &[String],
+    points: &[Vec<f64>],
+) -> Result<Vec<PathBuf>, Error> {
+    let n = names.len();
+    let mut stems = Vec::new();
+    if points.is_empty() {
+        return Ok(stems);
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let mut xy: Vec<(f64, f64)> = points.iter().map(|p| (p[i], p[j])).collect();
+            xy.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let stem = if n == 2 {
+                dir.join("front")
+            } else {
+                dir.join(format!("front-{}-{}", i + 1, j + 1))
+            };
+            crate::plot::lines(
+                &stem,
+                &[(format!("{} non-dominated designs", points.len()), xy)],
+                &crate::plot::Axis::linear(names[i].clone()),
+                &crate::plot::Axis::linear(names[j].clone()),
+                "Pareto front (both minimised)",
+            )?;
+            stems.push(stem);
+        }
+    }
+    Ok(stems)
+}
+
+/// A picture stem's two files.
+pub(super) fn picture_files(stem: &Path) -> [PathBuf; 2] {
+    ["png", "svg"].map(|ext| stem.with_extension(ext))
+}
