@@ -136,8 +136,10 @@ fn record_forces(i: u32, slot: u32, f: vec4<f32>) {
     }
 }
 
-// One Kahan step of a vec4 of sums: returns (new total, new compensation); the true sum is
-// total − compensation. `one` is the opaque 1.0 that keeps the compiler from folding it away.
+// One Kahan step of a vec4 of sums (or states): returns (new total, new compensation); the true
+// sum is total − compensation. `one` is the opaque 1.0 that keeps the compiler from folding it
+// away. Where dt is small an f32 increment of a state can fall below half an ulp of it (a
+// pressure of 5e7 Pa has an ulp of 4 Pa) and would be lost without it.
 fn kahan_total(total: vec4<f32>, comp: vec4<f32>, v: vec4<f32>, one: f32) -> vec4<f32> {
     return total + (v - comp);
 }
@@ -238,13 +240,11 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let w1 = dt * RK4_B0;
         let w2 = dt * RK4_B1;
         let incr = state_axpy(state_axpy(state_axpy(state_scale(k1, w1), w2, k2), w2, k3), w1, k4);
-        // Compensated (Kahan) update: where dt is small an f32 increment can fall below half an
-        // ulp of the state (a pressure of 5e7 Pa has an ulp of 4 Pa) and would be lost. The f64
-        // reference needs no compensation.
-        let yc = state_axpy(incr, -1.0, comp);
-        let t = state_axpy(y, 1.0, yc);
-        comp = state_axpy(state_axpy(state_scale(t, one), -1.0, y), -1.0, yc);
-        y = t;
+        // Compensated (Kahan) update of the states that need it (state_compensated_add of the
+        // model's file). The f64 reference needs no compensation.
+        let sum = state_compensated_add(y, incr, comp, one);
+        y = sum.y;
+        comp = sum.comp;
         slot_k = next_slot(slot_k);
         record_forces(i, slot_k, recorded_normal_forces(c, y));
         if N_RINGS > 0u {

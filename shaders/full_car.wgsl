@@ -229,7 +229,7 @@ fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd
     if has_damper(c, corner) {
         out.f_f = friction_force(c, f_n_delayed, wsd);
         let f_demand = balance_demand_with(c, spring, ws, wsd);
-        let z_cmd = valve_command(c, f_demand / c.a_p, h.w);
+        let z_cmd = valve_command(c, f_demand * c.inv_a_p, h.w);
         let rates = hydraulic_rates(c, h.x, h.z, h.w);
         out.dh = vec4<f32>(h.y, spool_accel(c, z_cmd, h.x, h.y), rates.x, rates.y);
         out.q1 = rates.z;
@@ -368,6 +368,29 @@ fn state_axpy(a: State, h: f32, b: State) -> State {
     return State(a.qa + h * b.qa, a.qb + h * b.qb, a.va + h * b.va, a.vb + h * b.vb,
         a.h0 + h * b.h0, a.h1 + h * b.h1, a.h2 + h * b.h2, a.h3 + h * b.h3,
         wk_axpy(a.w0, h, b.w0), wk_axpy(a.w1, h, b.w1), wk_axpy(a.w2, h, b.w2));
+}
+
+// A state and its Kahan compensation.
+struct Compensated {
+    y: State,
+    comp: State,
+}
+
+// y + incr with the mechanics and the hydraulics compensated (kahan_total of driver.wgsl) and
+// the filters not (wk_add says why; their compensation stays zero).
+fn state_compensated_add(y: State, incr: State, comp: State, one: f32) -> Compensated {
+    return Compensated(
+        State(kahan_total(y.qa, comp.qa, incr.qa, one), kahan_total(y.qb, comp.qb, incr.qb, one),
+            kahan_total(y.va, comp.va, incr.va, one), kahan_total(y.vb, comp.vb, incr.vb, one),
+            kahan_total(y.h0, comp.h0, incr.h0, one), kahan_total(y.h1, comp.h1, incr.h1, one),
+            kahan_total(y.h2, comp.h2, incr.h2, one), kahan_total(y.h3, comp.h3, incr.h3, one),
+            wk_add(y.w0, incr.w0), wk_add(y.w1, incr.w1), wk_add(y.w2, incr.w2)),
+        State(kahan_comp(y.qa, comp.qa, incr.qa, one), kahan_comp(y.qb, comp.qb, incr.qb, one),
+            kahan_comp(y.va, comp.va, incr.va, one), kahan_comp(y.vb, comp.vb, incr.vb, one),
+            kahan_comp(y.h0, comp.h0, incr.h0, one), kahan_comp(y.h1, comp.h1, incr.h1, one),
+            kahan_comp(y.h2, comp.h2, incr.h2, one), kahan_comp(y.h3, comp.h3, incr.h3, one),
+            wk_zero(), wk_zero(), wk_zero()),
+    );
 }
 
 // h·a

@@ -13,11 +13,14 @@ fn valve_areas(c: Coeffs, z: f32) -> vec2<f32> {
     return select(vec2<f32>(leak, open), vec2<f32>(open, leak), z_e >= 0.0);
 }
 
-// Turbulent orifice law blended to laminar below p_tr: q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼.
-fn orifice_flow(c: Coeffs, area: f32, dp: f32) -> f32 {
-    // (Δp² + p_tr²)^(−¼) as one square root and one inverse square root: within 2 ulp of the
-    // two roots and a division (the parity test holds it to the f64 reference).
-    return c.orifice_k * area * dp * inverseSqrt(sqrt(dp * dp + c.p_tr * c.p_tr));
+// The turbulent orifice law blended to laminar below p_tr, q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼,
+// for both orifices at once (orifice_flows of hydraulics.rs): one division for the two, since
+// 1/√s₁ = √s₁·s₃/(s₁s₃) with s = (Δp² + p_tr²)^½ (s ≤ 10⁹ Pa, so s₁s₃ fits f32).
+fn orifice_flows(c: Coeffs, a1: f32, dp1: f32, a3: f32, dp3: f32) -> vec2<f32> {
+    let s1 = sqrt(dp1 * dp1 + c.p_tr * c.p_tr);
+    let s3 = sqrt(dp3 * dp3 + c.p_tr * c.p_tr);
+    let inv = 1.0 / (s1 * s3);
+    return vec2<f32>(c.orifice_k * a1 * dp1 * (sqrt(s1) * s3 * inv), c.orifice_k * a3 * dp3 * (sqrt(s3) * s1 * inv));
 }
 
 // Relief valve flow (eq. 9); the physical supply only relieves.
@@ -29,8 +32,9 @@ fn relief_flow(c: Coeffs, p_s: f32) -> f32 {
 // (Ṗ_A, Ṗ_s, Q₁) from eqs. 8, 10, 12.
 fn hydraulic_rates(c: Coeffs, z: f32, p_a: f32, p_s: f32) -> vec3<f32> {
     let a = valve_areas(c, z);
-    let q1 = orifice_flow(c, a.x, p_s - p_a);
-    let q3 = orifice_flow(c, a.y, p_a - c.p_t);
+    let q = orifice_flows(c, a.x, p_s - p_a, a.y, p_a - c.p_t);
+    let q1 = q.x;
+    let q3 = q.y;
     let dp_a = c.bv_a * (q1 - q3);
     let dp_s = c.bv_s * (c.q_p - q1 - relief_flow(c, p_s));
     return vec3<f32>(dp_a, dp_s, q1);
@@ -72,10 +76,13 @@ fn valve_command(c: Coeffs, p_demand: f32, p_s: f32) -> f32 {
     let p_lo = c.p_t + (p_s - c.p_t) * c.sat_lo;
     let p_hi = c.p_t + (p_s - c.p_t) * c.sat_hi;
     let p = min(max(p_demand, p_lo), p_hi);
-    let r = sqrt((p - c.p_t) / (p_s - p));
-    // One root, of r or of 1/r: only the side the select keeps is evaluated.
-    let toward_supply = r >= 1.0;
-    let root = ratio_to_opening(c.k_ls, c.u, select(1.0 / r, r, toward_supply));
+    // r = √((P − P_t)/(P_s − P)), or 1/r toward the tank: one division, the larger side over
+    // the other, and one root.
+    let above = p - c.p_t;
+    let below = p_s - p;
+    let toward_supply = above >= below;
+    let ratio = sqrt(select(below, above, toward_supply) / select(above, below, toward_supply));
+    let root = ratio_to_opening(c.k_ls, c.u, ratio);
     let z = select(-root, root, toward_supply);
     return min(max(z, -c.u), c.u);
 }

@@ -16,7 +16,7 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     if c.control == CONTROL_BALANCE {
         f_f = friction_force(c, f_n_delayed, xd);
         f_demand = balance_demand(c, x, xd);
-        let z_cmd = valve_command(c, f_demand / c.a_p, y.hyd.w);
+        let z_cmd = valve_command(c, f_demand * c.inv_a_p, y.hyd.w);
         let rates = hydraulic_rates(c, y.hyd.x, y.hyd.z, y.hyd.w);
         dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);
         q1 = rates.z;

@@ -51,6 +51,25 @@ fn state_axpy(a: State, h: f32, b: State) -> State {
     return State(a.car + h * b.car, a.hyd + h * b.hyd, wk);
 }
 
+// A state and its Kahan compensation.
+struct Compensated {
+    y: State,
+    comp: State,
+}
+
+// y + incr with the car and the hydraulics compensated (kahan_total of driver.wgsl) and the
+// filter not (wk_add says why; its compensation stays zero).
+fn state_compensated_add(y: State, incr: State, comp: State, one: f32) -> Compensated {
+    var wk = wk_zero();
+    if HAS_WK {
+        wk = wk_add(y.wk, incr.wk);
+    }
+    return Compensated(
+        State(kahan_total(y.car, comp.car, incr.car, one), kahan_total(y.hyd, comp.hyd, incr.hyd, one), wk),
+        State(kahan_comp(y.car, comp.car, incr.car, one), kahan_comp(y.hyd, comp.hyd, incr.hyd, one), wk_zero()),
+    );
+}
+
 // h·a
 fn state_scale(a: State, h: f32) -> State {
     var wk = wk_zero();

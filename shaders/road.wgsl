@@ -197,10 +197,11 @@ fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition
     *g = Track(j, a, b);
     let t = pos.tau;
     let h = c.road_h;
+    let inv_h = c.road_inv_h;
     let za = a.x;
     let zb = b.x;
     if c.road == ROAD_ISO8608 {
-        return vec3<f32>(za + t * (zb - za), (zb - za) / h, 0.0);
+        return vec3<f32>(za + t * (zb - za), (zb - za) * inv_h, 0.0);
     }
     let va = a.y;
     let vb = b.y;
@@ -208,9 +209,9 @@ fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition
     let t3 = t2 * t;
     let z = (2.0 * t3 - 3.0 * t2 + 1.0) * za + (t3 - 2.0 * t2 + t) * h * va + (-2.0 * t3 + 3.0 * t2) * zb
         + (t3 - t2) * h * vb;
-    let zd = ((6.0 * t2 - 6.0 * t) * za + (-6.0 * t2 + 6.0 * t) * zb) / h + (3.0 * t2 - 4.0 * t + 1.0) * va
+    let zd = ((6.0 * t2 - 6.0 * t) * za + (-6.0 * t2 + 6.0 * t) * zb) * inv_h + (3.0 * t2 - 4.0 * t + 1.0) * va
         + (3.0 * t2 - 2.0 * t) * vb;
-    let zdd = ((12.0 * t - 6.0) * za + (-12.0 * t + 6.0) * zb) / (h * h) + ((6.0 * t - 4.0) * va + (6.0 * t - 2.0) * vb) / h;
+    let zdd = (((12.0 * t - 6.0) * za + (-12.0 * t + 6.0) * zb) * inv_h + (6.0 * t - 4.0) * va + (6.0 * t - 2.0) * vb) * inv_h;
     return vec3<f32>(z, zd, zdd);
 }
 

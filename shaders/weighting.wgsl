@@ -27,6 +27,14 @@ fn wk_axpy(a: Wk, h: f32, b: Wk) -> Wk {
     return Wk(a.p + h * b.p, a.q + h * b.q);
 }
 
+// The filter's update needs no compensation: its states are scaled (p = ω²x, q = ωẋ) so that
+// each step changes them by about ω·dt of their size, ≥ 2π·0.4 Hz · 10⁻⁵ s = 2.5·10⁻⁵ at the
+// smallest step in use, far above f32's 6·10⁻⁸; and the sections forget rounding within their
+// time constants (the GPU parity tests hold the weighted metrics to the f64 reference).
+fn wk_add(a: Wk, b: Wk) -> Wk {
+    return Wk(a.p + b.p, a.q + b.q);
+}
+
 fn wk_scale(a: Wk, h: f32) -> Wk {
     return Wk(h * a.p, h * a.q);
 }

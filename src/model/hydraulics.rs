@@ -31,6 +31,19 @@ pub fn orifice_flow(c: &Coeffs, area: f64, dp: f64) -> f64 {
     c.orifice_k * area * dp / (dp * dp + c.p_tr * c.p_tr).sqrt().sqrt()
 }
 
+/// The two orifices of the valve at once (eq. 12: Q₁ through A₁, Q₃ through A₃), with one
+/// division for both: with s = (Δp² + p_tr²)^½ of each, 1/√s₁ = √s₁·s₃/(s₁s₃) and likewise
+/// for s₃ (s ≤ 10⁹ Pa in any run, so s₁s₃ stays far inside f32's range on the GPU).
+pub fn orifice_flows(c: &Coeffs, a1: f64, dp1: f64, a3: f64, dp3: f64) -> (f64, f64) {
+    let s1 = (dp1 * dp1 + c.p_tr * c.p_tr).sqrt();
+    let s3 = (dp3 * dp3 + c.p_tr * c.p_tr).sqrt();
+    let inv = 1.0 / (s1 * s3);
+    (
+        c.orifice_k * a1 * dp1 * (s1.sqrt() * s3 * inv),
+        c.orifice_k * a3 * dp3 * (s3.sqrt() * s1 * inv),
+    )
+}
+
 /// Relief valve flow (eq. 9). The paper's supply keeps it always open, so it can be negative
 /// (a pressure source with droop k_rv); the physical supply only lets it relieve.
 pub fn relief_flow(c: &Coeffs, p_s: f64) -> f64 {
@@ -46,8 +59,7 @@ pub fn relief_flow(c: &Coeffs, p_s: f64) -> f64 {
 /// (eqs. 8, 10, 12): returns (Ṗ_A, Ṗ_s, Q₁).
 pub fn hydraulic_rates(c: &Coeffs, z: f64, p_a: f64, p_s: f64) -> (f64, f64, f64) {
     let (a1, a3) = valve_areas(c, z);
-    let q1 = orifice_flow(c, a1, p_s - p_a);
-    let q3 = orifice_flow(c, a3, p_a - c.p_t);
+    let (q1, q3) = orifice_flows(c, a1, p_s - p_a, a3, p_a - c.p_t);
     let dp_a = c.bv_a * (q1 - q3);
     let dp_s = c.bv_s * (c.q_p - q1 - relief_flow(c, p_s));
     (dp_a, dp_s, q1)
@@ -100,12 +112,13 @@ pub fn valve_command(c: &Coeffs, p_demand: f64, p_s: f64) -> f64 {
     let p_lo = c.p_t + (p_s - c.p_t) * c.sat_lo;
     let p_hi = c.p_t + (p_s - c.p_t) * c.sat_hi;
     let p = p_demand.max(p_lo).min(p_hi);
-    let r = ((p - c.p_t) / (p_s - p)).sqrt();
-    // Opening toward supply for r ≥ 1, toward tank (the same root of 1/r, negated) below.
-    let z = if r >= 1.0 {
-        ratio_to_opening(c.k_ls, c.u, r)
+    // r = √((P − P_t)/(P_s − P)). Opening toward supply for r ≥ 1, toward tank (the same
+    // root of 1/r, negated) below: r or 1/r from one division, the larger side over the other.
+    let (above, below) = (p - c.p_t, p_s - p);
+    let z = if above >= below {
+        ratio_to_opening(c.k_ls, c.u, (above / below).sqrt())
     } else {
-        -ratio_to_opening(c.k_ls, c.u, 1.0 / r)
+        -ratio_to_opening(c.k_ls, c.u, (below / above).sqrt())
     };
     z.max(-c.u).min(c.u)
 }

@@ -67,7 +67,7 @@ pub fn quarter_car_rhs(
         f_f = friction_force(c, f_n_delayed, xd);
         // Balance logic (eq. 18) through the inverse static characteristic (§2.2).
         f_demand = balance_demand(c, x, xd);
-        let z_cmd = valve_command(c, f_demand / c.a_p, y[PS]);
+        let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[PS]);
         let (dp_a, dp_s, q) = hydraulic_rates(c, y[Z], y[PA], y[PS]);
         dy[Z] = y[ZD];
         dy[ZD] = spool_accel(c, z_cmd, y[Z], y[ZD]);

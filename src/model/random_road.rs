@@ -213,10 +213,11 @@ pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -
         g.a = g.b;
         g.b = next(c, g.b, track, g.j);
     }
-    let (t, h) = (pos.tau, c.road_h);
+    // 1/h is precomputed: no step divides by it.
+    let (t, h, inv_h) = (pos.tau, c.road_h, c.road_inv_h);
     if c.road == Road::Iso8608 as u32 {
         let (z0, z1) = (g.a[0], g.b[0]);
-        return [z0 + t * (z1 - z0), (z1 - z0) / h, 0.0];
+        return [z0 + t * (z1 - z0), (z1 - z0) * inv_h, 0.0];
     }
     // Cubic Hermite basis on [0, 1] and its derivatives.
     let (t2, t3) = (t * t, t * t * t);
@@ -241,8 +242,8 @@ pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -
     let (za, va, zb, vb) = (g.a[0], g.a[1], g.b[0], g.b[1]);
     [
         h00 * za + h10 * h * va + h01 * zb + h11 * h * vb,
-        (d00 * za + d01 * zb) / h + d10 * va + d11 * vb,
-        (s00 * za + s01 * zb) / (h * h) + (s10 * va + s11 * vb) / h,
+        (d00 * za + d01 * zb) * inv_h + d10 * va + d11 * vb,
+        ((s00 * za + s01 * zb) * inv_h + s10 * va + s11 * vb) * inv_h,
     ]
 }
 

@@ -343,7 +343,7 @@ pub fn full_car_rhs(
             let h = HYD0 + 4 * i;
             let f_f = friction_force(c, f_n_delayed[i], wsd);
             let f_demand = balance_demand_with(c, v[SPRING + i], ws, wsd);
-            let z_cmd = valve_command(c, f_demand / c.a_p, y[h + 3]);
+            let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[h + 3]);
             let (dp_a, dp_s, q1) = hydraulic_rates(c, y[h], y[h + 2], y[h + 3]);
             dy[h] = y[h + 1];
             dy[h + 1] = spool_accel(c, z_cmd, y[h], y[h + 1]);
