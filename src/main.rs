@@ -113,6 +113,52 @@ fn study(
     result
 }
 
+/// [`study`] for map and sensitivity: simulated (every point, or one shard's), or read from
+/// `--from-samples` without opening a backend.
+fn study_with_source(
+    out_dir: &std::path::Path,
+    backend: BackendOpts,
+    shards: &command::args::StudyShardArgs,
+    work: impl FnOnce(command::explore::Source) -> Result<(), Error>,
+    shard: Option<frictionmap::run::shard::Shard>,
+) -> Result<(), Error> {
+    let existed = out_dir.exists();
+    let result = (|| {
+        prepare_dir(out_dir, "--out-dir")?;
+        if let Some(file) = &shards.from_samples {
+            // Nothing is simulated: no backend is opened.
+            return work(command::explore::Source::Samples(file));
+        }
+        let backend = open_backend(backend)?;
+        let progress = StudyProgress {
+            bar: progress_bar(0),
+            backend: &backend,
+        };
+        let done = work(command::explore::Source::Run {
+            backend: &backend,
+            progress: &progress,
+            shard,
+        });
+        progress.bar.finish_and_clear();
+        done
+    })();
+    if result.is_err() {
+        remove_if_new_and_empty(out_dir, existed);
+    }
+    result
+}
+
+/// A study's `--shard`, parsed (with `auto` from the batch system's environment).
+fn study_shard(
+    shards: &command::args::StudyShardArgs,
+) -> Result<Option<frictionmap::run::shard::Shard>, Error> {
+    shards
+        .shard
+        .as_deref()
+        .map(|s| frictionmap::run::shard::Shard::parse(s, &|k| std::env::var(k).ok()))
+        .transpose()
+}
+
 /// Opens the backend and says on standard error which one runs.
 fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
     let mut note = None;
@@ -537,6 +583,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             bootstrap,
             backend,
             out_dir,
+            shards,
         } => {
             let method = match method {
                 MethodArg::Sobol => Method::Sobol,
@@ -564,15 +611,30 @@ fn run(cli: Cli) -> Result<(), Error> {
                 sc.space.iter().map(|r| r.param).collect();
             let objective = objective.over_sweep(&sc, resolved, &studied)?;
             settings.check()?;
-            study(&out_dir, backend, |backend, progress| {
-                let (result, files) = command::explore::sensitivity(
-                    &sc, &objective, &settings, backend, &out_dir, progress,
-                )?;
-                progress.bar.finish_and_clear();
-                print_indices(&result.indices);
-                eprintln!("wrote {}", written(&files));
-                Ok(())
-            })
+            let shard = study_shard(&shards)?;
+            study_with_source(
+                &out_dir,
+                backend,
+                &shards,
+                |source| {
+                    let (result, files) = command::explore::sensitivity(
+                        &sc, &objective, &settings, source, &out_dir,
+                    )?;
+                    if shard.is_some() {
+                        eprintln!(
+                            "shard {}: {} of the {} samples",
+                            shards.shard.as_deref().unwrap_or_default(),
+                            result.samples.len(),
+                            settings.design_size(sc.space.len())
+                        );
+                    } else {
+                        print_indices(&result.indices);
+                    }
+                    eprintln!("wrote {}", written(&files));
+                    Ok(())
+                },
+                shard,
+            )
         }
         Command::Map {
             scenario,
@@ -582,6 +644,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             steps,
             backend,
             out_dir,
+            shards,
         } => {
             let sc = Scenario::load(&scenario)?;
             let resolved = Objective::resolve(
@@ -594,23 +657,28 @@ fn run(cli: Cli) -> Result<(), Error> {
             let (xr, yr) = frictionmap::explore::map::axes(&sc, &x, &y)?;
             let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
             frictionmap::explore::map::check_steps(steps)?;
-            study(&out_dir, backend, |backend, progress| {
-                let files = command::explore::map(
-                    &sc,
-                    &objective,
-                    &command::explore::MapArgs {
-                        x: &x,
-                        y: &y,
-                        steps,
-                    },
-                    backend,
-                    &out_dir,
-                    progress,
-                )?;
-                progress.bar.finish_and_clear();
-                eprintln!("wrote {}", written(&files));
-                Ok(())
-            })
+            let shard = study_shard(&shards)?;
+            study_with_source(
+                &out_dir,
+                backend,
+                &shards,
+                |source| {
+                    let files = command::explore::map(
+                        &sc,
+                        &objective,
+                        &command::explore::MapArgs {
+                            x: &x,
+                            y: &y,
+                            steps,
+                        },
+                        source,
+                        &out_dir,
+                    )?;
+                    eprintln!("wrote {}", written(&files));
+                    Ok(())
+                },
+                shard,
+            )
         }
         Command::Plot {
             csv,

@@ -90,6 +90,23 @@ pub struct ObjectiveArgs {
     pub aggregate: Option<AggregateArg>,
 }
 
+/// A study split over the tasks of an array job, or analysed from their merged rows.
+#[derive(clap::Args, Clone)]
+pub struct StudyShardArgs {
+    /// Evaluate only shard K of N of the study's points (0 ≤ K < N): contiguous parts balanced
+    /// by work, decided from the scenario and the settings alone. Writes only this shard's
+    /// rows (sensitivity: samples.csv with samples.meta.json; map: map.csv with map.meta.json)
+    /// to --out-dir; join the shards' tables with `frictionmap merge`, then analyse once with
+    /// --from-samples. `auto` and `auto/N` as for simulate (Slurm, Kubernetes).
+    #[arg(long, value_name = "K/N", conflicts_with = "from_samples")]
+    pub shard: Option<String>,
+    /// Compute the study from the rows of FILE instead of simulating: the merged table of a
+    /// sharded run (or an earlier run's table). FILE's metadata must carry this study's
+    /// content hash (the same scenario, objective and design settings).
+    #[arg(long, value_name = "FILE.csv")]
+    pub from_samples: Option<PathBuf>,
+}
+
 /// The integrator and, on a GPU, how its pipelines are specialised.
 #[derive(clap::Args, Clone, Copy)]
 pub struct BackendOpts {
@@ -186,11 +203,13 @@ pub enum Command {
         #[arg(long, value_name = "csv|parquet")]
         format: Option<String>,
     },
-    /// Join the tables of a sharded simulate run (simulate --shard K/N) into the table the
-    /// unsharded run writes, after checking that they are one run's shards (the same content
-    /// hash), each once, all of them. Takes the tables, or a folder holding them.
+    /// Join the tables of a sharded run (simulate, map or sensitivity --shard K/N) into the
+    /// table the unsharded run writes, after checking that they are one run's shards (the same
+    /// content hash), each once, all of them. Takes the tables, or a folder holding them (or
+    /// holding one folder per shard). A study's merged table is analysed with --from-samples.
     Merge {
         /// The shard tables (FILE.csv, each with FILE.meta.json beside it), or folders of them.
+        /// Example: frictionmap merge shards --out merged/samples.csv
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
         /// The merged table (its metadata is written beside it).
@@ -240,6 +259,8 @@ pub enum Command {
         /// Folder for indices.csv, samples.csv and the chart (created if missing).
         #[arg(long, default_value = "sensitivity")]
         out_dir: PathBuf,
+        #[command(flatten)]
+        shards: StudyShardArgs,
     },
     /// A 2-D robustness map of a metric (or its ratio to a baseline case) over two [space]
     /// ranges; writes map.csv and map.png / map.svg (with the break-even contour when a baseline
@@ -266,6 +287,8 @@ pub enum Command {
         /// Folder for map.csv and the pictures (created if missing).
         #[arg(long, default_value = "map")]
         out_dir: PathBuf,
+        #[command(flatten)]
+        shards: StudyShardArgs,
     },
     /// Optimise the design variables of the scenario's [space] with CMA-ES (IPOP restarts):
     /// the objective is --metric of --case (or its ratio to --baseline at the same condition)

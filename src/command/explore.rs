@@ -73,15 +73,86 @@ pub fn sweep_varied(
         .collect()
 }
 
+/// Where a study's outputs come from.
+pub enum Source<'a> {
+    /// Simulated here: every point, or with a shard only that shard's points (whose rows are
+    /// written for `frictionmap merge`, and nothing else).
+    Run {
+        backend: &'a Backend,
+        progress: &'a dyn crate::run::Progress,
+        shard: Option<crate::run::shard::Shard>,
+    },
+    /// Read from a table written before (`--from-samples`): the merged shards, or an earlier
+    /// run's table, checked to be this study's.
+    Samples(&'a Path),
+}
+
+/// Where a study's outputs came from, for its metadata.
+enum Origin<'a> {
+    Ran(&'a Backend),
+    /// Read from this table (with its metadata).
+    Read(PathBuf, super::study_files::SampleTable),
+}
+
+impl Origin<'_> {
+    /// The study's metadata: run here, its own (with the content hash); read back, the table's
+    /// (what ran, where, on which backend) with this study's fields and where it was read from.
+    fn metadata(
+        &self,
+        ran: impl FnOnce(&Backend) -> String,
+        hash: &str,
+        study: &[(&str, serde_json::Value)],
+    ) -> String {
+        match self {
+            Origin::Ran(backend) => with_hash(ran(backend), hash, None),
+            Origin::Read(file, table) => {
+                // This run's provenance first, then what the table records of its own run.
+                let mut m = crate::run::output::meta::provenance_fields();
+                for (k, v) in &table.meta {
+                    if !m.contains_key(k) && k != "merged_from" {
+                        m.insert(k.clone(), v.clone());
+                    }
+                }
+                for (k, v) in study {
+                    m.insert(k.to_string(), v.clone());
+                }
+                m.insert(
+                    "from_samples".into(),
+                    serde_json::json!(file.display().to_string()),
+                );
+                m.insert(
+                    "samples_metadata".into(),
+                    serde_json::json!(table.meta_path.display().to_string()),
+                );
+                if let Some(from) = table.meta.get("merged_from") {
+                    m.insert("samples_merged_from".into(), from.clone());
+                }
+                crate::run::output::meta::to_json(&m)
+            }
+        }
+    }
+}
+
+/// A shard's metadata: the study's fields, its content hash and the shard record.
+fn with_hash(meta: String, hash: &str, shard: Option<serde_json::Value>) -> String {
+    let mut m: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&meta).expect("the study's metadata is JSON");
+    m.insert("content_hash".into(), serde_json::json!(hash));
+    if let Some(s) = shard {
+        m.insert("shard".into(), s);
+    }
+    crate::run::output::meta::to_json(&m)
+}
+
 /// Runs a sensitivity study and writes `indices.csv`, `samples.csv`, `indices.png`/`.svg` and
-/// `sensitivity.meta.json` to `out_dir`; returns the study and the files written.
+/// `sensitivity.meta.json` to `out_dir`; returns the study and the files written. A shard
+/// writes only its rows, as `samples.csv` with `samples.meta.json`.
 pub fn sensitivity(
     sc: &Scenario,
     objective: &Objective,
     settings: &Settings,
-    backend: &Backend,
+    source: Source,
     out_dir: &Path,
-    progress: &dyn crate::run::Progress,
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
@@ -95,7 +166,77 @@ pub fn sensitivity(
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let result = crate::explore::sensitivity::run(sc, objective, settings, backend, progress)?;
+    let design = crate::explore::sensitivity::design(sc, settings)?;
+    let study_fields = vec![
+        (
+            "method",
+            serde_json::json!(match settings.method {
+                Method::Sobol => "sobol",
+                Method::Morris => "morris",
+            }),
+        ),
+        ("samples", serde_json::json!(settings.samples)),
+        ("seed", serde_json::json!(settings.seed)),
+    ];
+    // What the design depends on (not the bootstrap, which only the analysis uses).
+    let key = format!(
+        "sensitivity {:?} samples {} levels {} seed {}",
+        settings.method,
+        settings.samples,
+        if settings.method == Method::Morris {
+            settings.levels
+        } else {
+            0
+        },
+        settings.seed
+    );
+    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &design.points, &key)?;
+    let (result, origin) = match source {
+        Source::Run {
+            backend,
+            progress,
+            shard: Some(shard),
+        } => {
+            let range = shard.range(&work);
+            let part = crate::explore::sensitivity::evaluate_part(
+                sc,
+                objective,
+                &design,
+                range.clone(),
+                backend,
+                progress,
+            )?;
+            let samples = out_dir.join("samples.csv");
+            let meta = out_dir.join("samples.meta.json");
+            write_atomically(&samples, &part.samples_csv()?)?;
+            let record = super::study_files::shard_record(shard, &range, design.points.len());
+            let fields =
+                study_metadata(sc, objective, backend, &part.stats, study_fields, &warnings);
+            write_atomically(&meta, with_hash(fields, &hash, Some(record)).as_bytes())?;
+            return Ok((part, vec![samples, meta]));
+        }
+        Source::Run {
+            backend,
+            progress,
+            shard: None,
+        } => {
+            let all = 0..design.points.len();
+            let part = crate::explore::sensitivity::evaluate_part(
+                sc, objective, &design, all, backend, progress,
+            )?;
+            (part.analysed(&design, settings)?, Origin::Ran(backend))
+        }
+        Source::Samples(file) => {
+            let table =
+                super::study_files::read_sample_table(file, "sensitivity.meta.json", &hash)?;
+            let mut part = Sensitivity::from_samples_csv(&table.text, file, &design, objective)?;
+            part.stats = super::study_files::recorded_stats(&table.meta);
+            (
+                part.analysed(&design, settings)?,
+                Origin::Read(file.to_path_buf(), table),
+            )
+        }
+    };
     // Nothing is written unless some index is defined.
     if !result.indices.iter().any(|r| r.value.is_finite()) {
         let values: Vec<f64> = result
@@ -119,30 +260,30 @@ pub fn sensitivity(
             )
         }));
     }
-    write_atomically(&out_dir.join("samples.csv"), &result.samples_csv()?)?;
+    let samples_path = out_dir.join("samples.csv");
+    // The table read back is written again only where it is not that table itself (it then
+    // holds the same bytes: every value is written in shortest round-trip digits).
+    if !matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &samples_path)) {
+        write_atomically(&samples_path, &result.samples_csv()?)?;
+    }
     write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
-    write_atomically(
-        &out_dir.join("sensitivity.meta.json"),
-        study_metadata(
-            sc,
-            objective,
-            backend,
-            &result.stats,
-            vec![
-                (
-                    "method",
-                    serde_json::json!(match settings.method {
-                        Method::Sobol => "sobol",
-                        Method::Morris => "morris",
-                    }),
-                ),
-                ("samples", serde_json::json!(settings.samples)),
-                ("seed", serde_json::json!(settings.seed)),
-            ],
-            &warnings,
-        )
-        .as_bytes(),
-    )?;
+    let mut study_fields = study_fields;
+    study_fields.push(("bootstrap", serde_json::json!(settings.bootstrap)));
+    let meta = origin.metadata(
+        |backend| {
+            study_metadata(
+                sc,
+                objective,
+                backend,
+                &result.stats,
+                study_fields.clone(),
+                &warnings,
+            )
+        },
+        &hash,
+        &study_fields,
+    );
+    write_atomically(&out_dir.join("sensitivity.meta.json"), meta.as_bytes())?;
     let names: Vec<String> = result
         .axes
         .iter()
@@ -205,9 +346,8 @@ pub fn map(
     sc: &Scenario,
     objective: &Objective,
     args: &MapArgs,
-    backend: &Backend,
+    source: Source,
     out_dir: &Path,
-    progress: &dyn crate::run::Progress,
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;
@@ -222,25 +362,96 @@ pub fn map(
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let map: Map =
-        crate::explore::map::run(sc, objective, args.x, args.y, args.steps, backend, progress)?;
-    write_atomically(&out_dir.join("map.csv"), &map.csv()?)?;
-    write_atomically(
-        &out_dir.join("map.meta.json"),
-        study_metadata(
-            sc,
-            objective,
+    let grid = crate::explore::map::grid(sc, args.x, args.y, args.steps)?;
+    let study_fields = vec![
+        ("x", serde_json::json!(grid.x.param.name())),
+        ("y", serde_json::json!(grid.y.param.name())),
+        ("steps", serde_json::json!(args.steps)),
+    ];
+    let key = format!("map x {} y {} steps {}", args.x, args.y, args.steps);
+    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &grid.points, &key)?;
+    let map_csv = out_dir.join("map.csv");
+    let (map, origin) = match source {
+        Source::Run {
             backend,
-            &map.stats,
-            vec![
-                ("x", serde_json::json!(map.x.param.name())),
-                ("y", serde_json::json!(map.y.param.name())),
-                ("steps", serde_json::json!(args.steps)),
-            ],
-            &warnings,
-        )
-        .as_bytes(),
-    )?;
+            progress,
+            shard: Some(shard),
+        } => {
+            let range = shard.range(&work);
+            let (cells, stats) = if range.is_empty() {
+                (Vec::new(), crate::explore::study::RunStats::none())
+            } else {
+                crate::explore::study::evaluate(
+                    sc,
+                    objective,
+                    &grid.points[range.clone()],
+                    backend,
+                    progress,
+                )?
+            };
+            let table = crate::explore::map::table(
+                objective,
+                &grid.x,
+                &grid.y,
+                &grid.xs,
+                &grid.ys,
+                range.start,
+                &cells,
+            )?;
+            let meta = out_dir.join("map.meta.json");
+            write_atomically(&map_csv, &table)?;
+            let record = super::study_files::shard_record(shard, &range, grid.points.len());
+            let fields = study_metadata(sc, objective, backend, &stats, study_fields, &warnings);
+            write_atomically(&meta, with_hash(fields, &hash, Some(record)).as_bytes())?;
+            eprintln!(
+                "shard {}/{}: {} of the {} cells",
+                shard.index,
+                shard.count,
+                cells.len(),
+                grid.points.len()
+            );
+            return Ok(vec![map_csv, meta]);
+        }
+        Source::Run {
+            backend,
+            progress,
+            shard: None,
+        } => {
+            let (cells, stats) =
+                crate::explore::study::evaluate(sc, objective, &grid.points, backend, progress)?;
+            (
+                Map::from_cells(objective, grid, cells, stats),
+                Origin::Ran(backend),
+            )
+        }
+        Source::Samples(file) => {
+            let table = super::study_files::read_sample_table(file, "map.meta.json", &hash)?;
+            let cells = Map::cells_from_csv(&table.text, file, &grid, objective)?;
+            let stats = super::study_files::recorded_stats(&table.meta);
+            (
+                Map::from_cells(objective, grid, cells, stats),
+                Origin::Read(file.to_path_buf(), table),
+            )
+        }
+    };
+    if !matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &map_csv)) {
+        write_atomically(&map_csv, &map.csv()?)?;
+    }
+    let meta = origin.metadata(
+        |backend| {
+            study_metadata(
+                sc,
+                objective,
+                backend,
+                &map.stats,
+                study_fields.clone(),
+                &warnings,
+            )
+        },
+        &hash,
+        &study_fields,
+    );
+    write_atomically(&out_dir.join("map.meta.json"), meta.as_bytes())?;
     let axis = |r: &Range| Axis {
         label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
         log: r.log,

@@ -1,6 +1,7 @@
-//! `frictionmap merge`: the tables of a sharded `simulate` run (`--shard K/N`), checked to be
-//! one run's complete, non-overlapping set, joined in shard order into the table the
-//! unsharded run writes, with a metadata file beside it.
+//! `frictionmap merge`: the tables of a sharded `simulate`, `map` or `sensitivity` run
+//! (`--shard K/N`), checked to be one run's complete, non-overlapping set, joined in shard order
+//! into the table the unsharded run writes, with a metadata file beside it. A study's merged
+//! table is then analysed with `--from-samples`.
 
 use crate::error::Error;
 use crate::run::output::meta::{metadata_path, to_json};
@@ -18,29 +19,34 @@ struct Part {
     end: usize,
     total: usize,
     hash: String,
+    /// What the shard record counts: simulate's instances, or a study's rows.
+    unit: &'static str,
 }
 
 /// The tables named: files as given, and in a folder every `*.csv` with a metadata file
-/// beside it that says it is a shard (other tables there are left alone).
+/// beside it that says it is a shard (other tables there are left alone), or where it has none,
+/// those of its subfolders (one per study shard).
 fn inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| Error::io(p, e))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "csv"))
-                .filter(|f| {
-                    std::fs::read_to_string(metadata_path(f))
-                        .ok()
-                        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-                        .is_some_and(|v| v.get("shard").is_some())
-                })
-                .collect();
-            found.sort();
+            let mut found = shard_tables_in(p)?;
+            if found.is_empty() {
+                // A study's shards each have a folder of their own (--out-dir): look one level
+                // down.
+                let mut dirs: Vec<PathBuf> = std::fs::read_dir(p)
+                    .map_err(|e| Error::io(p, e))?
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|d| d.is_dir())
+                    .collect();
+                dirs.sort();
+                for d in dirs {
+                    found.extend(shard_tables_in(&d)?);
+                }
+            }
             if found.is_empty() {
                 return Err(Error::input(format!(
-                    "{}: no shard tables there (a FILE.csv with FILE.meta.json written by simulate --shard)",
+                    "{}: no shard tables there (a FILE.csv with FILE.meta.json written by simulate, map or sensitivity --shard)",
                     p.display()
                 )));
             }
@@ -53,6 +59,23 @@ fn inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
         return Err(Error::input("merge: name the shard tables or their folder"));
     }
     Ok(out)
+}
+
+/// The `*.csv` files of a folder whose metadata beside them says they are shards, sorted.
+fn shard_tables_in(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|f| f.extension().is_some_and(|x| x == "csv"))
+        .filter(|f| {
+            std::fs::read_to_string(metadata_path(f))
+                .ok()
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+                .is_some_and(|v| v.get("shard").is_some())
+        })
+        .collect();
+    found.sort();
+    Ok(found)
 }
 
 fn read_part(csv: &Path) -> Result<Part, Error> {
@@ -76,14 +99,21 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
         .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
     let not_shard = || {
         Error::input(format!(
-            "{}: not a shard (its metadata has no \"shard\" record); merge takes the tables of simulate --shard K/N",
+            "{}: not a shard (its metadata has no \"shard\" record); merge takes the tables of simulate, map or sensitivity --shard K/N",
             csv.display()
         ))
     };
     let shard = meta.get("shard").ok_or_else(not_shard)?;
+    // simulate's shards count instances; a study's (map, sensitivity) count its table's rows.
+    let rows = shard.get("first_row").is_some();
     let field = |k: &str| -> Result<usize, Error> {
+        let key = if rows {
+            k.replace("instances", "rows").replace("instance", "row")
+        } else {
+            k.to_string()
+        };
         shard
-            .get(k)
+            .get(&key)
             .and_then(Value::as_u64)
             .map(|v| v as usize)
             .ok_or_else(not_shard)
@@ -102,6 +132,7 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
         total: field("total_instances")?,
         hash,
         meta,
+        unit: if rows { "row" } else { "instance" },
     })
 }
 
@@ -200,9 +231,10 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     for p in &parts {
         if p.first != next {
             return Err(Error::input(format!(
-                "{}: shard {} starts at instance {} where {next} was expected; the shards overlap or leave a gap",
+                "{}: shard {} starts at {} {} where {next} was expected; the shards overlap or leave a gap",
                 p.csv.display(),
                 p.index,
+                p.unit,
                 p.first
             )));
         }
@@ -225,9 +257,10 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
         let n = body.lines().count();
         if n != p.end - p.first {
             return Err(Error::input(format!(
-                "{}: {n} rows where shard {} holds instances {} to {} ({} rows): the table is incomplete or was edited",
+                "{}: {n} rows where shard {} holds {}s {} to {} ({} rows): the table is incomplete or was edited",
                 p.csv.display(),
                 p.index,
+                p.unit,
                 p.first,
                 p.end,
                 p.end - p.first
@@ -242,7 +275,8 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     }
     if next != total {
         return Err(Error::input(format!(
-            "the shards end at instance {next} of {total}"
+            "the shards end at {} {next} of {total}",
+            parts[0].unit
         )));
     }
     // The merged run's metadata: the first shard's, without its shard record, with the counts

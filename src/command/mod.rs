@@ -11,5 +11,6 @@ mod optimise_pictures;
 pub mod pareto;
 pub mod rerun;
 pub mod simulate;
+pub mod study_files;
 pub mod terminal;
 pub mod trace;

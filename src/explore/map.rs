@@ -58,7 +58,6 @@ pub fn check_steps(steps: usize) -> Result<(), Error> {
     Ok(())
 }
 
-/// Computes a map on a `steps` × `steps` grid.
 /// The two ranges of the `[space]` a map spans, checked (before any backend is opened).
 pub fn axes(scenario: &Scenario, x: &str, y: &str) -> Result<(Range, Range), Error> {
     let xr = axis(scenario, x, "--x")?;
@@ -71,15 +70,17 @@ pub fn axes(scenario: &Scenario, x: &str, y: &str) -> Result<(Range, Range), Err
     Ok((xr, yr))
 }
 
-pub fn run(
-    scenario: &Scenario,
-    objective: &Objective,
-    x: &str,
-    y: &str,
-    steps: usize,
-    backend: &Backend,
-    progress: &dyn crate::run::Progress,
-) -> Result<Map, Error> {
+/// A map's grid: its axes, their values and the points, row by row (y outer, x inner).
+pub struct Grid {
+    pub x: Range,
+    pub y: Range,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub points: Vec<ParamValues>,
+}
+
+/// The `steps` × `steps` grid of a map (the same for every shard of it).
+pub fn grid(scenario: &Scenario, x: &str, y: &str, steps: usize) -> Result<Grid, Error> {
     let (xr, yr) = axes(scenario, x, y)?;
     check_steps(steps)?;
     let xs = spaced(xr.from, xr.to, steps, xr.log);
@@ -93,17 +94,145 @@ pub fn run(
             points.push(p);
         }
     }
-    let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
-    let evaluations = evals.chunks(steps).map(|row| row.to_vec()).collect();
-    Ok(Map {
-        objective: objective.clone(),
+    Ok(Grid {
         x: xr,
         y: yr,
         xs,
         ys,
-        evaluations,
-        stats,
+        points,
     })
+}
+
+/// Computes a map on a `steps` × `steps` grid.
+pub fn run(
+    scenario: &Scenario,
+    objective: &Objective,
+    x: &str,
+    y: &str,
+    steps: usize,
+    backend: &Backend,
+    progress: &dyn crate::run::Progress,
+) -> Result<Map, Error> {
+    let g = grid(scenario, x, y, steps)?;
+    let (evals, stats) = evaluate(scenario, objective, &g.points, backend, progress)?;
+    Ok(Map::from_cells(objective, g, evals, stats))
+}
+
+impl Map {
+    /// The map of a grid from its cells' evaluations, row by row.
+    pub fn from_cells(
+        objective: &Objective,
+        g: Grid,
+        cells: Vec<Evaluation>,
+        stats: super::study::RunStats,
+    ) -> Map {
+        let steps = g.xs.len();
+        Map {
+            objective: objective.clone(),
+            evaluations: cells.chunks(steps).map(|row| row.to_vec()).collect(),
+            x: g.x,
+            y: g.y,
+            xs: g.xs,
+            ys: g.ys,
+            stats,
+        }
+    }
+
+    /// The cells of a map read back from its map.csv (a merged table of shards, or an earlier
+    /// run's): every row must be the grid's, in order; the values are read as written
+    /// (shortest round-trip digits, so exactly), an empty cell as none.
+    pub fn cells_from_csv(
+        text: &str,
+        file: &std::path::Path,
+        g: &Grid,
+        objective: &Objective,
+    ) -> Result<Vec<Evaluation>, Error> {
+        let header = header(objective, &g.x, &g.y);
+        let at = |row: usize, why: String| {
+            Error::input(format!("{}: row {}: {why}", file.display(), row + 1))
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(text.as_bytes());
+        let mut records = reader.records();
+        let head = records
+            .next()
+            .ok_or_else(|| Error::input(format!("{}: empty, not a map table", file.display())))?
+            .map_err(|e| at(0, e.to_string()))?;
+        if head.iter().ne(header.iter().map(String::as_str)) {
+            return Err(Error::input(format!(
+                "{}: its columns are {:?}, but this map's are {:?} (another metric, case, baseline, seeds or axes?)",
+                file.display(),
+                head.iter().collect::<Vec<_>>(),
+                header
+            )));
+        }
+        let steps = g.xs.len();
+        let mut cells = Vec::with_capacity(g.points.len());
+        for (c, rec) in records.enumerate() {
+            let rec = rec.map_err(|e| at(c + 1, e.to_string()))?;
+            if c >= g.points.len() {
+                return Err(at(
+                    c + 1,
+                    format!("the grid has {} cells; the table has more", g.points.len()),
+                ));
+            }
+            let want = [format_value(g.xs[c % steps]), format_value(g.ys[c / steps])];
+            if rec.len() != header.len() || rec.iter().take(2).ne(want.iter().map(String::as_str)) {
+                return Err(at(
+                    c + 1,
+                    format!(
+                        "{:?} is not cell {c} of this grid ({want:?}): another scenario or --steps",
+                        rec.iter().take(2).collect::<Vec<_>>()
+                    ),
+                ));
+            }
+            let number = |col: usize| -> Result<Option<f64>, Error> {
+                let cell = &rec[col];
+                if cell.is_empty() {
+                    return Ok(None);
+                }
+                cell.parse::<f64>()
+                    .map(Some)
+                    .map_err(|_| at(c + 1, format!("{}: {cell:?} is not a number", header[col])))
+            };
+            let mut col = 3;
+            let mut next = || -> Result<Option<f64>, Error> {
+                col += 1;
+                number(col - 1)
+            };
+            let value = number(2)?.unwrap_or(f64::NAN);
+            let (case_metric, baseline_metric) = if objective.baseline.is_some() {
+                (next()?, next()?)
+            } else {
+                (None, None)
+            };
+            let (se, ci95) = if objective.seeds > 1 {
+                let se = next()?;
+                let lo = next()?;
+                let hi = next()?;
+                (se, lo.zip(hi))
+            } else {
+                (None, None)
+            };
+            cells.push(Evaluation {
+                value,
+                case_metric,
+                baseline_metric,
+                se,
+                ci95,
+            });
+        }
+        if cells.len() != g.points.len() {
+            return Err(Error::input(format!(
+                "{}: {} cells where the grid has {}: the table is incomplete",
+                file.display(),
+                cells.len(),
+                g.points.len()
+            )));
+        }
+        Ok(cells)
+    }
 }
 
 impl Map {
@@ -135,60 +264,87 @@ impl Map {
     /// means over the seeds, then the output's standard error and 95 % interval; over a
     /// `[sweep]`, each aggregated over its conditions like the output).
     pub fn csv(&self) -> Result<Vec<u8>, Error> {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        let err = |e: csv::Error| Error::input(format!("writing map.csv: {e}"));
-        // Over a [sweep], each case's metric is aggregated like the output: max(M):case.
-        let metric = match self.objective.over_sweep {
-            Some(a) => format!("{}({})", a.name(), self.objective.metric.name()),
-            None => self.objective.metric.name().to_string(),
-        };
-        let mut header = vec![
-            self.x.param.name().to_string(),
-            self.y.param.name().to_string(),
-            self.objective.label(),
-        ];
-        if let Some(b) = &self.objective.baseline {
-            header.push(format!(
-                "{metric}:{}",
-                self.objective.case.clone().unwrap_or_default()
-            ));
-            header.push(format!("{metric}:{b}"));
-        }
-        let seeds = self.objective.seeds > 1;
-        if seeds {
-            let label = self.objective.label();
-            header.extend([
-                format!("{label}_se"),
-                format!("{label}_ci_low"),
-                format!("{label}_ci_high"),
-            ]);
-        }
-        w.write_record(&header).map_err(err)?;
-        let cell = |v: Option<f64>| {
-            v.filter(|x| x.is_finite())
-                .map(format_value)
-                .unwrap_or_default()
-        };
-        for (iy, row) in self.evaluations.iter().enumerate() {
-            for (ix, e) in row.iter().enumerate() {
-                let mut r = vec![
-                    format_value(self.xs[ix]),
-                    format_value(self.ys[iy]),
-                    cell(Some(e.value)),
-                ];
-                if self.objective.baseline.is_some() {
-                    r.push(cell(e.case_metric));
-                    r.push(cell(e.baseline_metric));
-                }
-                if seeds {
-                    r.push(cell(e.se));
-                    r.push(cell(e.ci95.map(|c| c.0)));
-                    r.push(cell(e.ci95.map(|c| c.1)));
-                }
-                w.write_record(&r).map_err(err)?;
-            }
-        }
-        w.into_inner()
-            .map_err(|e| Error::input(format!("writing map.csv: {e}")))
+        let cells: Vec<Evaluation> = self.evaluations.iter().flatten().copied().collect();
+        table(
+            &self.objective,
+            &self.x,
+            &self.y,
+            &self.xs,
+            &self.ys,
+            0,
+            &cells,
+        )
     }
+}
+
+/// The columns of map.csv.
+fn header(objective: &Objective, x: &Range, y: &Range) -> Vec<String> {
+    // Over a [sweep], each case's metric is aggregated like the output: max(M):case.
+    let metric = match objective.over_sweep {
+        Some(a) => format!("{}({})", a.name(), objective.metric.name()),
+        None => objective.metric.name().to_string(),
+    };
+    let mut header = vec![
+        x.param.name().to_string(),
+        y.param.name().to_string(),
+        objective.label(),
+    ];
+    if let Some(b) = &objective.baseline {
+        header.push(format!(
+            "{metric}:{}",
+            objective.case.clone().unwrap_or_default()
+        ));
+        header.push(format!("{metric}:{b}"));
+    }
+    if objective.seeds > 1 {
+        let label = objective.label();
+        header.extend([
+            format!("{label}_se"),
+            format!("{label}_ci_low"),
+            format!("{label}_ci_high"),
+        ]);
+    }
+    header
+}
+
+/// map.csv's header and the rows of cells `first …` (row by row over the grid of `xs` and
+/// `ys`): the whole map, or a shard's part of it.
+pub fn table(
+    objective: &Objective,
+    x: &Range,
+    y: &Range,
+    xs: &[f64],
+    ys: &[f64],
+    first: usize,
+    cells: &[Evaluation],
+) -> Result<Vec<u8>, Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::input(format!("writing map.csv: {e}"));
+    w.write_record(header(objective, x, y)).map_err(err)?;
+    let cell = |v: Option<f64>| {
+        v.filter(|x| x.is_finite())
+            .map(format_value)
+            .unwrap_or_default()
+    };
+    let steps = xs.len();
+    for (j, e) in cells.iter().enumerate() {
+        let c = first + j;
+        let mut r = vec![
+            format_value(xs[c % steps]),
+            format_value(ys[c / steps]),
+            cell(Some(e.value)),
+        ];
+        if objective.baseline.is_some() {
+            r.push(cell(e.case_metric));
+            r.push(cell(e.baseline_metric));
+        }
+        if objective.seeds > 1 {
+            r.push(cell(e.se));
+            r.push(cell(e.ci95.map(|c| c.0)));
+            r.push(cell(e.ci95.map(|c| c.1)));
+        }
+        w.write_record(&r).map_err(err)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::input(format!("writing map.csv: {e}")))
 }

@@ -5,6 +5,7 @@
 //! studies built on the batch engine: [`study`] (evaluate an output of interest at many points),
 //! [`sensitivity`] and [`map`](mod@map); [`space`] samples a scenario's `[space]`. [`cmaes`] is
 //! the batch ask/tell optimiser (with IPOP restarts) that design optimisation is built on.
+//! [`shard`](mod@shard) splits a study's points among the tasks of an array job.
 
 pub mod cmaes;
 pub mod design;
@@ -14,6 +15,7 @@ pub mod nsga2;
 pub mod optimise;
 pub mod pareto;
 pub mod sensitivity;
+pub mod shard;
 pub mod sobol_indices;
 pub mod space;
 pub mod study;

@@ -45,6 +45,14 @@ pub const MAX_LEVELS: usize = 1000;
 pub const MAX_BOOTSTRAP: usize = 100_000;
 
 impl Settings {
+    /// The runs of the design over d parameters: N (d + 2) for Sobol', r (d + 1) for Morris.
+    pub fn design_size(&self, d: usize) -> usize {
+        match self.method {
+            Method::Sobol => self.samples * (d + 2),
+            Method::Morris => self.samples * (d + 1),
+        }
+    }
+
     /// Refuses sizes that cannot give indices or would not fit in memory, before anything is
     /// sampled; the message names the option, the value and the allowed range.
     pub fn check(&self) -> Result<(), Error> {
@@ -99,6 +107,8 @@ pub struct Sensitivity {
     pub indices: Vec<IndexRow>,
     /// (label columns, point, value) of every evaluated point, in evaluation order.
     pub samples: Vec<(Vec<String>, ParamValues, f64)>,
+    /// The first sample's number in the design (0 unless this is a shard's part).
+    pub first_sample: usize,
     pub sample_label_columns: Vec<&'static str>,
     /// With several seeds per point, each sample's standard error over its seeds (its value
     /// is then their mean); `None` with one seed.
@@ -117,7 +127,7 @@ fn space(scenario: &Scenario) -> Result<Vec<Range>, Error> {
     Ok(scenario.space.clone())
 }
 
-fn require_finite(values: &[f64], objective: &Objective) -> Result<(), Error> {
+fn require_finite_labelled(values: &[f64], label: &str) -> Result<(), Error> {
     let bad: Vec<usize> = (0..values.len())
         .filter(|&i| !values[i].is_finite())
         .collect();
@@ -129,9 +139,71 @@ fn require_finite(values: &[f64], objective: &Objective) -> Result<(), Error> {
          narrow the [space] or lower dt",
         bad.len(),
         values.len(),
-        objective.label(),
+        label,
         bad[0]
     )))
+}
+
+/// A study's design: its points in evaluation order, each with its labels in samples.csv.
+pub struct Design {
+    pub axes: Vec<Range>,
+    pub labels: Vec<Vec<String>>,
+    pub points: Vec<ParamValues>,
+    pub label_columns: Vec<&'static str>,
+    kind: DesignKind,
+}
+
+enum DesignKind {
+    Sobol(super::design::SaltelliDesign),
+    Morris(super::morris::MorrisDesign),
+}
+
+/// The design of a study (the same for every shard of it: it depends on the scenario and the
+/// settings alone).
+pub fn design(scenario: &Scenario, settings: &Settings) -> Result<Design, Error> {
+    settings.check()?;
+    let axes = space(scenario)?;
+    let d = axes.len();
+    let names: Vec<String> = axes.iter().map(|a| a.param.name().to_string()).collect();
+    match settings.method {
+        Method::Sobol => {
+            let design = saltelli(settings.samples, d, settings.seed)?;
+            let (labels, unit): (Vec<Vec<String>>, Vec<Vec<f64>>) = design
+                .rows()
+                .map(|r| {
+                    let label = match r.block {
+                        SaltelliBlock::A => "A".to_string(),
+                        SaltelliBlock::B => "B".to_string(),
+                        SaltelliBlock::Ab(i) => format!("AB:{}", names[i]),
+                    };
+                    (vec![label], r.point.to_vec())
+                })
+                .unzip();
+            let points = points_from_unit(scenario, &axes, &unit);
+            Ok(Design {
+                axes,
+                labels,
+                points,
+                label_columns: vec!["matrix"],
+                kind: DesignKind::Sobol(design),
+            })
+        }
+        Method::Morris => {
+            let design = morris(settings.samples, d, settings.levels, settings.seed)?;
+            let points = points_from_unit(scenario, &axes, &design.points);
+            let labels = design
+                .labels()
+                .map(|t| vec![t.0.to_string(), t.1.to_string()])
+                .collect();
+            Ok(Design {
+                axes,
+                labels,
+                points,
+                label_columns: vec!["trajectory", "step"],
+                kind: DesignKind::Morris(design),
+            })
+        }
+    }
 }
 
 /// Runs a study.
@@ -142,106 +214,226 @@ pub fn run(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<Sensitivity, Error> {
-    settings.check()?;
-    let axes = space(scenario)?;
-    let d = axes.len();
-    let names: Vec<String> = axes.iter().map(|a| a.param.name().to_string()).collect();
-    match settings.method {
-        Method::Sobol => {
-            let design = saltelli(settings.samples, d, settings.seed)?;
-            let rows: Vec<(Vec<String>, Vec<f64>)> = design
-                .rows()
-                .map(|r| {
-                    let label = match r.block {
-                        SaltelliBlock::A => "A".to_string(),
-                        SaltelliBlock::B => "B".to_string(),
-                        SaltelliBlock::Ab(i) => format!("AB:{}", names[i]),
-                    };
-                    (vec![label], r.point.to_vec())
-                })
-                .collect();
-            let unit: Vec<Vec<f64>> = rows.iter().map(|r| r.1.clone()).collect();
-            let points = points_from_unit(scenario, &axes, &unit);
-            let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
-            let values: Vec<f64> = evals.iter().map(|e| e.value).collect();
-            require_finite(&values, objective)?;
-            let (f_a, f_b, f_ab) = design.split_outputs(&values)?;
-            let idx = sobol_analyze(&f_a, &f_b, &f_ab, settings.bootstrap, settings.seed)?;
-            let mut indices = Vec::new();
-            for (i, name) in names.iter().enumerate() {
-                indices.push(IndexRow {
-                    parameter: name.clone(),
-                    index: "S1".into(),
-                    value: idx.s1[i],
-                    ci: Some(idx.s1_ci[i]),
-                });
-                indices.push(IndexRow {
-                    parameter: name.clone(),
-                    index: "ST".into(),
-                    value: idx.st[i],
-                    ci: Some(idx.st_ci[i]),
-                });
-            }
-            let samples = rows
-                .into_iter()
-                .zip(points)
-                .zip(values)
-                .map(|((r, p), v)| (r.0, p, v))
-                .collect();
-            Ok(Sensitivity {
-                objective: objective.label(),
-                axes,
-                indices,
-                samples,
-                sample_label_columns: vec!["matrix"],
-                sample_se: (objective.seeds > 1).then(|| evals.iter().map(|e| e.se).collect()),
-                stats,
-            })
+    let design = design(scenario, settings)?;
+    let part = evaluate_part(
+        scenario,
+        objective,
+        &design,
+        0..design.points.len(),
+        backend,
+        progress,
+    )?;
+    part.analysed(&design, settings)
+}
+
+/// Evaluates the samples `range` of a design (a shard's part, or all of them) without
+/// computing indices: `indices` is empty.
+pub fn evaluate_part(
+    scenario: &Scenario,
+    objective: &Objective,
+    design: &Design,
+    range: std::ops::Range<usize>,
+    backend: &Backend,
+    progress: &dyn crate::run::Progress,
+) -> Result<Sensitivity, Error> {
+    let points = &design.points[range.clone()];
+    let (evals, stats) = if points.is_empty() {
+        (Vec::new(), super::study::RunStats::none())
+    } else {
+        evaluate(scenario, objective, points, backend, progress)?
+    };
+    let samples = design.labels[range.clone()]
+        .iter()
+        .zip(points)
+        .zip(&evals)
+        .map(|((l, p), e)| (l.clone(), *p, e.value))
+        .collect();
+    Ok(Sensitivity {
+        objective: objective.label(),
+        axes: design.axes.clone(),
+        indices: Vec::new(),
+        samples,
+        first_sample: range.start,
+        sample_label_columns: design.label_columns.clone(),
+        sample_se: (objective.seeds > 1).then(|| evals.iter().map(|e| e.se).collect()),
+        stats,
+    })
+}
+
+impl Sensitivity {
+    /// The indices of a study whose samples are all here (in the design's order).
+    pub fn analysed(mut self, design: &Design, settings: &Settings) -> Result<Sensitivity, Error> {
+        if self.first_sample != 0 || self.samples.len() != design.points.len() {
+            return Err(Error::input(format!(
+                "the indices need all {} samples of the design; {} are here, from sample {}",
+                design.points.len(),
+                self.samples.len(),
+                self.first_sample
+            )));
         }
-        Method::Morris => {
-            let design = morris(settings.samples, d, settings.levels, settings.seed)?;
-            let points = points_from_unit(scenario, &axes, &design.points);
-            let (evals, stats) = evaluate(scenario, objective, &points, backend, progress)?;
-            let values: Vec<f64> = evals.iter().map(|e| e.value).collect();
-            require_finite(&values, objective)?;
-            let idx = morris_analyze(&design, &values, settings.bootstrap, settings.seed)?;
-            let mut indices = Vec::new();
-            for (i, name) in names.iter().enumerate() {
-                indices.push(IndexRow {
-                    parameter: name.clone(),
-                    index: "mu".into(),
-                    value: idx.mu[i],
-                    ci: None,
-                });
-                indices.push(IndexRow {
-                    parameter: name.clone(),
-                    index: "mu_star".into(),
-                    value: idx.mu_star[i],
-                    ci: Some(idx.mu_star_ci[i]),
-                });
-                indices.push(IndexRow {
-                    parameter: name.clone(),
-                    index: "sigma".into(),
-                    value: idx.sigma[i],
-                    ci: None,
-                });
+        let values: Vec<f64> = self.samples.iter().map(|s| s.2).collect();
+        require_finite_labelled(&values, &self.objective)?;
+        let names: Vec<String> = design
+            .axes
+            .iter()
+            .map(|a| a.param.name().to_string())
+            .collect();
+        let mut indices = Vec::new();
+        match &design.kind {
+            DesignKind::Sobol(d) => {
+                let (f_a, f_b, f_ab) = d.split_outputs(&values)?;
+                let idx = sobol_analyze(&f_a, &f_b, &f_ab, settings.bootstrap, settings.seed)?;
+                for (i, name) in names.iter().enumerate() {
+                    indices.push(IndexRow {
+                        parameter: name.clone(),
+                        index: "S1".into(),
+                        value: idx.s1[i],
+                        ci: Some(idx.s1_ci[i]),
+                    });
+                    indices.push(IndexRow {
+                        parameter: name.clone(),
+                        index: "ST".into(),
+                        value: idx.st[i],
+                        ci: Some(idx.st_ci[i]),
+                    });
+                }
             }
-            let samples = design
-                .labels()
-                .zip(points)
-                .zip(values)
-                .map(|((t, p), v)| (vec![t.0.to_string(), t.1.to_string()], p, v))
-                .collect();
-            Ok(Sensitivity {
-                objective: objective.label(),
-                axes,
-                indices,
-                samples,
-                sample_label_columns: vec!["trajectory", "step"],
-                sample_se: (objective.seeds > 1).then(|| evals.iter().map(|e| e.se).collect()),
-                stats,
-            })
+            DesignKind::Morris(d) => {
+                let idx = morris_analyze(d, &values, settings.bootstrap, settings.seed)?;
+                for (i, name) in names.iter().enumerate() {
+                    indices.push(IndexRow {
+                        parameter: name.clone(),
+                        index: "mu".into(),
+                        value: idx.mu[i],
+                        ci: None,
+                    });
+                    indices.push(IndexRow {
+                        parameter: name.clone(),
+                        index: "mu_star".into(),
+                        value: idx.mu_star[i],
+                        ci: Some(idx.mu_star_ci[i]),
+                    });
+                    indices.push(IndexRow {
+                        parameter: name.clone(),
+                        index: "sigma".into(),
+                        value: idx.sigma[i],
+                        ci: None,
+                    });
+                }
+            }
         }
+        self.indices = indices;
+        Ok(self)
+    }
+
+    /// The samples of a design read back from its samples.csv (a merged table of shards, or
+    /// an unsharded run's): every row must be the design's, in order, with the same labels and
+    /// parameter values as this scenario and these settings give; the outputs are read as
+    /// written (shortest round-trip digits, so exactly).
+    pub fn from_samples_csv(
+        text: &str,
+        file: &std::path::Path,
+        design: &Design,
+        objective: &Objective,
+    ) -> Result<Sensitivity, Error> {
+        let expected = Sensitivity {
+            objective: objective.label(),
+            axes: design.axes.clone(),
+            indices: Vec::new(),
+            samples: Vec::new(),
+            first_sample: 0,
+            sample_label_columns: design.label_columns.clone(),
+            sample_se: (objective.seeds > 1).then(Vec::new),
+            stats: super::study::RunStats::none(),
+        };
+        let header = expected.samples_header();
+        let at = |row: usize, why: String| {
+            Error::input(format!("{}: row {}: {why}", file.display(), row + 1))
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(text.as_bytes());
+        let mut rows = reader.records();
+        let head = rows
+            .next()
+            .ok_or_else(|| Error::input(format!("{}: empty, not a samples table", file.display())))?
+            .map_err(|e| at(0, e.to_string()))?;
+        if head.iter().ne(header.iter().map(String::as_str)) {
+            return Err(Error::input(format!(
+                "{}: its columns are {:?}, but this study's samples have {:?} (another metric, case, baseline, seeds or [space]?)",
+                file.display(),
+                head.iter().collect::<Vec<_>>(),
+                header
+            )));
+        }
+        let value_col = 1 + design.label_columns.len() + design.axes.len();
+        let mut samples = Vec::with_capacity(design.points.len());
+        let mut se = Vec::new();
+        for (i, rec) in rows.enumerate() {
+            let rec = rec.map_err(|e| at(i + 1, e.to_string()))?;
+            if i >= design.points.len() {
+                return Err(at(
+                    i + 1,
+                    format!(
+                        "the design has {} samples; the table has more",
+                        design.points.len()
+                    ),
+                ));
+            }
+            let mut want = vec![i.to_string()];
+            want.extend(design.labels[i].iter().cloned());
+            want.extend(
+                design
+                    .axes
+                    .iter()
+                    .map(|a| format_value(design.points[i][a.param])),
+            );
+            if rec.len() != header.len()
+                || rec
+                    .iter()
+                    .take(value_col)
+                    .ne(want.iter().map(String::as_str))
+            {
+                return Err(at(
+                    i + 1,
+                    format!(
+                        "{:?} is not sample {i} of this design ({:?}): another scenario, method, --samples, --levels or --seed",
+                        rec.iter().take(value_col).collect::<Vec<_>>(),
+                        want
+                    ),
+                ));
+            }
+            let number = |col: usize| -> Result<Option<f64>, Error> {
+                let cell = &rec[col];
+                if cell.is_empty() {
+                    return Ok(None);
+                }
+                cell.parse::<f64>()
+                    .map(Some)
+                    .map_err(|_| at(i + 1, format!("{}: {cell:?} is not a number", header[col])))
+            };
+            samples.push((
+                design.labels[i].clone(),
+                design.points[i],
+                number(value_col)?.unwrap_or(f64::NAN),
+            ));
+            if objective.seeds > 1 {
+                se.push(number(value_col + 1)?);
+            }
+        }
+        if samples.len() != design.points.len() {
+            return Err(Error::input(format!(
+                "{}: {} samples where the design has {}: the table is incomplete",
+                file.display(),
+                samples.len(),
+                design.points.len()
+            )));
+        }
+        Ok(Sensitivity {
+            samples,
+            sample_se: expected.sample_se.map(|_| se),
+            ..expected
+        })
     }
 }
 
@@ -269,11 +461,8 @@ impl Sensitivity {
             .map_err(|e| Error::input(format!("writing indices.csv: {e}")))
     }
 
-    /// `samples.csv`: sample, the design's labels (matrix, or trajectory and step), the space
-    /// parameters, the output.
-    pub fn samples_csv(&self) -> Result<Vec<u8>, Error> {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        let err = |e: csv::Error| Error::input(format!("writing samples.csv: {e}"));
+    /// The columns of samples.csv.
+    pub fn samples_header(&self) -> Vec<String> {
         let mut header = vec!["sample".to_string()];
         header.extend(self.sample_label_columns.iter().map(|s| s.to_string()));
         header.extend(self.axes.iter().map(|a| a.param.name().to_string()));
@@ -281,9 +470,17 @@ impl Sensitivity {
         if self.sample_se.is_some() {
             header.push(format!("{}_se", self.objective));
         }
-        w.write_record(&header).map_err(err)?;
+        header
+    }
+
+    /// `samples.csv`: sample (its number in the design), the design's labels (matrix, or
+    /// trajectory and step), the space parameters, the output.
+    pub fn samples_csv(&self) -> Result<Vec<u8>, Error> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let err = |e: csv::Error| Error::input(format!("writing samples.csv: {e}"));
+        w.write_record(self.samples_header()).map_err(err)?;
         for (i, (labels, p, v)) in self.samples.iter().enumerate() {
-            let mut row = vec![i.to_string()];
+            let mut row = vec![(self.first_sample + i).to_string()];
             row.extend(labels.iter().cloned());
             row.extend(self.axes.iter().map(|a| format_value(p[a.param])));
             row.push(format_value(*v));

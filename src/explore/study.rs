@@ -264,7 +264,7 @@ impl Objective {
         }
     }
 
-    fn cases(&self) -> Vec<Option<&str>> {
+    pub(crate) fn cases(&self) -> Vec<Option<&str>> {
         let mut v = vec![self.case.as_deref()];
         if let Some(b) = &self.baseline {
             v.push(Some(b));
@@ -273,11 +273,7 @@ impl Objective {
     }
 
     /// The instances that evaluate `points`: for each needed case, every point.
-    pub(crate) fn instances(
-        &self,
-        scenario: &Scenario,
-        points: &[ParamValues],
-    ) -> Vec<InstanceSpec> {
+    pub fn instances(&self, scenario: &Scenario, points: &[ParamValues]) -> Vec<InstanceSpec> {
         let all = scenario.instances_from_points(points);
         let mut out = Vec::with_capacity(points.len() * 2);
         for case in self.cases() {
@@ -336,6 +332,19 @@ pub struct RunStats {
     pub wall_seconds: f64,
 }
 
+impl RunStats {
+    /// Nothing run (a shard with no points).
+    pub fn none() -> RunStats {
+        RunStats {
+            dt: (f64::NAN, f64::NAN),
+            instances: 0,
+            computed: 0,
+            instance_steps: 0,
+            wall_seconds: 0.0,
+        }
+    }
+}
+
 /// Evaluates the objective at every point (at each of its seeds, then their mean), in batches
 /// of [`POINTS_PER_BATCH`], each instance at its own step (chosen or checked over every
 /// instance first) and the plan costed; returns one evaluation per point and what was run.
@@ -354,10 +363,7 @@ pub fn evaluate(
     if n <= 1 {
         return evaluate_points(scenario, objective, points, backend, progress);
     }
-    let at_seeds: Vec<ParamValues> = points
-        .iter()
-        .flat_map(|p| (0..n).map(move |j| crate::run::replicates::at_seed(p, j)))
-        .collect();
+    let at_seeds = seed_expanded(points, n);
     let (evals, stats) = evaluate_points(
         scenario,
         objective,
@@ -366,6 +372,52 @@ pub fn evaluate(
         &PerPoint(progress, n),
     )?;
     Ok((evals.chunks(n).map(Evaluation::over_seeds).collect(), stats))
+}
+
+/// Each point at seeds 0 … n − 1 in turn.
+fn seed_expanded(points: &[ParamValues], n: usize) -> Vec<ParamValues> {
+    points
+        .iter()
+        .flat_map(|p| (0..n).map(move |j| crate::run::replicates::at_seed(p, j)))
+        .collect()
+}
+
+/// What [`evaluate`] runs for `points`: the objective each run takes, the points it runs (each
+/// point at each of its seeds, or at each `[sweep]` condition, in turn) and how many of them
+/// stand for one point.
+pub(crate) fn expanded(
+    scenario: &Scenario,
+    objective: &Objective,
+    points: &[ParamValues],
+) -> Result<(Objective, Vec<ParamValues>, usize), Error> {
+    if objective.over_sweep.is_some() {
+        let conditions = scenario.sweep_points()?;
+        let expanded = points
+            .iter()
+            .flat_map(|p| {
+                conditions.iter().map(move |c| {
+                    let mut q = *p;
+                    for a in &scenario.sweep {
+                        q[a.param] = c[a.param];
+                    }
+                    q
+                })
+            })
+            .collect();
+        let plain = Objective {
+            over_sweep: None,
+            ..objective.clone()
+        };
+        return Ok((plain, expanded, conditions.len()));
+    }
+    if objective.seeds > 1 {
+        return Ok((
+            objective.clone(),
+            seed_expanded(points, objective.seeds),
+            objective.seeds,
+        ));
+    }
+    Ok((objective.clone(), points.to_vec(), 1))
 }
 
 /// Progress in points where each point is evaluated `.1` times in a row (at its seeds, or at
@@ -392,24 +444,7 @@ fn evaluate_over_sweep(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
-    let conditions = scenario.sweep_points()?;
-    let nc = conditions.len();
-    let expanded: Vec<ParamValues> = points
-        .iter()
-        .flat_map(|p| {
-            conditions.iter().map(move |c| {
-                let mut q = *p;
-                for a in &scenario.sweep {
-                    q[a.param] = c[a.param];
-                }
-                q
-            })
-        })
-        .collect();
-    let plain = Objective {
-        over_sweep: None,
-        ..objective.clone()
-    };
+    let (plain, expanded, nc) = expanded(scenario, objective, points)?;
     let (evals, stats) = evaluate_points(
         scenario,
         &plain,

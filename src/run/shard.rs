@@ -146,38 +146,63 @@ pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
 
 /// Each instance's work: its steps (to the end of its window) times its model's relative step
 /// cost.
-pub fn instance_work(instances: &[InstanceSpec], steps: &[f64], job: &Job) -> Vec<f64> {
+pub fn instance_work(
+    instances: &[InstanceSpec],
+    steps: &[f64],
+    timing: &crate::engine::batch::Timing,
+) -> Vec<f64> {
     instances
         .iter()
         .zip(steps)
         .map(|(s, &dt)| {
-            let (_, k_end) = metrics_window(
-                s.modes,
-                &s.params,
-                dt,
-                job.timing.settle_time,
-                job.timing.duration,
-            );
+            let (_, k_end) =
+                metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
             k_end as f64 * relative_step_cost(s.modes.model)
         })
         .collect()
 }
 
-/// 64-bit FNV-1a, over bytes fed in order.
-struct Fnv(u64);
+/// A run's content hash: 64-bit FNV-1a over what it computes, fed in order.
+pub struct ContentHash(u64);
 
-impl Fnv {
-    fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
+impl ContentHash {
+    /// Starts with the tool's version: another version may compute other digits.
+    pub fn new() -> ContentHash {
+        let mut h = ContentHash(0xcbf2_9ce4_8422_2325);
+        h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
+        h
     }
-    fn bytes(&mut self, b: &[u8]) {
+    pub fn bytes(&mut self, b: &[u8]) {
         for &x in b {
             self.0 ^= x as u64;
             self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
-    fn f64(&mut self, v: f64) {
+    pub fn f64(&mut self, v: f64) {
         self.bytes(&v.to_bits().to_le_bytes());
+    }
+    /// An instance as it is run: case, modes, every parameter and its step.
+    pub fn instance(&mut self, s: &InstanceSpec, dt: f64) {
+        self.bytes(s.case.as_bytes());
+        self.bytes(format!("{:?}", s.modes).as_bytes());
+        for p in crate::params::PARAMS {
+            self.f64(s.params[p.id]);
+        }
+        self.f64(dt);
+    }
+    pub fn timing(&mut self, t: &crate::engine::batch::Timing) {
+        self.f64(t.duration);
+        self.f64(t.settle_time);
+    }
+    /// The hash as 16 hexadecimal digits.
+    pub fn finish(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+impl Default for ContentHash {
+    fn default() -> Self {
+        ContentHash::new()
     }
 }
 
@@ -186,11 +211,9 @@ impl Fnv {
 /// shards of the same resolved scenario (whatever its file is called) carry the same hash and
 /// any change to what is computed changes it.
 pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Error> {
-    let mut h = Fnv::new();
-    h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
+    let mut h = ContentHash::new();
     h.bytes(job.columns.header().join(",").as_bytes());
-    h.f64(job.timing.duration);
-    h.f64(job.timing.settle_time);
+    h.timing(&job.timing);
     let n = job.instances.len();
     let mut work = Vec::with_capacity(n);
     for start in (0..n).step_by(STREAM_CHUNK) {
@@ -198,16 +221,11 @@ pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Err
         let chunk = job.instances.instances(range.clone())?;
         let chunk_steps = &steps[range];
         for (s, &dt) in chunk.iter().zip(chunk_steps) {
-            h.bytes(s.case.as_bytes());
-            h.bytes(format!("{:?}", s.modes).as_bytes());
-            for p in crate::params::PARAMS {
-                h.f64(s.params[p.id]);
-            }
-            h.f64(dt);
+            h.instance(s, dt);
         }
-        work.extend(instance_work(&chunk, chunk_steps, job));
+        work.extend(instance_work(&chunk, chunk_steps, &job.timing));
     }
-    Ok((work, format!("{:016x}", h.0)))
+    Ok((work, h.finish()))
 }
 
 /// Where a shard sits in its run, for the metadata and `merge`.

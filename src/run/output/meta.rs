@@ -47,6 +47,19 @@ pub fn host_name() -> String {
 /// version and git revision, the command line that made it (what `frictionmap rerun` runs
 /// again), the host, the scenario, model, supply, backend and adapter.
 pub fn header_fields(scenario: &str, modes: Modes, backend: &Backend) -> Map<String, Value> {
+    let mut m = provenance_fields();
+    m.insert("scenario".into(), json!(scenario));
+    m.insert("model".into(), json!(modes.model.name()));
+    m.insert("supply".into(), json!(modes.supply.name()));
+    for (k, v) in backend.metadata() {
+        m.insert(k.into(), v);
+    }
+    m
+}
+
+/// What made a file, wherever its numbers came from: version and git revision, the command
+/// line, its folder and the host.
+pub fn provenance_fields() -> Map<String, Value> {
     let mut m = Map::new();
     m.insert(
         "frictionmap_version".into(),
@@ -65,12 +78,6 @@ pub fn header_fields(scenario: &str, modes: Modes, backend: &Backend) -> Map<Str
             .unwrap_or_default()),
     );
     m.insert("host".into(), json!(host_name()));
-    m.insert("scenario".into(), json!(scenario));
-    m.insert("model".into(), json!(modes.model.name()));
-    m.insert("supply".into(), json!(modes.supply.name()));
-    for (k, v) in backend.metadata() {
-        m.insert(k.into(), v);
-    }
     m
 }
 
