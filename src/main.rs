@@ -496,6 +496,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             shard,
             batch_size,
             resume,
+            force,
             format,
         } => {
             let parquet = command::simulate::wants_parquet(format.as_deref(), out.as_deref())?;
@@ -511,6 +512,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 shard,
                 batch_size,
                 resume,
+                force,
                 parquet,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {

@@ -336,6 +336,7 @@ fn a_silently_replaced_value_is_warned_about() {
                 sc.to_str().unwrap(),
                 "--backend",
                 "cpu",
+                "--force",
                 "--out",
             ])
             .arg(&out)

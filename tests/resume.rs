@@ -142,5 +142,20 @@ fn checkpoints_that_do_not_fit_are_refused() {
         &mut cmd(&["--batch-size", "2", "--resume"]),
         "is of another run",
     );
+    // A finished run's table is replaced only with --force.
+    std::fs::remove_file(dir.join("r.partial.json")).unwrap();
+    std::fs::remove_file(dir.join("r.partial.csv")).unwrap();
+    succeed(&mut cmd(&[]));
+    let first = std::fs::read(&out).unwrap();
+    std::fs::write(&out, "kept\n").unwrap();
+    let e = refused(
+        &mut cmd(&[]),
+        "exists (an earlier run's table); add --force",
+    );
+    assert!(e.contains(&s(&out)), "{e}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"kept\n");
+    succeed(&mut cmd(&["--force"]));
+    assert_eq!(std::fs::read(&out).unwrap(), first);
+    refused(&mut cmd(&["--force", "--resume"]), "cannot be used with");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -197,6 +197,10 @@ pub enum Command {
         /// same (the checkpoint records the run's content hash).
         #[arg(long)]
         resume: bool,
+        /// Replace an existing --out table (and its metadata); without it, a run into the table
+        /// of an earlier run is refused.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// The table's format: csv, or parquet (typed columns, units in the file's metadata,
         /// a row group per streamed batch). Default: parquet for an --out ending in .parquet,
         /// else csv.

@@ -348,6 +348,8 @@ pub fn optimise(
                 &super::simulate::SimulateArgs {
                     params: Some(&params_path),
                     out: Some(&best_csv),
+                    // The folder's files are this run's: an earlier run's best.csv goes.
+                    force: true,
                     ..Default::default()
                 },
                 &|_| {},

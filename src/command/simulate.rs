@@ -69,6 +69,8 @@ pub struct SimulateArgs<'a> {
     pub batch_size: Option<usize>,
     /// `--resume`: continue the checkpoint an interrupted run left.
     pub resume: bool,
+    /// `--force`: replace an existing `--out`.
+    pub force: bool,
     /// `--format parquet` (or an `.parquet` --out): the table as Parquet.
     pub parquet: bool,
 }
@@ -157,6 +159,16 @@ pub fn prepare(
             "--shard",
             "writes a table for `frictionmap merge`, with its metadata beside it",
         )?;
+    }
+    // A finished run's table is not replaced by accident (hours of results): only with --force,
+    // or continued with --resume (which finds it finished and says so).
+    if let Some(path) = args.out {
+        if std::fs::metadata(path).is_ok_and(|m| m.is_file()) && !args.force && !args.resume {
+            return Err(Error::input(format!(
+                "--out {} exists (an earlier run's table); add --force to replace it, or choose another --out",
+                path.display()
+            )));
+        }
     }
     let sc = Scenario::load(scenario)?;
     let mut job = simulate_job(&sc, args.params)?;
