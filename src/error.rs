@@ -9,6 +9,8 @@ pub enum ErrorKind {
     Input,
     /// No usable GPU adapter, or the device failed.
     Gpu,
+    /// The device could not allocate a batch's buffers (a smaller batch may fit).
+    GpuOutOfMemory,
     /// Reading or writing a file failed.
     Io,
 }
@@ -39,6 +41,12 @@ impl Error {
     pub fn gpu(message: impl Into<String>) -> Error {
         Error {
             kind: ErrorKind::Gpu,
+            message: one_line(message.into()),
+        }
+    }
+    pub fn gpu_out_of_memory(message: impl Into<String>) -> Error {
+        Error {
+            kind: ErrorKind::GpuOutOfMemory,
             message: one_line(message.into()),
         }
     }

@@ -116,3 +116,41 @@ fn an_output_that_cannot_be_written_is_refused_before_the_computing() {
     assert!(!dir.join("r.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A GPU batch that does not fit the device's memory (injected with FRICTIONMAP_INJECT_GPU_OOM:
+/// any allocation above 2 instances fails) is run in halves until it fits: the table is the
+/// unsplit run's byte for byte (each instance's result is its own), the user is told, and the
+/// metadata counts the splits.
+#[test]
+fn a_batch_that_runs_out_of_gpu_memory_is_split() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let dir = scratch_dir("faults", "oom");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, format!("{SCENARIO}{}", common::FRICTION_VS_PASSIVE)).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let whole = dir.join("whole.csv");
+    succeed(frictionmap().args(["simulate", &s(&sc), "--backend", "gpu", "--out", &s(&whole)]));
+    let split = dir.join("split.csv");
+    let err = succeed(
+        frictionmap()
+            .args(["simulate", &s(&sc), "--backend", "gpu", "--out", &s(&split)])
+            .env("FRICTIONMAP_INJECT_GPU_OOM", "1"),
+    );
+    assert!(
+        err.contains("running the batch of 3 instances in halves"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&split).unwrap()
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(split.with_extension("meta.json")).unwrap())
+            .unwrap();
+    // Each of the two groups of 3: 3 → 1 + 2, 2 → 1 + 1.
+    assert_eq!(meta["gpu_out_of_memory_splits"], 4, "{meta}");
+    assert!(meta.get("fallback_to_cpu").is_none(), "{meta}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -46,7 +46,10 @@ pub fn injected() -> Result<(), Error> {
 /// A GPU batch failed with `e`: the CPU takes over when allowed (and says so once on standard
 /// error); otherwise the error stands.
 pub fn take_over(e: Error) -> Result<(), Error> {
-    if !ALLOWED.load(Ordering::SeqCst) || e.kind != crate::error::ErrorKind::Gpu {
+    use crate::error::ErrorKind;
+    if !ALLOWED.load(Ordering::SeqCst)
+        || !matches!(e.kind, ErrorKind::Gpu | ErrorKind::GpuOutOfMemory)
+    {
         return Err(e);
     }
     let mut f = FAILURE.lock().map_err(|_| e.clone())?;

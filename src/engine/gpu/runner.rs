@@ -148,10 +148,8 @@ pub fn run_batch_in_chunks(
         let mut done_in_chunk = 0u64;
         for idx in &groups {
             let sub = batch.subset(idx);
-            let model = sub.model(0);
-            let how = resolve(how.unwrap_or(ctx.specialisation), &sub);
             let before = done_before + done_in_chunk;
-            let results = run_chunk(ctx, &sub, model, how, &|d| progress(before + d))?;
+            let results = run_splitting(ctx, &sub, how, &|d| progress(before + d))?;
             done_in_chunk += sub.instance_steps();
             for (&i, r) in idx.iter().zip(results) {
                 chunk_results[i - chunk.start] = Some(r);
@@ -164,6 +162,57 @@ pub fn run_batch_in_chunks(
         results.extend(chunk_results.into_iter().flatten());
     }
     Ok(results)
+}
+
+/// Times a batch was split because the device ran out of memory (for the metadata).
+static OUT_OF_MEMORY_SPLITS: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+
+/// How many times this process split a GPU batch that did not fit the device's memory.
+pub fn out_of_memory_splits() -> usize {
+    OUT_OF_MEMORY_SPLITS.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// Runs one group (one model, one set of modes); where the device cannot allocate its
+/// buffers, runs each half instead, down to one instance. Every instance's result is its own,
+/// so the split changes no digit.
+fn run_splitting(
+    ctx: &GpuContext,
+    sub: &Batch,
+    how: Option<Specialisation>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<InstanceResult>, Error> {
+    let model = sub.model(0);
+    let spec = resolve(how.unwrap_or(ctx.specialisation), sub);
+    match run_chunk(ctx, sub, model, spec, progress) {
+        Err(e) if e.kind == crate::error::ErrorKind::GpuOutOfMemory && sub.len() > 1 => {
+            if OUT_OF_MEMORY_SPLITS.fetch_add(1, std::sync::atomic::Ordering::SeqCst) == 0 {
+                eprintln!(
+                    "warning: {}; running the batch of {} instances in halves (the metadata records how often)",
+                    e.message,
+                    sub.len()
+                );
+            }
+            let half = sub.len() / 2;
+            let first: Vec<usize> = (0..half).collect();
+            let second: Vec<usize> = (half..sub.len()).collect();
+            let a = sub.subset(&first);
+            let b = sub.subset(&second);
+            let done_a = a.instance_steps();
+            let mut out = run_splitting(ctx, &a, how, progress)?;
+            out.extend(run_splitting(ctx, &b, how, &|d| progress(done_a + d))?);
+            Ok(out)
+        }
+        other => other,
+    }
+}
+
+/// The instances above which an allocation is made to fail, for the test of the split
+/// (`FRICTIONMAP_INJECT_GPU_OOM=N`).
+fn injected_memory_limit() -> Option<usize> {
+    std::env::var("FRICTIONMAP_INJECT_GPU_OOM")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
 }
 
 /// A storage buffer holding `contents` (at least 4 bytes: wgpu refuses empty bindings).
@@ -444,12 +493,24 @@ fn run_chunk(
         })
     };
     let n_vec4 = sum_vec4s(model);
+    if injected_memory_limit().is_some_and(|limit| n > limit) {
+        return Err(Error::gpu_out_of_memory(format!(
+            "the device could not allocate {n} instances' buffers (injected: FRICTIONMAP_INJECT_GPU_OOM)"
+        )));
+    }
+    // An allocation the device cannot make is reported, not fatal: the caller splits the batch.
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let coeff_buf = storage_buffer(ctx, "coeffs", bytemuck::cast_slice(&gpu_coeffs));
     let state_buf = storage_buffer(ctx, "states", bytemuck::cast_slice(&states));
     let data_buf = storage_buffer(ctx, "model data", bytemuck::cast_slice(&data_soa));
     let sums_buf = zeros("sums", n * 2 * n_vec4 * 16);
     let ring_buf = zeros("rings", n * rings(model) * batch.ring_len * 4);
     let status_buf = zeros("status", n * 2 * 4);
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(Error::gpu_out_of_memory(format!(
+            "the device could not allocate {n} instances' buffers: {e}"
+        )));
+    }
     let plan = DispatchPlan::new(ctx, coeffs, batch);
     let bind_group = plan.bind_group(
         ctx,

@@ -81,8 +81,13 @@ pub fn provenance_fields() -> Map<String, Value> {
     m
 }
 
-/// Records a move to the CPU during the run (crate::run::fallback) in a sidecar.
+/// Records a move to the CPU during the run (crate::run::fallback), and how often a GPU batch
+/// was split to fit the device's memory, in a sidecar.
 pub fn insert_fallback(m: &mut Map<String, Value>) {
+    let splits = crate::engine::gpu::runner::out_of_memory_splits();
+    if splits > 0 {
+        m.insert("gpu_out_of_memory_splits".into(), json!(splits));
+    }
     if let Some(reason) = crate::run::fallback::failure() {
         m.insert(
             "fallback_to_cpu".into(),
