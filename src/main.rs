@@ -195,10 +195,34 @@ fn run(cli: Cli) -> Result<(), Error> {
             budget,
             population,
             seed,
+            shard,
             backend,
             out_dir,
         } => {
             use frictionmap::command::args::OptimiseMethodArg;
+            let shard = shard
+                .map(|s| frictionmap::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
+                .transpose()?;
+            // A shard is an independent search from its own seed.
+            let base_seed = seed;
+            let seed = match shard {
+                Some(sh) => seed.checked_add(sh.index as u64).ok_or_else(|| {
+                    Error::input(format!(
+                        "--seed {seed} with --shard {}/{}: the shard's seed {seed} + {} is past {}",
+                        sh.index,
+                        sh.count,
+                        sh.index,
+                        u64::MAX
+                    ))
+                })?,
+                None => seed,
+            };
+            if let Some(sh) = shard {
+                eprintln!(
+                    "shard {}/{}: an independent search from seed {seed}",
+                    sh.index, sh.count
+                );
+            }
             match (method, objectives.is_empty()) {
                 (OptimiseMethodArg::Nsga2, true) => {
                     return Err(Error::input(
@@ -235,6 +259,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 budget,
                 population,
                 seed,
+                shard: shard.map(|s| (s, base_seed)),
                 out_dir: &out_dir,
             };
             // Bad constraints and output names are refused before any backend opens.

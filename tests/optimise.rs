@@ -467,3 +467,44 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `optimise --shard K/N` is an independent search from seed --seed + K: shard 1 of 2 finds
+/// exactly what an unsharded run from that seed finds, and its summary records the shard.
+#[test]
+fn an_optimise_shard_is_the_search_from_its_own_seed() {
+    let dir = common::scratch_dir("optimise", "shard");
+    let sc = dir.join("opt.toml");
+    std::fs::write(&sc, scenario_text()).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let run = |out: &str, extra: &[&str]| {
+        let out = dir.join(out);
+        common::succeed(
+            common::frictionmap()
+                .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+                .args([
+                    "--baseline",
+                    "passive",
+                    "--budget",
+                    "16",
+                    "--population",
+                    "8",
+                ])
+                .args(["--backend", "cpu", "--out-dir", &s(&out)])
+                .args(extra),
+        );
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()
+    };
+    let shard = run("shard1", &["--seed", "5", "--shard", "1/2"]);
+    let alone = run("seed6", &["--seed", "6"]);
+    assert_eq!(shard["seed"], 6);
+    assert_eq!(shard["shard"]["index"], 1);
+    assert_eq!(shard["shard"]["count"], 2);
+    assert_eq!(shard["shard"]["base_seed"], 5);
+    assert_eq!(shard["design"], alone["design"]);
+    assert_eq!(shard["objective"], alone["objective"]);
+    assert!(shard["objective"].as_f64().is_some(), "{shard}");
+    let other = run("shard0", &["--seed", "5", "--shard", "0/2"]);
+    assert_eq!(other["seed"], 5);
+    let _ = std::fs::remove_dir_all(&dir);
+}

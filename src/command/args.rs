@@ -335,6 +335,11 @@ pub enum Command {
         /// Seed of the search.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+        /// Run shard K of N of a multi-start search (0 ≤ K < N; `auto`, `auto/N` as for
+        /// simulate): an independent search from seed --seed + K into this task's --out-dir,
+        /// recorded in its summary.json; the best of the N shards' results is the answer.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         #[command(flatten)]
         backend: BackendOpts,
         /// Folder for the results (created if missing).

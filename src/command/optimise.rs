@@ -25,7 +25,21 @@ pub struct OptimiseArgs<'a> {
     pub budget: usize,
     pub population: Option<usize>,
     pub seed: u64,
+    /// `--shard K/N` of a multi-start search, with the base seed (`seed` is base + K).
+    pub shard: Option<(crate::run::shard::Shard, u64)>,
     pub out_dir: &'a Path,
+}
+
+/// The shard record of a multi-start search's summary.
+fn shard_json(args: &OptimiseArgs) -> Option<serde_json::Value> {
+    args.shard.map(|(s, base)| {
+        json!({
+            "index": s.index,
+            "count": s.count,
+            "base_seed": base,
+            "seed": args.seed,
+        })
+    })
 }
 
 /// Instances a generation should hold to fill the backend: thousands on a GPU, a few per core
@@ -266,6 +280,9 @@ pub fn optimise(
     summary.insert("runs".into(), json!(outcome.runs));
     summary.insert("population".into(), json!(lambda0));
     summary.insert("seed".into(), json!(args.seed));
+    if let Some(sh) = shard_json(args) {
+        summary.insert("shard".into(), sh);
+    }
     summary.insert("instance_steps".into(), json!(outcome.instance_steps));
     summary.insert("reference".into(), reference.json.clone());
     if !warnings.is_empty() {
@@ -611,6 +628,9 @@ fn front(
     summary.insert("generations".into(), json!(out.history.len()));
     summary.insert("population".into(), json!(population));
     summary.insert("seed".into(), json!(args.seed));
+    if let Some(sh) = shard_json(args) {
+        summary.insert("shard".into(), sh);
+    }
     summary.insert("front_size".into(), json!(out.front.len()));
     summary.insert("reference".into(), reference.json.clone());
     summary.insert("feasible".into(), json!(!out.front.is_empty()));
