@@ -148,6 +148,26 @@ fn study_with_source(
     result
 }
 
+/// On a GPU a shard's pipelines fold only the modes (`--specialise modes`): with `full` a
+/// result moves by f32 rounding with what its batch shares, so a shard's rows would differ from
+/// the same rows run beside other instances.
+fn shard_specialisation(opts: &mut BackendOpts, sharded: bool) -> Result<(), Error> {
+    use frictionmap::command::args::SpecialiseArg;
+    if !sharded {
+        return Ok(());
+    }
+    match opts.specialise {
+        SpecialiseArg::Auto => opts.specialise = SpecialiseArg::Modes,
+        SpecialiseArg::Full => {
+            return Err(Error::input(
+                "--specialise full with --shard: a shard's digits would depend on which instances share its batch, so its rows would not be the unsharded run's; use --specialise modes (the default with --shard) or generic",
+            ))
+        }
+        SpecialiseArg::Modes | SpecialiseArg::Generic => {}
+    }
+    Ok(())
+}
+
 /// A study's `--shard`, parsed (with `auto` from the batch system's environment).
 fn study_shard(
     shards: &command::args::StudyShardArgs,
@@ -524,6 +544,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             force,
             format,
         } => {
+            let mut backend = backend;
+            shard_specialisation(&mut backend, shard.is_some())?;
             let parquet = command::simulate::wants_parquet(format.as_deref(), out.as_deref())?;
             let shard = shard
                 .map(|s| frictionmap::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
@@ -639,6 +661,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             let objective = objective.over_sweep(&sc, resolved, &studied)?;
             settings.check()?;
             let shard = study_shard(&shards)?;
+            let mut backend = backend;
+            shard_specialisation(&mut backend, shard.is_some())?;
             study_with_source(
                 &out_dir,
                 backend,
@@ -647,12 +671,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                     let (result, files) = command::explore::sensitivity(
                         &sc, &objective, &settings, source, &out_dir,
                     )?;
-                    if shard.is_some() {
+                    if let Some(sh) = shard {
                         eprintln!(
-                            "shard {}: {} of the {} samples",
-                            shards.shard.as_deref().unwrap_or_default(),
+                            "shard {}/{}: {} of the {} samples, from sample {}",
+                            sh.index,
+                            sh.count,
                             result.samples.len(),
-                            settings.design_size(sc.space.len())
+                            settings.design_size(sc.space.len()),
+                            result.first_sample
                         );
                     } else {
                         print_indices(&result.indices);
@@ -685,6 +711,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
             frictionmap::explore::map::check_steps(steps)?;
             let shard = study_shard(&shards)?;
+            let mut backend = backend;
+            shard_specialisation(&mut backend, shard.is_some())?;
             study_with_source(
                 &out_dir,
                 backend,

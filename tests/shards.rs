@@ -40,7 +40,8 @@ fn run(dir: &Path, scenario: &Path, backend: &str, n: usize) -> (PathBuf, Vec<Pa
     succeed(
         frictionmap()
             .args(["simulate", &s(scenario), "--backend", backend])
-            .args(["--out", &s(&whole)]),
+            // On the GPU shards fold only the modes (the default with --shard); so does this.
+            .args(["--specialise", "modes", "--out", &s(&whole)]),
     );
     let parts: Vec<PathBuf> = (0..n)
         .map(|k| {

@@ -60,6 +60,12 @@ fn four_sensitivity_shards_merged_give_the_unsharded_samples_and_indices() {
                 "--out-dir",
                 &s(out),
             ]);
+            // On the GPU a shard folds only the modes into its pipelines (--specialise full
+            // would let a row's f32 digits move with its batch), so the unsharded run to
+            // match is the one that does the same.
+            if backend == "gpu" {
+                c.args(["--specialise", "modes"]);
+            }
             c
         };
         let whole = dir.join(format!("whole-{backend}"));
@@ -121,6 +127,14 @@ fn four_sensitivity_shards_merged_give_the_unsharded_samples_and_indices() {
         assert_eq!(meta["samples_merged_from"].as_array().unwrap().len(), 4);
     }
 
+    refused(
+        frictionmap()
+            .args(["sensitivity", &s(&sc)])
+            .args(SOBOL)
+            .args(["--specialise", "full", "--shard", "0/4"])
+            .args(["--out-dir", &s(&dir.join("bad0"))]),
+        "--specialise full with --shard",
+    );
     // Refused, naming the file: one shard's table, another study's, an edited one.
     let cpu = |out: &str| {
         let mut c = frictionmap();
@@ -172,7 +186,7 @@ fn four_sensitivity_shards_merged_give_the_unsharded_samples_and_indices() {
         cpu("bad4").args(["--from-samples", &s(&edited_dir.join("samples.csv"))]),
         "the table is incomplete",
     );
-    for bad in ["bad1", "bad2", "bad3", "bad4"] {
+    for bad in ["bad0", "bad1", "bad2", "bad3", "bad4"] {
         assert!(!dir.join(bad).join("indices.csv").exists(), "{bad}");
     }
 }

@@ -174,13 +174,14 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
                 hash
             )));
         }
-        let backend = |q: &Part| {
+        let field = |q: &Part, key: &str| {
             q.meta
-                .get("backend")
+                .get(key)
                 .and_then(Value::as_str)
                 .unwrap_or("")
                 .to_string()
         };
+        let backend = |q: &Part| field(q, "backend");
         if backend(p) != backend(&parts[0]) {
             return Err(Error::input(format!(
                 "{} ran on the {} backend and {} on the {}: their digits differ (f32 against f64); run every shard on one backend",
@@ -188,6 +189,15 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
                 backend(p),
                 parts[0].csv.display(),
                 backend(&parts[0])
+            )));
+        }
+        if field(p, "specialise") != field(&parts[0], "specialise") {
+            return Err(Error::input(format!(
+                "{} ran with --specialise {} and {} with {}: their f32 digits can differ; run every shard alike",
+                p.csv.display(),
+                field(p, "specialise"),
+                parts[0].csv.display(),
+                field(&parts[0], "specialise")
             )));
         }
         if p.count != count {
@@ -281,8 +291,16 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     }
     // The merged run's metadata: the first shard's, without its shard record, with the counts
     // and times summed over the shards and the tables it was joined from.
-    let mut meta = parts[0].meta.clone();
-    meta.remove("shard");
+    // Made by this merge: its own provenance (version, command line, folder, host), and the
+    // command the first shard ran.
+    let mut meta = crate::run::output::meta::provenance_fields();
+    for (k, v) in &parts[0].meta {
+        if k == "command_line" {
+            meta.insert("shard_command_line".into(), v.clone());
+        } else if !meta.contains_key(k) && k != "shard" {
+            meta.insert(k.clone(), v.clone());
+        }
+    }
     for key in [
         "instances",
         "instances_computed",
@@ -324,6 +342,9 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
             .map(|p| p.csv.display().to_string())
             .collect::<Vec<_>>()),
     );
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e).context("--out"))?;
+    }
     write_atomically(out, &joined)?;
     let meta_out = metadata_path(out);
     write_atomically(&meta_out, to_json(&meta).as_bytes())?;

@@ -87,6 +87,10 @@ impl Backend {
                     json!(format!("{} {}", ctx.info.driver, ctx.info.driver_info)),
                 ),
                 ("workgroup_size", json!(ctx.workgroup_size)),
+                (
+                    "specialise",
+                    json!(format!("{:?}", ctx.specialisation).to_lowercase()),
+                ),
             ],
         }
     }

@@ -25,8 +25,9 @@ pub const MAX_SHARDS: usize = 100_000;
 
 impl Shard {
     /// `--shard K/N` (0 ≤ K < N), or `auto` / `auto/N`: K (and N) from the batch system's
-    /// environment, read through `env`: a Slurm array task (K = SLURM_ARRAY_TASK_ID −
-    /// SLURM_ARRAY_TASK_MIN, N = SLURM_ARRAY_TASK_COUNT, else MAX − MIN + 1) or a Kubernetes
+    /// environment, read through `env`: a Slurm array task (K = (SLURM_ARRAY_TASK_ID −
+    /// SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_STEP, N = SLURM_ARRAY_TASK_COUNT, else
+    /// MAX − MIN + 1) or a Kubernetes
     /// Indexed Job (K = JOB_COMPLETION_INDEX, N given as `auto/N`).
     pub fn parse(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, Error> {
         let bad = |why: String| {
@@ -99,12 +100,25 @@ fn from_env(
                 "SLURM_ARRAY_TASK_ID = {id} is below SLURM_ARRAY_TASK_MIN = {min}"
             ));
         }
+        // A stepped array (--array=0-6:2) numbers its tasks MIN, MIN + STEP, …
+        let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+        if (id - min) % step != 0 {
+            return Err(format!(
+                "SLURM_ARRAY_TASK_ID = {id} is not SLURM_ARRAY_TASK_MIN = {min} plus a multiple of SLURM_ARRAY_TASK_STEP = {step}"
+            ));
+        }
+        let k = (id - min) / step;
+        if k >= count {
+            return Err(format!(
+                "task {id} is task {k} of a Slurm array of {count} (MIN {min}, STEP {step}): a stepped array needs SLURM_ARRAY_TASK_STEP, which Slurm sets"
+            ));
+        }
         if let Some(n) = n_given {
             if n != count {
                 return Err(format!("N = {n} but the Slurm array has {count} tasks"));
             }
         }
-        return Ok((id - min, count));
+        return Ok((k, count));
     }
     if let Some(k) = var("JOB_COMPLETION_INDEX")? {
         return match n_given {
@@ -294,6 +308,24 @@ mod tests {
             Shard::parse("auto", &counted).unwrap(),
             Shard { index: 0, count: 8 }
         );
+        let stepped = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "6"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ]);
+        assert_eq!(
+            Shard::parse("auto", &stepped).unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        let unstepped = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        let e = Shard::parse("auto", &unstepped).unwrap_err();
+        assert!(e.message.contains("SLURM_ARRAY_TASK_STEP"), "{}", e.message);
         let e = Shard::parse("auto/5", &slurm).unwrap_err();
         assert!(
             e.message.contains("the Slurm array has 4 tasks"),
