@@ -364,8 +364,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
         }
-        Command::Merge { inputs, out } => {
-            let merged = command::merge::merge(&inputs, &out)?;
+        Command::Merge { inputs, out, force } => {
+            let merged = command::merge::merge(&inputs, &out, force)?;
             eprintln!(
                 "merged {} shards, {} rows; wrote {}",
                 merged.shards,
@@ -598,15 +598,24 @@ fn run(cli: Cli) -> Result<(), Error> {
             let report = command::simulate::run(plan, &backend, &|done| bar.set_position(done))?;
             bar.finish_and_clear();
             let s = report.summary;
+            // Rows kept from a checkpoint were not run by this process.
+            let ran = s.instances.saturating_sub(report.resumed_rows);
             eprintln!(
-                "done in {:.2} s on {}: {:.3e} instance-steps/s{}{}",
+                "done in {:.2} s on {}{}{}{}",
                 s.wall_seconds,
                 backend.describe(),
-                s.instance_steps as f64 / s.wall_seconds,
-                if s.computed < s.instances {
+                if s.instance_steps > 0 && s.wall_seconds > 0.0 {
                     format!(
-                        "; {} distinct instances of {} computed (the others equal them in every parameter their model reads)",
-                        s.computed, s.instances
+                        ": {:.3e} instance-steps/s",
+                        s.instance_steps as f64 / s.wall_seconds
+                    )
+                } else {
+                    String::new()
+                },
+                if s.computed < ran {
+                    format!(
+                        "; {} distinct instances of the {ran} run computed (the others equal them in every parameter their model reads)",
+                        s.computed
                     )
                 } else {
                     String::new()

@@ -142,6 +142,33 @@ fn checkpoints_that_do_not_fit_are_refused() {
         &mut cmd(&["--batch-size", "2", "--resume"]),
         "is of another run",
     );
+    // A checkpoint of this run (its content hash, from a finished run's metadata) whose counts
+    // do not fit its table: rows that are not whole lines there, or not numbers.
+    let probe = dir.join("probe.csv");
+    succeed(
+        frictionmap()
+            .args(["simulate", &s(&sc), "--backend", "cpu"])
+            .args(["--out", &s(&probe)]),
+    );
+    let hash = serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(dir.join("probe.meta.json")).unwrap(),
+    )
+    .unwrap()["content_hash"]
+        .clone();
+    std::fs::write(dir.join("r.partial.csv"), "a,b\n1,2\n3,4\n").unwrap();
+    for (rows, bytes, needle) in [
+        ("5", "12", "the two do not belong together"),
+        ("1", "7", "end inside a row"),
+        ("-1", "12", "`rows` is -1"),
+        ("\"2\"", "12", "`rows` is \"2\""),
+    ] {
+        std::fs::write(
+            dir.join("r.partial.json"),
+            format!("{{\"content_hash\": {hash}, \"rows\": {rows}, \"bytes\": {bytes}}}"),
+        )
+        .unwrap();
+        refused(&mut cmd(&["--batch-size", "2", "--resume"]), needle);
+    }
     // A finished run's table is replaced only with --force.
     std::fs::remove_file(dir.join("r.partial.json")).unwrap();
     std::fs::remove_file(dir.join("r.partial.csv")).unwrap();

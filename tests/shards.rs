@@ -189,6 +189,54 @@ fn bad_shards_are_refused_naming_them() {
         &mut merge(&[&parts[0], &parts[1], &cut, &parts[3]]),
         "the table is incomplete or was edited",
     );
+    // A last row without its line end (it would be glued to the next shard's first).
+    let unended = dir.join("unended.csv");
+    std::fs::write(&unended, text.trim_end_matches('\n')).unwrap();
+    std::fs::copy(
+        parts[2].with_extension("meta.json"),
+        unended.with_extension("meta.json"),
+    )
+    .unwrap();
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &unended, &parts[3]]),
+        "its last row has no line end",
+    );
+    // A shard record edited out of shape.
+    let edited = dir.join("edited.csv");
+    std::fs::copy(&parts[2], &edited).unwrap();
+    let meta_text = std::fs::read_to_string(parts[2].with_extension("meta.json")).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&meta_text).unwrap();
+    m["shard"]["end_instance"] = serde_json::json!(0);
+    std::fs::write(edited.with_extension("meta.json"), m.to_string()).unwrap();
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &edited, &parts[3]]),
+        "does not hold together",
+    );
+    m["shard"]["index"] = serde_json::json!(-1);
+    std::fs::write(edited.with_extension("meta.json"), m.to_string()).unwrap();
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &edited, &parts[3]]),
+        "its shard record's `index` is -1",
+    );
+    refused(
+        &mut merge(&[&parts[0], &dir.join("nope.csv")]),
+        "nope.csv: no such file",
+    );
+    // Never onto a device (no sidecar beside it), never over a table without --force.
+    refused(
+        frictionmap()
+            .arg("merge")
+            .args(&parts)
+            .args(["--out", "/dev/null"]),
+        "not a regular file",
+    );
+    succeed(&mut merge(&[&parts[0], &parts[1], &parts[2], &parts[3]]));
+    refused(
+        &mut merge(&[&parts[0], &parts[1], &parts[2], &parts[3]]),
+        "exists; add --force",
+    );
+    std::fs::remove_file(&out).unwrap();
+    std::fs::remove_file(out.with_extension("meta.json")).unwrap();
     // An unsharded table, and a shard on another backend.
     let whole = dir.join("whole-cpu.csv");
     refused(&mut merge(&[&whole]), "not a shard");

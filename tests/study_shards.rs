@@ -146,6 +146,10 @@ fn four_sensitivity_shards_merged_give_the_unsharded_samples_and_indices() {
         ]);
         c
     };
+    refused(
+        cpu("bad5").args(["--from-samples", "/dev/null"]),
+        "not a regular file",
+    );
     let part = dir.join("shards-cpu/2/samples.csv");
     let e = refused(
         cpu("bad1").args(["--from-samples", &s(&part)]),

@@ -98,7 +98,12 @@ pub struct StudyShardArgs {
     /// rows (sensitivity: samples.csv with samples.meta.json; map: map.csv with map.meta.json)
     /// to --out-dir; join the shards' tables with `frictionmap merge`, then analyse once with
     /// --from-samples. `auto` and `auto/N` as for simulate (Slurm, Kubernetes).
-    #[arg(long, value_name = "K/N", conflicts_with = "from_samples")]
+    #[arg(
+        long,
+        value_name = "K/N",
+        allow_hyphen_values = true,
+        conflicts_with = "from_samples"
+    )]
     pub shard: Option<String>,
     /// Compute the study from the rows of FILE instead of simulating: the merged table of a
     /// sharded run (or an earlier run's table). FILE's metadata must carry this study's
@@ -184,7 +189,7 @@ pub enum Command {
         /// job; join the tables with `frictionmap merge`. `auto` takes K and N from a Slurm
         /// array task (SLURM_ARRAY_TASK_ID, _MIN, _MAX or _COUNT), `auto/N` K from a
         /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Needs --out.
-        #[arg(long, value_name = "K/N")]
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
         shard: Option<String>,
         /// Stream the instances in batches of N (1 to 2^20) and checkpoint after each: its rows
         /// go to FILE.partial.csv, flushed and synced, and FILE.partial.json records how far
@@ -219,6 +224,9 @@ pub enum Command {
         /// The merged table (its metadata is written beside it).
         #[arg(long, value_name = "FILE.csv")]
         out: PathBuf,
+        /// Replace an existing --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Run the command recorded in an output's metadata again (the same subcommand and options,
     /// from the folder it was run in, by this binary), into --out instead, and say whether the
@@ -338,7 +346,7 @@ pub enum Command {
         /// Run shard K of N of a multi-start search (0 ≤ K < N; `auto`, `auto/N` as for
         /// simulate): an independent search from seed --seed + K into this task's --out-dir,
         /// recorded in its summary.json; the best of the N shards' results is the answer.
-        #[arg(long, value_name = "K/N")]
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
         shard: Option<String>,
         #[command(flatten)]
         backend: BackendOpts,

@@ -80,13 +80,43 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
                     state.display()
                 )));
             }
-            let rows = v.get("rows").and_then(Value::as_u64).unwrap_or(0) as usize;
-            let bytes = v.get("bytes").and_then(Value::as_u64).unwrap_or(0);
+            let count = |key: &str| {
+                v.get(key).and_then(Value::as_u64).ok_or_else(|| {
+                    Error::input(format!(
+                        "{}: not a checkpoint: `{key}` is {} where a whole number of {key} is recorded; remove it and its table to start over",
+                        state.display(),
+                        v.get(key).map_or("missing".to_string(), |x| x.to_string())
+                    ))
+                })
+            };
+            let rows = count("rows")? as usize;
+            let bytes = count("bytes")?;
             let len = std::fs::metadata(&table).map_err(|e| Error::io(&table, e))?.len();
             if len < bytes {
                 return Err(Error::input(format!(
                     "--resume: {} holds {len} bytes where the checkpoint records {bytes} complete; it was cut or replaced, so start over",
                     table.display()
+                )));
+            }
+            // The complete part is the header and `rows` whole rows: as many line ends, the
+            // last byte one of them (nothing at all before the header is written).
+            let mut prefix = vec![0u8; bytes as usize];
+            std::fs::File::open(&table)
+                .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut prefix))
+                .map_err(|e| Error::io(&table, e))?;
+            let lines = prefix.iter().filter(|&&b| b == b'\n').count();
+            let whole = if bytes == 0 {
+                rows == 0
+            } else {
+                prefix.last() == Some(&b'\n') && lines == rows + 1
+            };
+            if !whole {
+                return Err(Error::input(format!(
+                    "--resume: {} records {rows} rows in the first {bytes} bytes of {}, which hold {} lines{}: the two do not belong together, so start over (remove both)",
+                    state.display(),
+                    table.display(),
+                    lines,
+                    if prefix.last().is_some_and(|&b| b != b'\n') { " and end inside a row" } else { "" }
                 )));
             }
             Ok(Checkpoint {

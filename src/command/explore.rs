@@ -208,11 +208,15 @@ pub fn sensitivity(
             )?;
             let samples = out_dir.join("samples.csv");
             let meta = out_dir.join("samples.meta.json");
-            write_atomically(&samples, &part.samples_csv()?)?;
             let record = super::study_files::shard_record(shard, &range, design.points.len());
             let fields =
                 study_metadata(sc, objective, backend, &part.stats, study_fields, &warnings);
-            write_atomically(&meta, with_hash(fields, &hash, Some(record)).as_bytes())?;
+            crate::run::output::write_pair(
+                &samples,
+                &part.samples_csv()?,
+                &meta,
+                with_hash(fields, &hash, Some(record)).as_bytes(),
+            )?;
             return Ok((part, vec![samples, meta]));
         }
         Source::Run {
@@ -246,10 +250,16 @@ pub fn sensitivity(
             .filter(|v| v.is_finite())
             .collect();
         let constant = values.windows(2).all(|w| w[0] == w[1]);
+        let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         return Err(Error::input(if !values.is_empty() && constant {
             format!(
                 "{} is {} at every sample: it does not depend on the [space] parameters, so their indices are undefined",
                 result.objective, values[0]
+            )
+        } else if values.len() == result.samples.len() {
+            format!(
+                "every index of {} is undefined: the samples' spread overflows (the largest |value| is {largest:e})",
+                result.objective
             )
         } else {
             format!(
@@ -399,10 +409,14 @@ pub fn map(
                 &cells,
             )?;
             let meta = out_dir.join("map.meta.json");
-            write_atomically(&map_csv, &table)?;
             let record = super::study_files::shard_record(shard, &range, grid.points.len());
             let fields = study_metadata(sc, objective, backend, &stats, study_fields, &warnings);
-            write_atomically(&meta, with_hash(fields, &hash, Some(record)).as_bytes())?;
+            crate::run::output::write_pair(
+                &map_csv,
+                &table,
+                &meta,
+                with_hash(fields, &hash, Some(record)).as_bytes(),
+            )?;
             eprintln!(
                 "shard {}/{}: {} of the {} cells",
                 shard.index,

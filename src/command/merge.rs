@@ -5,7 +5,6 @@
 
 use crate::error::Error;
 use crate::run::output::meta::{metadata_path, to_json};
-use crate::run::output::write_atomically;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
 
@@ -88,6 +87,17 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
             csv.display()
         )));
     }
+    if !csv.is_file() {
+        return Err(Error::input(format!(
+            "{}: {}",
+            csv.display(),
+            if csv.exists() {
+                "not a file"
+            } else {
+                "no such file"
+            }
+        )));
+    }
     let meta_path = metadata_path(csv);
     let text = std::fs::read_to_string(&meta_path).map_err(|e| {
         Error::io(&meta_path, e).context(format!(
@@ -115,21 +125,45 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
         shard
             .get(&key)
             .and_then(Value::as_u64)
-            .map(|v| v as usize)
-            .ok_or_else(not_shard)
+            .and_then(|v| usize::try_from(v).ok())
+            .ok_or_else(|| {
+                Error::input(format!(
+                    "{}: its shard record's `{key}` is {} where a whole number is recorded; the metadata was edited or is not the tool's",
+                    meta_path.display(),
+                    shard.get(&key).map_or("missing".to_string(), |v| v.to_string())
+                ))
+            })
     };
     let hash = meta
         .get("content_hash")
         .and_then(Value::as_str)
-        .ok_or_else(not_shard)?
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{}: no content_hash string, so it cannot be checked against the other shards",
+                meta_path.display()
+            ))
+        })?
         .to_string();
+    let (index, count) = (field("index")?, field("count")?);
+    let (first, end, total) = (
+        field("first_instance")?,
+        field("end_instance")?,
+        field("total_instances")?,
+    );
+    if index >= count || first > end || end > total {
+        return Err(Error::input(format!(
+            "{}: its shard record (shard {index} of {count}, {}s {first} to {end} of {total}) does not hold together; the metadata was edited",
+            meta_path.display(),
+            if rows { "row" } else { "instance" }
+        )));
+    }
     Ok(Part {
         csv: csv.to_path_buf(),
-        index: field("index")?,
-        count: field("count")?,
-        first: field("first_instance")?,
-        end: field("end_instance")?,
-        total: field("total_instances")?,
+        index,
+        count,
+        first,
+        end,
+        total,
         hash,
         meta,
         unit: if rows { "row" } else { "instance" },
@@ -146,7 +180,21 @@ pub struct Merged {
 /// Checks the shards (one run: the same content hash and shard count; each shard once; all of
 /// them; their instance ranges contiguous and their row counts theirs) and writes the joined
 /// table to `out` and its metadata beside it.
-pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
+pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error> {
+    if out.is_file() && !force {
+        return Err(Error::input(format!(
+            "--out {} exists; add --force to replace it, or choose another file",
+            out.display()
+        )));
+    }
+    // The merged table has its metadata beside it, so it must be a file of its own (never a
+    // device, a pipe or a folder, beside which no sidecar belongs).
+    if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) {
+        return Err(Error::input(format!(
+            "--out {}: not a regular file; merge writes a table and its metadata beside it, so name a file",
+            out.display()
+        )));
+    }
     let files = inputs(paths)?;
     for f in &files {
         if crate::run::output::same_file(f, out)
@@ -165,7 +213,16 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     let first = &parts[0];
     let (hash, count, total) = (first.hash.clone(), first.count, first.total);
     for p in &parts[1..] {
-        if p.hash != hash || p.total != total {
+        if p.hash == hash && p.total != total {
+            return Err(Error::input(format!(
+                "{} says the run has {} {}s and {} says {total}: one of their metadata files was edited",
+                p.csv.display(),
+                p.total,
+                p.unit,
+                parts[0].csv.display()
+            )));
+        }
+        if p.hash != hash {
             return Err(Error::input(format!(
                 "{} comes from another run than {} (content hash {} against {}): a different scenario, parameters, version or step; merge the shards of one run",
                 p.csv.display(),
@@ -264,6 +321,12 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
             }
             Some(_) => {}
         }
+        if !body.is_empty() && !body.ends_with('\n') {
+            return Err(Error::input(format!(
+                "{}: its last row has no line end: the table was cut or edited",
+                p.csv.display()
+            )));
+        }
         let n = body.lines().count();
         if n != p.end - p.first {
             return Err(Error::input(format!(
@@ -345,9 +408,8 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e).context("--out"))?;
     }
-    write_atomically(out, &joined)?;
     let meta_out = metadata_path(out);
-    write_atomically(&meta_out, to_json(&meta).as_bytes())?;
+    crate::run::output::write_pair(out, &joined, &meta_out, to_json(&meta).as_bytes())?;
     Ok(Merged {
         shards: parts.len(),
         rows,

@@ -106,10 +106,14 @@ fn streamed_option(args: &SimulateArgs, what: &str, why: &str) -> Result<(), Err
     if !args.trace.is_empty() {
         return refuse("--trace");
     }
-    if args.out.is_none() {
-        return Err(Error::input(format!("{what} {why}: give --out FILE.csv")));
+    match args.out {
+        None => Err(Error::input(format!("{what} {why}: give --out FILE.csv"))),
+        Some(p) if std::fs::metadata(p).is_ok_and(|m| !m.is_file()) => Err(Error::input(format!(
+            "{what} {why}: --out {} is not a regular file (a device, a pipe or a folder); name a file",
+            p.display()
+        ))),
+        Some(_) => Ok(()),
     }
-    Ok(())
 }
 
 /// Instances from which costing a plan takes long enough (seconds) that the caller is told

@@ -34,12 +34,23 @@ pub fn read_sample_table(
     fallback_meta: &str,
     content_hash: &str,
 ) -> Result<SampleTable, Error> {
+    if std::fs::metadata(file).is_ok_and(|m| !m.is_file()) {
+        return Err(Error::input(format!(
+            "--from-samples {}: not a regular file; give the table that merge or an earlier run wrote",
+            file.display()
+        )));
+    }
     let beside = metadata_path(file);
-    let meta_path = if beside.exists() {
-        beside
-    } else {
-        file.with_file_name(fallback_meta)
-    };
+    let fallback = file.with_file_name(fallback_meta);
+    if !beside.exists() && !fallback.exists() && file.exists() {
+        return Err(Error::input(format!(
+            "--from-samples {}: neither {} nor {} exists; its metadata is needed to check that it is this study's",
+            file.display(),
+            beside.display(),
+            fallback.display()
+        )));
+    }
+    let meta_path = if beside.exists() { beside } else { fallback };
     let text =
         std::fs::read_to_string(file).map_err(|e| Error::io(file, e).context("--from-samples"))?;
     let meta_text = std::fs::read_to_string(&meta_path).map_err(|e| {

@@ -193,8 +193,18 @@ impl Map {
                     return Ok(None);
                 }
                 cell.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
                     .map(Some)
-                    .map_err(|_| at(c + 1, format!("{}: {cell:?} is not a number", header[col])))
+                    .ok_or_else(|| {
+                        at(
+                            c + 1,
+                            format!(
+                                "{}: {cell:?} is not a finite number (an undefined cell is empty)",
+                                header[col]
+                            ),
+                        )
+                    })
             };
             let mut col = 3;
             let mut next = || -> Result<Option<f64>, Error> {
@@ -215,6 +225,24 @@ impl Map {
             } else {
                 (None, None)
             };
+            // A plain ratio is the two metrics' quotient, exactly as it was written.
+            if objective.seeds <= 1 && objective.over_sweep.is_none() {
+                if let (Some(a), Some(b)) = (case_metric, baseline_metric) {
+                    let q = a / b;
+                    if b != 0.0
+                        && (q.is_finite() != value.is_finite()
+                            || (q.is_finite() && q.to_bits() != value.to_bits()))
+                    {
+                        return Err(at(
+                            c + 1,
+                            format!(
+                                "{} = {value} is not {a} / {b}: the table was edited",
+                                header[2]
+                            ),
+                        ));
+                    }
+                }
+            }
             cells.push(Evaluation {
                 value,
                 case_metric,

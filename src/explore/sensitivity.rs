@@ -412,11 +412,20 @@ impl Sensitivity {
                     .map(Some)
                     .map_err(|_| at(i + 1, format!("{}: {cell:?} is not a number", header[col])))
             };
-            samples.push((
-                design.labels[i].clone(),
-                design.points[i],
-                number(value_col)?.unwrap_or(f64::NAN),
-            ));
+            // The indices need every sample's output, a finite number.
+            let value = number(value_col)?
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    at(
+                        i + 1,
+                        format!(
+                            "{}: {:?} is not a finite output; the indices need every sample's (an unsharded run refuses the same study)",
+                            header[value_col],
+                            &rec[value_col]
+                        ),
+                    )
+                })?;
+            samples.push((design.labels[i].clone(), design.points[i], value));
             if objective.seeds > 1 {
                 se.push(number(value_col + 1)?);
             }
@@ -438,24 +447,24 @@ impl Sensitivity {
 }
 
 impl Sensitivity {
-    /// `indices.csv`: parameter,index,value,ci_low,ci_high.
+    /// `indices.csv`: parameter,index,value,ci_low,ci_high (an undefined value or bound is an
+    /// empty cell).
     pub fn indices_csv(&self) -> Result<Vec<u8>, Error> {
         let mut w = csv::Writer::from_writer(Vec::new());
         let err = |e: csv::Error| Error::input(format!("writing indices.csv: {e}"));
         w.write_record(["parameter", "index", "value", "ci_low", "ci_high"])
             .map_err(err)?;
         for r in &self.indices {
-            let (lo, hi) =
-                r.ci.map(|(a, b)| (format_value(a), format_value(b)))
-                    .unwrap_or_default();
-            w.write_record([
-                r.parameter.clone(),
-                r.index.clone(),
-                format_value(r.value),
-                lo,
-                hi,
-            ])
-            .map_err(err)?;
+            let cell = |v: f64| {
+                if v.is_finite() {
+                    format_value(v)
+                } else {
+                    String::new()
+                }
+            };
+            let (lo, hi) = r.ci.map(|(a, b)| (cell(a), cell(b))).unwrap_or_default();
+            w.write_record([r.parameter.clone(), r.index.clone(), cell(r.value), lo, hi])
+                .map_err(err)?;
         }
         w.into_inner()
             .map_err(|e| Error::input(format!("writing indices.csv: {e}")))

@@ -84,12 +84,41 @@ fn from_env(
                 .map_err(|_| format!("{name} = {v:?} is not a whole number")),
         }
     };
-    if let Some(id) = var("SLURM_ARRAY_TASK_ID")? {
+    let slurm = var("SLURM_ARRAY_TASK_ID")?;
+    let index = var("JOB_COMPLETION_INDEX")?;
+    if slurm.is_some() && index.is_some() {
+        return Err(
+            "both SLURM_ARRAY_TASK_ID (a Slurm array task) and JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) are set, so which task this is is ambiguous; give --shard K/N".into(),
+        );
+    }
+    if let Some(id) = slurm {
         let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-        let count = match (var("SLURM_ARRAY_TASK_COUNT")?, var("SLURM_ARRAY_TASK_MAX")?) {
+        // A stepped array (--array=0-6:2) numbers its tasks MIN, MIN + STEP, …
+        let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+        let max = var("SLURM_ARRAY_TASK_MAX")?;
+        if let Some(max) = max {
+            if max < min {
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_MAX = {max} is below SLURM_ARRAY_TASK_MIN = {min}"
+                ));
+            }
+            if id > max {
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_ID = {id} is above SLURM_ARRAY_TASK_MAX = {max}"
+                ));
+            }
+        }
+        let from_range = max.map(|max| ((max - min) / step).saturating_add(1));
+        let count = match (var("SLURM_ARRAY_TASK_COUNT")?, from_range) {
+            (Some(c), Some(r)) if c != r => {
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_COUNT = {c} but MIN {min} … MAX {} in steps of {step} make {r} tasks",
+                    max.unwrap_or(0)
+                ))
+            }
             (Some(c), _) => c,
-            (None, Some(max)) if max >= min => max - min + 1,
-            _ => {
+            (None, Some(r)) => r,
+            (None, None) => {
                 return Err(
                     "SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is".into(),
                 )
@@ -100,8 +129,6 @@ fn from_env(
                 "SLURM_ARRAY_TASK_ID = {id} is below SLURM_ARRAY_TASK_MIN = {min}"
             ));
         }
-        // A stepped array (--array=0-6:2) numbers its tasks MIN, MIN + STEP, …
-        let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
         if (id - min) % step != 0 {
             return Err(format!(
                 "SLURM_ARRAY_TASK_ID = {id} is not SLURM_ARRAY_TASK_MIN = {min} plus a multiple of SLURM_ARRAY_TASK_STEP = {step}"
@@ -120,7 +147,7 @@ fn from_env(
         }
         return Ok((k, count));
     }
-    if let Some(k) = var("JOB_COMPLETION_INDEX")? {
+    if let Some(k) = index {
         return match n_given {
             Some(n) => Ok((k, n)),
             None => Err(

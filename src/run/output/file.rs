@@ -215,6 +215,15 @@ fn probe(f: &mut File) -> std::io::Result<()> {
 }
 
 /// Writes `bytes` to `path` (through a temporary file when it is a regular file).
+/// A table and its metadata, each written atomically; if the metadata cannot be written (a
+/// full disk), the table just written is removed again, so that no table is left without it.
+pub fn write_pair(table: &Path, bytes: &[u8], meta: &Path, meta_bytes: &[u8]) -> Result<(), Error> {
+    write_atomically(table, bytes)?;
+    write_atomically(meta, meta_bytes).inspect_err(|_| {
+        let _ = std::fs::remove_file(table);
+    })
+}
+
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let mut out = OutputFile::create(path, "output file")?;
     out.file()
