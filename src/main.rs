@@ -350,7 +350,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 Rerun::Differs { original, again } => {
                     eprintln!(
-                        "not reproduced: the same inputs, but {} differs from {} (another backend or adapter rounds f32 differently)",
+                        "not reproduced: the same inputs, but {} differs from {} (the same inputs give the same bytes on one backend and adapter: the original ran on another backend, adapter or GPU specialisation, or its table was edited since)",
                         again.display(),
                         original.display()
                     );

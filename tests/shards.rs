@@ -84,9 +84,11 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
         // Every shard carries the whole run's content hash; the ranges tile the run.
         let hash = meta(&whole)["content_hash"].clone();
         let mut next = 0;
-        // Each shard's work: its rows' steps, duration/dt (the partition's measure, before
-        // equal instances are computed once).
+        // Each shard's work: its rows' steps, duration/dt (the partition's measure), where a
+        // row does not repeat an earlier one (the passive car does not read μ, so it is
+        // computed once per road frequency).
         let mut work = Vec::new();
+        let mut seen = std::collections::HashSet::new();
         let mut largest: f64 = 0.0;
         for (k, p) in parts.iter().enumerate() {
             let m = meta(p);
@@ -95,10 +97,21 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
             assert_eq!(m["shard"]["first_instance"], next);
             next = m["shard"]["end_instance"].as_u64().unwrap();
             let mut r = csv::Reader::from_path(p).unwrap();
-            let idt = r.headers().unwrap().iter().position(|h| h == "dt").unwrap();
+            let h = r.headers().unwrap().clone();
+            let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+            let (idt, icase, if0, imu) = (col("dt"), col("case"), col("road_frequency"), col("mu"));
             let rows: Vec<f64> = r
                 .records()
-                .map(|x| 3.0 / x.unwrap()[idt].parse::<f64>().unwrap())
+                .map(|x| {
+                    let x = x.unwrap();
+                    let mu = if &x[icase] == "passive" { "" } else { &x[imu] };
+                    let key = format!("{}/{}/{mu}", &x[icase], &x[if0]);
+                    if seen.insert(key) {
+                        3.0 / x[idt].parse::<f64>().unwrap()
+                    } else {
+                        0.0
+                    }
+                })
                 .collect();
             largest = rows.iter().copied().fold(largest, f64::max);
             work.push(rows.iter().sum::<f64>());

@@ -15,7 +15,8 @@ use crate::run::shard::{instance_work, ContentHash};
 use crate::scenario::Scenario;
 
 /// Each point's work (instance-steps weighted by the model's step cost, over every instance
-/// that evaluates it: each case, seed and condition) and the study's content hash: the tool's
+/// that evaluates it: each case, seed and condition, an instance that equals an earlier one
+/// counting nothing) and the study's content hash: the tool's
 /// version, `study` (the command and the settings its design depends on), the objective, the
 /// timing and every instance with its step, in run order.
 pub fn work_and_hash(
@@ -31,7 +32,12 @@ pub fn work_and_hash(
             .map_err(|e| e.context(format!("point {}", (i % runs.len().max(1)) / per_point)))?;
     }
     let steps = choose_steps(&instances, &scenario.timing)?;
-    let each = instance_work(&instances, &steps, &scenario.timing);
+    let each = instance_work(
+        &instances,
+        &steps,
+        &scenario.timing,
+        &mut Default::default(),
+    );
     // `instances` holds every run of the first case, then every run of the baseline.
     let n_runs = runs.len();
     let cases = instances.len() / n_runs.max(1);

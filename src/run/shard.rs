@@ -186,16 +186,25 @@ pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
 }
 
 /// Each instance's work: its steps (to the end of its window) times its model's relative step
-/// cost.
+/// cost, or nothing where an earlier instance of the run (`seen`, the hashes of the computed
+/// keys so far) decides its result: the engine computes equal instances once (a study's
+/// baseline that does not read the studied parameters is one instance, not one per point).
 pub fn instance_work(
     instances: &[InstanceSpec],
     steps: &[f64],
     timing: &crate::engine::batch::Timing,
+    seen: &mut std::collections::HashSet<u64>,
 ) -> Vec<f64> {
     instances
         .iter()
         .zip(steps)
         .map(|(s, &dt)| {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            super::simulate::computed_key(s, dt).hash(&mut h);
+            if !seen.insert(h.finish()) {
+                return 0.0;
+            }
             let (_, k_end) =
                 metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
             k_end as f64 * relative_step_cost(s.modes.model)
@@ -257,6 +266,7 @@ pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Err
     h.timing(&job.timing);
     let n = job.instances.len();
     let mut work = Vec::with_capacity(n);
+    let mut seen = std::collections::HashSet::new();
     for start in (0..n).step_by(STREAM_CHUNK) {
         let range = start..(start + STREAM_CHUNK).min(n);
         let chunk = job.instances.instances(range.clone())?;
@@ -264,7 +274,7 @@ pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Err
         for (s, &dt) in chunk.iter().zip(chunk_steps) {
             h.instance(s, dt);
         }
-        work.extend(instance_work(&chunk, chunk_steps, &job.timing));
+        work.extend(instance_work(&chunk, chunk_steps, &job.timing, &mut seen));
     }
     Ok((work, h.finish()))
 }
