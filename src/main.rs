@@ -168,15 +168,19 @@ fn shard_specialisation(opts: &mut BackendOpts, sharded: bool) -> Result<(), Err
     Ok(())
 }
 
-/// A study's `--shard`, parsed (with `auto` from the batch system's environment).
+/// A study's `--shard`, parsed (with `auto` from the batch system's environment), and the
+/// backend's specialisation made fit for it.
 fn study_shard(
     shards: &command::args::StudyShardArgs,
+    backend: &mut BackendOpts,
 ) -> Result<Option<frictionmap::run::shard::Shard>, Error> {
-    shards
+    let shard = shards
         .shard
         .as_deref()
         .map(|s| frictionmap::run::shard::Shard::parse(s, &|k| std::env::var(k).ok()))
-        .transpose()
+        .transpose()?;
+    shard_specialisation(backend, shard.is_some())?;
+    Ok(shard)
 }
 
 /// Opens the backend and says on standard error which one runs.
@@ -669,9 +673,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 sc.space.iter().map(|r| r.param).collect();
             let objective = objective.over_sweep(&sc, resolved, &studied)?;
             settings.check()?;
-            let shard = study_shard(&shards)?;
             let mut backend = backend;
-            shard_specialisation(&mut backend, shard.is_some())?;
+            let shard = study_shard(&shards, &mut backend)?;
             study_with_source(
                 &out_dir,
                 backend,
@@ -719,9 +722,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             let (xr, yr) = frictionmap::explore::map::axes(&sc, &x, &y)?;
             let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
             frictionmap::explore::map::check_steps(steps)?;
-            let shard = study_shard(&shards)?;
             let mut backend = backend;
-            shard_specialisation(&mut backend, shard.is_some())?;
+            let shard = study_shard(&shards, &mut backend)?;
             study_with_source(
                 &out_dir,
                 backend,

@@ -144,6 +144,22 @@ fn require_finite_labelled(values: &[f64], label: &str) -> Result<(), Error> {
     )))
 }
 
+/// One index of a parameter: its name in indices.csv, its value and its interval.
+type IndexValue<'a> = (&'a str, f64, Option<(f64, f64)>);
+
+/// The rows of indices.csv for one parameter.
+fn index_rows(name: &str, items: &[IndexValue]) -> Vec<IndexRow> {
+    items
+        .iter()
+        .map(|&(index, value, ci)| IndexRow {
+            parameter: name.to_string(),
+            index: index.into(),
+            value,
+            ci,
+        })
+        .collect()
+}
+
 /// A study's design: its points in evaluation order, each with its labels in samples.csv.
 pub struct Design {
     pub axes: Vec<Range>,
@@ -284,41 +300,26 @@ impl Sensitivity {
                 let (f_a, f_b, f_ab) = d.split_outputs(&values)?;
                 let idx = sobol_analyze(&f_a, &f_b, &f_ab, settings.bootstrap, settings.seed)?;
                 for (i, name) in names.iter().enumerate() {
-                    indices.push(IndexRow {
-                        parameter: name.clone(),
-                        index: "S1".into(),
-                        value: idx.s1[i],
-                        ci: Some(idx.s1_ci[i]),
-                    });
-                    indices.push(IndexRow {
-                        parameter: name.clone(),
-                        index: "ST".into(),
-                        value: idx.st[i],
-                        ci: Some(idx.st_ci[i]),
-                    });
+                    indices.extend(index_rows(
+                        name,
+                        &[
+                            ("S1", idx.s1[i], Some(idx.s1_ci[i])),
+                            ("ST", idx.st[i], Some(idx.st_ci[i])),
+                        ],
+                    ));
                 }
             }
             DesignKind::Morris(d) => {
                 let idx = morris_analyze(d, &values, settings.bootstrap, settings.seed)?;
                 for (i, name) in names.iter().enumerate() {
-                    indices.push(IndexRow {
-                        parameter: name.clone(),
-                        index: "mu".into(),
-                        value: idx.mu[i],
-                        ci: None,
-                    });
-                    indices.push(IndexRow {
-                        parameter: name.clone(),
-                        index: "mu_star".into(),
-                        value: idx.mu_star[i],
-                        ci: Some(idx.mu_star_ci[i]),
-                    });
-                    indices.push(IndexRow {
-                        parameter: name.clone(),
-                        index: "sigma".into(),
-                        value: idx.sigma[i],
-                        ci: None,
-                    });
+                    indices.extend(index_rows(
+                        name,
+                        &[
+                            ("mu", idx.mu[i], None),
+                            ("mu_star", idx.mu_star[i], Some(idx.mu_star_ci[i])),
+                            ("sigma", idx.sigma[i], None),
+                        ],
+                    ));
                 }
             }
         }
