@@ -53,6 +53,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_table() {
         c
     };
     let mut kept = Vec::new();
+    let mut zombies = Vec::new();
     // Killed after 2, then 10, then 20 rows: each run resumes the one before.
     for (k, target) in [2usize, 10, 20].into_iter().enumerate() {
         let mut child = run(k > 0)
@@ -69,7 +70,17 @@ fn a_killed_run_resumes_to_the_uninterrupted_table() {
             std::thread::sleep(std::time::Duration::from_millis(2));
         };
         child.kill().ok(); // SIGKILL
-        child.wait().unwrap();
+        if k == 1 && !finished {
+            // Left unreaped, as a container's init may leave it: a zombie until the end, which
+            // must not keep its temporary files alive.
+            let stat = format!("/proc/{}/stat", child.id());
+            while !std::fs::read_to_string(&stat).is_ok_and(|t| t.contains(") Z")) {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+            zombies.push(child);
+        } else {
+            child.wait().unwrap();
+        }
         if finished {
             break;
         }
@@ -101,6 +112,17 @@ fn a_killed_run_resumes_to_the_uninterrupted_table() {
         "resumed after kills at {kept:?} rows"
     );
     assert!(!state.exists() && !table.exists(), "the checkpoint is gone");
+    // And so are the killed runs' hidden temporary files.
+    let hidden: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') && n.contains(".partial-"))
+        .collect();
+    assert!(hidden.is_empty(), "left behind: {hidden:?}");
+    for mut z in zombies {
+        z.wait().unwrap();
+    }
     eprintln!("killed at {kept:?} rows; {last} reused by the last resume");
     let _ = std::fs::remove_dir_all(&dir);
 }

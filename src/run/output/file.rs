@@ -289,12 +289,22 @@ fn remove_stale(dir: &Path, name: &str) {
     }
 }
 
-/// Whether a process runs (where this cannot be known, it is assumed to run).
+/// Whether a process runs (where this cannot be known, it is assumed to run). A killed process
+/// that nobody has reaped yet (a zombie, state Z or X in /proc/PID/stat, as under a container's
+/// init that does not reap) writes nothing more: it counts as gone.
 fn process_alive(pid: u32) -> bool {
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        true
+    if !cfg!(target_os = "linux") {
+        return true;
+    }
+    match std::fs::read_to_string(Path::new("/proc").join(pid.to_string()).join("stat")) {
+        Ok(stat) => {
+            // "PID (COMMAND) STATE …": the command may hold spaces and parentheses.
+            let state = stat
+                .rsplit_once(") ")
+                .and_then(|(_, rest)| rest.chars().next());
+            !matches!(state, Some('Z') | Some('X'))
+        }
+        Err(_) => Path::new("/proc").join(pid.to_string()).exists(),
     }
 }
 
