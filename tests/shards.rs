@@ -214,6 +214,45 @@ fn bad_shards_are_refused_naming_them() {
         &mut merge(&[&parts[0], &parts[1], &unended, &parts[3]]),
         "its last row has no line end",
     );
+    // A row blanked, and two rows swapped.
+    let lines: Vec<&str> = text.lines().collect();
+    for (name, edit) in [("blank", 0), ("swapped", 1)] {
+        let mut l: Vec<String> = lines.iter().map(|x| x.to_string()).collect();
+        if edit == 0 {
+            l[2] = String::new();
+        } else {
+            l.swap(1, 2);
+        }
+        let edited = dir.join(format!("{name}.csv"));
+        std::fs::write(&edited, l.join("\n") + "\n").unwrap();
+        std::fs::copy(
+            parts[2].with_extension("meta.json"),
+            edited.with_extension("meta.json"),
+        )
+        .unwrap();
+        refused(
+            &mut merge(&[&parts[0], &parts[1], &edited, &parts[3]]),
+            if edit == 0 {
+                "line 3 is blank"
+            } else {
+                "line 2 is numbered"
+            },
+        );
+    }
+    // Metadata that is a pipe (reading it would block): refused, not waited on.
+    let piped = dir.join("piped.csv");
+    std::fs::copy(&parts[2], &piped).unwrap();
+    assert!(std::process::Command::new("mkfifo")
+        .arg(piped.with_extension("meta.json"))
+        .status()
+        .unwrap()
+        .success());
+    let o = merge(&[&parts[0], &parts[1], &piped, &parts[3]])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "an I/O error: {err}");
+    assert!(err.contains("piped.meta.json: not a regular file"), "{err}");
     // A shard record edited out of shape.
     let edited = dir.join("edited.csv");
     std::fs::copy(&parts[2], &edited).unwrap();

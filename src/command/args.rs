@@ -189,7 +189,7 @@ pub enum Command {
         /// job; join the tables with `frictionmap merge`. `auto` takes K and N from a Slurm
         /// array task (SLURM_ARRAY_TASK_ID, _MIN, _MAX or _COUNT), `auto/N` K from a
         /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Needs --out.
-        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+        #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         /// Stream the instances in batches of N (1 to 2^20) and checkpoint after each: its rows
         /// go to FILE.partial.csv, flushed and synced, and FILE.partial.json records how far
@@ -346,7 +346,7 @@ pub enum Command {
         /// Run shard K of N of a multi-start search (0 ≤ K < N; `auto`, `auto/N` as for
         /// simulate): an independent search from seed --seed + K into this task's --out-dir,
         /// recorded in its summary.json; the best of the N shards' results is the answer.
-        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+        #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         #[command(flatten)]
         backend: BackendOpts,

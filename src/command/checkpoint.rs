@@ -51,11 +51,12 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
         done_rows: 0,
         done_bytes: 0,
     };
-    let saved = match std::fs::read_to_string(&state) {
-        Ok(t) => Some(t),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(Error::io(&state, e)),
-    };
+    let saved =
+        match crate::run::output::read_regular(&state, crate::run::output::MAX_METADATA_BYTES) {
+            Ok(t) => Some(t),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(Error::io(&state, e)),
+        };
     match (saved, resume) {
         (None, false) => Ok(fresh),
         (None, true) => Err(Error::input(format!(

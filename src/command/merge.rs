@@ -67,10 +67,13 @@ fn shard_tables_in(dir: &Path) -> Result<Vec<PathBuf>, Error> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|f| f.extension().is_some_and(|x| x == "csv"))
         .filter(|f| {
-            std::fs::read_to_string(metadata_path(f))
-                .ok()
-                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-                .is_some_and(|v| v.get("shard").is_some())
+            crate::run::output::read_regular(
+                &metadata_path(f),
+                crate::run::output::MAX_METADATA_BYTES,
+            )
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .is_some_and(|v| v.get("shard").is_some())
         })
         .collect();
     found.sort();
@@ -99,12 +102,13 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
         )));
     }
     let meta_path = metadata_path(csv);
-    let text = std::fs::read_to_string(&meta_path).map_err(|e| {
-        Error::io(&meta_path, e).context(format!(
-            "{}: its metadata file is needed to merge it",
-            csv.display()
-        ))
-    })?;
+    let text = crate::run::output::read_regular(&meta_path, crate::run::output::MAX_METADATA_BYTES)
+        .map_err(|e| {
+            Error::io(&meta_path, e).context(format!(
+                "{}: its metadata file is needed to merge it",
+                csv.display()
+            ))
+        })?;
     let meta: Map<String, Value> = serde_json::from_str(&text)
         .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
     let not_shard = || {
@@ -306,7 +310,8 @@ pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error
             )));
         }
         next = p.end;
-        let text = std::fs::read_to_string(&p.csv).map_err(|e| Error::io(&p.csv, e))?;
+        let text =
+            crate::run::output::read_regular(&p.csv, u64::MAX).map_err(|e| Error::io(&p.csv, e))?;
         let (head, body) = text.split_once('\n').ok_or_else(|| {
             Error::input(format!("{}: empty, not a result table", p.csv.display()))
         })?;
@@ -326,6 +331,29 @@ pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error
                 "{}: its last row has no line end: the table was cut or edited",
                 p.csv.display()
             )));
+        }
+        // Every row whole and in its place: no blank line, and where the table numbers its
+        // rows (simulate's `instance`, sensitivity's `sample`), the numbers of this shard's.
+        let numbered = matches!(head.split(',').next(), Some("instance" | "sample"));
+        for (j, line) in body.lines().enumerate() {
+            let expected = p.first + j;
+            let bad = if line.is_empty() {
+                Some("is blank".to_string())
+            } else if numbered && line.split(',').next() != Some(expected.to_string().as_str()) {
+                Some(format!(
+                    "is numbered {:?} where {expected} belongs",
+                    line.split(',').next().unwrap_or_default()
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = bad {
+                return Err(Error::input(format!(
+                    "{}: line {} {why}: the table was edited, so it is not the shard's",
+                    p.csv.display(),
+                    j + 2
+                )));
+            }
         }
         let n = body.lines().count();
         if n != p.end - p.first {

@@ -58,7 +58,8 @@ fn with_output(args: &[String], flag: &str, out: &Path) -> Vec<String> {
 }
 
 pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
-    let text = std::fs::read_to_string(meta_path).map_err(|e| Error::io(meta_path, e))?;
+    let text = crate::run::output::read_regular(meta_path, crate::run::output::MAX_METADATA_BYTES)
+        .map_err(|e| Error::io(meta_path, e))?;
     let meta: Value = serde_json::from_str(&text)
         .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
     let args: Vec<String> = meta

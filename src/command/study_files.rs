@@ -51,14 +51,16 @@ pub fn read_sample_table(
         )));
     }
     let meta_path = if beside.exists() { beside } else { fallback };
-    let text =
-        std::fs::read_to_string(file).map_err(|e| Error::io(file, e).context("--from-samples"))?;
-    let meta_text = std::fs::read_to_string(&meta_path).map_err(|e| {
-        Error::io(&meta_path, e).context(format!(
+    let text = crate::run::output::read_regular(file, u64::MAX)
+        .map_err(|e| Error::io(file, e).context("--from-samples"))?;
+    let meta_text =
+        crate::run::output::read_regular(&meta_path, crate::run::output::MAX_METADATA_BYTES)
+            .map_err(|e| {
+                Error::io(&meta_path, e).context(format!(
             "--from-samples {}: its metadata file is needed to check that it is this study's",
             file.display()
         ))
-    })?;
+            })?;
     let meta: Map<String, Value> = serde_json::from_str(&meta_text)
         .map_err(|e| Error::input(format!("{}: not a metadata file: {e}", meta_path.display())))?;
     if let Some(s) = meta.get("shard") {

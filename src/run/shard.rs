@@ -86,9 +86,18 @@ fn from_env(
     };
     let slurm = var("SLURM_ARRAY_TASK_ID")?;
     let index = var("JOB_COMPLETION_INDEX")?;
-    if slurm.is_some() && index.is_some() {
+    let any_slurm = [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_STEP",
+    ]
+    .iter()
+    .any(|v| env(v).is_some());
+    if any_slurm && index.is_some() {
         return Err(
-            "both SLURM_ARRAY_TASK_ID (a Slurm array task) and JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) are set, so which task this is is ambiguous; give --shard K/N".into(),
+            "both SLURM_ARRAY_TASK_* variables (a Slurm array task) and JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) are set, so which task this is is ambiguous; give --shard K/N".into(),
         );
     }
     if let Some(id) = slurm {
@@ -374,6 +383,12 @@ mod tests {
             Shard::parse("auto/4", &k8s).unwrap(),
             Shard { index: 3, count: 4 }
         );
+        let both = env_of(&[
+            ("JOB_COMPLETION_INDEX", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ]);
+        let e = Shard::parse("auto/5", &both).unwrap_err();
+        assert!(e.message.contains("ambiguous"), "{}", e.message);
         let e = Shard::parse("auto", &k8s).unwrap_err();
         assert!(e.message.contains("give --shard auto/N"), "{}", e.message);
         let e = Shard::parse("auto/2", &k8s).unwrap_err();

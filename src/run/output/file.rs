@@ -215,6 +215,32 @@ fn probe(f: &mut File) -> std::io::Result<()> {
 }
 
 /// Writes `bytes` to `path` (through a temporary file when it is a regular file).
+/// Largest metadata or checkpoint file read: far above any the tool writes.
+pub const MAX_METADATA_BYTES: u64 = 64 << 20;
+
+/// The text of a regular file of at most `limit` bytes: a device, a pipe or a folder in its
+/// place (which could block or never end) is an error, as is a larger file; a missing file is
+/// `NotFound` as with `std::fs::read_to_string`.
+pub fn read_regular(path: &Path, limit: u64) -> std::io::Result<String> {
+    let m = std::fs::metadata(path)?;
+    if !m.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a device, a pipe or a folder)",
+        ));
+    }
+    if m.len() > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} bytes, more than the {limit} such a file can hold",
+                m.len()
+            ),
+        ));
+    }
+    std::fs::read_to_string(path)
+}
+
 /// A table and its metadata, each written atomically; if the metadata cannot be written (a
 /// full disk), the table just written is removed again, so that no table is left without it.
 pub fn write_pair(table: &Path, bytes: &[u8], meta: &Path, meta_bytes: &[u8]) -> Result<(), Error> {

@@ -7,7 +7,10 @@ pub mod meta;
 pub mod parquet;
 
 pub use self::csv::{format_result, format_value, Columns, ResultWriter};
-pub use file::{prepare_dir, same_file, write_atomically, write_pair, OutputFile};
+pub use file::{
+    prepare_dir, read_regular, same_file, write_atomically, write_pair, OutputFile,
+    MAX_METADATA_BYTES,
+};
 pub use meta::{metadata_path, run_metadata, RunRecord};
 
 /// A step or other small quantity for people to read: six significant digits, trailing zeros
