@@ -342,3 +342,48 @@ fn a_map_computes_its_baseline_once_and_gets_what_it_would_alone() {
     }
     assert_eq!(n, 9);
 }
+
+/// The step limits of a batch are each instance's own: analysing each distinct instance once
+/// (equal modes and read parameters) gives every instance the limit it has alone, also where
+/// copies differ in parameters their model does not read (the passive car's hydraulics, the
+/// drive's car).
+#[test]
+fn each_instance_has_its_own_step_limit_in_any_batch() {
+    use frictionmap::engine::batch::{step_limits, InstanceSpec};
+    use frictionmap::model::Demand;
+    let mut rng = frictionmap::explore::design::SplitMix64::new(11);
+    let all_modes = [
+        Modes::quarter_car(Control::Passive, Road::Sine),
+        Modes::quarter_car(Control::Balance, Road::Sine),
+        Modes::quarter_car(Control::Passive, Road::Random),
+        Modes::quarter_car(Control::Balance, Road::Iso8608),
+        Modes::hydraulic_drive(Demand::Pressure),
+        Modes::full_car(Road::Sine, 0, 1),
+    ];
+    let t = timing(1.0, 0.5);
+    let mut batch = Vec::new();
+    for i in 0..120 {
+        let modes = all_modes[i % all_modes.len()];
+        let params = common::random_params(&mut rng);
+        let spec = InstanceSpec {
+            case: String::new(),
+            modes,
+            params,
+        };
+        // A copy with every parameter the model does not read drawn again.
+        let mut copy = spec.clone();
+        let other = common::random_params(&mut rng);
+        for p in frictionmap::params::PARAMS {
+            if !frictionmap::model::reads(modes, p.id) {
+                copy.params[p.id] = other[p.id];
+            }
+        }
+        batch.push(spec);
+        batch.push(copy);
+    }
+    let together = step_limits(&batch, &t);
+    for (s, l) in batch.iter().zip(&together) {
+        let alone = &step_limits(std::slice::from_ref(s), &t)[0];
+        assert_eq!(l, alone, "{:?}", s.modes);
+    }
+}

@@ -26,6 +26,28 @@ pub struct InstanceSpec {
     pub params: ParamValues,
 }
 
+impl InstanceSpec {
+    /// What decides the instance's result at step `dt`: its modes, the step and every
+    /// parameter its model reads ([`crate::model::read_params`]); instances with the same key
+    /// are computed once.
+    pub fn computed_key(&self, dt: f64) -> Vec<u64> {
+        let m = self.modes;
+        let read = crate::model::read_params(m, &self.params);
+        let mut key: Vec<u64> = vec![
+            m.model as u64,
+            m.control as u64,
+            m.road as u64,
+            m.supply as u64,
+            m.demand as u64,
+            m.input_wheel as u64,
+            m.friction_mask as u64,
+            dt.to_bits(),
+        ];
+        key.extend(crate::params::PARAMS.iter().map(|p| read[p.id].to_bits()));
+        key
+    }
+}
+
 /// How the step is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepChoice {
@@ -142,29 +164,60 @@ pub fn instance_modes(s: &InstanceSpec, c: &Coeffs) -> Vec<crate::model::Mode> {
 
 /// The step limit of every instance (dt-independent).
 pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit> {
-    instances
-        .par_iter()
-        .map(|s| {
-            let window = coeffs::metrics_window(
-                s.modes,
-                &s.params,
-                DT_MAX,
-                timing.settle_time,
-                timing.duration,
-            );
-            let c = coeffs::build(s.modes, &s.params, DT_MAX, window);
-            let limit = step_limit(&instance_modes(s, &c));
-            // The step also resolves a random road: at most 2h, its grid spacing doubled.
-            match crate::model::random_road::max_step(s.modes.road, &s.params) {
-                Some(h2) if !(limit.dt_max <= h2) => StepLimit {
-                    dt_max: h2,
-                    rate: 1.0 / h2,
-                    mode: "random road grid (dt ≤ 2h)",
-                },
-                _ => limit,
+    // Equal instances (the same modes and read parameters, as a study's baseline at every
+    // point) have the same limit: each distinct one is analysed once. A key's hash finds the
+    // candidates; the keys themselves decide.
+    use std::hash::{Hash, Hasher};
+    let mut by_hash: std::collections::HashMap<u64, Vec<usize>> = Default::default();
+    // The instance standing for each distinct one.
+    let mut first: Vec<usize> = Vec::new();
+    let of: Vec<usize> = instances
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let key = s.computed_key(0.0);
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            key.hash(&mut h);
+            let candidates = by_hash.entry(h.finish()).or_default();
+            if let Some(&d) = candidates
+                .iter()
+                .find(|&&d| instances[first[d]].computed_key(0.0) == key)
+            {
+                return d;
             }
+            first.push(i);
+            candidates.push(first.len() - 1);
+            first.len() - 1
         })
-        .collect()
+        .collect();
+    let limits: Vec<StepLimit> = first
+        .par_iter()
+        .map(|&i| step_limit_of(&instances[i], timing))
+        .collect();
+    of.iter().map(|&d| limits[d].clone()).collect()
+}
+
+/// The step limit of one instance: its modes' (linearised at the operating points it can
+/// reach), and a random road's grid.
+fn step_limit_of(s: &InstanceSpec, timing: &Timing) -> StepLimit {
+    let window = coeffs::metrics_window(
+        s.modes,
+        &s.params,
+        DT_MAX,
+        timing.settle_time,
+        timing.duration,
+    );
+    let c = coeffs::build(s.modes, &s.params, DT_MAX, window);
+    let limit = step_limit(&instance_modes(s, &c));
+    // The step also resolves a random road: at most 2h, its grid spacing doubled.
+    match crate::model::random_road::max_step(s.modes.road, &s.params) {
+        Some(h2) if !(limit.dt_max <= h2) => StepLimit {
+            dt_max: h2,
+            rate: 1.0 / h2,
+            mode: "random road grid (dt ≤ 2h)",
+        },
+        _ => limit,
+    }
 }
 
 /// Chooses or checks the step, then builds the batch (one step for every instance: the

@@ -28,6 +28,11 @@ fn amplification(re: f64, im: f64) -> f64 {
     (pr * pr + pi * pi).sqrt()
 }
 
+/// Walk steps (of |hλ| = 0.01) that are stable on every ray of the closed left half-plane:
+/// |hλ| ≤ 2.4, inside the nearest point of RK4's stability boundary there (2.616, at 122°;
+/// the test `every_left_ray_is_stable_inside_the_start_of_the_walk` checks it on 3 600 rays).
+const STABLE_STEPS: usize = 240;
+
 /// Largest h with |R(hλ)| ≤ 1 along the ray of λ = re + j·im (re ≤ 0); on the negative real
 /// axis |λ|h ≤ 2.785.
 pub fn step_limit_along(re: f64, im: f64) -> f64 {
@@ -35,11 +40,16 @@ pub fn step_limit_along(re: f64, im: f64) -> f64 {
     if mag == 0.0 || !mag.is_finite() {
         return if mag == 0.0 { f64::INFINITY } else { 0.0 };
     }
-    // Walk out along the ray to the first unstable point, then bisect the boundary.
-    let mut lo = 0.0;
-    let mut hi = 0.0;
+    // Walk out along the ray to the first unstable point, then bisect the boundary. In the
+    // closed left half-plane every ray is stable out to |hλ| = 2.616 (the nearest boundary
+    // point, at 122°; STABLE_RADIUS keeps a margin), so the walk starts there: the same grid
+    // points and the same answer, with a fifth of the evaluations. A ray into the right
+    // half-plane is unstable from the start and is walked from the origin.
     let step = 0.01 / mag;
-    for i in 1..=400 {
+    let first = if re <= 0.0 { STABLE_STEPS } else { 1 };
+    let mut lo = (first - 1) as f64 * step;
+    let mut hi = 0.0;
+    for i in first..=400 {
         let h = i as f64 * step;
         if amplification(h * re, h * im) > 1.0 + 1e-12 {
             hi = h;
@@ -64,6 +74,27 @@ pub fn step_limit_along(re: f64, im: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_left_ray_is_stable_inside_the_start_of_the_walk() {
+        // On 3 600 rays from 90° to 270°, |R(z)| ≤ 1 at every walk point before the start
+        // (|z| = 0.01 … 2.39), so starting there skips no unstable point; and the nearest
+        // boundary point is at 2.616 (> 2.4).
+        let mut nearest = f64::INFINITY;
+        for k in 0..=3600 {
+            let theta = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI / 3600.0;
+            let (re, im) = (theta.cos().min(0.0), theta.sin());
+            for i in 1..STABLE_STEPS {
+                let r = i as f64 * 0.01;
+                assert!(
+                    amplification(r * re, r * im) <= 1.0 + 1e-12,
+                    "unstable at |z| = {r} on the ray at {theta}"
+                );
+            }
+            nearest = nearest.min(step_limit_along(re, im));
+        }
+        assert!((nearest - 2.616).abs() < 0.01, "{nearest}");
+    }
 
     #[test]
     fn real_axis_limit_is_2_785_and_imaginary_2_sqrt_2() {

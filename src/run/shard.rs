@@ -210,7 +210,7 @@ pub fn instance_work(
         .map(|(s, &dt)| {
             use std::hash::{Hash, Hasher};
             let mut h = std::collections::hash_map::DefaultHasher::new();
-            super::simulate::computed_key(s, dt).hash(&mut h);
+            s.computed_key(dt).hash(&mut h);
             if !seen.insert(h.finish()) {
                 return 0.0;
             }

@@ -111,25 +111,6 @@ pub struct GroupedOutput {
     pub wall_seconds: f64,
 }
 
-/// What decides an instance's result: its modes, its step and every parameter its model reads
-/// ([`crate::model::read_params`]); instances with the same key are computed once.
-pub fn computed_key(s: &InstanceSpec, dt: f64) -> Vec<u64> {
-    let m = s.modes;
-    let read = crate::model::read_params(m, &s.params);
-    let mut key: Vec<u64> = vec![
-        m.model as u64,
-        m.control as u64,
-        m.road as u64,
-        m.supply as u64,
-        m.demand as u64,
-        m.input_wheel as u64,
-        m.friction_mask as u64,
-        dt.to_bits(),
-    ];
-    key.extend(crate::params::PARAMS.iter().map(|p| read[p.id].to_bits()));
-    key
-}
-
 /// Runs instances each at its own step (`steps`, one per instance, from [`choose_steps`]): one
 /// batch per distinct step, results put back in the instances' order. Instances equal in every
 /// parameter their model reads ([`crate::model::read_params`]) at the same step are computed
@@ -149,7 +130,7 @@ pub fn run_instances(
         .zip(steps)
         .enumerate()
         .map(|(i, (s, &dt))| {
-            *seen.entry(computed_key(s, dt)).or_insert_with(|| {
+            *seen.entry(s.computed_key(dt)).or_insert_with(|| {
                 distinct.push(i);
                 distinct.len() - 1
             })
