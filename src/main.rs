@@ -4,17 +4,13 @@
 
 use clap::Parser;
 use frictionmap::command;
-use frictionmap::command::args::{
-    specialisation, BackendOpts, BenchBackend, Cli, Command, MethodArg,
+use frictionmap::command::args::{specialisation, BenchBackend, Cli, Command, MethodArg};
+use frictionmap::command::launch::{
+    open_backend, shard_specialisation, study, study_shard, study_with_source,
 };
-use frictionmap::command::terminal::{
-    self, plan_line, print_indices, progress_bar, written, StudyProgress,
-};
+use frictionmap::command::terminal::{self, plan_line, print_indices, progress_bar, written};
 use frictionmap::explore::sensitivity::{Method, Settings};
-use frictionmap::explore::study::Objective;
 use frictionmap::run::bench::{open_gpu, run_bench, BenchCase, BenchPlan, BenchRow};
-use frictionmap::run::output::file::remove_if_new_and_empty;
-use frictionmap::run::output::prepare_dir;
 use frictionmap::run::Backend;
 use frictionmap::scenario::Scenario;
 use frictionmap::Error;
@@ -90,116 +86,6 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
     Some(dir)
 }
 
-/// Runs a study that writes into `out_dir`: prepares the folder, opens the backend and makes
-/// the progress reporter; a folder this run created is removed again if the study fails.
-fn study(
-    out_dir: &std::path::Path,
-    backend: BackendOpts,
-    work: impl FnOnce(&Backend, &StudyProgress) -> Result<(), Error>,
-) -> Result<(), Error> {
-    let existed = out_dir.exists();
-    let result = (|| {
-        prepare_dir(out_dir, "--out-dir")?;
-        let backend = open_backend(backend)?;
-        let progress = StudyProgress {
-            bar: progress_bar(0),
-            backend: &backend,
-        };
-        work(&backend, &progress)
-    })();
-    if result.is_err() {
-        remove_if_new_and_empty(out_dir, existed);
-    }
-    result
-}
-
-/// [`study`] for map and sensitivity: simulated (every point, or one shard's), or read from
-/// `--from-samples` without opening a backend.
-fn study_with_source(
-    out_dir: &std::path::Path,
-    backend: BackendOpts,
-    shards: &command::args::StudyShardArgs,
-    work: impl FnOnce(command::explore::Source) -> Result<(), Error>,
-    shard: Option<frictionmap::run::shard::Shard>,
-) -> Result<(), Error> {
-    let existed = out_dir.exists();
-    let result = (|| {
-        prepare_dir(out_dir, "--out-dir")?;
-        if let Some(file) = &shards.from_samples {
-            // Nothing is simulated: no backend is opened.
-            return work(command::explore::Source::Samples(file));
-        }
-        let backend = open_backend(backend)?;
-        let progress = StudyProgress {
-            bar: progress_bar(0),
-            backend: &backend,
-        };
-        let done = work(command::explore::Source::Run {
-            backend: &backend,
-            progress: &progress,
-            shard,
-        });
-        progress.bar.finish_and_clear();
-        done
-    })();
-    if result.is_err() {
-        remove_if_new_and_empty(out_dir, existed);
-    }
-    result
-}
-
-/// On a GPU a shard's pipelines fold only the modes (`--specialise modes`): with `full` a
-/// result moves by f32 rounding with what its batch shares, so a shard's rows would differ from
-/// the same rows run beside other instances.
-fn shard_specialisation(opts: &mut BackendOpts, sharded: bool) -> Result<(), Error> {
-    use frictionmap::command::args::SpecialiseArg;
-    if !sharded {
-        return Ok(());
-    }
-    match opts.specialise {
-        SpecialiseArg::Auto => opts.specialise = SpecialiseArg::Modes,
-        SpecialiseArg::Full => {
-            return Err(Error::input(
-                "--specialise full with --shard: a shard's digits would depend on which instances share its batch, so its rows would not be the unsharded run's; use --specialise modes (the default with --shard) or generic",
-            ))
-        }
-        SpecialiseArg::Modes | SpecialiseArg::Generic => {}
-    }
-    Ok(())
-}
-
-/// A study's `--shard`, parsed (with `auto` from the batch system's environment), and the
-/// backend's specialisation made fit for it.
-fn study_shard(
-    shards: &command::args::StudyShardArgs,
-    backend: &mut BackendOpts,
-) -> Result<Option<frictionmap::run::shard::Shard>, Error> {
-    let shard = shards
-        .shard
-        .as_deref()
-        .map(|s| frictionmap::run::shard::Shard::parse(s, &|k| std::env::var(k).ok()))
-        .transpose()?;
-    shard_specialisation(backend, shard.is_some())?;
-    Ok(shard)
-}
-
-/// Opens the backend and says on standard error which one runs.
-fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
-    let mut note = None;
-    let choice = opts.backend.choice();
-    // With auto, a GPU that fails mid-run hands the remaining batches to the CPU.
-    frictionmap::run::fallback::allow(choice == frictionmap::run::BackendChoice::Auto);
-    let mut backend = Backend::open(choice, &mut note)?;
-    if let Backend::Gpu(ctx) = &mut backend {
-        ctx.specialisation = specialisation(opts.specialise);
-    }
-    if let Some(why) = note {
-        eprintln!("no GPU adapter ({why}); using the CPU reference");
-    }
-    eprintln!("backend: {}", backend.describe());
-    Ok(backend)
-}
-
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Params { markdown } => {
@@ -267,15 +153,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                     sc.source
                 )));
             }
-            let seeds = objective.seeds;
             let aggregate_over_conditions = objective.aggregate();
-            let objective = Objective::resolve(
-                &sc,
-                &objective.metric,
-                objective.case.as_deref(),
-                objective.baseline.as_deref(),
-            )?
-            .with_seeds(&sc, seeds)?;
+            let objective = objective.resolve(&sc)?;
             let args = command::optimise::OptimiseArgs {
                 extra_objectives: &objectives,
                 aggregate: aggregate_over_conditions,
@@ -662,44 +541,31 @@ fn run(cli: Cli) -> Result<(), Error> {
                 bootstrap,
             };
             let sc = Scenario::load(&scenario)?;
-            let resolved = Objective::resolve(
-                &sc,
-                &objective.metric,
-                objective.case.as_deref(),
-                objective.baseline.as_deref(),
-            )?
-            .with_seeds(&sc, objective.seeds)?;
+            let resolved = objective.resolve(&sc)?;
             let studied: Vec<frictionmap::params::Param> =
                 sc.space.iter().map(|r| r.param).collect();
             let objective = objective.over_sweep(&sc, resolved, &studied)?;
             settings.check()?;
             let mut backend = backend;
             let shard = study_shard(&shards, &mut backend)?;
-            study_with_source(
-                &out_dir,
-                backend,
-                &shards,
-                |source| {
-                    let (result, files) = command::explore::sensitivity(
-                        &sc, &objective, &settings, source, &out_dir,
-                    )?;
-                    if let Some(sh) = shard {
-                        eprintln!(
-                            "shard {}/{}: {} of the {} samples, from sample {}",
-                            sh.index,
-                            sh.count,
-                            result.samples.len(),
-                            settings.design_size(sc.space.len()),
-                            result.first_sample
-                        );
-                    } else {
-                        print_indices(&result.indices);
-                    }
-                    eprintln!("wrote {}", written(&files));
-                    Ok(())
-                },
-                shard,
-            )
+            study_with_source(&out_dir, backend, &shards, shard, |source| {
+                let (result, files) =
+                    command::explore::sensitivity(&sc, &objective, &settings, source, &out_dir)?;
+                if let Some(sh) = shard {
+                    eprintln!(
+                        "shard {}/{}: {} of the {} samples, from sample {}",
+                        sh.index,
+                        sh.count,
+                        result.samples.len(),
+                        settings.design_size(sc.space.len()),
+                        result.first_sample
+                    );
+                } else {
+                    print_indices(&result.indices);
+                }
+                eprintln!("wrote {}", written(&files));
+                Ok(())
+            })
         }
         Command::Map {
             scenario,
@@ -712,39 +578,27 @@ fn run(cli: Cli) -> Result<(), Error> {
             shards,
         } => {
             let sc = Scenario::load(&scenario)?;
-            let resolved = Objective::resolve(
-                &sc,
-                &objective.metric,
-                objective.case.as_deref(),
-                objective.baseline.as_deref(),
-            )?
-            .with_seeds(&sc, objective.seeds)?;
+            let resolved = objective.resolve(&sc)?;
             let (xr, yr) = frictionmap::explore::map::axes(&sc, &x, &y)?;
             let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
             frictionmap::explore::map::check_steps(steps)?;
             let mut backend = backend;
             let shard = study_shard(&shards, &mut backend)?;
-            study_with_source(
-                &out_dir,
-                backend,
-                &shards,
-                |source| {
-                    let files = command::explore::map(
-                        &sc,
-                        &objective,
-                        &command::explore::MapArgs {
-                            x: &x,
-                            y: &y,
-                            steps,
-                        },
-                        source,
-                        &out_dir,
-                    )?;
-                    eprintln!("wrote {}", written(&files));
-                    Ok(())
-                },
-                shard,
-            )
+            study_with_source(&out_dir, backend, &shards, shard, |source| {
+                let files = command::explore::map(
+                    &sc,
+                    &objective,
+                    &command::explore::MapArgs {
+                        x: &x,
+                        y: &y,
+                        steps,
+                    },
+                    source,
+                    &out_dir,
+                )?;
+                eprintln!("wrote {}", written(&files));
+                Ok(())
+            })
         }
         Command::Plot {
             csv,

@@ -483,6 +483,21 @@ pub enum AggregateArg {
 }
 
 impl ObjectiveArgs {
+    /// The objective checked against the scenario (the metric, case and baseline it names,
+    /// and `--seeds`).
+    pub fn resolve(
+        &self,
+        scenario: &crate::scenario::Scenario,
+    ) -> Result<crate::explore::study::Objective, crate::Error> {
+        crate::explore::study::Objective::resolve(
+            scenario,
+            &self.metric,
+            self.case.as_deref(),
+            self.baseline.as_deref(),
+        )?
+        .with_seeds(scenario, self.seeds)
+    }
+
     /// The aggregate over the [sweep] (mean unless given).
     pub fn aggregate(&self) -> crate::explore::optimise::Aggregate {
         self.aggregate
