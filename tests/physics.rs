@@ -10,7 +10,7 @@ use frictionmap::engine::reference::integrate;
 use frictionmap::model::coeffs::{build, iso8608_gd0, metrics_window, ISO_N0};
 use frictionmap::model::equilibrium::initial_state;
 use frictionmap::model::friction::balance_demand;
-use frictionmap::model::hydraulics::{static_pressure, valve_command};
+use frictionmap::model::hydraulics::{orifice_flow, orifice_flows, static_pressure, valve_command};
 use frictionmap::model::metrics::{Metric, Status};
 use frictionmap::model::quarter_car::{quarter_car_rhs, PA, PS, V1};
 use frictionmap::model::{Control, Demand, Modes, Road};
@@ -101,6 +101,41 @@ fn static_characteristic_inverse_round_trips() {
     // Demands outside (P_ss(−u), P_ss(u)) saturate.
     assert!((valve_command(&c, 0.0, p_s) + c.u).abs() < 1e-12 * c.u);
     assert!((valve_command(&c, p_s, p_s) - c.u).abs() < 1e-12 * c.u);
+}
+
+/// Both orifices with one shared division (1/√s₁ = √s₁·s₃/(s₁s₃)) are the orifice law of each
+/// (eq. 12, q = C_q A √(2/ρ) Δp / (Δp² + p_tr²)^¼), from the laminar blend to 10⁹ Pa either
+/// way, to a few ulp (the two forms round differently: 1e-14 relative).
+#[test]
+fn both_orifices_at_once_are_the_orifice_law_of_each() {
+    let c = build(
+        Modes::hydraulic_drive(Demand::Spool),
+        &params(&[]),
+        1e-4,
+        (0, 1),
+    );
+    // 0.3 Pa to 3·10⁸ Pa by decades, and 10⁹ Pa, either sign; 0 and ±p_tr.
+    let dps: Vec<f64> = (0..10)
+        .map(|e| 0.3 * 10f64.powi(e))
+        .chain([1e9, c.p_tr])
+        .flat_map(|m| [m, -m])
+        .chain([0.0])
+        .collect();
+    let (a1, a3) = (3e-6, 7e-7);
+    for &dp1 in &dps {
+        for &dp3 in &dps {
+            let (q1, q3) = orifice_flows(&c, a1, dp1, a3, dp3);
+            for (q, want) in [
+                (q1, orifice_flow(&c, a1, dp1)),
+                (q3, orifice_flow(&c, a3, dp3)),
+            ] {
+                assert!(
+                    (q - want).abs() <= 1e-14 * want.abs(),
+                    "Δp = ({dp1:e}, {dp3:e}): {q:e} against {want:e}"
+                );
+            }
+        }
+    }
 }
 
 /// The saturation fractions precomputed in Coeffs (from r(u) = 2(1 + k_ls)) give the static

@@ -95,16 +95,16 @@ enum Origin<'a> {
 }
 
 impl Origin<'_> {
-    /// The study's metadata: run here, its own (with the content hash); read back, the table's
-    /// (what ran, where, on which backend) with this study's fields and where it was read from.
+    /// The study's metadata: run here, its own (`ran`); read back, the table's (what ran,
+    /// where, on which backend, the content hash it was checked by) with this study's fields
+    /// and where it was read from.
     fn metadata(
         &self,
         ran: impl FnOnce(&Backend) -> String,
-        hash: &str,
         study: &[(&str, serde_json::Value)],
     ) -> String {
         match self {
-            Origin::Ran(backend) => with_hash(ran(backend), hash, None),
+            Origin::Ran(backend) => ran(backend),
             Origin::Read(file, table) => {
                 // This run's provenance first, then what the table records of its own run.
                 let mut m = crate::run::output::meta::provenance_fields();
@@ -133,17 +133,6 @@ impl Origin<'_> {
     }
 }
 
-/// A shard's metadata: the study's fields, its content hash and the shard record.
-fn with_hash(meta: String, hash: &str, shard: Option<serde_json::Value>) -> String {
-    let mut m: serde_json::Map<String, serde_json::Value> =
-        serde_json::from_str(&meta).expect("the study's metadata is JSON");
-    m.insert("content_hash".into(), serde_json::json!(hash));
-    if let Some(s) = shard {
-        m.insert("shard".into(), s);
-    }
-    crate::run::output::meta::to_json(&m)
-}
-
 /// Runs a sensitivity study and writes `indices.csv`, `samples.csv`, `indices.png`/`.svg` and
 /// `sensitivity.meta.json` to `out_dir`; returns the study and the files written. A shard
 /// writes only its rows, as `samples.csv` with `samples.meta.json`.
@@ -167,7 +156,7 @@ pub fn sensitivity(
         eprintln!("warning: {w}");
     }
     let design = crate::explore::sensitivity::design(sc, settings)?;
-    let study_fields = vec![
+    let mut study_fields = vec![
         (
             "method",
             serde_json::json!(match settings.method {
@@ -191,6 +180,9 @@ pub fn sensitivity(
         settings.seed
     );
     let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &design.points, &key)?;
+    // The same for every shard of the study and for the study unsharded: what `merge` and
+    // `--from-samples` check.
+    study_fields.push(("content_hash", serde_json::json!(hash)));
     let (result, origin) = match source {
         Source::Run {
             backend,
@@ -209,13 +201,22 @@ pub fn sensitivity(
             let samples = out_dir.join("samples.csv");
             let meta = out_dir.join("samples.meta.json");
             let record = super::study_files::shard_record(shard, &range, design.points.len());
-            let fields =
-                study_metadata(sc, objective, backend, &part.stats, study_fields, &warnings);
+            let fields = study_metadata(
+                sc,
+                objective,
+                backend,
+                &part.stats,
+                study_fields
+                    .into_iter()
+                    .chain([("shard", record)])
+                    .collect(),
+                &warnings,
+            );
             crate::run::output::write_pair(
                 &samples,
                 &part.samples_csv()?,
                 &meta,
-                with_hash(fields, &hash, Some(record)).as_bytes(),
+                fields.as_bytes(),
             )?;
             return Ok((part, vec![samples, meta]));
         }
@@ -277,7 +278,6 @@ pub fn sensitivity(
         write_atomically(&samples_path, &result.samples_csv()?)?;
     }
     write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
-    let mut study_fields = study_fields;
     study_fields.push(("bootstrap", serde_json::json!(settings.bootstrap)));
     let meta = origin.metadata(
         |backend| {
@@ -290,7 +290,6 @@ pub fn sensitivity(
                 &warnings,
             )
         },
-        &hash,
         &study_fields,
     );
     write_atomically(&out_dir.join("sensitivity.meta.json"), meta.as_bytes())?;
@@ -373,13 +372,14 @@ pub fn map(
         eprintln!("warning: {w}");
     }
     let grid = crate::explore::map::grid(sc, args.x, args.y, args.steps)?;
-    let study_fields = vec![
+    let mut study_fields = vec![
         ("x", serde_json::json!(grid.x.param.name())),
         ("y", serde_json::json!(grid.y.param.name())),
         ("steps", serde_json::json!(args.steps)),
     ];
     let key = format!("map x {} y {} steps {}", args.x, args.y, args.steps);
     let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &grid.points, &key)?;
+    study_fields.push(("content_hash", serde_json::json!(hash)));
     let map_csv = out_dir.join("map.csv");
     let (map, origin) = match source {
         Source::Run {
@@ -410,13 +410,18 @@ pub fn map(
             )?;
             let meta = out_dir.join("map.meta.json");
             let record = super::study_files::shard_record(shard, &range, grid.points.len());
-            let fields = study_metadata(sc, objective, backend, &stats, study_fields, &warnings);
-            crate::run::output::write_pair(
-                &map_csv,
-                &table,
-                &meta,
-                with_hash(fields, &hash, Some(record)).as_bytes(),
-            )?;
+            let fields = study_metadata(
+                sc,
+                objective,
+                backend,
+                &stats,
+                study_fields
+                    .into_iter()
+                    .chain([("shard", record)])
+                    .collect(),
+                &warnings,
+            );
+            crate::run::output::write_pair(&map_csv, &table, &meta, fields.as_bytes())?;
             eprintln!(
                 "shard {}/{}: {} of the {} cells",
                 shard.index,
@@ -462,7 +467,6 @@ pub fn map(
                 &warnings,
             )
         },
-        &hash,
         &study_fields,
     );
     write_atomically(&out_dir.join("map.meta.json"), meta.as_bytes())?;

@@ -7,8 +7,7 @@
 //! fixed step), so evaluating a part of the points gives exactly the rows the whole study
 //! gives for them.
 
-use super::study::{expanded, Objective};
-use crate::engine::batch::choose_steps;
+use super::study::{checked_instances, expanded, Objective};
 use crate::error::Error;
 use crate::params::ParamValues;
 use crate::run::shard::{instance_work, ContentHash};
@@ -26,12 +25,7 @@ pub fn work_and_hash(
     study: &str,
 ) -> Result<(Vec<f64>, String), Error> {
     let (plain, runs, per_point) = expanded(scenario, objective, points)?;
-    let instances = plain.instances(scenario, &runs);
-    for (i, inst) in instances.iter().enumerate() {
-        crate::scenario::check_consistency(&inst.params)
-            .map_err(|e| e.context(format!("point {}", (i % runs.len().max(1)) / per_point)))?;
-    }
-    let steps = choose_steps(&instances, &scenario.timing)?;
+    let (instances, steps) = checked_instances(scenario, &plain, &runs, per_point)?;
     let each = instance_work(
         &instances,
         &steps,

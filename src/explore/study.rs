@@ -471,6 +471,24 @@ fn evaluate_over_sweep(
     ))
 }
 
+/// The instances that evaluate `runs` (every run of the first case, then every run of the
+/// baseline), each checked, with their steps; an error names the point, `per_point` runs
+/// standing for one.
+pub(crate) fn checked_instances(
+    scenario: &Scenario,
+    objective: &Objective,
+    runs: &[ParamValues],
+    per_point: usize,
+) -> Result<(Vec<InstanceSpec>, Vec<f64>), Error> {
+    let all = objective.instances(scenario, runs);
+    for (i, inst) in all.iter().enumerate() {
+        crate::scenario::check_consistency(&inst.params)
+            .map_err(|e| e.context(format!("point {}", (i % runs.len().max(1)) / per_point)))?;
+    }
+    let steps = choose_steps(&all, &scenario.timing)?;
+    Ok((all, steps))
+}
+
 /// [`evaluate`] at one seed per point.
 fn evaluate_points(
     scenario: &Scenario,
@@ -480,12 +498,7 @@ fn evaluate_points(
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
     let n_cases = objective.cases().len();
-    let all = objective.instances(scenario, points);
-    for (i, inst) in all.iter().enumerate() {
-        crate::scenario::check_consistency(&inst.params)
-            .map_err(|e| e.context(format!("point {}", i % points.len())))?;
-    }
-    let steps = choose_steps(&all, &scenario.timing)?;
+    let (all, steps) = checked_instances(scenario, objective, points, 1)?;
     // Cost the plan, batch by batch, before anything runs. `all` holds every point of the
     // first case, then every point of the baseline; a batch takes the same points of each.
     let memory = crate::engine::plan::available_memory();

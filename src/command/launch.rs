@@ -1,0 +1,121 @@
+//! How a command starts: its backend opened (and named on standard error), its output folder
+//! prepared and removed again if the run fails having made it, and a shard's `--shard` parsed
+//! with the specialisation that keeps its rows the unsharded run's.
+
+use super::args::{specialisation, BackendOpts, SpecialiseArg, StudyShardArgs};
+use super::explore::Source;
+use super::terminal::{progress_bar, StudyProgress};
+use crate::error::Error;
+use crate::run::output::file::remove_if_new_and_empty;
+use crate::run::output::prepare_dir;
+use crate::run::shard::Shard;
+use crate::run::Backend;
+use std::path::Path;
+
+/// Runs `work` on a prepared `out_dir`; a folder this run created is removed again if it fails
+/// with nothing in it.
+fn in_out_dir(out_dir: &Path, work: impl FnOnce() -> Result<(), Error>) -> Result<(), Error> {
+    let existed = out_dir.exists();
+    let result = prepare_dir(out_dir, "--out-dir").and_then(|_| work());
+    if result.is_err() {
+        remove_if_new_and_empty(out_dir, existed);
+    }
+    result
+}
+
+/// Runs a study that writes into `out_dir`: prepares the folder, opens the backend and makes
+/// the progress reporter.
+pub fn study(
+    out_dir: &Path,
+    backend: BackendOpts,
+    work: impl FnOnce(&Backend, &StudyProgress) -> Result<(), Error>,
+) -> Result<(), Error> {
+    in_out_dir(out_dir, || {
+        let backend = open_backend(backend)?;
+        let progress = StudyProgress {
+            bar: progress_bar(0),
+            backend: &backend,
+        };
+        work(&backend, &progress)
+    })
+}
+
+/// [`study`] for map and sensitivity: simulated (every point, or `shard`'s), or read from
+/// `--from-samples` without opening a backend.
+pub fn study_with_source(
+    out_dir: &Path,
+    backend: BackendOpts,
+    shards: &StudyShardArgs,
+    shard: Option<Shard>,
+    work: impl FnOnce(Source) -> Result<(), Error>,
+) -> Result<(), Error> {
+    in_out_dir(out_dir, || {
+        if let Some(file) = &shards.from_samples {
+            // Nothing is simulated: no backend is opened.
+            return work(Source::Samples(file));
+        }
+        let backend = open_backend(backend)?;
+        let progress = StudyProgress {
+            bar: progress_bar(0),
+            backend: &backend,
+        };
+        let done = work(Source::Run {
+            backend: &backend,
+            progress: &progress,
+            shard,
+        });
+        progress.bar.finish_and_clear();
+        done
+    })
+}
+
+/// On a GPU a shard's pipelines fold only the modes (`--specialise modes`): with `full` a
+/// result moves by f32 rounding with what its batch shares, so a shard's rows would differ from
+/// the same rows run beside other instances.
+pub fn shard_specialisation(opts: &mut BackendOpts, sharded: bool) -> Result<(), Error> {
+    if !sharded {
+        return Ok(());
+    }
+    match opts.specialise {
+        SpecialiseArg::Auto => opts.specialise = SpecialiseArg::Modes,
+        SpecialiseArg::Full => {
+            return Err(Error::input(
+                "--specialise full with --shard: a shard's digits would depend on which instances share its batch, so its rows would not be the unsharded run's; use --specialise modes (the default with --shard) or generic",
+            ))
+        }
+        SpecialiseArg::Modes | SpecialiseArg::Generic => {}
+    }
+    Ok(())
+}
+
+/// A study's `--shard`, parsed (with `auto` from the batch system's environment), and the
+/// backend's specialisation made fit for it.
+pub fn study_shard(
+    shards: &StudyShardArgs,
+    backend: &mut BackendOpts,
+) -> Result<Option<Shard>, Error> {
+    let shard = shards
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s, &|k| std::env::var(k).ok()))
+        .transpose()?;
+    shard_specialisation(backend, shard.is_some())?;
+    Ok(shard)
+}
+
+/// Opens the backend and says on standard error which one runs.
+pub fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
+    let mut note = None;
+    let choice = opts.backend.choice();
+    // With auto, a GPU that fails mid-run hands the remaining batches to the CPU.
+    crate::run::fallback::allow(choice == crate::run::BackendChoice::Auto);
+    let mut backend = Backend::open(choice, &mut note)?;
+    if let Backend::Gpu(ctx) = &mut backend {
+        ctx.specialisation = specialisation(opts.specialise);
+    }
+    if let Some(why) = note {
+        eprintln!("no GPU adapter ({why}); using the CPU reference");
+    }
+    eprintln!("backend: {}", backend.describe());
+    Ok(backend)
+}
