@@ -6,7 +6,8 @@
 // load_state, store_state, zero_state, state_axpy, state_scale, state_finite, step_inputs,
 // model_rhs, recorded_normal_forces, out_of_bounds and accumulate, InstanceData with
 // load_instance_data (what model_rhs reads of the data buffer, loaded once per dispatch), and
-// Roads (ROAD_WORDS words: the random roads' generators) with road_start, load_roads,
+// Roads (ROAD_WORDS words: the random roads' generators; load_roads(at, c, k0) may also set
+// what a dispatch recomputes at its first step k0) with road_start, load_roads,
 // store_roads and step_inputs, which advances them; the sums' empty_partial,
 // fold_partial and init_sums and the RK4 tableau are generated from the Rust tables.
 //
@@ -206,51 +207,59 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let sums_at = i * 2u * N_SUM_VEC4;
     var y = load_state(base);
     var comp = load_state(base + STATE_WORDS);
-    var roads = load_roads(base + 2u * STATE_WORDS);
+    var roads = load_roads(base + 2u * STATE_WORDS, c, dispatch.k0);
     var part = empty_partial();
     var diverged = false;
     var diverged_step = 0u;
     let k_stop = min(dispatch.k0 + dispatch.n_steps, c.k_end);
     var slot_k = ring_slot(dispatch.k0);
     var window = load_window(i, dispatch.k0, slot_k, c);
-    for (var k = dispatch.k0; k < k_stop; k++) {
-        if !state_finite(y) {
-            diverged = true;
-            diverged_step = k;
-            break;
+    // The steps run block by block (absolute step multiples of SUM_BLOCK), and the block's sums
+    // are folded after its inner loop: inside the per-step loop the fold's condition is per
+    // instance to the compiler (the loop can break per instance), so an 8-wide CPU adapter
+    // executed the fold's 20 masked loads and stores lane by lane at every step.
+    var k = dispatch.k0;
+    while k < k_stop && !diverged {
+        let block_end = min(k_stop, (k / SUM_BLOCK + 1u) * SUM_BLOCK);
+        for (; k < block_end; k++) {
+            if !state_finite(y) {
+                diverged = true;
+                diverged_step = k;
+                break;
+            }
+            let inputs = step_inputs(c, k, &roads);
+            // Stages 2 and 3 read the memory at the same time.
+            let f_n0 = delayed_forces(window, 0.0, c);
+            let f_nh = delayed_forces(window, RK4_C1, c);
+            let f_n1 = delayed_forces(window, RK4_C3, c);
+            let r1 = model_rhs(c, d, y, k, 0.0, inputs, f_n0);
+            if out_of_bounds(c, y, r1.obs) {
+                diverged = true;
+                diverged_step = k;
+                break;
+            }
+            if k >= c.k_start {
+                accumulate(&part, c, y, r1.obs, k);
+            }
+            let k1 = r1.dy;
+            let k2 = model_rhs(c, d, state_axpy(y, RK4_C1 * dt, k1), k, RK4_C1, inputs, f_nh).dy;
+            let k3 = model_rhs(c, d, state_axpy(y, RK4_C2 * dt, k2), k, RK4_C2, inputs, f_nh).dy;
+            let k4 = model_rhs(c, d, state_axpy(y, RK4_C3 * dt, k3), k, RK4_C3, inputs, f_n1).dy;
+            let w1 = dt * RK4_B0;
+            let w2 = dt * RK4_B1;
+            let incr = state_axpy(state_axpy(state_axpy(state_scale(k1, w1), w2, k2), w2, k3), w1, k4);
+            // Compensated (Kahan) update of the states that need it (state_compensated_add of
+            // the model's file). The f64 reference needs no compensation.
+            let sum = state_compensated_add(y, incr, comp, one);
+            y = sum.y;
+            comp = sum.comp;
+            slot_k = next_slot(slot_k);
+            record_forces(i, slot_k, recorded_normal_forces(c, y));
+            if N_RINGS > 0u {
+                window = advance_window(window, i, k + 1u, slot_k, c);
+            }
         }
-        let inputs = step_inputs(c, k, &roads);
-        // Stages 2 and 3 read the memory at the same time.
-        let f_n0 = delayed_forces(window, 0.0, c);
-        let f_nh = delayed_forces(window, RK4_C1, c);
-        let f_n1 = delayed_forces(window, RK4_C3, c);
-        let r1 = model_rhs(c, d, y, k, 0.0, inputs, f_n0);
-        if out_of_bounds(c, y, r1.obs) {
-            diverged = true;
-            diverged_step = k;
-            break;
-        }
-        if k >= c.k_start {
-            accumulate(&part, c, y, r1.obs, k);
-        }
-        let k1 = r1.dy;
-        let k2 = model_rhs(c, d, state_axpy(y, RK4_C1 * dt, k1), k, RK4_C1, inputs, f_nh).dy;
-        let k3 = model_rhs(c, d, state_axpy(y, RK4_C2 * dt, k2), k, RK4_C2, inputs, f_nh).dy;
-        let k4 = model_rhs(c, d, state_axpy(y, RK4_C3 * dt, k3), k, RK4_C3, inputs, f_n1).dy;
-        let w1 = dt * RK4_B0;
-        let w2 = dt * RK4_B1;
-        let incr = state_axpy(state_axpy(state_axpy(state_scale(k1, w1), w2, k2), w2, k3), w1, k4);
-        // Compensated (Kahan) update of the states that need it (state_compensated_add of the
-        // model's file). The f64 reference needs no compensation.
-        let sum = state_compensated_add(y, incr, comp, one);
-        y = sum.y;
-        comp = sum.comp;
-        slot_k = next_slot(slot_k);
-        record_forces(i, slot_k, recorded_normal_forces(c, y));
-        if N_RINGS > 0u {
-            window = advance_window(window, i, k + 1u, slot_k, c);
-        }
-        if ((k + 1u) % SUM_BLOCK) == 0u {
+        if !diverged && (k % SUM_BLOCK) == 0u {
             fold_partial(sums_at, part);
             part = empty_partial();
         }

@@ -158,7 +158,7 @@ fn road_start(c: Coeffs) -> Roads {
     return Roads(track_start(c, 0u), track_start(c, 1u), track_start(c, 0u), track_start(c, 1u));
 }
 
-fn load_roads(at: u32) -> Roads {
+fn load_roads(at: u32, c: Coeffs, k: u32) -> Roads {
     return Roads(load_track(at), load_track(at + 6u), load_track(at + 12u), load_track(at + 18u));
 }
 

@@ -33,7 +33,7 @@ fn road_start(c: Coeffs) -> Roads {
     return Roads(0.0);
 }
 
-fn load_roads(at: u32) -> Roads {
+fn load_roads(at: u32, c: Coeffs, k: u32) -> Roads {
     return Roads(0.0);
 }
 

@@ -47,24 +47,40 @@ const ROAD_WORDS: u32 = 6u;
 
 struct Roads {
     track: Track,
+    // The sine road's sin(2π·phase) at the start of the next step, kept from the end of this
+    // one: phase_word(k, 1) and phase_word(k + 1, 0) are the same 64-bit integer, so the value
+    // is bit for bit the one a fresh evaluation gives, and a step evaluates two sines, not three.
+    // Not stored: load_roads evaluates it at the dispatch's first step.
+    sine_start: f32,
 }
 
 fn road_start(c: Coeffs) -> Roads {
-    return Roads(track_start(c, 0u));
+    return Roads(track_start(c, 0u), 0.0);
 }
 
-fn load_roads(at: u32) -> Roads {
-    return Roads(load_track(at));
+fn load_roads(at: u32, c: Coeffs, k: u32) -> Roads {
+    var sine_start = 0.0;
+    if c.road == ROAD_SINE {
+        sine_start = road_sin(c, k, 0.0);
+    }
+    return Roads(load_track(at), sine_start);
 }
 
 fn store_roads(at: u32, r: Roads) {
     store_track(at, r.track);
 }
 
-// The random and ISO roads at the step's three stage times.
+// The road at the step's three stage times: the random and ISO roads' (z₀, ż₀, z̈₀), the sine
+// road's sin(2π·phase) in x (road_input).
 alias Inputs = StageRoad;
 
 fn step_inputs(c: Coeffs, k: u32, roads: ptr<function, Roads>) -> Inputs {
+    if c.road == ROAD_SINE {
+        let s0 = (*roads).sine_start;
+        let s1 = road_sin(c, k, 1.0);
+        (*roads).sine_start = s1;
+        return StageRoad(vec3<f32>(s0, 0.0, 0.0), vec3<f32>(road_sin(c, k, 0.5), 0.0, 0.0), vec3<f32>(s1, 0.0, 0.0));
+    }
     if c.road >= ROAD_RANDOM {
         var g = (*roads).track;
         let s = stage_samples(c, &g, 0u, k, false);

@@ -83,12 +83,12 @@ fn bump_steps_in(c: Coeffs, k: u32, delay_steps: u32) -> f32 {
     return f32(i32(k) - i32(c.k_start) - i32(delay_steps));
 }
 
-// (z₀, z̈₀) at stage time t_k + stage·dt (road_input of road.rs); `random` is the random or ISO
-// road's (z₀, ż₀, z̈₀) there.
-fn road_input(c: Coeffs, k: u32, stage: f32, random: vec3<f32>) -> vec2<f32> {
+// (z₀, z̈₀) at stage time t_k + stage·dt (road_input of road.rs); `sampled` is the step's sample
+// there: the random or ISO road's (z₀, ż₀, z̈₀), or the sine road's sin(2π·phase) in x.
+fn road_input(c: Coeffs, k: u32, stage: f32, sampled: vec3<f32>) -> vec2<f32> {
     var out = vec2<f32>(0.0);
     if c.road == ROAD_SINE {
-        let s = road_sin(c, k, stage);
+        let s = sampled.x;
         out.x = c.road_amp * s;
         out.y = -c.road_amp * c.road_omega * c.road_omega * s;
     } else if c.road == ROAD_BUMP {
@@ -100,7 +100,7 @@ fn road_input(c: Coeffs, k: u32, stage: f32, random: vec3<f32>) -> vec2<f32> {
             out.y = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos(2.0 * PI * phase);
         }
     } else {
-        out = vec2<f32>(random.x, random.z);
+        out = vec2<f32>(sampled.x, sampled.z);
     }
     return out;
 }
