@@ -177,25 +177,36 @@ fn track_start(c: Coeffs, track: u32) -> Track {
     return Track(0u, vec2<f32>(0.0), road_next(c, vec2<f32>(0.0), track, 0u));
 }
 
-// The road (z, ż, z̈) at a grid position, advancing the generator to it.
-fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition) -> vec3<f32> {
+// The road (z, ż, z̈) at a grid position, advancing the generator to it where `may_advance`.
+fn road_sample(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition, may_advance: bool) -> vec3<f32> {
     if pos.before {
         return vec3<f32>(0.0);
     }
-    // At most one interval from one stage sample to the next: the step is at most 2h
-    // (random_road::max_step, part of every instance's step limit). An `if`, not a loop: in the
-    // seven-DOF kernel on lavapipe a loop whose lanes advanced by different counts lost some
-    // lanes' advances.
+    if may_advance {
+        road_advance(c, g, track, pos);
+    }
+    return road_between(c, (*g).a, (*g).b, pos.tau);
+}
+
+// Advances the generator to the interval of `pos` (not before t = 0). At most one interval from
+// one stage sample to the next: the step is at most 2h (random_road::max_step, part of every
+// instance's step limit). An `if`, not a loop: in the seven-DOF kernel on lavapipe a loop whose
+// lanes advanced by different counts lost some lanes' advances.
+fn road_advance(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPosition) {
     var j = (*g).j;
     var a = (*g).a;
     var b = (*g).b;
-    if j < pos.j {
+    if !pos.before && j < pos.j {
         j += 1u;
         a = b;
         b = road_next(c, b, track, j);
     }
     *g = Track(j, a, b);
-    let t = pos.tau;
+}
+
+// The road at fraction t of the interval from grid point a to grid point b: cubic Hermite for
+// `random`, linear for `iso8608`.
+fn road_between(c: Coeffs, a: vec2<f32>, b: vec2<f32>, t: f32) -> vec3<f32> {
     let h = c.road_h;
     let inv_h = c.road_inv_h;
     let za = a.x;
@@ -222,10 +233,32 @@ struct StageRoad {
     s1: vec3<f32>,
 }
 
+// The generator already holds stage 0's interval: it is stage 1's of the step before, the same
+// integer position (random_road.rs tests this), so stage 0 never advances it. On an 8-wide CPU
+// adapter an advance (two noise draws: most of a random road's cost) is paid by every lane
+// whenever one lane takes it, so advances are what to save:
+// - where every instance of the pipeline steps at most one grid interval (dt ≤ h,
+//   ROAD_CROSSINGS_PER_STEP = 1, generated from the group's rates), one advance to stage 1's
+//   interval serves both stages, and stage ½ reads whichever of the two intervals holds it;
+// - else stages ½ and 1 may each advance once.
+// Either way every sample is the same interpolation between the same grid points, bit for bit.
 fn stage_samples(c: Coeffs, g: ptr<function, Track>, track: u32, k: u32, lagged: bool) -> StageRoad {
-    let s0 = road_sample(c, g, track, grid_position(c, k, 0.0, lagged));
-    let sh = road_sample(c, g, track, grid_position(c, k, 0.5, lagged));
-    let s1 = road_sample(c, g, track, grid_position(c, k, 1.0, lagged));
+    let p0 = grid_position(c, k, 0.0, lagged);
+    let ph = grid_position(c, k, 0.5, lagged);
+    let p1 = grid_position(c, k, 1.0, lagged);
+    let s0 = road_sample(c, g, track, p0, false);
+    if ROAD_CROSSINGS_PER_STEP == 1u {
+        let before = *g;
+        road_advance(c, g, track, p1);
+        // Stage ½ lies in the interval stage 0 started in or in stage 1's.
+        let old = ph.j == before.j;
+        var sh = road_between(c, select((*g).a, before.a, old), select((*g).b, before.b, old), ph.tau);
+        sh = select(sh, vec3<f32>(0.0), ph.before);
+        let s1 = road_sample(c, g, track, p1, false);
+        return StageRoad(s0, sh, s1);
+    }
+    let sh = road_sample(c, g, track, ph, true);
+    let s1 = road_sample(c, g, track, p1, true);
     return StageRoad(s0, sh, s1);
 }
 

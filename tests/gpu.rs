@@ -698,6 +698,77 @@ fn split_batches_give_the_same_results() {
     assert!(whole.iter().all(|r| r.status == Status::Ok));
 }
 
+/// A random road's generator crosses at most one grid interval per step where dt ≤ h, and one
+/// advance per step serves both stages (stage_samples in road.wgsl); where an instance of the
+/// pipeline's group steps up to 2h, two may. Both give the same samples: instances with dt ≤ h
+/// run alone (one advance) and beside one with dt = 1.6 h (two) are bit for bit the same, and
+/// the fast one agrees with the CPU reference, on the quarter car and the seven-DOF car's four
+/// tracks (the rear ones lagged).
+#[test]
+fn random_roads_crossing_one_or_two_grid_intervals_per_step_agree() {
+    let Some(ctx) = gpu() else { return };
+    let dt = 5e-5;
+    let t = Timing {
+        step: StepChoice::Fixed(dt),
+        duration: 0.12,
+        settle_time: 0.02,
+    };
+    // h = 1/(32 f_c): 1000 Hz gives dt/h = 1.6; 600 Hz 0.96; 25 Hz 0.04.
+    for modes in [
+        Modes::quarter_car(Control::Balance, Road::Random),
+        Modes {
+            model: ModelKind::FullCar,
+            friction_mask: 0b0101,
+            input_wheel: frictionmap::model::coeffs::ALL_WHEELS,
+            ..Modes::quarter_car(Control::Balance, Road::Random)
+        },
+    ] {
+        let at = |cutoff: f64| {
+            spec(
+                modes,
+                &[
+                    (Param::DampingRatio, 0.0),
+                    (Param::RoadCutoff, cutoff),
+                    (Param::RoadRms, 0.002),
+                ],
+            )
+        };
+        let slow = [at(25.0), at(600.0)];
+        let mixed = [at(25.0), at(600.0), at(1000.0)];
+        let run = |instances: &[InstanceSpec]| {
+            let batch = build_batch(instances, &t, dt).unwrap();
+            let rates: Vec<u32> = batch.coeffs.iter().map(|c| c.road_grid_int).collect();
+            let gpu = frictionmap::engine::gpu::runner::run_batch(ctx, &batch, &|_| {}).unwrap();
+            (batch, rates, gpu)
+        };
+        let (_, slow_rates, alone) = run(&slow);
+        let (batch, mixed_rates, together) = run(&mixed);
+        assert_eq!(
+            slow_rates,
+            [0, 0],
+            "{modes:?}: both step under one interval"
+        );
+        assert_eq!(mixed_rates[2], 1, "{modes:?}: 1.6 intervals per step");
+        assert_eq!(alone[..], together[..2], "{modes:?}");
+        assert!(together.iter().all(|r| r.status == Status::Ok), "{modes:?}");
+        let cpu = frictionmap::engine::reference::run_batch(&batch, &|_| {});
+        let (c, g) = (&cpu[2], &together[2]);
+        let mut compared = 0;
+        for &m in Metric::ALL {
+            if let (Some(x), Some(y)) = (c.metrics[m.index()], g.metrics[m.index()]) {
+                let floor = absolute_floor(m, c, &mixed[2], dt);
+                assert!(
+                    (x - y).abs() <= RELATIVE_TOLERANCE * (x.abs() + floor),
+                    "{modes:?} {}: cpu {x:e}, gpu {y:e}",
+                    m.name()
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared > 10, "{modes:?}: {compared} metrics");
+    }
+}
+
 #[test]
 fn full_car_module_constants_match_rust() {
     let module = validate_shader(ModelKind::FullCar).expect("full-car WGSL validates");

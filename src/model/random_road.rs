@@ -287,6 +287,66 @@ mod tests {
     }
 
     #[test]
+    fn a_step_starts_where_the_last_one_ended_so_stage_zero_never_advances() {
+        // The GPU kernel samples stage 0 without advancing the generator (road.wgsl,
+        // stage_samples): stage 0 of step k is stage 1 of step k − 1, the same integers, and
+        // the generator already holds its interval. Rates up to the step limit's 2 intervals per
+        // step, lagged or not, from t = 0 and deep into a long run.
+        let modes = crate::model::Modes::quarter_car(crate::model::Control::Passive, Road::Random);
+        let mut c = super::super::coeffs::build(modes, &ParamValues::default(), 1e-4, (0, 10));
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut advances_at_stage_zero = 0;
+        let mut samples = 0;
+        for case in 0..200 {
+            let rate = if case == 0 { 2.0 } else { 2.0 * uniform() };
+            (c.road_grid_int, c.road_grid_hi, c.road_grid_lo) = fixed_words(rate);
+            (c.road_lag_int, c.road_lag_hi, c.road_lag_lo) = fixed_words(3.0 * uniform());
+            let first = if case % 2 == 0 {
+                0
+            } else {
+                1_000_000 + (uniform() * 1e6) as u64
+            };
+            for lagged in [false, true] {
+                let mut g = track_start(&c, 0);
+                if let Some(p) = grid_position(&c, first, 0.0, lagged) {
+                    // A generator resumed mid-run holds its stage-0 interval (as a dispatch
+                    // loads it); its points' values do not matter to this test.
+                    g.j = p.j;
+                }
+                for k in first..first + 300 {
+                    if k > 0 {
+                        let end = grid_position(&c, k - 1, 1.0, lagged);
+                        let start = grid_position(&c, k, 0.0, lagged);
+                        assert_eq!(
+                            end.map(|p| (p.j, p.tau.to_bits())),
+                            start.map(|p| (p.j, p.tau.to_bits())),
+                            "rate {rate}, step {k}"
+                        );
+                    }
+                    for stage in [0.0, 0.5, 1.0] {
+                        let before = g.j;
+                        let pos = grid_position(&c, k, stage, lagged);
+                        sample(&c, &mut g, 0, pos);
+                        samples += 1;
+                        if stage == 0.0 && g.j != before {
+                            advances_at_stage_zero += 1;
+                        }
+                        // And no stage is more than one interval past the one before.
+                        assert!(g.j - before <= 1, "rate {rate}, step {k}, stage {stage}");
+                    }
+                }
+            }
+        }
+        assert_eq!(advances_at_stage_zero, 0, "of {samples} samples");
+    }
+
+    #[test]
     fn the_random_road_recursion_keeps_the_stationary_variance() {
         // P = Φ P Φᵀ + L Lᵀ holds for the stationary covariance of the continuous filter,
         // whose z variance is road_rms² (the recursion is exact, not an approximation).

@@ -189,8 +189,29 @@ fn sums_wgsl(kinds: &[Reduce]) -> String {
     s
 }
 
-/// The `specialise` of the generic module: every coefficient comes from the instance's record.
-pub const GENERIC: &str = "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n";
+/// The `specialise` of the generic module: every coefficient comes from the instance's record,
+/// and a random road may cross two grid intervals in a step.
+pub const GENERIC: &str = concat!(
+    "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n",
+    "const ROAD_CROSSINGS_PER_STEP: u32 = 2u;\n"
+);
+const GENERIC_FN: &str = "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n";
+
+/// The most grid intervals a random road's generator crosses in one step, over every instance
+/// of `group`: 1 where each steps at most one interval (dt ≤ h, a rate of at most 1.0 in the
+/// 32.64 fixed point), else 2 (the step limit allows dt ≤ 2h). stage_samples in road.wgsl
+/// needs one advance per step for 1, two for 2, and gives the same samples either way; an
+/// empty group gets the general 2.
+pub fn road_crossings_per_step(group: &[GpuCoeffs]) -> u32 {
+    let at_most_one = |c: &GpuCoeffs| {
+        c.road_grid_int == 0 || (c.road_grid_int == 1 && c.road_grid_hi == 0 && c.road_grid_lo == 0)
+    };
+    if !group.is_empty() && group.iter().all(at_most_one) {
+        1
+    } else {
+        2
+    }
+}
 
 /// What a group of instances shares, folded into its pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -250,12 +271,16 @@ pub fn specialise_fn(
 ) -> String {
     use crate::model::coeffs::wgsl_specialise;
     let mut s = match how {
-        Specialisation::Generic | Specialisation::Auto => GENERIC.to_string(),
+        Specialisation::Generic | Specialisation::Auto => GENERIC_FN.to_string(),
         Specialisation::Modes => wgsl_specialise(group, &|f| mode_fields(model).contains(&f)),
         // k_start and k_end differ between instances of a sine sweep and change nothing in
         // the arithmetic; p_ref is set from each initial state. All are folded where shared.
         Specialisation::Full => wgsl_specialise(group, &|_| true),
     };
+    s.push_str(&format!(
+        "const ROAD_CROSSINGS_PER_STEP: u32 = {}u;\n",
+        road_crossings_per_step(group)
+    ));
     if model == ModelKind::FullCar {
         let stride = crate::model::vehicle::VEHICLE_STRIDE;
         let first = data.get(..stride);
