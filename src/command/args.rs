@@ -395,7 +395,8 @@ pub enum Command {
     /// Measure throughput (instance-steps per second) of the same semi-active batch on each
     /// backend, for several batch sizes, and print the GPU/CPU ratio.
     Bench {
-        /// Workloads: quarter_car_sine, quarter_car_random, hydraulic_drive, full_car.
+        /// Workloads: quarter_car_sine, quarter_car_random, quarter_car_iso, hydraulic_drive,
+        /// full_car.
         #[arg(long, value_delimiter = ',', default_value = "quarter_car_sine")]
         cases: Vec<String>,
         /// Every workload at N = 10³, 10⁴, 10⁵ and 10⁶ (unless --sizes is given; the CPU

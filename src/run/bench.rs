@@ -45,6 +45,8 @@ pub enum BenchCase {
     QuarterCarSine,
     /// The same car on the filtered-white-noise road, a seed per instance.
     QuarterCarRandom,
+    /// The same car on the ISO 8608 road (its default class and speed), a seed per instance.
+    QuarterCarIso,
     /// The hydraulic drive alone under a sine pressure demand spread over 5–50 Hz.
     HydraulicDrive,
     /// The seven-DOF car with one friction damper (rear right) on a one-wheel sine.
@@ -52,9 +54,10 @@ pub enum BenchCase {
 }
 
 impl BenchCase {
-    pub const ALL: [BenchCase; 4] = [
+    pub const ALL: [BenchCase; 5] = [
         BenchCase::QuarterCarSine,
         BenchCase::QuarterCarRandom,
+        BenchCase::QuarterCarIso,
         BenchCase::HydraulicDrive,
         BenchCase::FullCar,
     ];
@@ -63,6 +66,7 @@ impl BenchCase {
         match self {
             BenchCase::QuarterCarSine => "quarter_car_sine",
             BenchCase::QuarterCarRandom => "quarter_car_random",
+            BenchCase::QuarterCarIso => "quarter_car_iso",
             BenchCase::HydraulicDrive => "hydraulic_drive",
             BenchCase::FullCar => "full_car",
         }
@@ -95,6 +99,11 @@ impl BenchCase {
                             p[Param::DampingRatio] = 0.0;
                             p[Param::RoadSeed] = (i % (1 << 24)) as f64;
                             Modes::quarter_car(Control::Balance, Road::Random)
+                        }
+                        BenchCase::QuarterCarIso => {
+                            p[Param::DampingRatio] = 0.0;
+                            p[Param::RoadSeed] = (i % (1 << 24)) as f64;
+                            Modes::quarter_car(Control::Balance, Road::Iso8608)
                         }
                         BenchCase::HydraulicDrive => {
                             p[Param::DemandFrequency] = (1.0 / duration).max(5.0) + 45.0 * u;
