@@ -96,13 +96,16 @@ impl Backend {
     }
 
     /// Quarter-car instance-steps per second this backend sustains on a large batch, for the
-    /// time estimate printed before a run: the rates measured on the CPU reference and on
-    /// lavapipe per core (benches/README.md), and a nominal 10⁹ for a hardware GPU, whose
-    /// rate depends on the card. An estimate, not a promise.
+    /// time estimate printed before a run: the semi-active quarter car's rate on the CPU
+    /// reference per thread (benches/README.md: 8.2–9.5 × 10⁶ on 2 threads), lavapipe's per
+    /// core on a real study (a 24 × 24 map with its passive baseline and four step sizes ran
+    /// 1.4 × 10⁸ instance-steps in 7.1 s on 2 cores, against 5 × 10⁷ for the benchmark's one
+    /// large batch), and a nominal 10⁹ for a hardware GPU, whose rate depends on the card. An
+    /// estimate, not a promise.
     pub fn nominal_rate(&self) -> f64 {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
         match self {
-            Backend::Cpu => 3.3e6 * rayon::current_num_threads() as f64,
+            Backend::Cpu => 4.5e6 * rayon::current_num_threads() as f64,
             Backend::Gpu(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu => 1.1e7 * cores,
             Backend::Gpu(_) => 1e9,
         }
