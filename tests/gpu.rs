@@ -703,7 +703,8 @@ fn split_batches_give_the_same_results() {
 /// pipeline's group steps up to 2h, two may. Both give the same samples: instances with dt ≤ h
 /// run alone (one advance) and beside one with dt = 1.6 h (two) are bit for bit the same, and
 /// the fast one agrees with the CPU reference, on the quarter car and the seven-DOF car's four
-/// tracks (the rear ones lagged).
+/// tracks (at 50 m/s the rear ones, lagged by 0.05 s, start inside the 0.12 s run, so both
+/// paths also take the lagged tracks from before t = 0 onto the road).
 #[test]
 fn random_roads_crossing_one_or_two_grid_intervals_per_step_agree() {
     let Some(ctx) = gpu() else { return };
@@ -730,6 +731,7 @@ fn random_roads_crossing_one_or_two_grid_intervals_per_step_agree() {
                     (Param::DampingRatio, 0.0),
                     (Param::RoadCutoff, cutoff),
                     (Param::RoadRms, 0.002),
+                    (Param::VehicleSpeed, 50.0),
                 ],
             )
         };
@@ -795,18 +797,31 @@ fn full_car_module_constants_match_rust() {
 }
 
 /// A GPU result depends on its instance alone: the same instance run alone and at position
-/// 54 321 of a batch of 100 000 others (so with other chunking and steps per dispatch) gives
-/// bit-identical metrics.
+/// 54 321 of a batch of 100 000 others (so with other chunking and steps per dispatch: one
+/// dispatch alone, five of 256 steps inside, each reloading the random road's generator and
+/// recomputing the sine road's first sine) gives bit-identical metrics, on a random and a sine
+/// road.
 #[test]
 fn one_instance_alone_and_inside_a_batch_of_100_000_is_bit_identical() {
     let Some(ctx) = gpu() else { return };
-    let modes = Modes::quarter_car(Control::Balance, Road::Random);
+    for road in [Road::Random, Road::Sine] {
+        one_instance_alone_and_inside_a_batch_of_100_000(ctx, road);
+    }
+}
+
+fn one_instance_alone_and_inside_a_batch_of_100_000(
+    ctx: &frictionmap::engine::gpu::GpuContext,
+    road: Road,
+) {
+    let modes = Modes::quarter_car(Control::Balance, road);
+    // 25 Hz: the sine road's window of 0.05 s holds whole periods.
     let target = spec(
         modes,
         &[
             (Param::DampingRatio, 0.0),
             (Param::RoadSeed, 3.0),
             (Param::Mu, 0.35),
+            (Param::RoadFrequency, 25.0),
         ],
     );
     let t = Timing {
@@ -829,6 +844,7 @@ fn one_instance_alone_and_inside_a_batch_of_100_000_is_bit_identical() {
                         (Param::DampingRatio, 0.0),
                         (Param::RoadSeed, (i % 97) as f64),
                         (Param::Mu, 0.1 + 0.5 * (i as f64 / n as f64)),
+                        (Param::RoadFrequency, 25.0),
                     ],
                 )
             }
@@ -842,7 +858,7 @@ fn one_instance_alone_and_inside_a_batch_of_100_000_is_bit_identical() {
         assert_eq!(
             a.map(f64::to_bits),
             b.map(f64::to_bits),
-            "{}: alone {a:?}, inside {b:?}",
+            "{road:?} {}: alone {a:?}, inside {b:?}",
             m.name()
         );
     }

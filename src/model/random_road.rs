@@ -289,9 +289,14 @@ mod tests {
     #[test]
     fn a_step_starts_where_the_last_one_ended_so_stage_zero_never_advances() {
         // The GPU kernel samples stage 0 without advancing the generator (road.wgsl,
-        // stage_samples): stage 0 of step k is stage 1 of step k − 1, the same integers, and
-        // the generator already holds its interval. Rates up to the step limit's 2 intervals per
-        // step, lagged or not, from t = 0 and deep into a long run.
+        // stage_samples) because stage 0 of step k is stage 1 of step k − 1, the same integers,
+        // and the generator already holds that interval. This checks the identity on the
+        // positions as the reference forms them, and that the reference's generator, advanced
+        // stage by stage, never moves at a stage 0 and never by more than one interval at a
+        // stage (what the kernel's `if` allows); rates up to the step limit's 2 intervals per
+        // step, lagged or not, from t = 0 and deep into a long run. The kernel's own 96-bit
+        // arithmetic is held to this by the GPU tests (a skipped advance samples the wrong
+        // interval).
         let modes = crate::model::Modes::quarter_car(crate::model::Control::Passive, Road::Random);
         let mut c = super::super::coeffs::build(modes, &ParamValues::default(), 1e-4, (0, 10));
         let mut seed = 0x2545_f491_4f6c_dd1du64;

@@ -189,8 +189,9 @@ fn sums_wgsl(kinds: &[Reduce]) -> String {
     s
 }
 
-/// The `specialise` of the generic module: every coefficient comes from the instance's record,
-/// and a random road may cross two grid intervals in a step.
+/// The `specialise` of the generic module the adapter is opened with: every coefficient comes
+/// from the instance's record, and a random road may cross two grid intervals in a step
+/// (`specialise_fn` with `Generic` states the group's own crossings instead).
 pub const GENERIC: &str = concat!(
     "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n",
     "const ROAD_CROSSINGS_PER_STEP: u32 = 2u;\n"
@@ -356,4 +357,45 @@ pub fn validate_source(source: &str) -> Result<naga::Module, String> {
     .validate(&module)
     .map_err(|e| format!("{e:?}"))?;
     Ok(module)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at_rate(rate: (u32, u32, u32)) -> GpuCoeffs {
+        GpuCoeffs {
+            road_grid_int: rate.0,
+            road_grid_hi: rate.1,
+            road_grid_lo: rate.2,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn one_crossing_per_step_exactly_up_to_a_rate_of_one() {
+        // Rates in 32.64 fixed point: 0.5, exactly 1, the least above 1, 1.5 and just under 2.
+        let half = at_rate((0, 1 << 31, 0));
+        let one = at_rate((1, 0, 0));
+        let above = at_rate((1, 0, 1));
+        let one_and_half = at_rate((1, 1 << 31, 0));
+        let under_two = at_rate((1, u32::MAX, u32::MAX));
+        assert_eq!(road_crossings_per_step(&[half]), 1);
+        assert_eq!(road_crossings_per_step(&[one]), 1);
+        assert_eq!(road_crossings_per_step(&[half, one]), 1);
+        assert_eq!(road_crossings_per_step(&[above]), 2);
+        assert_eq!(road_crossings_per_step(&[half, one_and_half]), 2);
+        assert_eq!(road_crossings_per_step(&[under_two, half]), 2);
+        assert_eq!(road_crossings_per_step(&[]), 2);
+        // The generated constant follows the group, at every specialisation.
+        for how in [
+            Specialisation::Generic,
+            Specialisation::Modes,
+            Specialisation::Full,
+        ] {
+            let text = |g: &[GpuCoeffs]| specialise_fn(ModelKind::QuarterCar, g, &[], 0, how);
+            assert!(text(&[half]).contains("ROAD_CROSSINGS_PER_STEP: u32 = 1u;"));
+            assert!(text(&[half, above]).contains("ROAD_CROSSINGS_PER_STEP: u32 = 2u;"));
+        }
+    }
 }
