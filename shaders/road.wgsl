@@ -205,7 +205,7 @@ fn road_advance(c: Coeffs, g: ptr<function, Track>, track: u32, pos: GridPositio
 }
 
 // The road at fraction t of the interval from grid point a to grid point b: cubic Hermite for
-// `random`, linear for `iso8608`.
+// `random`, linear for `iso8608` (between of random_road.rs).
 fn road_between(c: Coeffs, a: vec2<f32>, b: vec2<f32>, t: f32) -> vec3<f32> {
     let h = c.road_h;
     let inv_h = c.road_inv_h;

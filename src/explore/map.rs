@@ -148,25 +148,15 @@ impl Map {
         objective: &Objective,
     ) -> Result<Vec<Evaluation>, Error> {
         let header = header(objective, &g.x, &g.y);
-        let at = |row: usize, why: String| {
-            Error::input(format!("{}: row {}: {why}", file.display(), row + 1))
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .from_reader(text.as_bytes());
-        let mut records = reader.records();
-        let head = records
-            .next()
-            .ok_or_else(|| Error::input(format!("{}: empty, not a map table", file.display())))?
-            .map_err(|e| at(0, e.to_string()))?;
-        if head.iter().ne(header.iter().map(String::as_str)) {
-            return Err(Error::input(format!(
-                "{}: its columns are {:?}, but this map's are {:?} (another metric, case, baseline, seeds or axes?)",
-                file.display(),
-                head.iter().collect::<Vec<_>>(),
-                header
-            )));
-        }
+        let at = |row: usize, why: String| super::study::row_error(file, row, why);
+        let records = super::study::rows_under_header(
+            text,
+            file,
+            &header,
+            "a map table",
+            "this map's are",
+            "another metric, case, baseline, seeds or axes?",
+        )?;
         let steps = g.xs.len();
         let mut cells = Vec::with_capacity(g.points.len());
         for (c, rec) in records.enumerate() {

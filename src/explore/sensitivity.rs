@@ -348,25 +348,15 @@ impl Sensitivity {
             stats: super::study::RunStats::none(),
         };
         let header = expected.samples_header();
-        let at = |row: usize, why: String| {
-            Error::input(format!("{}: row {}: {why}", file.display(), row + 1))
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .from_reader(text.as_bytes());
-        let mut rows = reader.records();
-        let head = rows
-            .next()
-            .ok_or_else(|| Error::input(format!("{}: empty, not a samples table", file.display())))?
-            .map_err(|e| at(0, e.to_string()))?;
-        if head.iter().ne(header.iter().map(String::as_str)) {
-            return Err(Error::input(format!(
-                "{}: its columns are {:?}, but this study's samples have {:?} (another metric, case, baseline, seeds or [space]?)",
-                file.display(),
-                head.iter().collect::<Vec<_>>(),
-                header
-            )));
-        }
+        let at = |row: usize, why: String| super::study::row_error(file, row, why);
+        let rows = super::study::rows_under_header(
+            text,
+            file,
+            &header,
+            "a samples table",
+            "this study's samples have",
+            "another metric, case, baseline, seeds or [space]?",
+        )?;
         let value_col = 1 + design.label_columns.len() + design.axes.len();
         let mut samples = Vec::with_capacity(design.points.len());
         let mut se = Vec::new();

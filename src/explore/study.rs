@@ -471,6 +471,42 @@ fn evaluate_over_sweep(
     ))
 }
 
+/// An error at row `row` (0 = the header) of a table read from `file`.
+pub(crate) fn row_error(file: &std::path::Path, row: usize, why: String) -> Error {
+    Error::input(format!("{}: row {}: {why}", file.display(), row + 1))
+}
+
+/// The rows below the header of a study's table read back from `file` (`--from-samples`), whose
+/// header must be `header`: else an error naming the file and both column lists. `what` names
+/// the table where the file is empty ("a map table"), `ours` introduces the expected columns
+/// ("this map's are") and `hint` says what may differ.
+pub(crate) fn rows_under_header<'a>(
+    text: &'a str,
+    file: &std::path::Path,
+    header: &[String],
+    what: &str,
+    ours: &str,
+    hint: &str,
+) -> Result<csv::StringRecordsIntoIter<&'a [u8]>, Error> {
+    let mut records = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes())
+        .into_records();
+    let head = records
+        .next()
+        .ok_or_else(|| Error::input(format!("{}: empty, not {what}", file.display())))?
+        .map_err(|e| row_error(file, 0, e.to_string()))?;
+    if head.iter().ne(header.iter().map(String::as_str)) {
+        return Err(Error::input(format!(
+            "{}: its columns are {:?}, but {ours} {:?} ({hint})",
+            file.display(),
+            head.iter().collect::<Vec<_>>(),
+            header
+        )));
+    }
+    Ok(records)
+}
+
 /// The instances that evaluate `runs` (every run of the first case, then every run of the
 /// baseline), each checked, with their steps; an error names the point, `per_point` runs
 /// standing for one.

@@ -202,8 +202,9 @@ pub fn track_start(c: &Coeffs, track: u32) -> Track {
 
 /// The road (z, ż, z̈) at a grid position, advancing the generator to it (positions only grow).
 /// Within the step limit ([`max_step`]) a sample is at most one interval past the previous
-/// one, and the GPU twin (`road_sample`) advances once with an `if`; this loop gives the same
-/// road there and stays right at any step (a batch built without the stability check).
+/// one, and the GPU twin (`road_sample`, `road_advance`) advances once with an `if`, and not at
+/// all at stage 0 (`stage_samples` in road.wgsl); this loop gives the same road there and stays
+/// right at any step (a batch built without the stability check).
 pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -> [f64; 3] {
     let Some(pos) = at else {
         return [0.0; 3];
@@ -213,10 +214,16 @@ pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -
         g.a = g.b;
         g.b = next(c, g.b, track, g.j);
     }
+    between(c, g.a, g.b, pos.tau)
+}
+
+/// The road at fraction t of the interval from grid point a to grid point b: cubic Hermite for
+/// `random`, linear for `iso8608` (twin of `road_between` in road.wgsl).
+pub fn between(c: &Coeffs, a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 3] {
     // 1/h is precomputed: no step divides by it.
-    let (t, h, inv_h) = (pos.tau, c.road_h, c.road_inv_h);
+    let (h, inv_h) = (c.road_h, c.road_inv_h);
     if c.road == Road::Iso8608 as u32 {
-        let (z0, z1) = (g.a[0], g.b[0]);
+        let (z0, z1) = (a[0], b[0]);
         return [z0 + t * (z1 - z0), (z1 - z0) * inv_h, 0.0];
     }
     // Cubic Hermite basis on [0, 1] and its derivatives.
@@ -239,7 +246,7 @@ pub fn sample(c: &Coeffs, g: &mut Track, track: u32, at: Option<GridPosition>) -
         -12.0 * t + 6.0,
         6.0 * t - 2.0,
     );
-    let (za, va, zb, vb) = (g.a[0], g.a[1], g.b[0], g.b[1]);
+    let (za, va, zb, vb) = (a[0], a[1], b[0], b[1]);
     [
         h00 * za + h10 * h * va + h01 * zb + h11 * h * vb,
         (d00 * za + d01 * zb) * inv_h + d10 * va + d11 * vb,

@@ -95,15 +95,15 @@ impl BenchCase {
                     let u = (i as f64 + 0.5) / n as f64;
                     let mut p = ParamValues::default();
                     let modes = match self {
-                        BenchCase::QuarterCarRandom => {
+                        BenchCase::QuarterCarRandom | BenchCase::QuarterCarIso => {
                             p[Param::DampingRatio] = 0.0;
                             p[Param::RoadSeed] = (i % (1 << 24)) as f64;
-                            Modes::quarter_car(Control::Balance, Road::Random)
-                        }
-                        BenchCase::QuarterCarIso => {
-                            p[Param::DampingRatio] = 0.0;
-                            p[Param::RoadSeed] = (i % (1 << 24)) as f64;
-                            Modes::quarter_car(Control::Balance, Road::Iso8608)
+                            let road = if self == BenchCase::QuarterCarIso {
+                                Road::Iso8608
+                            } else {
+                                Road::Random
+                            };
+                            Modes::quarter_car(Control::Balance, road)
                         }
                         BenchCase::HydraulicDrive => {
                             p[Param::DemandFrequency] = (1.0 / duration).max(5.0) + 45.0 * u;

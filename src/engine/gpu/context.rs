@@ -1,7 +1,9 @@
 //! Adapter choice and the GPU context: device, queue, pipelines and bind-group layout, created
 //! once and reused for every batch (tests hand one context to many runs).
 
-use super::layout::{specialised_source, validate_source, DispatchParams, Specialisation, GENERIC};
+use super::layout::{
+    generic_specialise, specialised_source, validate_source, DispatchParams, Specialisation,
+};
 use crate::error::Error;
 use crate::model::ModelKind;
 
@@ -184,7 +186,7 @@ impl GpuContext {
 
     /// A model's generic pipelines, built on first use.
     pub(crate) fn pipelines(&self, model: ModelKind) -> Result<std::sync::Arc<Pipelines>, Error> {
-        self.pipelines_for(model, GENERIC)
+        self.pipelines_for(model, &generic_specialise(model))
     }
 
     /// A model's pipelines with a given `specialise` function, built on first use and cached.

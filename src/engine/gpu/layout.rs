@@ -189,14 +189,14 @@ fn sums_wgsl(kinds: &[Reduce]) -> String {
     s
 }
 
-/// The `specialise` of the generic module the adapter is opened with: every coefficient comes
-/// from the instance's record, and a random road may cross two grid intervals in a step
-/// (`specialise_fn` with `Generic` states the group's own crossings instead).
-pub const GENERIC: &str = concat!(
-    "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n",
-    "const ROAD_CROSSINGS_PER_STEP: u32 = 2u;\n"
-);
+/// The `specialise` of the generic module: every coefficient comes from the instance's record.
 const GENERIC_FN: &str = "fn specialise(c: Coeffs) -> Coeffs {\n    return c;\n}\n";
+
+/// The `specialise` text of a model's generic module for no group in particular, as the adapter
+/// is opened with: a random road may cross two grid intervals in a step.
+pub fn generic_specialise(model: ModelKind) -> String {
+    specialise_fn(model, &[], &[], 0, Specialisation::Generic)
+}
 
 /// The most grid intervals a random road's generator crosses in one step, over every instance
 /// of `group`: 1 where each steps at most one interval (dt ≤ h, a rate of at most 1.0 in the
@@ -317,10 +317,7 @@ pub fn specialise_fn(
 
 /// A model's whole WGSL module (generic).
 pub fn shader_source(model: ModelKind) -> String {
-    specialised_source(
-        model,
-        &specialise_fn(model, &[], &[], 0, Specialisation::Generic),
-    )
+    specialised_source(model, &generic_specialise(model))
 }
 
 /// A model's whole WGSL module with a given `specialise` function.
