@@ -27,22 +27,15 @@ pub struct InstanceSpec {
 }
 
 impl InstanceSpec {
-    /// What decides the instance's result at step `dt`: its modes, the step and every
-    /// parameter its model reads ([`crate::model::read_params`]); instances with the same key
-    /// are computed once.
+    /// What decides the instance's result at step `dt`: every mode ([`Modes::words`]), the
+    /// step and every parameter its model reads ([`crate::model::read_params`]), as words.
+    /// Instances with the same key give the same row (bar the case name) and are computed
+    /// once; the key is the one definition of that equality (the shard balance counts an
+    /// instance whose key came before as no work).
     pub fn computed_key(&self, dt: f64) -> Vec<u64> {
-        let m = self.modes;
-        let read = crate::model::read_params(m, &self.params);
-        let mut key: Vec<u64> = vec![
-            m.model as u64,
-            m.control as u64,
-            m.road as u64,
-            m.supply as u64,
-            m.demand as u64,
-            m.input_wheel as u64,
-            m.friction_mask as u64,
-            dt.to_bits(),
-        ];
+        let read = crate::model::read_params(self.modes, &self.params);
+        let mut key: Vec<u64> = self.modes.words().to_vec();
+        key.push(dt.to_bits());
         key.extend(crate::params::PARAMS.iter().map(|p| read[p.id].to_bits()));
         key
     }

@@ -45,7 +45,7 @@ pub fn work_and_hash(
         .collect();
     let mut h = ContentHash::new();
     h.bytes(study.as_bytes());
-    h.bytes(format!("{objective:?}").as_bytes());
+    objective.hash_into(&mut h);
     h.timing(&scenario.timing);
     for (s, &dt) in instances.iter().zip(&steps) {
         h.instance(s, dt);

@@ -112,6 +112,30 @@ pub struct Objective {
 }
 
 impl Objective {
+    /// Feeds every field into a content hash, each in a stable encoding (names and numbers,
+    /// not `Debug` text); the destructuring makes a new field a compile error here.
+    pub fn hash_into(&self, h: &mut crate::run::shard::ContentHash) {
+        let Objective {
+            metric,
+            case,
+            baseline,
+            seeds,
+            over_sweep,
+        } = self;
+        h.str(metric.name());
+        for name in [case, baseline] {
+            match name {
+                Some(n) => {
+                    h.bytes(&[1]);
+                    h.str(n);
+                }
+                None => h.bytes(&[0]),
+            }
+        }
+        h.bytes(&(*seeds as u64).to_le_bytes());
+        h.str(over_sweep.map_or("", |a| a.name()));
+    }
+
     /// Checks the objective against the scenario and fills in the case when it is implied.
     pub fn resolve(
         scenario: &Scenario,

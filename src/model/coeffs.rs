@@ -108,6 +108,35 @@ pub struct Modes {
     pub friction_mask: u8,
 }
 
+impl Modes {
+    /// Every discrete setting of an instance as a word each, in a fixed order: the one
+    /// definition of an instance's modes from which the engine's de-duplication key, a run's
+    /// content hash and a shard's work balance are all derived. The destructuring names every
+    /// field, so a field added to [`Modes`] does not compile until it is encoded here.
+    pub fn words(&self) -> [u64; 8] {
+        let Modes {
+            model,
+            control,
+            road,
+            supply,
+            demand,
+            tyre,
+            input_wheel,
+            friction_mask,
+        } = *self;
+        [
+            model as u64,
+            control as u64,
+            road as u64,
+            supply as u64,
+            demand as u64,
+            tyre as u64,
+            input_wheel as u64,
+            friction_mask as u64,
+        ]
+    }
+}
+
 /// The full car's defaults: the friction damper and the one-wheel sine at the rear right, as in
 /// the paper's car tests.
 pub const DEFAULT_INPUT_WHEEL: u8 = 3;

@@ -195,23 +195,20 @@ pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
 }
 
 /// Each instance's work: its steps (to the end of its window) times its model's relative step
-/// cost, or nothing where an earlier instance of the run (`seen`, the hashes of the computed
-/// keys so far) decides its result: the engine computes equal instances once (a study's
+/// cost, or nothing where an earlier instance of the run (`seen`, digests of the computed keys
+/// so far, [`InstanceSpec::computed_key`]) decides its result: the engine computes equal instances once (a study's
 /// baseline that does not read the studied parameters is one instance, not one per point).
 pub fn instance_work(
     instances: &[InstanceSpec],
     steps: &[f64],
     timing: &crate::engine::batch::Timing,
-    seen: &mut std::collections::HashSet<u64>,
+    seen: &mut std::collections::HashSet<u128>,
 ) -> Vec<f64> {
     instances
         .iter()
         .zip(steps)
         .map(|(s, &dt)| {
-            use std::hash::{Hash, Hasher};
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            s.computed_key(dt).hash(&mut h);
-            if !seen.insert(h.finish()) {
+            if !seen.insert(key_digest(&s.computed_key(dt))) {
                 return 0.0;
             }
             let (_, k_end) =
@@ -219,6 +216,20 @@ pub fn instance_work(
             k_end as f64 * relative_step_cost(s.modes.model)
         })
         .collect()
+}
+
+/// A 128-bit digest of a computed key: what a run's shard balance remembers of each instance
+/// (16 bytes, where the key is some fifty words). Two keys share a digest with odds near
+/// 2⁻¹²⁸ per pair, and then only the balance of the shards is affected, never a row.
+pub fn key_digest(key: &[u64]) -> u128 {
+    use std::hash::{Hash, Hasher};
+    let half = |salt: u64| {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        salt.hash(&mut h);
+        key.hash(&mut h);
+        h.finish() as u128
+    };
+    half(0) << 64 | half(1)
 }
 
 /// A run's content hash: 64-bit FNV-1a over what it computes, fed in order.
@@ -241,9 +252,18 @@ impl ContentHash {
         self.bytes(&v.to_bits().to_le_bytes());
     }
     /// An instance as it is run: case, modes, every parameter and its step.
+    /// A string, length first, so that no two sequences of strings feed the same bytes.
+    pub fn str(&mut self, s: &str) {
+        self.bytes(&(s.len() as u64).to_le_bytes());
+        self.bytes(s.as_bytes());
+    }
+    /// An instance as it is run: case, modes ([`crate::model::Modes::words`]), every
+    /// parameter and its step.
     pub fn instance(&mut self, s: &InstanceSpec, dt: f64) {
-        self.bytes(s.case.as_bytes());
-        self.bytes(format!("{:?}", s.modes).as_bytes());
+        self.str(&s.case);
+        for w in s.modes.words() {
+            self.bytes(&w.to_le_bytes());
+        }
         for p in crate::params::PARAMS {
             self.f64(s.params[p.id]);
         }
