@@ -13,6 +13,8 @@ pub enum ErrorKind {
     GpuOutOfMemory,
     /// Reading or writing a file failed.
     Io,
+    /// An output is locked by another run that is still going (it may succeed later).
+    Busy,
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -47,6 +49,12 @@ impl Error {
     pub fn gpu_out_of_memory(message: impl Into<String>) -> Error {
         Error {
             kind: ErrorKind::GpuOutOfMemory,
+            message: one_line(message.into()),
+        }
+    }
+    pub fn busy(message: impl Into<String>) -> Error {
+        Error {
+            kind: ErrorKind::Busy,
             message: one_line(message.into()),
         }
     }

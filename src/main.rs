@@ -21,13 +21,18 @@ fn main() {
         // Dropped (and removed) before the process exits.
         let _runtime_dir = runtime_dir();
         match Cli::try_parse() {
-            Ok(cli) => match run(cli) {
-                Ok(()) => 0,
-                Err(e) => {
-                    eprintln!("error: {}", e.message);
-                    e.exit_code()
+            Ok(cli) => {
+                let result = run(cli);
+                // The output locks go with the command (their files too).
+                frictionmap::run::output::guard::release_all();
+                match result {
+                    Ok(()) => 0,
+                    Err(e) => {
+                        eprintln!("error: {}", e.message);
+                        e.exit_code()
+                    }
                 }
-            },
+            }
             Err(e) if !e.use_stderr() => {
                 // --help and --version.
                 let _ = e.print();
@@ -86,15 +91,55 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
     Some(dir)
 }
 
+/// The files a command reads, named as in its messages: no output of the run may be one of
+/// them ([`frictionmap::run::output::guard`]). `merge` registers its shards itself, once it
+/// has found them in the folders it is given.
+fn inputs(command: &Command) -> Vec<(&std::path::Path, &'static str)> {
+    let mut v: Vec<(&std::path::Path, &'static str)> = Vec::new();
+    match command {
+        Command::Simulate {
+            scenario, params, ..
+        } => {
+            v.push((scenario, "the scenario"));
+            if let Some(p) = params {
+                v.push((p, "the --params table"));
+            }
+        }
+        Command::Map {
+            scenario, shards, ..
+        }
+        | Command::Sensitivity {
+            scenario, shards, ..
+        } => {
+            v.push((scenario, "the scenario"));
+            if let Some(f) = &shards.from_samples {
+                v.push((f, "the --from-samples table"));
+            }
+        }
+        Command::Optimise { scenario, .. } => v.push((scenario, "the scenario")),
+        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => v.push((csv, "the input table")),
+        Command::Rerun { meta, .. } => v.push((meta, "the metadata file")),
+        _ => {}
+    }
+    v
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
+    frictionmap::run::output::guard::set_force(cli.force);
+    for (path, what) in inputs(&cli.command) {
+        frictionmap::run::output::guard::input(path, what);
+        // A table's metadata beside it is read too.
+        let meta = frictionmap::run::output::metadata_path(path);
+        frictionmap::run::output::guard::input(&meta, "the metadata of an input table");
+    }
+    let force = cli.force;
     match cli.command {
         Command::Params { markdown } => {
-            if markdown {
-                print!("{}", frictionmap::params::table_markdown());
+            terminal::print_stdout(if markdown {
+                frictionmap::params::table_markdown()
             } else {
-                print!("{}", frictionmap::params::table_text());
-            }
-            Ok(())
+                frictionmap::params::table_text()
+            })
         }
         Command::Optimise {
             scenario,
@@ -167,7 +212,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             // Bad constraints and output names are refused before any backend opens.
             command::optimise::constraints(&sc, &objective, &constraints)?;
-            command::optimise::check_outputs(&scenario, &out_dir)?;
+            command::optimise::check_outputs(&out_dir)?;
             study(&out_dir, backend, |backend, progress| {
                 let done = command::optimise::optimise(
                     &scenario,
@@ -247,8 +292,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
         }
-        Command::Merge { inputs, out, force } => {
-            let merged = command::merge::merge(&inputs, &out, force)?;
+        Command::Merge { inputs, out } => {
+            let merged = command::merge::merge(&inputs, &out)?;
             eprintln!(
                 "merged {} shards, {} rows; wrote {}",
                 merged.shards,
@@ -264,12 +309,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
         } => {
             if let Some(path) = &out {
-                if frictionmap::run::output::same_file(path, &csv) {
-                    return Err(frictionmap::Error::input(format!(
-                        "--out {} is the input table; choose another file",
-                        path.display()
-                    )));
-                }
+                // Checked (and locked) before the work.
+                frictionmap::run::output::guard::claim(path, "--out")?;
+            } else {
+                terminal::check_stdout()?;
             }
             let front = command::pareto::front(&csv, &minimise, &maximise)?;
             match out {
@@ -277,12 +320,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     frictionmap::run::output::write_atomically(&path, &front.csv)?;
                     eprintln!("wrote {}", path.display());
                 }
-                None => {
-                    use std::io::Write;
-                    std::io::stdout().write_all(&front.csv).map_err(|e| {
-                        frictionmap::Error::io(std::path::Path::new("standard output"), e)
-                    })?;
-                }
+                None => terminal::print_stdout(String::from_utf8_lossy(&front.csv).into_owned())?,
             }
             eprintln!(
                 "{} of {} rows are non-dominated{}",
@@ -299,14 +337,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Metrics { markdown } => {
-            if markdown {
-                print!("{}", command::docs::metrics_markdown());
-            } else {
-                print!("{}", command::docs::metrics_text());
-            }
-            Ok(())
-        }
+        Command::Metrics { markdown } => terminal::print_stdout(if markdown {
+            command::docs::metrics_markdown()
+        } else {
+            command::docs::metrics_text()
+        }),
         Command::Docs { readme } => {
             let text = frictionmap::error::read_input(&readme, "--readme", 16 << 20)?;
             let new = command::docs::regenerate_readme(&text).ok_or_else(|| {
@@ -315,6 +350,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                     readme.display()
                 ))
             })?;
+            // Rewriting the README in place is what this command is for.
+            frictionmap::run::output::guard::adopt(&readme);
             frictionmap::run::output::write_atomically(&readme, new.as_bytes())?;
             eprintln!("wrote {}", readme.display());
             // The model document beside it carries the same generated tables.
@@ -322,6 +359,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if model.is_file() {
                 let text = frictionmap::error::read_input(&model, "docs/model.md", 16 << 20)?;
                 if let Some(new) = command::docs::regenerate_readme(&text) {
+                    frictionmap::run::output::guard::adopt(&model);
                     frictionmap::run::output::write_atomically(&model, new.as_bytes())?;
                     eprintln!("wrote {}", model.display());
                 }
@@ -386,9 +424,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             let cpu_name = Backend::Cpu.describe();
             let gpu_name = gpu.as_ref().map(Backend::describe);
             let mut rows = Vec::new();
+            terminal::check_stdout()?;
             if !json {
-                println!("{}", terminal::BENCH_HEADER);
+                terminal::print_stdout(format!("{}\n", terminal::BENCH_HEADER))?;
             }
+            let mut printed: Result<(), Error> = Ok(());
             run_bench(&plan, gpu.as_ref(), &mut |r: BenchRow| {
                 if json {
                     rows.push(terminal::bench_json(
@@ -397,15 +437,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                         gpu_name.as_deref(),
                         specialise.name(),
                     ));
-                } else {
-                    println!("{}", terminal::bench_row(&r));
+                } else if printed.is_ok() {
+                    printed = terminal::print_stdout(format!("{}\n", terminal::bench_row(&r)));
                 }
             })?;
+            printed?;
             if json {
-                println!(
-                    "{}",
+                terminal::print_stdout(format!(
+                    "{}\n",
                     serde_json::to_string_pretty(&rows).unwrap_or_default()
-                );
+                ))?;
             }
             if let Some(Backend::Gpu(ctx)) = &gpu {
                 let (n, secs) = ctx.compile_stats();
@@ -424,7 +465,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             shard,
             batch_size,
             resume,
-            force,
             format,
         } => {
             let mut backend = backend;

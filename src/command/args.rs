@@ -14,6 +14,12 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Replace output files that exist (an earlier run's table, metadata, pictures, a study's
+    /// files); without it such a run is refused before anything runs. Never replaces an input
+    /// of the run, never writes through a symbolic or hard link, never into an output another
+    /// run is writing.
+    #[arg(long, global = true)]
+    pub force: bool,
 }
 
 /// The top-level help, with the names the scenario keys take, from the model's own tables.
@@ -202,10 +208,6 @@ pub enum Command {
         /// same (the checkpoint records the run's content hash).
         #[arg(long)]
         resume: bool,
-        /// Replace an existing --out table (and its metadata); without it, a run into the table
-        /// of an earlier run is refused.
-        #[arg(long, conflicts_with = "resume")]
-        force: bool,
         /// The table's format: csv, or parquet (typed columns, units in the file's metadata,
         /// a row group per streamed batch). Default: parquet for an --out ending in .parquet,
         /// else csv.
@@ -224,9 +226,6 @@ pub enum Command {
         /// The merged table (its metadata is written beside it).
         #[arg(long, value_name = "FILE.csv")]
         out: PathBuf,
-        /// Replace an existing --out.
-        #[arg(long)]
-        force: bool,
     },
     /// Run the command recorded in an output's metadata again (the same subcommand and options,
     /// from the folder it was run in, by this binary), into --out instead, and say whether the

@@ -7,6 +7,8 @@
 
 use crate::error::Error;
 use crate::run::output::csv::{ResultWriter, Rows};
+use crate::run::output::digest::Running;
+use crate::run::output::guard;
 use crate::run::output::write_atomically;
 use serde_json::{json, Value};
 use std::fs::File;
@@ -22,6 +24,39 @@ pub struct Checkpoint {
     /// Rows (instances) already complete in `table` (resumed), and its length in bytes there.
     pub done_rows: usize,
     pub done_bytes: u64,
+    /// SHA-256 of those bytes, running on as rows are added.
+    pub digest: Running,
+    /// What computed the rows already there (backend, adapter, specialisation), from the
+    /// checkpoint: a resumed run must be computed by the same, or its table would mix them.
+    pub computed_by: Option<Value>,
+}
+
+/// What computes a run's rows, as a checkpoint records it: a table resumed on another backend,
+/// adapter or specialisation would mix rows of two precisions under one metadata. The CPU
+/// reference's thread count is left out (its rows do not depend on it).
+pub fn computed_by(backend: &crate::run::Backend) -> Value {
+    match backend {
+        crate::run::Backend::Cpu => json!({
+            "backend": "cpu",
+            "adapter": "f64 reference",
+            "specialise": "none",
+        }),
+        crate::run::Backend::Gpu(ctx) => json!({
+            "backend": "gpu",
+            "adapter": format!("{} ({} {})", ctx.info.name, ctx.info.driver, ctx.info.driver_info),
+            "specialise": format!("{:?}", ctx.specialisation).to_lowercase(),
+            "workgroup_size": ctx.workgroup_size,
+        }),
+    }
+}
+
+/// A checkpoint's file that is not as a checkpoint leaves it: an input error (exit 2), naming
+/// it and saying how to start over.
+fn broken(path: &Path, why: impl std::fmt::Display) -> Error {
+    Error::input(format!(
+        "--resume: {} {why}; remove FILE.partial.csv and FILE.partial.json to start over",
+        path.display()
+    ))
 }
 
 /// The largest `--batch-size`.
@@ -50,15 +85,29 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
         batch,
         done_rows: 0,
         done_bytes: 0,
+        digest: Running::default(),
+        computed_by: None,
     };
     let saved =
         match crate::run::output::read_regular(&state, crate::run::output::MAX_METADATA_BYTES) {
             Ok(t) => Some(t),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(Error::io(&state, e)),
+            // A folder, a pipe or a device in its place: the user's to move.
+            Err(e) => {
+                return Err(Error::input(format!(
+                    "the checkpoint state {} cannot be used: {e}",
+                    state.display()
+                )))
+            }
         };
     match (saved, resume) {
-        (None, false) => Ok(fresh),
+        (None, false) => {
+            // The checkpoint's files are new files of this run: never an input, a link or an
+            // earlier file (that only with --force).
+            guard::claim(&table, "--batch-size: the checkpoint table")?;
+            guard::claim(&state, "--batch-size: the checkpoint state")?;
+            Ok(fresh)
+        }
         (None, true) => Err(Error::input(format!(
             "--resume: nothing to resume, {} does not exist (a checkpointed run that was stopped leaves it); run without --resume",
             state.display()
@@ -92,7 +141,28 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
             };
             let rows = count("rows")? as usize;
             let bytes = count("bytes")?;
-            let len = std::fs::metadata(&table).map_err(|e| Error::io(&table, e))?.len();
+            let recorded = v
+                .get("table_sha256")
+                .and_then(Value::as_str)
+                .ok_or_else(|| broken(&state, "records no table_sha256"))?
+                .to_string();
+            // The table must be a plain file of its own (not a link, not an input), as this
+            // run's checkpoint left it.
+            match std::fs::symlink_metadata(&table) {
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    return Err(broken(&table, "does not exist, where its state records rows"))
+                }
+                Err(e) => return Err(broken(&table, e)),
+                Ok(m) if !m.file_type().is_file() => {
+                    return Err(broken(&table, "is not a regular file"))
+                }
+                Ok(_) => {}
+            }
+            guard::adopt(&table);
+            guard::adopt(&state);
+            guard::claim(&table, "--resume: the checkpoint table")?;
+            guard::claim(&state, "--resume: the checkpoint state")?;
+            let len = std::fs::metadata(&table).map_err(|e| broken(&table, e))?.len();
             if len < bytes {
                 return Err(Error::input(format!(
                     "--resume: {} holds {len} bytes where the checkpoint records {bytes} complete; it was cut or replaced, so start over",
@@ -104,7 +174,7 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
             let mut prefix = vec![0u8; bytes as usize];
             std::fs::File::open(&table)
                 .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut prefix))
-                .map_err(|e| Error::io(&table, e))?;
+                .map_err(|e| broken(&table, e))?;
             let lines = prefix.iter().filter(|&&b| b == b'\n').count();
             let whole = if bytes == 0 {
                 rows == 0
@@ -120,20 +190,42 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
                     if prefix.last().is_some_and(|&b| b != b'\n') { " and end inside a row" } else { "" }
                 )));
             }
+            let mut digest = Running::default();
+            digest.update(&prefix);
+            let actual = digest.hex();
+            if actual != recorded {
+                return Err(Error::input(format!(
+                    "--resume: the first {bytes} bytes of {} are not those the checkpoint recorded (SHA-256 {actual}, recorded {recorded}): the table was edited since; start over (remove {} and {})",
+                    table.display(),
+                    table.display(),
+                    state.display()
+                )));
+            }
             Ok(Checkpoint {
                 done_rows: rows,
                 done_bytes: bytes,
+                digest,
+                computed_by: v.get("computed_by").cloned(),
                 ..fresh
             })
         }
     }
 }
 
-fn save(state: &Path, hash: &str, rows: usize, bytes: u64) -> Result<(), Error> {
+fn save(
+    state: &Path,
+    hash: &str,
+    rows: usize,
+    bytes: u64,
+    sha256: &str,
+    by: &Value,
+) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(&json!({
         "content_hash": hash,
         "rows": rows,
         "bytes": bytes,
+        "table_sha256": sha256,
+        "computed_by": by,
     }))
     .expect("a JSON object");
     write_atomically(state, format!("{text}\n").as_bytes())
@@ -144,8 +236,12 @@ fn save(state: &Path, hash: &str, rows: usize, bytes: u64) -> Result<(), Error> 
 pub struct CheckpointRows<'a> {
     rows: ResultWriter<File>,
     state: &'a Path,
+    table: &'a Path,
     hash: &'a str,
     done: usize,
+    bytes: u64,
+    digest: Running,
+    by: Value,
 }
 
 impl<'a> CheckpointRows<'a> {
@@ -155,21 +251,46 @@ impl<'a> CheckpointRows<'a> {
         cp: &'a Checkpoint,
         hash: &'a str,
         columns: &crate::run::output::csv::Columns,
-        precision: crate::run::Precision,
+        backend: &crate::run::Backend,
         first: usize,
     ) -> Result<CheckpointRows<'a>, Error> {
         let io = |e: std::io::Error| Error::io(&cp.table, e);
+        let by = computed_by(backend);
+        if let Some(saved) = &cp.computed_by {
+            if *saved != by {
+                return Err(Error::input(format!(
+                    "--resume: the rows in {} were computed by {saved}, and this run would compute the rest by {by}: one table never mixes them; resume with the same --backend and --specialise, or start over",
+                    cp.table.display()
+                )));
+            }
+        } else if cp.done_bytes > 0 {
+            return Err(broken(&cp.state, "does not record what computed its rows"));
+        }
         let fresh = cp.done_bytes == 0;
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&cp.table)
-            .map_err(io)?;
+        let file = if fresh {
+            // A new file, never one that is there (checked by `plan`, replaced only with
+            // --force): created exclusively, so no link is followed.
+            match std::fs::remove_file(&cp.table) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(io(e)),
+            }
+            std::fs::OpenOptions::new()
+                .create_new(true)
+                .write(true)
+                .open(&cp.table)
+                .map_err(io)?
+        } else {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(&cp.table)
+                .map_err(io)?
+        };
         file.set_len(cp.done_bytes).map_err(io)?;
         let mut file = file;
         use std::io::Seek;
         file.seek(std::io::SeekFrom::End(0)).map_err(io)?;
+        let precision = backend.precision();
         let mut rows = if fresh {
             ResultWriter::new(file, columns, precision)
                 .map_err(|e| Error::io(&cp.table, e.to_string()))?
@@ -180,12 +301,20 @@ impl<'a> CheckpointRows<'a> {
         let f = rows.flush().map_err(io)?;
         f.sync_data().map_err(io)?;
         let bytes = f.metadata().map_err(io)?.len();
-        save(&cp.state, hash, cp.done_rows, bytes)?;
+        let mut digest = cp.digest.clone();
+        digest
+            .update_from_file(&cp.table, cp.done_bytes, bytes)
+            .map_err(io)?;
+        save(&cp.state, hash, cp.done_rows, bytes, &digest.hex(), &by)?;
         Ok(CheckpointRows {
             rows,
             state: &cp.state,
+            table: &cp.table,
             hash,
             done: cp.done_rows,
+            bytes,
+            digest,
+            by,
         })
     }
 
@@ -212,8 +341,17 @@ impl Rows for CheckpointRows<'_> {
         let f = self.rows.flush()?;
         f.sync_data()?;
         let bytes = f.metadata()?.len();
+        self.digest.update_from_file(self.table, self.bytes, bytes)?;
+        self.bytes = bytes;
         self.done += instances.len();
-        save(self.state, self.hash, self.done, bytes)
-            .map_err(|e| csv::Error::from(std::io::Error::other(e.message)))
+        save(
+            self.state,
+            self.hash,
+            self.done,
+            bytes,
+            &self.digest.hex(),
+            &self.by,
+        )
+        .map_err(|e| csv::Error::from(std::io::Error::other(e.message)))
     }
 }

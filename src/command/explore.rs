@@ -145,6 +145,7 @@ pub fn sensitivity(
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
+    crate::run::output::claim_in_dir(out_dir, &study_outputs(&source, out_dir, "samples", "sensitivity", &["indices.csv", "indices.png", "indices.svg"]))?;
     let mut varied: Vec<_> = sc
         .space
         .iter()
@@ -274,9 +275,9 @@ pub fn sensitivity(
     let samples_path = out_dir.join("samples.csv");
     // The table read back is written again only where it is not that table itself (it then
     // holds the same bytes: every value is written in shortest round-trip digits).
-    if !matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &samples_path)) {
-        write_atomically(&samples_path, &result.samples_csv()?)?;
-    }
+    let samples_table = result.samples_csv()?;
+    let samples_is_input =
+        matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &samples_path));
     write_atomically(&out_dir.join("indices.csv"), &result.indices_csv()?)?;
     study_fields.push(("bootstrap", serde_json::json!(settings.bootstrap)));
     let meta = origin.metadata(
@@ -292,7 +293,14 @@ pub fn sensitivity(
         },
         &study_fields,
     );
-    write_atomically(&out_dir.join("sensitivity.meta.json"), meta.as_bytes())?;
+    // The metadata carries samples.csv's checksum, so that --from-samples can check it.
+    write_table_and_meta(
+        &samples_path,
+        &samples_table,
+        !samples_is_input,
+        &out_dir.join("sensitivity.meta.json"),
+        meta.as_bytes(),
+    )?;
     let names: Vec<String> = result
         .axes
         .iter()
@@ -341,6 +349,56 @@ pub fn sensitivity(
     Ok((result, written))
 }
 
+/// The files a study writes into `out_dir`, checked before it runs: a shard's table
+/// (`TABLE.csv`) and its metadata, or the whole study's table (unless it is the
+/// `--from-samples` input itself, which is not written again), `STUDY.meta.json` and
+/// `others`.
+fn study_outputs(
+    source: &Source,
+    out_dir: &Path,
+    table: &str,
+    study: &str,
+    others: &[&'static str],
+) -> Vec<String> {
+    let csv = format!("{table}.csv");
+    match source {
+        Source::Run {
+            shard: Some(_), ..
+        } => vec![csv, format!("{table}.meta.json")],
+        _ => {
+            let mut v = Vec::new();
+            let is_input =
+                matches!(source, Source::Samples(f) if crate::run::output::same_file(f, &out_dir.join(&csv)));
+            if !is_input {
+                v.push(csv);
+            }
+            v.push(format!("{study}.meta.json"));
+            v.extend(others.iter().map(|s| s.to_string()));
+            v
+        }
+    }
+}
+
+/// A study's table and its metadata (which records the table's checksum): as one pair, or
+/// only the metadata where the table is the `--from-samples` input itself (the same bytes).
+fn write_table_and_meta(
+    table: &Path,
+    bytes: &[u8],
+    write_table: bool,
+    meta: &Path,
+    meta_bytes: &[u8],
+) -> Result<(), Error> {
+    if write_table {
+        crate::run::output::write_pair(table, bytes, meta, meta_bytes)
+    } else {
+        let digest = crate::run::output::digest::sha256_hex(bytes);
+        write_atomically(
+            meta,
+            &crate::run::output::digest::with_table_digest(meta_bytes, &digest, bytes.len() as u64),
+        )
+    }
+}
+
 /// The arguments of a map.
 pub struct MapArgs<'a> {
     pub x: &'a str,
@@ -360,6 +418,7 @@ pub fn map(
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;
+    crate::run::output::claim_in_dir(out_dir, &study_outputs(&source, out_dir, "map", "map", &["map.png", "map.svg"]))?;
     let mut varied: Vec<_> = sc
         .space
         .iter()
@@ -453,9 +512,9 @@ pub fn map(
             )
         }
     };
-    if !matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &map_csv)) {
-        write_atomically(&map_csv, &map.csv()?)?;
-    }
+    let map_table = map.csv()?;
+    let map_is_input =
+        matches!(&origin, Origin::Read(f, _) if crate::run::output::same_file(f, &map_csv));
     let meta = origin.metadata(
         |backend| {
             study_metadata(
@@ -469,7 +528,13 @@ pub fn map(
         },
         &study_fields,
     );
-    write_atomically(&out_dir.join("map.meta.json"), meta.as_bytes())?;
+    write_table_and_meta(
+        &map_csv,
+        &map_table,
+        !map_is_input,
+        &out_dir.join("map.meta.json"),
+        meta.as_bytes(),
+    )?;
     let axis = |r: &Range| Axis {
         label: format!("{} [{}]", r.param.name(), r.param.spec().unit),
         log: r.log,

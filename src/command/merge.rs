@@ -104,9 +104,11 @@ fn read_part(csv: &Path) -> Result<Part, Error> {
     let meta_path = metadata_path(csv);
     let text = crate::run::output::read_regular(&meta_path, crate::run::output::MAX_METADATA_BYTES)
         .map_err(|e| {
-            Error::io(&meta_path, e).context(format!(
-                "{}: its metadata file is needed to merge it",
-                csv.display()
+            // A missing, unreadable or non-file metadata is the input's fault (exit 2).
+            Error::input(format!(
+                "{}: its metadata file {} is needed to merge it: {e}",
+                csv.display(),
+                meta_path.display()
             ))
         })?;
     let meta: Map<String, Value> = serde_json::from_str(&text)
@@ -184,13 +186,7 @@ pub struct Merged {
 /// Checks the shards (one run: the same content hash and shard count; each shard once; all of
 /// them; their instance ranges contiguous and their row counts theirs) and writes the joined
 /// table to `out` and its metadata beside it.
-pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error> {
-    if out.is_file() && !force {
-        return Err(Error::input(format!(
-            "--out {} exists; add --force to replace it, or choose another file",
-            out.display()
-        )));
-    }
+pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     // The merged table has its metadata beside it, so it must be a file of its own (never a
     // device, a pipe or a folder, beside which no sidecar belongs).
     if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) {
@@ -200,6 +196,14 @@ pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error
         )));
     }
     let files = inputs(paths)?;
+    for f in &files {
+        crate::run::output::guard::input(f, "a shard table");
+        crate::run::output::guard::input(&metadata_path(f), "a shard's metadata");
+    }
+    // Checked (and locked) now, before the shards are read: an earlier table only with
+    // --force, never an input, never through a link.
+    crate::run::output::guard::claim(out, "--out")?;
+    crate::run::output::guard::claim(&metadata_path(out), "--out's metadata")?;
     for f in &files {
         if crate::run::output::same_file(f, out)
             || crate::run::output::same_file(&metadata_path(f), out)
@@ -310,8 +314,19 @@ pub fn merge(paths: &[PathBuf], out: &Path, force: bool) -> Result<Merged, Error
             )));
         }
         next = p.end;
-        let text =
-            crate::run::output::read_regular(&p.csv, u64::MAX).map_err(|e| Error::io(&p.csv, e))?;
+        let bytes = std::fs::read(&p.csv).map_err(|e| Error::io(&p.csv, e))?;
+        crate::run::output::digest::verify_table(
+            &p.csv.display().to_string(),
+            &bytes,
+            &p.meta,
+            &metadata_path(&p.csv),
+        )?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            Error::input(format!(
+                "{}: not UTF-8 text, so not a table frictionmap wrote",
+                p.csv.display()
+            ))
+        })?;
         let (head, body) = text.split_once('\n').ok_or_else(|| {
             Error::input(format!("{}: empty, not a result table", p.csv.display()))
         })?;

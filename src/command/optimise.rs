@@ -108,25 +108,12 @@ pub const OUTPUTS: [&str; 16] = [
 
 use super::optimise_pictures::{draw_convergence, draw_front, picture_files};
 
-/// Refuses an output folder where an output name is a folder or is the scenario itself, before
-/// anything runs.
-pub fn check_outputs(scenario_path: &Path, dir: &Path) -> Result<(), Error> {
-    for name in OUTPUTS {
-        let p = dir.join(name);
-        if p.is_dir() {
-            return Err(Error::input(format!(
-                "--out-dir {}: {name} there is a folder; optimise writes a file of that name",
-                dir.display()
-            )));
-        }
-        if crate::run::output::same_file(scenario_path, &p) {
-            return Err(Error::input(format!(
-                "--out-dir {}: {name} there is the scenario; choose another folder",
-                dir.display()
-            )));
-        }
-    }
-    Ok(())
+/// Checks every file optimise may write into its folder before anything runs
+/// ([`crate::run::output::claim_in_dir`]): none a folder, none an input (the scenario), none
+/// through a link, none an earlier run's without `--force` (two shards' searches into one
+/// folder would otherwise replace each other's results).
+pub fn check_outputs(dir: &Path) -> Result<(), Error> {
+    crate::run::output::claim_in_dir(dir, &OUTPUTS)
 }
 
 /// Removes outputs of an earlier run that this one does not write, so that a folder never

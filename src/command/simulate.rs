@@ -164,6 +164,11 @@ pub fn prepare(
             "writes a table for `frictionmap merge`, with its metadata beside it",
         )?;
     }
+    if args.force && args.resume {
+        return Err(Error::input(
+            "--force starts the run over and --resume continues it: give one of them",
+        ));
+    }
     // A finished run's table is not replaced by accident (hours of results): only with --force,
     // or continued with --resume (which finds it finished and says so).
     if let Some(path) = args.out {
@@ -419,6 +424,7 @@ pub fn run(
 ) -> Result<SimulateReport, Error> {
     match &plan.out {
         None => {
+            super::terminal::check_stdout()?;
             let stdout = std::io::stdout();
             let summary = stream(
                 &plan,
@@ -470,7 +476,7 @@ pub fn run(
                         &cp,
                         &key,
                         &plan.job.columns,
-                        backend.precision(),
+                        backend,
                         first,
                     )?;
                     let n = plan.job.instances.len();
@@ -502,7 +508,7 @@ pub fn run(
                     summary
                 }
             };
-            let mut written = vec![shown];
+            let mut written = vec![shown.clone()];
             if let Some(f) = &per_seed {
                 written.push(f.path().to_path_buf());
             }
@@ -527,7 +533,19 @@ pub fn run(
                 shard: plan.shard.as_ref(),
             };
             if let Some(mut meta) = meta {
-                let text = to_json(&run_metadata(&record));
+                let mut fields = run_metadata(&record);
+                // The table's checksum, from its bytes as written (merge and --resume check
+                // it).
+                let table = match (&plan.checkpoint, csv.temp_path()) {
+                    (None, Some(t)) => t.to_path_buf(),
+                    _ => shown.clone(),
+                };
+                let len = std::fs::metadata(&table).map_err(|e| Error::io(&table, e))?.len();
+                let sha = crate::run::output::digest::file_sha256(&table)
+                    .map_err(|e| Error::io(&table, e))?;
+                fields.insert("table_sha256".into(), sha.into());
+                fields.insert("table_bytes".into(), len.into());
+                let text = to_json(&fields);
                 meta.file()
                     .write_all(text.as_bytes())
                     .map_err(|e| Error::io(meta.path(), e))?;

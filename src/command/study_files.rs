@@ -51,8 +51,7 @@ pub fn read_sample_table(
         )));
     }
     let meta_path = if beside.exists() { beside } else { fallback };
-    let text = crate::run::output::read_regular(file, u64::MAX)
-        .map_err(|e| Error::io(file, e).context("--from-samples"))?;
+    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e).context("--from-samples"))?;
     let meta_text =
         crate::run::output::read_regular(&meta_path, crate::run::output::MAX_METADATA_BYTES)
             .map_err(|e| {
@@ -87,6 +86,18 @@ pub fn read_sample_table(
             )))
         }
     }
+    crate::run::output::digest::verify_table(
+        &format!("--from-samples {}", file.display()),
+        &bytes,
+        &meta,
+        &meta_path,
+    )?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        Error::input(format!(
+            "--from-samples {}: not UTF-8 text, so not a table frictionmap wrote",
+            file.display()
+        ))
+    })?;
     Ok(SampleTable {
         text,
         meta,

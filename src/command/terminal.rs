@@ -122,3 +122,31 @@ pub fn bench_json(
         "gpu_over_cpu": r.ratio(),
     })
 }
+
+/// Refuses to run a command whose results go to standard output when standard output is
+/// closed (`>&-`): the standard library drops writes to a closed descriptor without an error,
+/// so the results would go nowhere and the run would exit 0.
+pub fn check_stdout() -> Result<(), crate::Error> {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        if let Err(e) = std::io::stdout().as_fd().try_clone_to_owned() {
+            return Err(crate::Error::io(
+                std::path::Path::new("standard output"),
+                format!("is closed ({e}); the results would go nowhere: give --out FILE or open it"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `text` to standard output and flushes it; a closed, full or broken standard output
+/// is an error (exit 1, one line), never a panic or a silent loss.
+pub fn print_stdout(text: impl AsRef<str>) -> Result<(), crate::Error> {
+    use std::io::Write;
+    check_stdout()?;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_ref().as_bytes())
+        .and_then(|_| out.flush())
+        .map_err(|e| crate::Error::io(std::path::Path::new("standard output"), e))
+}

@@ -45,7 +45,10 @@ fn output_paths(stem: &Path) -> Result<(PathBuf, PathBuf), Error> {
     Ok((with(".png"), with(".svg")))
 }
 
-/// Draws `fig` into `<stem>.png` and `<stem>.svg`.
+/// Draws `fig` into `<stem>.png` and `<stem>.svg`: each drawn into a temporary file beside
+/// its target and renamed onto it, after the output rule's checks
+/// ([`crate::run::output::guard::claim`]: never an input, never through a link, an earlier
+/// file only with `--force`).
 pub(super) fn render<F: Figure>(stem: &Path, fig: &F) -> Result<(), Error> {
     let (png, svg) = output_paths(stem)?;
     for path in [&png, &svg] {
@@ -54,17 +57,26 @@ pub(super) fn render<F: Figure>(stem: &Path, fig: &F) -> Result<(), Error> {
     if !font_registered() {
         return Err(Error::io(&png, "the embedded font could not be loaded"));
     }
+    let png_out = crate::run::output::OutputFile::create(&png, "picture")?;
+    let svg_out = crate::run::output::OutputFile::create(&svg, "picture")?;
+    let temp = |o: &crate::run::output::OutputFile, p: &Path| {
+        o.temp_path()
+            .map(Path::to_path_buf)
+            .ok_or_else(|| Error::input(format!("picture {}: is not a regular file", p.display())))
+    };
+    let (png_temp, svg_temp) = (temp(&png_out, &png)?, temp(&svg_out, &svg)?);
     {
-        let root = BitMapBackend::new(&png, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = BitMapBackend::new(&png_temp, (WIDTH, HEIGHT)).into_drawing_area();
         fig.draw(&root).map_err(|e| Error::io(&png, e))?;
         root.present().map_err(|e| Error::io(&png, e))?;
     }
     {
-        let root = SVGBackend::new(&svg, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = SVGBackend::new(&svg_temp, (WIDTH, HEIGHT)).into_drawing_area();
         fig.draw(&root).map_err(|e| Error::io(&svg, e))?;
         root.present().map_err(|e| Error::io(&svg, e))?;
     }
-    Ok(())
+    png_out.commit()?;
+    svg_out.commit()
 }
 
 /// A picture is written to a regular file in a folder that exists: anything else is refused
@@ -89,13 +101,6 @@ fn check_picture_path(path: &Path) -> Result<(), Error> {
         Ok(_) => return Err(refuse(&format!("{} is not a folder", parent.display()))),
         Err(e) => return Err(refuse(&format!("its folder {}: {e}", parent.display()))),
     }
-    // A folder that exists may still refuse the file (/proc, a read-only mount): open it now
-    // (the drawing rewrites it), so the reason is the system's, not the drawing library's.
-    std::fs::OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(path)
-        .map(drop)
-        .map_err(|e| refuse(&format!("cannot be written: {e}")))
+    // Whether the folder takes files is found when the temporary file is made there.
+    Ok(())
 }

@@ -61,6 +61,9 @@ impl OutputFile {
             Some(n) => n.to_string_lossy().into_owned(),
             None => return Err(refused(what, path, "is not a file name")),
         };
+        // The one rule of outputs: never an input, never through a link, an earlier run's
+        // file only with --force, locked while this run writes it.
+        let claimed = super::guard::claim(path, what)?;
         match std::fs::metadata(path) {
             Ok(m) if m.is_dir() => {
                 return Err(refused(
@@ -69,7 +72,7 @@ impl OutputFile {
                     "is a folder; give the name of a file to write",
                 ))
             }
-            Ok(m) if !m.is_file() => {
+            _ if claimed == super::guard::Claimed::Special => {
                 // A device, FIFO or socket: write to it, never rename over it.
                 let file = std::fs::OpenOptions::new()
                     .write(true)
@@ -93,12 +96,7 @@ impl OutputFile {
                 ))
             }
         }
-        // A link to a regular file: replace the file it points to, not the link.
-        let target = if path.is_symlink() && path.is_file() {
-            std::fs::canonicalize(path).map_err(|e| refused(what, path, short(&e)))?
-        } else {
-            path.to_path_buf()
-        };
+        let target = path.to_path_buf();
         let parent = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -118,6 +116,12 @@ impl OutputFile {
         let prefix = format!(".{name}.partial-{}-", std::process::id());
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix);
+        // The target's extension last: a picture library picks its format by it.
+        let suffix = target
+            .extension()
+            .map(|e| format!(".{}", e.to_string_lossy()))
+            .unwrap_or_default();
+        builder.suffix(&suffix);
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;
@@ -166,6 +170,23 @@ impl OutputFile {
         }
     }
 
+    /// Flushes and syncs the temporary file (a failure leaves the target untouched).
+    pub fn sync(&mut self) -> Result<(), Error> {
+        let shown = self.shown.clone();
+        let f = self.file();
+        f.flush().map_err(|e| Error::io(&shown, e))?;
+        f.sync_all().map_err(|e| Error::io(&shown, e))
+    }
+
+    /// The temporary file that becomes the output (a picture drawn by a library that opens
+    /// files by name), or `None` for a special file written directly.
+    pub fn temp_path(&self) -> Option<&Path> {
+        match self.sink.as_ref()? {
+            Sink::Temp(t) => Some(t.path()),
+            Sink::Direct(_) => None,
+        }
+    }
+
     /// Flushes, syncs and moves the file into place.
     pub fn commit(mut self) -> Result<(), Error> {
         let io = |e: std::io::Error| Error::io(&self.shown, e);
@@ -176,7 +197,7 @@ impl OutputFile {
                 t.as_file().sync_all().map_err(io)?;
                 let temp_path = t.path().to_path_buf();
                 // Something else may have appeared there meanwhile: never rename over it.
-                if let Ok(m) = std::fs::metadata(&self.target) {
+                if let Ok(m) = std::fs::symlink_metadata(&self.target) {
                     if !m.is_file() {
                         pending().unregister(&temp_path);
                         return Err(Error::io(
@@ -241,15 +262,59 @@ pub fn read_regular(path: &Path, limit: u64) -> std::io::Result<String> {
     std::fs::read_to_string(path)
 }
 
-/// A table and its metadata, each written atomically; if the metadata cannot be written (a
-/// full disk), the table just written is removed again, so that no table is left without it.
+/// A table and its metadata (with the table's SHA-256 and length added to it) as one change: both are written to temporary files beside their
+/// targets and synced first, then renamed into place, the table first. Whatever fails, the
+/// previous pair (or nothing) is left as it was: a failure before the renames touches
+/// neither; where the metadata cannot be renamed after the table was, the previous table is
+/// put back from a link kept until then (or the new one removed, where there was none), and
+/// the error names the file.
 pub fn write_pair(table: &Path, bytes: &[u8], meta: &Path, meta_bytes: &[u8]) -> Result<(), Error> {
-    write_atomically(table, bytes)?;
-    write_atomically(meta, meta_bytes).inspect_err(|_| {
-        let _ = std::fs::remove_file(table);
-    })
+    let mut t = OutputFile::create(table, "output file")?;
+    let mut m = OutputFile::create(meta, "output file")?;
+    t.file().write_all(bytes).map_err(|e| Error::io(table, e))?;
+    let meta_bytes = super::digest::with_table_digest(
+        meta_bytes,
+        &super::digest::sha256_hex(bytes),
+        bytes.len() as u64,
+    );
+    m.file()
+        .write_all(&meta_bytes)
+        .map_err(|e| Error::io(meta, e))?;
+    if !(t.is_regular() && m.is_regular()) {
+        t.commit()?;
+        return m.commit();
+    }
+    t.sync()?;
+    m.sync()?;
+    // The previous table, kept under a second name until the metadata is in place.
+    let backup = table.with_file_name(format!(
+        ".{}.previous-{}",
+        table.file_name().unwrap_or_default().to_string_lossy(),
+        std::process::id()
+    ));
+    let kept = table.is_file() && std::fs::hard_link(table, &backup).is_ok();
+    if kept {
+        remove_on_signal(&backup);
+    }
+    let restore = |e: Error| {
+        if kept {
+            let _ = std::fs::rename(&backup, table);
+            forget_on_signal(&backup);
+        } else {
+            let _ = std::fs::remove_file(table);
+        }
+        e
+    };
+    t.commit()?;
+    m.commit().map_err(restore)?;
+    if kept {
+        let _ = std::fs::remove_file(&backup);
+        forget_on_signal(&backup);
+    }
+    Ok(())
 }
 
+/// Writes `bytes` to `path` (through a temporary file when it is a regular file).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let mut out = OutputFile::create(path, "output file")?;
     out.file()
@@ -258,9 +323,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     out.commit()
 }
 
-/// Checks an output folder (`--out-dir`) and creates it if it is missing.
+/// Checks an output folder (`--out-dir`), creates it if it is missing and locks it for the run
+/// (a second run into it is refused while this one goes on).
 pub fn prepare_dir(dir: &Path, what: &str) -> Result<(), Error> {
-    match std::fs::metadata(dir) {
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.file_type().is_symlink() && dir.is_dir() => {}
         Ok(m) if m.is_dir() => {}
         Ok(_) => return Err(refused(what, dir, "is a file, not a folder")),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::create_dir_all(dir)
@@ -273,13 +340,33 @@ pub fn prepare_dir(dir: &Path, what: &str) -> Result<(), Error> {
         .prefix(".frictionmap-probe-")
         .tempfile_in(dir)
         .map(drop)
-        .map_err(|e| refused(what, dir, format!("cannot hold new files: {}", short(&e))))
+        .map_err(|e| refused(what, dir, format!("cannot hold new files: {}", short(&e))))?;
+    super::guard::lock(dir, what)
+}
+
+/// Checks, before anything runs, the files a command will write into its `--out-dir`
+/// ([`super::guard::claim`]: none an input, none through a link, none an earlier run's
+/// without `--force`), and locks them.
+pub fn claim_in_dir(dir: &Path, names: &[impl AsRef<str>]) -> Result<(), Error> {
+    let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
+    for name in names {
+        let p = dir.join(name);
+        if p.is_dir() {
+            return Err(Error::input(format!(
+                "--out-dir {}: {name} there is a folder, where this command writes a file of that name",
+                dir.display()
+            )));
+        }
+        super::guard::claim(&p, &format!("--out-dir {}: its", dir.display()))?;
+    }
+    Ok(())
 }
 
 /// Removes `dir` if it is empty and did not exist before (`existed`): a refused or failed study
 /// leaves no folder it created behind.
 pub fn remove_if_new_and_empty(dir: &Path, existed: bool) {
     if !existed {
+        super::guard::release_all();
         // Fails, harmlessly, where the folder holds anything.
         let _ = std::fs::remove_dir(dir);
     }

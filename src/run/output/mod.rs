@@ -2,13 +2,15 @@
 //! files they go to ([`file`]).
 
 pub mod csv;
+pub mod digest;
 pub mod file;
+pub mod guard;
 pub mod meta;
 pub mod parquet;
 
 pub use self::csv::{format_result, format_value, Columns, ResultWriter};
 pub use file::{
-    prepare_dir, read_regular, same_file, write_atomically, write_pair, OutputFile,
+    claim_in_dir, prepare_dir, read_regular, same_file, write_atomically, write_pair, OutputFile,
     MAX_METADATA_BYTES,
 };
 pub use meta::{metadata_path, run_metadata, RunRecord};
