@@ -20,14 +20,16 @@ pub fn cycles_per_step_fixed(cycles_per_step: f64) -> u64 {
     }
 }
 
-/// The phase word at stage offset `stage` (0, ½ or 1 step) of step k.
+/// The phase word at stage offset `stage` (0, ½ or 1 step) of step k. RK4 has no other offset
+/// (asserted in rk4.rs); any other `stage` reads as 0, the same fallback as `phase_word` in
+/// road.wgsl and `grid_position` on both backends, so the two backends never disagree on it.
 pub fn phase_word(p: u64, k: u64, stage: f64) -> u64 {
-    let offset = if stage == 0.0 {
-        0
-    } else if stage == 1.0 {
+    let offset = if stage == 1.0 {
         p
-    } else {
+    } else if stage == 0.5 {
         p >> 1
+    } else {
+        0
     };
     k.wrapping_mul(p).wrapping_add(offset)
 }
@@ -77,6 +79,24 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_stage_other_than_half_or_one_adds_nothing_and_the_product_wraps() {
+        // The fallback of road.wgsl's phase_word: only 0.5 and 1.0 add an offset.
+        let p = 0xdead_beef_0123_4567u64;
+        for k in [0u64, 1, 12_345, u32::MAX as u64] {
+            let at_start = k.wrapping_mul(p);
+            for stage in [0.0, -0.0, 0.25, 0.75, 2.0, -1.0, f64::NAN] {
+                assert_eq!(phase_word(p, k, stage), at_start, "k {k} stage {stage}");
+            }
+            assert_eq!(phase_word(p, k, 0.5), at_start.wrapping_add(p >> 1));
+            assert_eq!(phase_word(p, k, 1.0), at_start.wrapping_add(p));
+        }
+        // Modulo 2⁶⁴ at the top: the largest rate and step the GPU's u32 step can hold.
+        let (p, k) = (u64::MAX, u32::MAX as u64);
+        assert_eq!(phase_word(p, k, 1.0), (k + 1).wrapping_neg());
+        assert_eq!(phase_word(p, k, 0.5), (p >> 1).wrapping_sub(k));
     }
 
     #[test]

@@ -7,6 +7,39 @@ pub const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 /// Weights b_i.
 pub const B: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
 
+// What the WGSL driver takes for granted, checked when the crate is built: it receives only
+// C[1..4], B[0] and B[1] (wgsl_constants), weights k1 and k4 by B[0] and k2 and k3 by B[1],
+// reads the frictional memory once for stages 2 and 3 (at C[1]), and its stage inputs
+// (phase_word, grid_position, at_stage in road.wgsl) know only the offsets 0, ½ and 1. A tableau
+// without these symmetries would be integrated wrongly on the GPU and still agree with itself
+// on the CPU, so changing a coefficient must fail the build here.
+const _: () = {
+    assert!(
+        B[0].to_bits() == B[3].to_bits(),
+        "the driver weights k4 by B[0]"
+    );
+    assert!(
+        B[1].to_bits() == B[2].to_bits(),
+        "the driver weights k3 by B[1]"
+    );
+    assert!(
+        C[0].to_bits() == 0f64.to_bits(),
+        "stage 1 is at the step's start"
+    );
+    assert!(
+        C[1].to_bits() == C[2].to_bits(),
+        "stages 2 and 3 share one memory read"
+    );
+    assert!(
+        C[1].to_bits() == 0.5f64.to_bits(),
+        "the half-step offset is ½"
+    );
+    assert!(
+        C[3].to_bits() == 1f64.to_bits(),
+        "stage 4 is at the step's end"
+    );
+};
+
 /// The tableau as WGSL constants, prepended to the GPU driver so that it has no copy of its own.
 pub fn wgsl_constants() -> String {
     format!(
@@ -107,8 +140,6 @@ mod tests {
     #[test]
     fn tableau_is_consistent() {
         assert!((B.iter().sum::<f64>() - 1.0).abs() < 1e-15);
-        assert_eq!(C[0], 0.0);
-        assert_eq!(B[0], B[3]);
-        assert_eq!(B[1], B[2]);
+        // The symmetries the WGSL driver relies on are asserted at compile time, next to B.
     }
 }
