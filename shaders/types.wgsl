@@ -1,5 +1,6 @@
 // What every module shares: the dispatch record and small helpers. The per-instance `Coeffs`
-// struct is generated from its Rust twin (GpuCoeffs in src/model/coeffs.rs) and prepended.
+// struct is generated from its Rust twin (GpuCoeffs in src/model/coeffs.rs) and prepended, and
+// so are the mode constants (CONTROL_BALANCE, ROAD_SINE, …: wgsl_mode_constants there).
 
 // What one dispatch does: twin of `DispatchParams` (src/engine/gpu/layout.rs). Bound with a
 // dynamic offset, one per dispatch.
@@ -18,14 +19,6 @@ struct DispatchParams {
 
 const PI: f32 = 3.14159265358979;
 const BIG: f32 = 3.0e38;
-const CONTROL_BALANCE: u32 = 1u;
-const ROAD_SINE: u32 = 0u;
-const ROAD_BUMP: u32 = 1u;
-const ROAD_RANDOM: u32 = 2u;
-const ROAD_ISO8608: u32 = 3u;
-const SUPPLY_PHYSICAL: u32 = 1u;
-const TYRE_UNILATERAL: u32 = 1u;
-const DEMAND_PRESSURE: u32 = 0u;
 
 // Finiteness from the exponent bits: WGSL lets compilers assume floats are finite, so a
 // comparison cannot be trusted to fail on NaN or inf.

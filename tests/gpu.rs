@@ -771,6 +771,59 @@ fn random_roads_crossing_one_or_two_grid_intervals_per_step_agree() {
     }
 }
 
+/// Every variant of every mode enum has its WGSL constant in every model's module, valued by its
+/// discriminant (the constants are generated from the enums; this catches a missing prefix or
+/// name and a module assembled without them).
+#[test]
+fn every_mode_variant_has_its_wgsl_constant() {
+    let mut expected: Vec<(String, u32)> = Vec::new();
+    let mut add = |prefix: &str, name: &str, value: u32| {
+        expected.push((format!("{prefix}_{}", name.to_uppercase()), value));
+    };
+    for &v in ModelKind::ALL {
+        add("MODEL", v.name(), v as u32);
+    }
+    for &v in Control::ALL {
+        add("CONTROL", v.name(), v as u32);
+    }
+    for &v in Road::ALL {
+        add("ROAD", v.name(), v as u32);
+    }
+    for &v in Supply::ALL {
+        add("SUPPLY", v.name(), v as u32);
+    }
+    for &v in Demand::ALL {
+        add("DEMAND", v.name(), v as u32);
+    }
+    for &v in Tyre::ALL {
+        add("TYRE", v.name(), v as u32);
+    }
+    // The ones the shaders test, spelt out, so a change of naming scheme fails here too.
+    for name in [
+        "CONTROL_BALANCE",
+        "ROAD_SINE",
+        "ROAD_BUMP",
+        "ROAD_RANDOM",
+        "ROAD_ISO8608",
+        "SUPPLY_PHYSICAL",
+        "TYRE_UNILATERAL",
+        "DEMAND_PRESSURE",
+    ] {
+        assert!(expected.iter().any(|(n, _)| n == name), "{name}");
+    }
+    for model in ModelKind::ALL.iter().copied() {
+        let module = validate_shader(model).unwrap_or_else(|e| panic!("{}: {e}", model.name()));
+        for (name, value) in &expected {
+            assert_eq!(
+                wgsl_const(&module, name),
+                *value as usize,
+                "{}: WGSL const {name}",
+                model.name()
+            );
+        }
+    }
+}
+
 #[test]
 fn full_car_module_constants_match_rust() {
     let module = validate_shader(ModelKind::FullCar).expect("full-car WGSL validates");

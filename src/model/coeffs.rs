@@ -75,6 +75,44 @@ impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
 impl_names!(Tyre { Linear = "linear", Unilateral = "unilateral" });
 
+/// The WGSL constant of every mode, `const ROAD_SINE: u32 = 0u;` and so on, one per variant of
+/// each enum (prefix, then the variant's name in capitals), valued by its discriminant. Prepended
+/// to every GPU module (layout.rs), so the shaders' mode tests cannot drift from the enums that
+/// `Coeffs::modes` reads back.
+pub fn wgsl_mode_constants() -> String {
+    let mut s = String::from("// Modes: generated from the enums of src/model/coeffs.rs.\n");
+    macro_rules! emit {
+        ($($ty:ident => $prefix:literal),*) => {$(
+            for &v in $ty::ALL {
+                s.push_str(&format!(
+                    "const {}_{}: u32 = {}u;\n",
+                    $prefix,
+                    v.name().to_uppercase(),
+                    v as u32
+                ));
+            }
+        )*};
+    }
+    emit!(
+        ModelKind => "MODEL",
+        Control => "CONTROL",
+        Road => "ROAD",
+        Supply => "SUPPLY",
+        Demand => "DEMAND",
+        Tyre => "TYRE"
+    );
+    s
+}
+
+// quarter_car.wgsl and full_car.wgsl tell the random roads from the others by order
+// (`c.road >= ROAD_RANDOM`): the two random roads must be the last two variants.
+const _: () = {
+    assert!((Road::Sine as u32) < Road::Random as u32);
+    assert!((Road::Bump as u32) < Road::Random as u32);
+    assert!(Road::Iso8608 as u32 == Road::Random as u32 + 1);
+    assert!(Road::ALL.len() == Road::Iso8608 as usize + 1);
+};
+
 /// The tyre law (quarter car and seven-DOF car).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Tyre {

@@ -1,7 +1,7 @@
 //! The GPU's records and modules: `#[repr(C)]` twins of the WGSL structs, and the WGSL module of
 //! each model composed from the shared files, the model's file and the driver, with the parts
-//! that have a single source in Rust generated here (the `Coeffs` struct, the RK4 tableau, the
-//! sums record's empty values and fold). Layouts are checked against the WGSL by naga's layouter
+//! that have a single source in Rust generated here (the `Coeffs` struct, the mode constants,
+//! the RK4 tableau, the sums record's empty values and fold). Layouts are checked against the WGSL by naga's layouter
 //! in `tests/gpu.rs`.
 
 use crate::model::hydraulic_drive::HydraulicDrive;
@@ -325,6 +325,7 @@ pub fn specialised_source(model: ModelKind, specialise: &str) -> String {
     let mut s = String::new();
     s.push_str("// ---- generated: Coeffs ----\n");
     s.push_str(&crate::model::coeffs::wgsl_coeffs_struct());
+    s.push_str(&crate::model::coeffs::wgsl_mode_constants());
     s.push_str(specialise);
     s.push_str("// ---- generated: RK4 tableau (src/numerics/rk4.rs) ----\n");
     s.push_str(&crate::numerics::rk4::wgsl_constants());
