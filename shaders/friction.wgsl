@@ -6,9 +6,11 @@ fn normal_force(c: Coeffs, p_a: f32) -> f32 {
     return c.a_p * max(p_a, 0.0);
 }
 
-// sgn_ε(v) = tanh(v/v_ε).
+// sgn_ε(v) = tanh(v/v_ε), the argument clamped to ±SGN_EPS_SATURATION (20, generated from
+// friction.rs), where tanh is already ±1 exactly in f32: WGSL does not bound tanh for large
+// arguments, and a tanh formed from exp may give NaN past |x| ≈ 88.7.
 fn sgn_eps(c: Coeffs, v: f32) -> f32 {
-    return tanh(v * c.inv_v_eps);
+    return tanh(clamp(v * c.inv_v_eps, -SGN_EPS_SATURATION, SGN_EPS_SATURATION));
 }
 
 // F_f = −μ F_n(t − T) sgn_ε(ẋ) (eq. 3, sign made physical).

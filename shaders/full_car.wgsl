@@ -212,9 +212,12 @@ fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, random: vec3<f32>) ->
         let delay = select(0u, c.rear_delay_steps, corner >= 2u);
         let phase = (bump_steps_in(c, k, delay) + stage) * c.bump_cycles_per_step;
         if phase >= 0.0 && phase <= 1.0 {
-            let s = sin(PI * phase);
-            out.v = vec4<f32>(c.bump_h * s * s, c.bump_h * c.bump_omega * sin(2.0 * PI * phase), 0.0, 0.0);
-            out.acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos(2.0 * PI * phase);
+            // sin(π·phase) as sin(2π·phase/2), the double angle at the same angle in [−½, ½]
+            // of a cycle (road_input of road.wgsl).
+            let s = sin_turns(0.5 * phase);
+            let centred = turns_centred(phase);
+            out.v = vec4<f32>(c.bump_h * s * s, c.bump_h * c.bump_omega * sin_turns(centred), 0.0, 0.0);
+            out.acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos_turns(centred);
         }
     } else {
         out.v = vec4<f32>(random.x, random.y, 0.0, 0.0);

@@ -16,14 +16,15 @@ fn unit_uniform(h: u32) -> f32 {
     return (f32(h >> 8u) + 0.5) * (1.0 / 16777216.0);
 }
 
-// One standard normal for (seed, stream, step) by Box–Muller.
+// One standard normal for (seed, stream, step) by Box–Muller: −√(−2 ln u₁)·cos(2π(u₂ − ½)), the
+// cosine's argument in [−π, π] (u₂ − ½ is exact).
 fn white_noise(seed: u32, stream: u32, step: u32) -> f32 {
     let key = hash_u32(seed ^ hash_u32(stream + hash_u32(step)));
     let h1 = hash_u32(key ^ 0x68e31da4u);
     let h2 = hash_u32(key ^ 0xb5297a4du);
     let u1 = unit_uniform(h1);
     let u2 = unit_uniform(h2);
-    return sqrt(-2.0 * log(u1)) * cos(2.0 * PI * u2);
+    return -sqrt(-2.0 * log(u1)) * cos_turns(u2 - 0.5);
 }
 
 // High word of the 64-bit product a·b, from 16-bit halves (WGSL has no 64-bit integers).
@@ -55,27 +56,29 @@ fn phase_word(hi: u32, lo: u32, k: u32, stage: f32) -> vec2<u32> {
     return vec2<u32>(w_hi + o.x + carry, s_lo);
 }
 
-// The phase word as a signed fraction of a cycle in [−½, ½) (phase_cycles of phase.rs).
+// The phase word as a signed fraction of a cycle in [−½, ½] (phase_cycles of phase.rs; the f32
+// sum rounds up to ½ from the word 0x7fffffc0_00000000).
 fn phase_cycles(w: vec2<u32>) -> f32 {
     let two_m32 = 2.3283064365386963e-10;
     return (f32(bitcast<i32>(w.x)) + f32(w.y) * two_m32) * two_m32;
 }
 
-// sin(2π·phase) of the sine road at stage `stage` of step k; the argument is in [−π, π).
+// sin(2π·phase) of the sine road at stage `stage` of step k; the argument is in [−π, π]
+// (sin_turns).
 fn road_sin(c: Coeffs, k: u32, stage: f32) -> f32 {
-    return sin(2.0 * PI * phase_cycles(phase_word(c.road_phase_hi, c.road_phase_lo, k, stage)));
+    return sin_turns(phase_cycles(phase_word(c.road_phase_hi, c.road_phase_lo, k, stage)));
 }
 
 fn road_cos(c: Coeffs, k: u32, stage: f32) -> f32 {
-    return cos(2.0 * PI * phase_cycles(phase_word(c.road_phase_hi, c.road_phase_lo, k, stage)));
+    return cos_turns(phase_cycles(phase_word(c.road_phase_hi, c.road_phase_lo, k, stage)));
 }
 
 fn demand_sin(c: Coeffs, k: u32, stage: f32) -> f32 {
-    return sin(2.0 * PI * phase_cycles(phase_word(c.demand_phase_hi, c.demand_phase_lo, k, stage)));
+    return sin_turns(phase_cycles(phase_word(c.demand_phase_hi, c.demand_phase_lo, k, stage)));
 }
 
 fn demand_cos(c: Coeffs, k: u32, stage: f32) -> f32 {
-    return cos(2.0 * PI * phase_cycles(phase_word(c.demand_phase_hi, c.demand_phase_lo, k, stage)));
+    return cos_turns(phase_cycles(phase_word(c.demand_phase_hi, c.demand_phase_lo, k, stage)));
 }
 
 // Steps since the bump started, formed in integers so that it is exact at any k (bump_steps_in).
@@ -94,10 +97,12 @@ fn road_input(c: Coeffs, k: u32, stage: f32, sampled: vec3<f32>) -> vec2<f32> {
     } else if c.road == ROAD_BUMP {
         let steps_in = bump_steps_in(c, k, 0u) + stage;
         let phase = steps_in * c.bump_cycles_per_step;
+        // phase ∈ [0, 1]: sin(π·phase) as sin(2π·phase/2), cos(2π·phase) at the same angle in
+        // [−½, ½] of a cycle.
         if phase >= 0.0 && phase <= 1.0 {
-            let s = sin(PI * phase);
+            let s = sin_turns(0.5 * phase);
             out.x = c.bump_h * s * s;
-            out.y = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos(2.0 * PI * phase);
+            out.y = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * cos_turns(turns_centred(phase));
         }
     } else {
         out = vec2<f32>(sampled.x, sampled.z);

@@ -1176,3 +1176,410 @@ fn full_car_bump_stops_agree_with_the_reference() {
         "the stops should be reached ({engaged} peaks past them)"
     );
 }
+
+/// The value of a constant expression of a module (an f32 literal, a named constant or a
+/// negation of one), in a function's arena or the module's.
+fn const_f32(
+    module: &naga::Module,
+    arena: &naga::Arena<naga::Expression>,
+    h: naga::Handle<naga::Expression>,
+) -> Option<f32> {
+    match arena[h] {
+        naga::Expression::Literal(naga::Literal::F32(v)) => Some(v),
+        naga::Expression::Constant(c) => {
+            const_f32(module, &module.global_expressions, module.constants[c].init)
+        }
+        naga::Expression::Unary {
+            op: naga::UnaryOperator::Negate,
+            expr,
+        } => const_f32(module, arena, expr).map(|v| -v),
+        _ => None,
+    }
+}
+
+/// WGSL bounds the error of sin and cos only in [−π, π] and does not bound tanh for large
+/// arguments, so every sin, cos and tanh of every model's module takes its argument straight
+/// from a clamp to ±PI_INSIDE (the largest f32 below π) or ±SGN_EPS_SATURATION (20, where tanh
+/// is already ±1 in f32). Read from naga's IR, so no GPU is needed and no call can slip past;
+/// it fails for an unclamped call such as the old `tanh(v * c.inv_v_eps)`.
+#[test]
+fn every_sin_cos_and_tanh_takes_a_clamped_argument() {
+    use frictionmap::model::friction::SGN_EPS_SATURATION;
+    use frictionmap::numerics::phase::PI_INSIDE_F32;
+    use naga::{Expression, MathFunction};
+    for model in ModelKind::ALL.iter().copied() {
+        let module = validate_shader(model).unwrap_or_else(|e| panic!("{}: {e}", model.name()));
+        let functions = module
+            .functions
+            .iter()
+            .map(|(_, f)| f)
+            .chain(module.entry_points.iter().map(|e| &e.function));
+        let mut seen = [0usize; 3];
+        for f in functions {
+            let fname = f.name.clone().unwrap_or_default();
+            for (_, e) in f.expressions.iter() {
+                let Expression::Math { fun, arg, .. } = *e else {
+                    continue;
+                };
+                let (bound, slot) = match fun {
+                    MathFunction::Sin => (PI_INSIDE_F32, 0),
+                    MathFunction::Cos => (PI_INSIDE_F32, 1),
+                    MathFunction::Tanh => (SGN_EPS_SATURATION as f32, 2),
+                    _ => continue,
+                };
+                seen[slot] += 1;
+                let Expression::Math {
+                    fun: MathFunction::Clamp,
+                    arg1: Some(lo),
+                    arg2: Some(hi),
+                    ..
+                } = f.expressions[arg]
+                else {
+                    panic!(
+                        "{}: {fun:?} in {fname} takes an unclamped argument",
+                        model.name()
+                    );
+                };
+                let lo = const_f32(&module, &f.expressions, lo);
+                let hi = const_f32(&module, &f.expressions, hi);
+                assert_eq!(
+                    (lo, hi),
+                    (Some(-bound), Some(bound)),
+                    "{}: the clamp of {fun:?} in {fname}",
+                    model.name()
+                );
+            }
+        }
+        // Every module reads the sine of a phase and draws Box–Muller normals; the cars have
+        // friction.
+        assert!(seen[0] > 0 && seen[1] > 0, "{}: {seen:?}", model.name());
+        if model != ModelKind::HydraulicDrive {
+            assert!(seen[2] > 0, "{}: no tanh seen", model.name());
+        }
+    }
+}
+
+/// Runs the quarter car module's functions on the GPU, one case per invocation: each case is
+/// (kind, a, b, c, d) and gives two words (WGSL in `probe` below). `c` is the record the
+/// functions read.
+fn run_probe(
+    ctx: &frictionmap::engine::gpu::GpuContext,
+    c: &GpuCoeffs,
+    cases: &[[u32; 5]],
+) -> Vec<[u32; 2]> {
+    use wgpu::util::DeviceExt;
+    const PROBE: &str = r#"
+@group(0) @binding(7) var<storage, read> probe_cases: array<vec4<u32>>;
+@group(0) @binding(8) var<storage, read_write> probe_out: array<vec2<u32>>;
+
+@compute @workgroup_size(1)
+fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    let kind = probe_cases[2u * i].x;
+    let a = probe_cases[2u * i + 1u];
+    let c = coeffs[0];
+    var r = vec2<u32>(0u);
+    switch kind {
+        case 0u: { r = phase_word(a.x, a.y, a.z, bitcast<f32>(a.w)); }
+        case 1u: { r.x = bitcast<u32>(phase_cycles(a.xy)); }
+        case 2u: {
+            r = vec2<u32>(bitcast<u32>(sin_turns(bitcast<f32>(a.x))), bitcast<u32>(cos_turns(bitcast<f32>(a.x))));
+        }
+        case 3u: { r.x = bitcast<u32>(white_noise(a.x, a.y, a.z)); }
+        case 4u: { r.x = bitcast<u32>(sgn_eps(c, bitcast<f32>(a.x))); }
+        case 5u: { r = bitcast<vec2<u32>>(road_input(c, a.x, bitcast<f32>(a.y), vec3<f32>(0.0))); }
+        default: {}
+    }
+    probe_out[i] = r;
+}
+"#;
+    let source = frictionmap::engine::gpu::layout::shader_source(ModelKind::QuarterCar) + PROBE;
+    frictionmap::engine::gpu::layout::validate_source(&source).expect("probe module validates");
+    let device = &ctx.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("probe"),
+        layout: None,
+        module: &module,
+        entry_point: Some("probe"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let words: Vec<u32> = cases
+        .iter()
+        .flat_map(|k| [k[0], 0, 0, 0, k[1], k[2], k[3], k[4]])
+        .collect();
+    let storage = |label, contents: &[u8]| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage: wgpu::BufferUsages::STORAGE,
+        })
+    };
+    let coeffs = storage("coeffs", bytemuck::bytes_of(c));
+    let input = storage("cases", bytemuck::cast_slice(&words));
+    let size = (cases.len() * 8) as u64;
+    let output = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("out"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("staging"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("probe"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: coeffs.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 7,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 8,
+                resource: output.as_entire_binding(),
+            },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(cases.len() as u32, 1, 1);
+    }
+    encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
+    ctx.queue.submit([encoder.finish()]);
+    let slice = staging.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    rx.recv().expect("map").expect("map");
+    let view = slice.get_mapped_range().expect("readback");
+    let out: Vec<u32> = bytemuck::cast_slice(&view).to_vec();
+    drop(view);
+    out.chunks(2).map(|w| [w[0], w[1]]).collect()
+}
+
+/// The WGSL input functions against their CPU twins, including the edges the range reduction
+/// is about: phase_word bit for bit at every stage (the fallback for a stage other than ½ and 1
+/// adds nothing on both backends; with the old Rust fallback stages 0.25, 0.75, 2 and −1
+/// differ) and across the 2⁶⁴ wrap; phase_cycles at ±½; sin_turns and cos_turns over [−½, ½];
+/// Box–Muller normals; sgn_ε finite and ±1 at velocity ratios up to an overflow to infinity;
+/// and the bump at the ends and the middle of its phase.
+#[test]
+fn input_functions_agree_with_their_cpu_twins_at_the_edges_of_their_ranges() {
+    use frictionmap::model::coeffs::build;
+    use frictionmap::model::road::{road_input, white_noise};
+    use frictionmap::numerics::phase;
+    let Some(ctx) = gpu() else { return };
+    // 2⁻¹¹: WGSL's bound on the absolute error of sin and cos in [−π, π], the only accuracy
+    // a device promises (lavapipe does far better); each tolerance below derives from it.
+    let trig = 2f64.powi(-11);
+
+    // phase_word and phase_cycles.
+    let mut rng = SplitMix64::new(7);
+    let stages = [0.0f32, 0.25, 0.5, 0.75, 1.0, 2.0, -1.0];
+    let mut words: Vec<(u64, u32, f32)> = vec![
+        (u64::MAX, u32::MAX, 1.0),
+        (u64::MAX, u32::MAX, 0.5),
+        (1 << 63, 3, 0.5),
+        (0xffff_ffff, 0xffff_ffff, 1.0),
+    ];
+    for _ in 0..300 {
+        let (p, k) = (rng.next_u64(), rng.next_u64() as u32);
+        words.extend(stages.iter().map(|&s| (p, k, s)));
+    }
+    let cases: Vec<[u32; 5]> = words
+        .iter()
+        .map(|&(p, k, s)| {
+            let (hi, lo) = phase::split(p);
+            [0, hi, lo, k, s.to_bits()]
+        })
+        .collect();
+    let got = run_probe(ctx, &GpuCoeffs::default(), &cases);
+    for (&(p, k, s), g) in words.iter().zip(&got) {
+        let (hi, lo) = phase::split(phase::phase_word(p, k as u64, s as f64));
+        assert_eq!(*g, [hi, lo], "phase_word({p:#x}, {k}, {s})");
+    }
+    let phase_words = [
+        0u64,
+        1,
+        1 << 63,
+        u64::MAX,
+        u64::MAX >> 1,
+        0x7fff_ffc0_0000_0000,
+        0x7fff_ffbf_ffff_ffff,
+    ];
+    let mut all = phase_words.to_vec();
+    all.extend((0..500).map(|_| rng.next_u64()));
+    let cases: Vec<[u32; 5]> = all
+        .iter()
+        .map(|&w| [1, (w >> 32) as u32, w as u32, 0, 0])
+        .collect();
+    let got = run_probe(ctx, &GpuCoeffs::default(), &cases);
+    for (&w, g) in all.iter().zip(&got) {
+        let gpu_cycles = f32::from_bits(g[0]) as f64;
+        assert!((-0.5..=0.5).contains(&gpu_cycles), "{w:#x}: {gpu_cycles}");
+        // Two f32 roundings of sums below 2³¹ in units of 2⁻³²: at most 2⁻²⁴ of a cycle.
+        let d = (gpu_cycles - phase::phase_cycles(w)).abs();
+        assert!(
+            d <= 2f64.powi(-24),
+            "phase_cycles({w:#x}): {gpu_cycles} off by {d:e}"
+        );
+    }
+    assert_eq!(
+        f32::from_bits(got[4][0]),
+        0.5,
+        "u64::MAX >> 1 rounds up to ½"
+    );
+    assert_eq!(f32::from_bits(got[2][0]), -0.5);
+    assert_eq!(
+        f32::from_bits(got[5][0]),
+        0.5,
+        "the f32 sum rounds up from 2⁶³ − 2³⁸"
+    );
+    assert!(f32::from_bits(got[6][0]) < 0.5);
+
+    // sin_turns and cos_turns over [−½, ½], the ends and their neighbours included.
+    let mut xs: Vec<f32> = (-2000..=2000).map(|i| i as f32 / 4000.0).collect();
+    xs.extend([
+        0.5f32.next_down(),
+        (-0.5f32).next_up(),
+        0.25,
+        -0.25,
+        1e-30,
+        -1e-30,
+    ]);
+    let cases: Vec<[u32; 5]> = xs.iter().map(|x| [2, x.to_bits(), 0, 0, 0]).collect();
+    let got = run_probe(ctx, &GpuCoeffs::default(), &cases);
+    for (&x, g) in xs.iter().zip(&got) {
+        let (s, c) = (f32::from_bits(g[0]) as f64, f32::from_bits(g[1]) as f64);
+        let x = x as f64;
+        // The f32 argument's own rounding (≤ 2.4e-7) comes on top of the device's 2⁻¹¹.
+        let tol = trig + 3e-7;
+        assert!(
+            (s - phase::sin_turns(x)).abs() <= tol,
+            "sin_turns({x}) = {s}"
+        );
+        assert!(
+            (c - phase::cos_turns(x)).abs() <= tol,
+            "cos_turns({x}) = {c}"
+        );
+    }
+
+    // Box–Muller: |n| ≤ √(−2 ln 2⁻²⁵) = 5.9, so the cosine's 2⁻¹¹ costs at most 2.9e-3; the
+    // radius (log and sqrt in f32) adds far less. A lost sign flip would be off by 2|n|.
+    let draws: Vec<[u32; 5]> = (0..4000)
+        .map(|_| {
+            let r = rng.next_u64();
+            [
+                3,
+                r as u32 % 1000,
+                (r >> 32) as u32 % 8,
+                (r >> 40) as u32,
+                0,
+            ]
+        })
+        .collect();
+    let got = run_probe(ctx, &GpuCoeffs::default(), &draws);
+    for (d, g) in draws.iter().zip(&got) {
+        let n = f32::from_bits(g[0]) as f64;
+        let want = white_noise(d[1], d[2], d[3]);
+        assert!(
+            (n - want).abs() <= 3e-3,
+            "white_noise{:?} = {n}, CPU {want}",
+            &d[1..4]
+        );
+    }
+
+    // sgn_ε at v_ε = 2.5 mm/s (1/v_ε = 400): finite and ±1 at every ratio past the clamp, up
+    // to v·(1/v_ε) overflowing to ±inf; close to the f64 tanh below it (f32 rounding of the
+    // ratio and of tanh: 1e-6).
+    let modes = Modes::quarter_car(Control::Balance, Road::Bump);
+    let params = frictionmap::params::ParamValues::default();
+    let coeffs = build(modes, &params, 1e-4, (0, 1000));
+    let mut gpu_coeffs = coeffs.to_gpu();
+    gpu_coeffs.inv_v_eps = 400.0;
+    let velocities: Vec<f32> = [
+        1e-6f32,
+        1e-3,
+        0.01,
+        0.05,
+        0.2,
+        1.0,
+        10.0,
+        1e10,
+        1e30,
+        3e38,
+        f32::MAX,
+    ]
+    .iter()
+    .flat_map(|&v| [v, -v])
+    .collect();
+    let cases: Vec<[u32; 5]> = velocities
+        .iter()
+        .map(|v| [4, v.to_bits(), 0, 0, 0])
+        .collect();
+    let got = run_probe(ctx, &gpu_coeffs, &cases);
+    for (&v, g) in velocities.iter().zip(&got) {
+        let s = f32::from_bits(g[0]);
+        assert!(s.is_finite(), "sgn_eps({v:e}) = {s}");
+        let want = (v as f64 * 400.0).tanh();
+        assert!(
+            (s as f64 - want).abs() <= 1e-6,
+            "sgn_eps({v:e}) = {s}, f64 {want}"
+        );
+    }
+
+    // The bump over its whole phase, at the stage offsets, and just outside it.
+    let per = 1.0 / coeffs.bump_cycles_per_step;
+    assert!(per > 100.0, "{per} steps a bump");
+    let n = per.round() as u32;
+    let mut cases: Vec<[u32; 5]> = Vec::new();
+    for k in (0..=n + 1)
+        .step_by(((n / 64) as usize).max(1))
+        .chain([n - 1, n, n + 1])
+    {
+        for stage in [0.0f32, 0.5, 1.0] {
+            cases.push([5, k, stage.to_bits(), 0, 0]);
+        }
+    }
+    let mut c_bump = coeffs;
+    c_bump.k_start = 0;
+    let got = run_probe(ctx, &c_bump.to_gpu(), &cases);
+    let (h, w) = (coeffs.bump_h, coeffs.bump_omega);
+    for (case, g) in cases.iter().zip(&got) {
+        let (k, stage) = (case[1] as u64, f32::from_bits(case[2]) as f64);
+        let want = road_input(&c_bump, k, stage, &[0.0; 3]);
+        let (z, acc) = (f32::from_bits(g[0]) as f64, f32::from_bits(g[1]) as f64);
+        // z = h s² with |s| ≤ 1: 2h·2⁻¹¹ from s; z̈ = 2hω² cos: 2hω²·2⁻¹¹; f32 rounding of the
+        // phase (1e-7 of a cycle) on top.
+        assert!(
+            (z - want.z0).abs() <= 2.0 * h * (trig + 1e-6),
+            "bump z at {k}+{stage}: {z}, CPU {}",
+            want.z0
+        );
+        let acc_tol = 2.0 * h * w * w * (trig + 1e-6);
+        assert!(
+            (acc - want.z0_acc).abs() <= acc_tol,
+            "bump z'' at {k}+{stage}: {acc}, CPU {}",
+            want.z0_acc
+        );
+    }
+}

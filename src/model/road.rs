@@ -3,7 +3,6 @@
 
 use super::coeffs::{Coeffs, Road};
 use crate::numerics::phase;
-use std::f64::consts::PI;
 
 /// 32-bit integer hash (the "lowbias32" finaliser by C. Wellons): full avalanche, cheap in WGSL.
 pub fn hash_u32(mut x: u32) -> u32 {
@@ -20,7 +19,9 @@ pub fn unit_uniform(h: u32) -> f64 {
     ((h >> 8) as f64 + 0.5) * (1.0 / 16_777_216.0)
 }
 
-/// One standard normal sample for (seed, stream, step) by Box–Muller. `stream` tells apart
+/// One standard normal sample for (seed, stream, step) by Box–Muller, written
+/// −√(−2 ln u₁)·cos(2π(u₂ − ½)) (= √(−2 ln u₁)·cos(2πu₂)) so that the cosine's argument is in
+/// [−π, π], where WGSL bounds its error; u₂ − ½ is exact (u₂ is a multiple of 2⁻²⁵). `stream` tells apart
 /// independent road tracks (one for the quarter car). Instances with the same seed share a road
 /// realisation, so designs compare damper settings on the same road (common random numbers).
 pub fn white_noise(seed: u32, stream: u32, step: u32) -> f64 {
@@ -29,7 +30,7 @@ pub fn white_noise(seed: u32, stream: u32, step: u32) -> f64 {
     let h2 = hash_u32(key ^ 0xb529_7a4d);
     let u1 = unit_uniform(h1);
     let u2 = unit_uniform(h2);
-    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+    -(-2.0 * u1.ln()).sqrt() * phase::cos_turns(u2 - 0.5)
 }
 
 /// The sine road's rate in fixed point (cycles per step as a 64-bit fraction).
@@ -74,13 +75,19 @@ pub fn road_input(c: &Coeffs, k: u64, stage: f64, random: &[f64; 3]) -> RoadSamp
         out.z0 = c.road_amp * s;
         out.z0_acc = -c.road_amp * c.road_omega * c.road_omega * s;
     } else if c.road == Road::Bump as u32 {
-        // z₀ = h sin²(π f (t − t_b)) over one bump length 1/f from t_b = the window start.
+        // z₀ = h sin²(π f (t − t_b)) over one bump length 1/f from t_b = the window start. The
+        // phase is in [0, 1]: sin(π·phase) is sin(2π·phase/2), cos(2π·phase) is taken at the
+        // same angle in [−½, ½] of a cycle.
         let steps_in = bump_steps_in(c, k, 0) + stage;
         let phase = steps_in * c.bump_cycles_per_step;
         if (0.0..=1.0).contains(&phase) {
-            let s = (PI * phase).sin();
+            let s = phase::sin_turns(0.5 * phase);
             out.z0 = c.bump_h * s * s;
-            out.z0_acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * (2.0 * PI * phase).cos();
+            out.z0_acc = 2.0
+                * c.bump_h
+                * c.bump_omega
+                * c.bump_omega
+                * phase::cos_turns(phase::turns_centred(phase));
         }
     } else {
         out.z0 = random[0];

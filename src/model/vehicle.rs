@@ -23,7 +23,6 @@ use super::weighting::{vibration_dose_value, wk_modes, wk_output, wk_rates, WK_S
 use super::{Forces, Mode, Model, Reduce};
 use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
-use std::f64::consts::PI;
 
 /// State: q (7), q̇ (7), per corner the hydraulics (z, ż, P_A, P_s), then the ISO 2631-1 W_k
 /// filters (weighting.rs) of the heave, pitch and roll accelerations: the weighting is linear,
@@ -183,10 +182,13 @@ pub fn full_car_road(c: &Coeffs, k: u64, stage: f64, random: &[[f64; 3]; 4]) -> 
             let delay = if i >= 2 { c.rear_delay_steps as u64 } else { 0 };
             let phase = (bump_steps_in(c, k, delay) + stage) * c.bump_cycles_per_step;
             if (0.0..=1.0).contains(&phase) {
-                let s = (PI * phase).sin();
+                // sin(π·phase) as sin(2π·phase/2), the double angle at the same angle in
+                // [−½, ½] of a cycle (road_input of road.rs).
+                let s = phase::sin_turns(0.5 * phase);
+                let centred = phase::turns_centred(phase);
                 out.z0[i] = c.bump_h * s * s;
-                out.z0d[i] = c.bump_h * c.bump_omega * (2.0 * PI * phase).sin();
-                acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * (2.0 * PI * phase).cos();
+                out.z0d[i] = c.bump_h * c.bump_omega * phase::sin_turns(centred);
+                acc = 2.0 * c.bump_h * c.bump_omega * c.bump_omega * phase::cos_turns(centred);
             }
         } else {
             [out.z0[i], out.z0d[i], acc] = *under_wheel;

@@ -326,6 +326,9 @@ pub fn specialised_source(model: ModelKind, specialise: &str) -> String {
     s.push_str("// ---- generated: Coeffs ----\n");
     s.push_str(&crate::model::coeffs::wgsl_coeffs_struct());
     s.push_str(&crate::model::coeffs::wgsl_mode_constants());
+    s.push_str("// ---- generated: bounds of sin, cos and tanh arguments ----\n");
+    s.push_str(&crate::numerics::phase::wgsl_constants());
+    s.push_str(&crate::model::friction::wgsl_constants());
     s.push_str(specialise);
     s.push_str("// ---- generated: RK4 tableau (src/numerics/rk4.rs) ----\n");
     s.push_str(&crate::numerics::rk4::wgsl_constants());
