@@ -107,7 +107,8 @@ fn an_output_that_cannot_be_written_is_refused_before_the_computing() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    // A limit or a full disk is the machine's state, not a fault of the input: exit 1.
+    assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("cannot be written"), "{err}");
     assert!(
         !err.contains("done in"),

@@ -251,7 +251,8 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
                 "--backend",
                 "cpu",
             ])
-            .args(["--out-dir", &s(&none)]),
+            // The folder holds the run before: replaced only with --force.
+            .args(["--out-dir", &s(&none), "--force"]),
     );
     let summary = std::fs::read_to_string(none.join("summary.json")).unwrap();
     assert!(
@@ -412,7 +413,7 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
             .args(["--baseline", "passive", "--method", "nsga2"])
             .args(["--objectives", "hydraulic_power_mean,working_space_peak"])
             .args(["--budget", "16", "--population", "8", "--backend", "cpu"])
-            .args(["--out-dir", &s(&out)]),
+            .args(["--out-dir", &s(&out), "--force"]),
     );
     for name in ["front-1-2.svg", "front-1-3.svg", "front-2-3.png"] {
         assert!(nonempty(name), "{name}");

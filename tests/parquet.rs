@@ -32,7 +32,8 @@ fn parquet_and_csv_of_one_run_hold_the_same_values() {
     }
     for backend in backends {
         let csv_path = dir.join(format!("{backend}.csv"));
-        let pq_path = dir.join(format!("{backend}.parquet"));
+        // A stem of its own: FILE.csv and FILE.parquet would share FILE.meta.json.
+        let pq_path = dir.join(format!("{backend}-pq.parquet"));
         for out in [&csv_path, &pq_path] {
             succeed(frictionmap().args([
                 "simulate",

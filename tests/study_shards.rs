@@ -181,7 +181,8 @@ fn four_sensitivity_shards_merged_give_the_unsharded_samples_and_indices() {
     .unwrap();
     refused(
         cpu("bad3").args(["--from-samples", &s(&edited_dir.join("samples.csv"))]),
-        "row 7: ",
+        // Its bytes are no longer those its metadata's checksum records.
+        "was edited",
     );
     let mut lines: Vec<&str> = text.lines().collect();
     lines.truncate(30);
@@ -226,10 +227,17 @@ fn three_map_shards_merged_draw_the_unsharded_map() {
             .args(["--out", &s(&merged.join("map.csv"))]),
     );
     assert_eq!(read(&whole.join("map.csv")), read(&merged.join("map.csv")));
-    succeed(map(&merged).args(["--from-samples", &s(&merged.join("map.csv"))]));
-    assert_eq!(read(&whole.join("map.csv")), read(&merged.join("map.csv")));
+    // The analysis goes to a folder of its own: in the merged folder its map.meta.json would
+    // replace the merged table's metadata, an input of the run (refused).
+    refused(
+        map(&merged).args(["--from-samples", &s(&merged.join("map.csv"))]),
+        "an output never replaces an input",
+    );
+    let drawn = dir.join("drawn");
+    succeed(map(&drawn).args(["--from-samples", &s(&merged.join("map.csv"))]));
+    assert_eq!(read(&whole.join("map.csv")), read(&drawn.join("map.csv")));
     // The same picture, drawn from the same numbers.
-    assert_eq!(read(&whole.join("map.svg")), read(&merged.join("map.svg")));
+    assert_eq!(read(&whole.join("map.svg")), read(&drawn.join("map.svg")));
     refused(
         frictionmap()
             .args(["map", &s(&sc), "--x", "mu", "--y", "b", "--steps", "6"])

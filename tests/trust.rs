@@ -105,7 +105,7 @@ fn an_output_is_never_written_through_a_link() {
     refused(simulate(&sc, &hard).arg("--force"), "is the scenario");
     assert_eq!(std::fs::read_to_string(&sc).unwrap(), SCENARIO);
     // /dev/null is a stream, written directly.
-    succeed(simulate(&sc, Path::new("/dev/null")));
+    succeed(&mut simulate(&sc, Path::new("/dev/null")));
 }
 
 #[test]
@@ -125,6 +125,7 @@ fn studies_and_plots_never_replace_their_inputs() {
         let mut c = frictionmap();
         c.args(["map", &s(&sc), "--x", "mu", "--y", "b", "--metric"])
             .args(["body_accel_rms", "--steps", "2", "--backend", "cpu"])
+            .args(["--case", "friction_damper"])
             .args(["--out-dir", &s(&out)]);
         if force {
             c.arg("--force");
@@ -136,7 +137,7 @@ fn studies_and_plots_never_replace_their_inputs() {
     assert_eq!(std::fs::read_to_string(&sc).unwrap(), sc_text);
     // plot --out STEM where the input table is STEM.svg.
     let run = dir.join("run.csv");
-    succeed(simulate(&scenario(&dir), &run));
+    succeed(&mut simulate(&scenario(&dir), &run));
     let table = dir.join("fig.svg");
     std::fs::copy(&run, &table).unwrap();
     let before = std::fs::read(&table).unwrap();
@@ -177,6 +178,7 @@ fn an_earlier_runs_files_are_replaced_only_with_force() {
         let mut c = frictionmap();
         c.args(["map", map_sc, "--x", "mu", "--y", "b", "--metric"])
             .args(["body_accel_rms", "--steps", "2", "--backend", "cpu"])
+            .args(["--case", "friction_damper"])
             .args(["--out-dir", &s(&mdir)]);
         c
     };
@@ -191,6 +193,7 @@ fn an_earlier_runs_files_are_replaced_only_with_force() {
     let opt = |k: usize| {
         let mut c = frictionmap();
         c.args(["optimise", opt_sc, "--metric", "body_accel_rms", "--budget", "4"])
+            .args(["--case", "friction_damper"])
             .args(["--backend", "cpu", "--shard", &format!("{k}/2")])
             .args(["--out-dir", &s(&odir)]);
         c
@@ -357,8 +360,9 @@ fn a_tampered_or_foreign_checkpoint_is_refused() {
     if common::gpu().is_some() {
         leave();
         refused(
-            simulate(&sc, &out)
-                .args(["--batch-size", "2", "--resume", "--backend", "gpu"]),
+            frictionmap()
+                .args(["simulate", &s(&sc), "--backend", "gpu", "--out", &s(&out)])
+                .args(["--batch-size", "2", "--resume"]),
             "one table never mixes them",
         );
         assert!(partial.exists() && state.exists());
@@ -404,7 +408,7 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
         refused(
             frictionmap().args(["merge", &s(&dir.join("shard0.csv")), &s(&shard)])
                 .args(["--out", &s(&merged)]),
-            "the table was edited",
+            "was edited",
         );
         assert!(!merged.exists(), "{what}: merged anyway");
     }
@@ -421,6 +425,7 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
         let mut c = frictionmap();
         c.args(["sensitivity", sens_sc, "--method", "morris", "--samples", "2"])
             .args(["--metric", "body_accel_rms", "--backend", "cpu"])
+            .args(["--case", "friction_damper"])
             .args(extra);
         c
     };
@@ -434,7 +439,7 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     std::fs::write(&samples, text.replace(&row, &c.join(","))).unwrap();
     refused(
         &mut sens(&["--from-samples", &s(&samples), "--out-dir", &s(&dir.join("again"))]),
-        "the table was edited",
+        "was edited",
     );
 }
 
@@ -492,4 +497,135 @@ fn a_failed_replacement_on_a_full_disk_leaves_the_previous_pair() {
     if let Err(e) = result {
         std::panic::resume_unwind(e);
     }
+}
+
+/// Generated attacks on the outputs: every command that writes, every kind of thing at the
+/// output path (an input by name, by hard link, by symbolic link, through `..`; a link to a
+/// file elsewhere; an earlier file; a folder; a FIFO; nothing), with and without --force.
+/// Counted by class; the classes that lose data or write through a link must stay at zero:
+/// an input or a linked file changed, a panic (exit 101), a hang, an exit 0 onto a link.
+#[test]
+fn generated_output_paths_never_lose_an_input() {
+    let dir = scratch_dir("trust", "fuzz");
+    let sc = scenario(&dir);
+    let table = dir.join("table.csv");
+    succeed(&mut simulate(&sc, &table));
+    let precious = dir.join("precious.txt");
+    std::fs::write(&precious, "keep me\n").unwrap();
+    let snapshot = |p: &Path| std::fs::read(p).unwrap();
+    let (sc0, table0, precious0) = (snapshot(&sc), snapshot(&table), snapshot(&precious));
+    let kinds = [
+        "scenario", "hardlink", "symlink_in", "dotdot", "symlink_out", "earlier", "folder",
+        "fifo", "new",
+    ];
+    let commands = ["simulate", "simulate_batch", "pareto", "plot", "merge"];
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    let mut n = 0;
+    for (ci, command) in commands.iter().enumerate() {
+        for (ki, kind) in kinds.iter().enumerate() {
+            for force in [false, true] {
+                n += 1;
+                // plot appends .png and .svg to its stem: only a picture name can be an
+                // input there, through a link.
+                if *command == "plot" && ["scenario", "dotdot"].contains(kind) {
+                    continue;
+                }
+                let case = dir.join(format!("c{ci}-{ki}-{force}"));
+                std::fs::create_dir_all(&case).unwrap();
+                let target = case.join(if *command == "plot" { "out.png" } else { "out.csv" });
+                match *kind {
+                    "scenario" => {}
+                    "hardlink" => std::fs::hard_link(&sc, &target).unwrap(),
+                    "symlink_in" => std::os::unix::fs::symlink(&table, &target).unwrap(),
+                    "symlink_out" => std::os::unix::fs::symlink(&precious, &target).unwrap(),
+                    "earlier" => std::fs::write(&target, "an earlier file\n").unwrap(),
+                    "folder" => std::fs::create_dir(&target).unwrap(),
+                    "fifo" => {
+                        let ok = std::process::Command::new("mkfifo")
+                            .arg(&target)
+                            .status()
+                            .is_ok_and(|s| s.success());
+                        if !ok {
+                            continue;
+                        }
+                    }
+                    _ => {}
+                }
+                // The command's own input, through `..`: simulate reads the scenario, the
+                // others the table.
+                let own = if command.starts_with("simulate") { "s.toml" } else { "table.csv" };
+                let out = match *kind {
+                    "scenario" => sc.clone(),
+                    "dotdot" => case.join("..").join(own),
+                    _ => target.clone(),
+                };
+                let mut c = frictionmap();
+                match *command {
+                    "simulate" => c.args(["simulate", &s(&sc), "--backend", "cpu", "--out", &s(&out)]),
+                    "simulate_batch" => c
+                        .args(["simulate", &s(&sc), "--backend", "cpu", "--batch-size", "2"])
+                        .args(["--out", &s(&out)]),
+                    "pareto" => c
+                        .args(["pareto", &s(&table), "--minimise", "transmissibility"])
+                        .args(["--out", &s(&out)]),
+                    "plot" => c
+                        .args(["plot", &s(&table), "--x", "road_frequency", "--y"])
+                        .args(["transmissibility", "--out", &s(&case.join("out"))]),
+                    _ => c.args(["merge", &s(&table), "--out", &s(&out)]),
+                };
+                if force {
+                    c.arg("--force");
+                }
+                // A FIFO output with no reader would block a writer: the run must not open
+                // it for writing before it is sure to write (a reader drains it meanwhile).
+                let drain = (*kind == "fifo").then(|| {
+                    let t = target.clone();
+                    std::thread::spawn(move || std::fs::read(t).ok())
+                });
+                let mut child = c
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap();
+                let t0 = std::time::Instant::now();
+                let status = loop {
+                    if let Some(st) = child.try_wait().unwrap() {
+                        break Some(st);
+                    }
+                    if t0.elapsed().as_secs() > 60 {
+                        let _ = child.kill();
+                        break None;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                };
+                if let Some(d) = drain {
+                    if status.is_none() {
+                        let _ = std::fs::OpenOptions::new().write(true).open(&target);
+                    }
+                    let _ = d.join();
+                }
+                let code = status.and_then(|s| s.code());
+                let class = match code {
+                    None => "hang".to_string(),
+                    Some(101) => "panic".to_string(),
+                    Some(c) => format!("exit {c}"),
+                };
+                *counts.entry(class).or_default() += 1;
+                let what = format!("{command} onto {kind} (force {force}): {code:?}");
+                assert_eq!(snapshot(&sc), sc0, "{what}: the scenario changed");
+                assert_eq!(snapshot(&table), table0, "{what}: the input table changed");
+                assert_eq!(snapshot(&precious), precious0, "{what}: a linked file changed");
+                assert!(code.is_some() && code != Some(101), "{what}");
+                if ["scenario", "hardlink", "symlink_in", "dotdot", "symlink_out"].contains(kind) {
+                    assert_ne!(code, Some(0), "{what}: written onto an input or a link");
+                }
+                if *kind == "earlier" && !force {
+                    assert_ne!(code, Some(0), "{what}: an earlier file replaced without --force");
+                    assert_eq!(std::fs::read_to_string(&target).unwrap(), "an earlier file\n");
+                }
+            }
+        }
+    }
+    eprintln!("{n} generated output attacks: {counts:?}");
+    assert!(counts.get("exit 0").copied().unwrap_or(0) > 0);
 }

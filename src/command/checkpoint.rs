@@ -141,11 +141,6 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
             };
             let rows = count("rows")? as usize;
             let bytes = count("bytes")?;
-            let recorded = v
-                .get("table_sha256")
-                .and_then(Value::as_str)
-                .ok_or_else(|| broken(&state, "records no table_sha256"))?
-                .to_string();
             // The table must be a plain file of its own (not a link, not an input), as this
             // run's checkpoint left it.
             match std::fs::symlink_metadata(&table) {
@@ -190,6 +185,11 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
                     if prefix.last().is_some_and(|&b| b != b'\n') { " and end inside a row" } else { "" }
                 )));
             }
+            let recorded = v
+                .get("table_sha256")
+                .and_then(Value::as_str)
+                .ok_or_else(|| broken(&state, "records no table_sha256"))?
+                .to_string();
             let mut digest = Running::default();
             digest.update(&prefix);
             let actual = digest.hex();

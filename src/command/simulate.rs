@@ -166,13 +166,25 @@ pub fn prepare(
     }
     if args.force && args.resume {
         return Err(Error::input(
-            "--force starts the run over and --resume continues it: give one of them",
+            "--force cannot be used with --resume: --force starts the run over, --resume continues it",
         ));
+    }
+    if let (true, Some(path)) = (args.resume, args.out) {
+        let (_, state) = super::checkpoint::paths(path);
+        if std::fs::symlink_metadata(&state).is_err() {
+            return Err(Error::input(format!(
+                "--resume: nothing to resume, {} does not exist (a checkpointed run that was stopped leaves it); run without --resume",
+                state.display()
+            )));
+        }
     }
     // A finished run's table is not replaced by accident (hours of results): only with --force,
     // or continued with --resume (which finds it finished and says so).
     if let Some(path) = args.out {
-        if std::fs::metadata(path).is_ok_and(|m| m.is_file()) && !args.force && !args.resume {
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file())
+            && !args.force
+            && !args.resume
+        {
             return Err(Error::input(format!(
                 "--out {} exists (an earlier run's table); add --force to replace it, or choose another --out",
                 path.display()

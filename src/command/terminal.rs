@@ -130,11 +130,32 @@ pub fn check_stdout() -> Result<(), crate::Error> {
     #[cfg(unix)]
     {
         use std::os::fd::AsFd;
-        if let Err(e) = std::io::stdout().as_fd().try_clone_to_owned() {
-            return Err(crate::Error::io(
+        let closed = || {
+            crate::Error::io(
                 std::path::Path::new("standard output"),
-                format!("is closed ({e}); the results would go nowhere: give --out FILE or open it"),
-            ));
+                "is closed; the results would go nowhere: give --out FILE or open it",
+            )
+        };
+        if std::io::stdout().as_fd().try_clone_to_owned().is_err() {
+            return Err(closed());
+        }
+        // The runtime reopens a descriptor 0–2 that was closed at start-up on /dev/null,
+        // read-write; a shell's `>/dev/null` opens it write-only. That one is closed output.
+        if cfg!(target_os = "linux") {
+            let target = std::fs::read_link("/proc/self/fd/1").ok();
+            let flags = std::fs::read_to_string("/proc/self/fdinfo/1")
+                .ok()
+                .and_then(|t| {
+                    t.lines()
+                        .find_map(|l| l.strip_prefix("flags:"))
+                        .and_then(|f| u32::from_str_radix(f.trim(), 8).ok())
+                });
+            // O_ACCMODE = 3, O_RDWR = 2.
+            if target.as_deref() == Some(std::path::Path::new("/dev/null"))
+                && flags.is_some_and(|f| f & 3 == 2)
+            {
+                return Err(closed());
+            }
         }
     }
     Ok(())

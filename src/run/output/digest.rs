@@ -93,7 +93,7 @@ pub fn verify_table(
             _ => String::new(),
         };
         return Err(crate::Error::input(format!(
-            "{what}: its bytes are not those {} records (SHA-256 {actual}, recorded {recorded}){size}: the table was edited or replaced since it was written",
+            "{what}: its bytes are not those {} records (SHA-256 {actual}, recorded {recorded}){size}: the table is incomplete or was edited since it was written",
             meta_path.display()
         )));
     }

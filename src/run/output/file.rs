@@ -137,9 +137,9 @@ impl OutputFile {
         })?;
         // A probe write: a full disk or a quota is found now, before the computing, not when
         // the first rows are written.
+        // A full disk is the machine's state, not the input's: exit 1, as any write failure.
         probe(temp.as_file_mut()).map_err(|e| {
-            refused(
-                what,
+            Error::io(
                 path,
                 format!("cannot be written in {}: {}", parent.display(), short(&e)),
             )

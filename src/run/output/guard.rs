@@ -239,11 +239,9 @@ pub fn lock(path: &Path, what: &str) -> Result<(), Error> {
             .open(&lp)
         {
             Ok(f) => f,
-            // A read-only folder: the output itself cannot be written there either, and its
-            // own check says so.
-            Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => return Ok(()),
-            Err(e) if e.raw_os_error() == Some(30) => return Ok(()),
-            Err(e) => return Err(fail(e)),
+            // A folder that takes no new file (read-only, /proc): the output cannot be
+            // created there either, and its own check names the reason.
+            Err(_) => return Ok(()),
         };
         match f.try_lock() {
             Ok(()) => {}
