@@ -9,7 +9,7 @@ use frictionmap::command::launch::{
     open_backend, shard_specialisation, study, study_shard, study_with_source,
 };
 use frictionmap::command::terminal::{self, plan_line, print_indices, progress_bar, written};
-use frictionmap::explore::sensitivity::{Method, Settings};
+use frictionmap::explore::sensitivity::{Method, Settings, DEFAULT_LEVELS};
 use frictionmap::run::bench::{open_gpu, run_bench, BenchCase, BenchPlan, BenchRow};
 use frictionmap::run::Backend;
 use frictionmap::scenario::Scenario;
@@ -17,6 +17,11 @@ use frictionmap::Error;
 use std::path::PathBuf;
 
 fn main() {
+    // Before anything can build rayon's pool (src/run/threads.rs says why).
+    if let Err(e) = frictionmap::run::threads::check_environment() {
+        eprintln!("error: {}", e.message);
+        std::process::exit(e.exit_code());
+    }
     let code = {
         // Dropped (and removed) before the process exits.
         let _runtime_dir = runtime_dir();
@@ -530,13 +535,20 @@ fn run(cli: Cli) -> Result<(), Error> {
                 MethodArg::Sobol => Method::Sobol,
                 MethodArg::Morris => Method::Morris,
             };
+            // An explicit --levels would be silently ignored by Sobol'.
+            if let (Method::Sobol, Some(p)) = (method, levels) {
+                return Err(Error::input(format!(
+                    "--levels {p} is the grid of --method morris; --method sobol has no levels: leave --levels out (or use --method morris)"
+                )));
+            }
             let settings = Settings {
                 method,
                 samples: samples.unwrap_or(match method {
                     Method::Sobol => 256,
                     Method::Morris => 20,
                 }),
-                levels,
+                // Sobol' keeps Morris's default in the settings (and so in the content hash).
+                levels: levels.unwrap_or(DEFAULT_LEVELS),
                 seed,
                 bootstrap,
             };

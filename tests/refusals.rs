@@ -22,15 +22,33 @@ const SPACE: &str = "[simulation]\ncontrol = \"passive\"\nduration = 1.0\nsettle
 /// Runs `frictionmap ARGS` (with `{}` in an argument replaced by a scenario file holding
 /// `scenario`) and expects exit code 2 and one line holding every needle.
 fn refused(name: &str, scenario: &str, args: &[&str], needles: &[&str]) -> String {
+    refused_with(name, scenario, &[], &[], args, needles)
+}
+
+/// [`refused`] with further input files (`{dir}` in an argument is their folder) and
+/// environment variables.
+fn refused_with(
+    name: &str,
+    scenario: &str,
+    files: &[(&str, &str)],
+    env: &[(&str, &str)],
+    args: &[&str],
+    needles: &[&str],
+) -> String {
     let dir = scratch(name);
     let sc = dir.join("scenario.toml");
     std::fs::write(&sc, scenario).unwrap();
+    for (f, text) in files {
+        std::fs::write(dir.join(f), text).unwrap();
+    }
     let out = dir.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
         .args(args.iter().map(|a| {
             a.replace("{}", sc.to_str().unwrap())
                 .replace("{out}", out.to_str().unwrap())
+                .replace("{dir}", dir.to_str().unwrap())
         }))
+        .envs(env.iter().copied())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
@@ -48,7 +66,7 @@ fn refused(name: &str, scenario: &str, args: &[&str], needles: &[&str]) -> Strin
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|f| f != "scenario.toml")
+        .filter(|f| f != "scenario.toml" && !files.iter().any(|(g, _)| f == g))
         .collect();
     assert!(left.is_empty(), "{name}: files left behind: {left:?}");
     err
@@ -412,4 +430,257 @@ fn bad_outputs_and_values_found_by_generated_input_are_refused_cleanly() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.starts_with("error: no command given"), "{err}");
+}
+
+/// A runnable scenario: a 10 Hz sine (five periods in the window), two instances.
+const RUNS: &str = "[simulation]\nmodel = \"quarter_car\"\nduration = 1.0\nsettle_time = 0.5\n\
+                    [parameters]\nroad_frequency = 10.0\n[sweep]\nmu = [0.2, 0.4]\n";
+
+/// Runs `frictionmap ARGS` on `scenario` (`{}` its file, `{out}` a path beside it) with `env`
+/// and expects success; returns its output path.
+fn accepted(name: &str, scenario: &str, env: &[(&str, &str)], args: &[&str]) -> PathBuf {
+    let dir = scratch(name);
+    let sc = dir.join("scenario.toml");
+    std::fs::write(&sc, scenario).unwrap();
+    let out = dir.join("out.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+        .args(args.iter().map(|a| {
+            a.replace("{}", sc.to_str().unwrap())
+                .replace("{out}", out.to_str().unwrap())
+        }))
+        .envs(env.iter().copied())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{name}: {err}");
+    out
+}
+
+#[test]
+fn a_params_csv_with_an_unterminated_quote_is_refused_naming_its_line() {
+    // The open quote swallowed the rest of the file into one field: "0.4\n0.5" trimmed was
+    // read as the row `0.4` and the next, or as a number where it was one line.
+    for (text, line) in [
+        ("mu\n0.3\n\"0.4\n0.5\n", "line 3"),
+        ("mu\n0.3\n\"0.4\n", "line 3"),
+        ("\"mu\n0.3\n", "line 1"),
+        ("mu,b\r\n0.3,2\r\n0.4,\"2\r\n", "line 3"),
+    ] {
+        refused_with(
+            "params-quote",
+            RUNS,
+            &[("p.csv", text)],
+            &[],
+            &[
+                "simulate",
+                "{}",
+                "--params",
+                "{dir}/p.csv",
+                "--backend",
+                "cpu",
+                "--out",
+                "{out}",
+            ],
+            &["p.csv: ", line, "unterminated quote"],
+        );
+    }
+    // A closed quoted field, and a quote inside an unquoted one, are CSV.
+    let dir = scratch("params-quote-ok");
+    let csv = dir.join("p.csv");
+    std::fs::write(&csv, "mu,b\n\"0.3\",2\n0.4,\"2.5\"\n").unwrap();
+    accepted(
+        "params-quote-ok-run",
+        RUNS,
+        &[],
+        &[
+            "simulate",
+            "{}",
+            "--params",
+            csv.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            "{out}",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn levels_with_sobol_is_refused_and_morris_keeps_its_default() {
+    for levels in ["4", "6"] {
+        refused(
+            "sobol-levels",
+            SPACE,
+            &[
+                "sensitivity",
+                "{}",
+                "--method",
+                "sobol",
+                "--levels",
+                levels,
+                "--metric",
+                "body_accel_rms",
+                "--samples",
+                "4",
+                "--backend",
+                "cpu",
+                "--out-dir",
+                "{out}",
+            ],
+            &[
+                &format!("--levels {levels}"),
+                "--method sobol has no levels",
+            ],
+        );
+    }
+    // Morris without --levels takes its default grid of 4 levels, as before: the same design
+    // as an explicit --levels 4, not that of 6.
+    let morris = |name: &str, levels: &[&str]| {
+        let mut args = vec![
+            "sensitivity",
+            "{}",
+            "--method",
+            "morris",
+            "--samples",
+            "2",
+            "--metric",
+            "body_accel_rms",
+            "--backend",
+            "cpu",
+            "--out-dir",
+            "{out}",
+        ];
+        args.extend(levels);
+        let out = accepted(
+            name,
+            &format!("{SPACE}[parameters]\nroad_frequency = 10.0\n"),
+            &[],
+            &args,
+        );
+        std::fs::read_to_string(out.join("samples.csv")).unwrap()
+    };
+    let default = morris("morris-default", &[]);
+    assert_eq!(default, morris("morris-4", &["--levels", "4"]));
+    assert_ne!(default, morris("morris-6", &["--levels", "6"]));
+}
+
+#[test]
+fn pareto_on_a_column_without_a_number_is_refused_naming_it() {
+    let table = "instance,case,body_accel_rms,pressure_phase_deg\n0,passive,0.5,\n1,semi,0.4,\n";
+    for (column, first) in [("case", "\"passive\""), ("pressure_phase_deg", "\"\"")] {
+        refused_with(
+            "pareto-text",
+            "",
+            &[("t.csv", table)],
+            &[],
+            &[
+                "pareto",
+                "{dir}/t.csv",
+                "--minimise",
+                &format!("body_accel_rms,{column}"),
+            ],
+            &[
+                "t.csv",
+                &format!("column `{column}` has no numeric value in any of its 2 rows"),
+                &format!("row 1: {first}"),
+            ],
+        );
+    }
+}
+
+#[test]
+fn a_trace_listing_an_instance_twice_is_refused() {
+    for list in ["0,0", "0,1,0", "1,1"] {
+        let repeated = if list == "1,1" { "1" } else { "0" };
+        refused(
+            "trace-twice",
+            RUNS,
+            &[
+                "simulate",
+                "{}",
+                "--backend",
+                "cpu",
+                "--out",
+                "{out}",
+                "--trace",
+                list,
+            ],
+            &["--trace", &format!("instance {repeated} twice")],
+        );
+    }
+}
+
+#[test]
+fn an_empty_scenario_is_refused() {
+    for text in ["", "\n  \n\t\n", "# nothing here yet\n\n# [simulation]\n"] {
+        refused(
+            "empty-scenario",
+            text,
+            &["simulate", "{}", "--backend", "cpu", "--out", "{out}"],
+            &["scenario.toml", "is empty", "no [simulation] table"],
+        );
+    }
+}
+
+#[test]
+fn a_case_name_with_a_control_character_is_refused() {
+    for (escaped, code) in [
+        ("\\n", "U+000A"),
+        ("\\r", "U+000D"),
+        ("\\t", "U+0009"),
+        ("\\u0000", "U+0000"),
+        ("\\u001b", "U+001B"),
+        ("\\u007f", "U+007F"),
+        ("\\u0085", "U+0085"),
+    ] {
+        refused(
+            "case-control",
+            &format!("{RUNS}[[case]]\nname = \"ok\"\n[[case]]\nname = \"semi{escaped}active\"\n"),
+            &["simulate", "{}", "--backend", "cpu", "--out", "{out}"],
+            &["case[2].name", "control character", code, "at byte 4"],
+        );
+    }
+}
+
+#[test]
+fn a_thread_count_that_is_not_a_whole_number_up_to_1024_is_refused_at_start_up() {
+    // "x" first: rayon ignored it, so the run went ahead; 100000 ran a minute, then panicked.
+    for (value, shown) in [
+        ("x", "\"x\""),
+        ("-1", "\"-1\""),
+        ("4.5", "\"4.5\""),
+        (" 2", "\" 2\""),
+        ("1025", "1025"),
+        ("100000", "100000"),
+    ] {
+        refused_with(
+            "rayon-threads",
+            RUNS,
+            &[],
+            &[("RAYON_NUM_THREADS", value)],
+            &["simulate", "{}", "--backend", "cpu", "--out", "{out}"],
+            &[
+                &format!("RAYON_NUM_THREADS={shown} is not allowed"),
+                "1 ≤ RAYON_NUM_THREADS ≤ 1024",
+            ],
+        );
+    }
+    refused_with(
+        "rayon-cpus",
+        RUNS,
+        &[],
+        &[("RAYON_RS_NUM_CPUS", "many")],
+        &["simulate", "{}", "--backend", "cpu", "--out", "{out}"],
+        &["RAYON_RS_NUM_CPUS=\"many\"", "1 ≤ RAYON_RS_NUM_CPUS ≤ 1024"],
+    );
+    // Unset, empty, 0 (rayon's default) and a count in range run.
+    for value in ["", "0", "3"] {
+        accepted(
+            "rayon-ok",
+            RUNS,
+            &[("RAYON_NUM_THREADS", value)],
+            &["simulate", "{}", "--backend", "cpu", "--out", "{out}"],
+        );
+    }
 }

@@ -257,9 +257,10 @@ pub enum Command {
         /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
         #[arg(long, allow_negative_numbers = true)]
         samples: Option<usize>,
-        /// Morris grid levels p (even, 2 to 1000).
-        #[arg(long, default_value_t = 4, allow_negative_numbers = true)]
-        levels: usize,
+        /// Morris grid levels p (even, 2 to 1000; default 4). Morris only: refused with
+        /// --method sobol, which has no grid.
+        #[arg(long, allow_negative_numbers = true)]
+        levels: Option<usize>,
         /// Seed of the design and of the bootstrap.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,

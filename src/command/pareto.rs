@@ -54,9 +54,12 @@ pub fn front(table: &Path, minimise: &[String], maximise: &[String]) -> Result<F
     let mut records = Vec::new();
     let mut points = Vec::new();
     let mut skipped = 0;
+    // Per objective: whether any row has a number there, and the first row's cell.
+    let mut numeric = vec![false; cols.len()];
+    let mut first: Vec<Option<String>> = vec![None; cols.len()];
     for (n, rec) in reader.records().enumerate() {
         let rec = rec.map_err(|e| Error::input(format!("{shown}: row {}: {e}", n + 1)))?;
-        let values: Option<Vec<f64>> = cols
+        let cells: Vec<Option<f64>> = cols
             .iter()
             .map(|&(c, sign)| {
                 rec.get(c)
@@ -65,12 +68,30 @@ pub fn front(table: &Path, minimise: &[String], maximise: &[String]) -> Result<F
                     .map(|v| sign * v)
             })
             .collect();
+        for (k, cell) in cells.iter().enumerate() {
+            numeric[k] |= cell.is_some();
+            if first[k].is_none() {
+                first[k] = Some(rec.get(cols[k].0).unwrap_or_default().to_string());
+            }
+        }
+        let values: Option<Vec<f64>> = cells.into_iter().collect();
         match values {
             Some(v) => {
                 points.push(v);
                 records.push(rec);
             }
             None => skipped += 1,
+        }
+    }
+    // A column without a single number (a text column such as `case`, or a metric undefined
+    // in every row) is no objective: every row would be left out and the front be empty.
+    if let Some(k) = numeric.iter().position(|n| !n) {
+        if let Some(cell) = &first[k] {
+            return Err(Error::input(format!(
+                "{shown}: column `{}` has no numeric value in any of its {} rows (row 1: {cell:?}); an objective must be a column of numbers, e.g. a metric",
+                objectives[k].0,
+                records.len() + skipped
+            )));
         }
     }
     let keep = non_dominated(&points);

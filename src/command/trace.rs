@@ -52,7 +52,13 @@ pub(super) fn plan_traces(
     let rows = job.instances.len() / seeds;
     let mut instances = Vec::new();
     let mut samples = 0u64;
-    for &i in args.trace {
+    for (n, &i) in args.trace.iter().enumerate() {
+        // Each instance's history once: a second copy would repeat its rows in the file.
+        if args.trace[..n].contains(&i) {
+            return Err(Error::input(format!(
+                "--trace names instance {i} twice; list each instance once"
+            )));
+        }
         if i >= rows {
             return Err(Error::input(if rows == 1 {
                 format!("--trace {i}: the run has one instance, numbered 0")

@@ -41,6 +41,8 @@ pub const MAX_SOBOL_SAMPLES: usize = super::design::SOBOL_MAX_POINTS;
 pub const MAX_TRAJECTORIES: usize = 100_000;
 /// Morris grid levels p.
 pub const MAX_LEVELS: usize = 1000;
+/// Morris grid levels p when `--levels` is not given.
+pub const DEFAULT_LEVELS: usize = 4;
 /// Bootstrap resamples of the confidence intervals.
 pub const MAX_BOOTSTRAP: usize = 100_000;
 

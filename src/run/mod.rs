@@ -10,6 +10,7 @@ pub mod progress;
 pub mod replicates;
 pub mod shard;
 pub mod simulate;
+pub mod threads;
 
 pub use backend::{Backend, BackendChoice, Precision};
 pub use progress::Progress;

@@ -87,6 +87,31 @@ impl Case {
     }
 }
 
+/// Refuses a name that goes into table cells (a case's `case` column) holding a control
+/// character: a line break, carriage return, tab, NUL or any other (`char::is_control`) would
+/// split or shift a row of a CSV, a shard or a checkpoint read back later.
+pub(super) fn check_name(key: &str, name: &str) -> Result<(), Error> {
+    match name.char_indices().find(|(_, c)| c.is_control()) {
+        Some((at, c)) => Err(Error::input(format!(
+            "`{key}` = {name:?} holds the control character {} ({c:?}) at byte {at}; a name is one line of printable text",
+            control_name(c)
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// U+XXXX and, for the common ones, what it is called.
+fn control_name(c: char) -> String {
+    let what = match c {
+        '\n' => " line feed",
+        '\r' => " carriage return",
+        '\t' => " tab",
+        '\0' => " NUL",
+        _ => "",
+    };
+    format!("U+{:04X}{what}", c as u32)
+}
+
 /// Parses `[[case]]` table number `n` (from 0).
 pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, Error> {
     let at = |k: &str| format!("case[{}].{k}", n + 1);
@@ -105,6 +130,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
             )))
         }
     };
+    check_name(&at("name"), &name)?;
     let mut case = Case {
         name,
         ..Case::unnamed()

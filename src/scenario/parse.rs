@@ -95,6 +95,14 @@ pub(super) fn toml_document(text: &str, source: &str) -> Result<Table, Error> {
 
 /// Validates a parsed scenario (errors without the source, which the caller adds).
 pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
+    // An empty file (or one of whitespace and comments) is more likely the wrong file, or one
+    // cut short, than a request for the default quarter car: a bare `[simulation]` asks for
+    // that.
+    if doc.is_empty() {
+        return Err(Error::input(
+            "the scenario is empty: no [simulation] table, nothing to run (a bare `[simulation]` runs the defaults; scenarios/ has examples)",
+        ));
+    }
     for k in doc.keys() {
         if !SECTIONS.contains(&k.as_str()) {
             return Err(unknown_key("", k, SECTIONS));
