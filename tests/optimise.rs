@@ -508,3 +508,124 @@ fn an_optimise_shard_is_the_search_from_its_own_seed() {
     assert_eq!(other["seed"], 5);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--seeds N`: every design is evaluated on N road realisations and its objective is the mean
+/// over them of its value on each (a ratio taken seed by seed), the same number N separate
+/// single-seed runs of that design give; a constraint aggregates over the seeds. With a
+/// [sweep] the seeds belong in it, and a road without a seed has none to vary: both refused.
+#[test]
+fn with_seeds_each_design_is_the_mean_of_its_single_seed_runs() {
+    let dir = common::scratch_dir("optimise", "seeds");
+    let text = format!(
+        "[simulation]\nmodel = \"quarter_car\"\nroad = \"random\"\nduration = 2.0\nsettle_time = 1.0\n\
+         [parameters]\nroad_seed = 5\n[space]\nb = {{ from = 0.5, to = 5.0 }}\n{}",
+        common::FRICTION_VS_PASSIVE
+    );
+    let sc = dir.join("opt.toml");
+    std::fs::write(&sc, &text).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let out = dir.join("out");
+    common::succeed(
+        common::frictionmap()
+            .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+            .args(["--baseline", "passive", "--seeds", "3"])
+            .args(["--budget", "8", "--population", "4"])
+            .args(["--constraint", "working_space_peak<=1"])
+            .args(["--backend", "cpu", "--out-dir", &s(&out)]),
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["seeds"], 3, "{summary}");
+    assert_eq!(summary["conditions"], 3, "{summary}");
+    let b = summary["design"]["b"].as_f64().expect("a design");
+    let objective = summary["objective"].as_f64().unwrap();
+    // The design on each road alone, through simulate.
+    let mut ratios = Vec::new();
+    let mut peaks = Vec::new();
+    for seed in 5..8 {
+        let params = dir.join(format!("p{seed}.csv"));
+        std::fs::write(&params, format!("b,road_seed\n{b},{seed}\n")).unwrap();
+        let table = dir.join(format!("s{seed}.csv"));
+        common::succeed(
+            common::frictionmap()
+                .args(["simulate", &s(&sc), "--params", &s(&params)])
+                .args(["--backend", "cpu", "--out", &s(&table)]),
+        );
+        let mut rdr = csv::Reader::from_path(&table).unwrap();
+        let h = rdr.headers().unwrap().clone();
+        let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+        let (icase, iacc, ipeak) = (
+            col("case"),
+            col("body_accel_rms"),
+            col("working_space_peak"),
+        );
+        let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+        let of = |case: &str, i: usize| -> f64 {
+            rows.iter().find(|r| &r[icase] == case).unwrap()[i]
+                .parse()
+                .unwrap()
+        };
+        ratios.push(of("friction_damper", iacc) / of("passive", iacc));
+        peaks.push(of("friction_damper", ipeak));
+    }
+    let mean = ratios.iter().sum::<f64>() / 3.0;
+    assert!(
+        (objective / mean - 1.0).abs() < 1e-12,
+        "objective {objective} against the mean {mean} of {ratios:?}"
+    );
+    // The seeds differ, or the test would not tell a mean from one road.
+    assert!(
+        ratios[0] != ratios[1] && ratios[1] != ratios[2],
+        "{ratios:?}"
+    );
+    let peak = summary["constraints"][0]["value"].as_f64().unwrap();
+    let worst = peaks.iter().copied().fold(f64::MIN, f64::max);
+    assert!(
+        (peak / worst - 1.0).abs() < 1e-12,
+        "{peak} against {peaks:?}"
+    );
+    // best_params.csv holds the design on each road, and simulate reproduces best.csv from it.
+    let best_params = std::fs::read_to_string(out.join("best_params.csv")).unwrap();
+    assert_eq!(
+        best_params.lines().next(),
+        Some("b,road_seed"),
+        "{best_params}"
+    );
+    assert_eq!(best_params.lines().count(), 4, "{best_params}");
+    let again = dir.join("again.csv");
+    common::succeed(
+        common::frictionmap()
+            .args([
+                "simulate",
+                &s(&sc),
+                "--params",
+                &s(&out.join("best_params.csv")),
+            ])
+            .args(["--backend", "cpu", "--out", &s(&again)]),
+    );
+    assert_eq!(
+        std::fs::read(&again).unwrap(),
+        std::fs::read(out.join("best.csv")).unwrap()
+    );
+
+    let refuse = |text: &str, needle: &str| {
+        let sc = dir.join("refused.toml");
+        std::fs::write(&sc, text).unwrap();
+        common::refused(
+            common::frictionmap()
+                .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
+                .args(["--baseline", "passive", "--seeds", "3", "--budget", "8"])
+                .args(["--backend", "cpu", "--out-dir", &s(&dir.join("refused"))]),
+            needle,
+        );
+    };
+    refuse(
+        &text.replace("[space]", "[sweep]\nvehicle_speed = [10.0, 20.0]\n[space]"),
+        "--seeds with a [sweep]",
+    );
+    refuse(
+        &text.replace("\"random\"", "\"sine\""),
+        "--seeds needs a random road",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -80,7 +80,8 @@ pub struct ObjectiveArgs {
     /// Evaluate every point on N road realisations (road_seed, road_seed + 1, …; 2 to 1000;
     /// random and iso8608 roads) and study their mean (a ratio is taken seed by seed). The
     /// tables gain the standard error and the 95 % Student-t interval; a ratio map hatches
-    /// the cells whose interval contains 1.
+    /// the cells whose interval contains 1. optimise: each design's objective is the mean over
+    /// the N roads, and each constraint aggregates over them as over a [sweep]'s conditions.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
     /// How the output is combined over the scenario's [sweep] conditions: every point (every

@@ -218,11 +218,16 @@ pub fn optimise(
         )));
     }
     eprintln!(
-        "plan: {} designs in generations of {}, {} instances each ({} conditions, {}); at the scenario's own design's steps that is about {:.2e} instance-steps, estimated {estimate} on this backend (each design takes its own step)",
+        "plan: {} designs in generations of {}, {} instances each ({} {}, {}); at the scenario's own design's steps that is about {:.2e} instance-steps, estimated {estimate} on this backend (each design takes its own step)",
         settings.budget,
         lambda0,
         problem.instances_per_design(),
         problem.conditions.len(),
+        if objective.seeds > 1 {
+            "road seeds"
+        } else {
+            "conditions"
+        },
         if objective.baseline.is_some() {
             "the case and the baseline"
         } else {
@@ -275,6 +280,7 @@ pub fn optimise(
     summary.insert("baseline".into(), json!(objective.baseline));
     summary.insert("aggregate".into(), json!(args.aggregate.name()));
     summary.insert("conditions".into(), json!(problem.conditions.len()));
+    summary.insert("seeds".into(), json!(problem.objective.seeds));
     summary.insert("evaluations".into(), json!(outcome.evaluations));
     summary.insert("generations".into(), json!(outcome.history.len()));
     summary.insert("runs".into(), json!(outcome.runs));
@@ -334,11 +340,15 @@ pub fn optimise(
             // best_params.csv: one row per condition, the design variables and the swept
             // parameters, so that `simulate SCENARIO --params best_params.csv` reproduces
             // best.csv.
-            let swept: Vec<&str> = sc.sweep.iter().map(|a| a.param.name()).collect();
+            // With --seeds, the conditions are the roads: road_seed is their column.
+            let mut varied: Vec<crate::params::Param> = sc.sweep.iter().map(|a| a.param).collect();
+            if problem.objective.seeds > 1 {
+                varied.push(crate::params::Param::RoadSeed);
+            }
             let mut params = csv::Writer::from_writer(Vec::new());
             let err = |e: csv::Error| Error::input(format!("writing best_params.csv: {e}"));
             params
-                .write_record(names.iter().chain(&swept))
+                .write_record(names.iter().copied().chain(varied.iter().map(|p| p.name())))
                 .map_err(err)?;
             for c in &problem.conditions {
                 let p = problem.point(&best.unit, c);
@@ -348,7 +358,7 @@ pub fn optimise(
                             .axes
                             .iter()
                             .map(|a| a.param)
-                            .chain(sc.sweep.iter().map(|a| a.param))
+                            .chain(varied.iter().copied())
                             .map(|q| format_value(p[q])),
                     )
                     .map_err(err)?;
@@ -624,6 +634,7 @@ fn front(
             .collect::<Vec<_>>()),
     );
     summary.insert("conditions".into(), json!(problem.conditions.len()));
+    summary.insert("seeds".into(), json!(problem.objective.seeds));
     summary.insert("evaluations".into(), json!(out.evaluations));
     summary.insert("generations".into(), json!(out.history.len()));
     summary.insert("population".into(), json!(population));

@@ -130,7 +130,8 @@ pub struct Problem {
     pub constraints: Vec<Constraint>,
     /// The design variables: the `[space]` ranges.
     pub axes: Vec<Range>,
-    /// The operating conditions: the `[sweep]` points (the fixed values alone without one).
+    /// The operating conditions: the `[sweep]` points (the fixed values alone without one), or
+    /// with `--seeds N` the fixed values on the N road realisations.
     pub conditions: Vec<ParamValues>,
     /// Further objectives of a multi-objective search: metrics of the case, each aggregated
     /// like the first.
@@ -182,11 +183,6 @@ impl Problem {
                 p.name()
             )));
         }
-        if objective.seeds > 1 {
-            return Err(Error::input(
-                "optimise takes its road realisations from the [sweep] (a road_seed list there)",
-            ));
-        }
         // A design variable the case never reads cannot move its objective or its constraints
         // (the passive car reads no hydraulic parameter): the search would wander along it.
         if let Some(case) = objective.instances(scenario, &[scenario.fixed]).first() {
@@ -203,12 +199,35 @@ impl Problem {
                 )));
             }
         }
+        // With --seeds, the conditions are the road realisations (road_seed, road_seed + 1, …,
+        // as map and sensitivity take them) and the objective is the mean of its values on
+        // them, a ratio taken seed by seed; each constraint aggregates over the seeds as over a
+        // [sweep]'s conditions.
+        let conditions = if objective.seeds > 1 {
+            if !scenario.sweep.is_empty() {
+                return Err(Error::input(
+                    "--seeds with a [sweep]: each design is already evaluated at every [sweep] condition; list the road_seed values in the [sweep] and they are aggregated with the rest",
+                ));
+            }
+            if aggregate != Aggregate::Mean {
+                return Err(Error::input(format!(
+                    "--seeds {} averages the objective over the roads; --aggregate {} combines a [sweep]'s conditions",
+                    objective.seeds,
+                    aggregate.name()
+                )));
+            }
+            (0..objective.seeds)
+                .map(|j| crate::run::replicates::at_seed(&scenario.fixed, j))
+                .collect()
+        } else {
+            scenario.sweep_points()?
+        };
         Ok(Problem {
             objective,
             aggregate,
             constraints,
             axes: scenario.space.clone(),
-            conditions: scenario.sweep_points()?,
+            conditions,
             extra_objectives: vec![],
         })
     }
