@@ -627,6 +627,69 @@ fn physics_holds_on_every_backend() {
     }
 }
 
+/// Where the relief valve holds P_A still (a demand past the cracking pressure), the drive does
+/// not respond and the phase of its fundamental is undefined: an empty cell on every backend
+/// (the f64 reference's sums are exactly 0 there and gave 0°; the GPU's f32 sums leave a
+/// fundamental of up to 1e-2 Pa and gave any angle up to 180°). A drive that responds keeps
+/// its phase, the same on both.
+#[test]
+fn the_phase_of_a_drive_that_does_not_respond_is_empty_on_every_backend() {
+    let drive = Modes::hydraulic_drive(Demand::Pressure);
+    let mut instances = Vec::new();
+    // The largest spurious fundamental measured on the GPU is at 0.5 Hz with a 1 m³ hose.
+    for f in [0.5, 3.0, 37.0, 300.0, 2000.0] {
+        for hose in [1e-3, 1.0] {
+            for amplitude in [2e4, 2e5] {
+                instances.push(spec(
+                    drive,
+                    &[
+                        (Param::DemandMean, 80e5),
+                        (Param::DemandAmplitude, amplitude),
+                        (Param::DemandFrequency, f),
+                        (Param::HoseVolume, hose),
+                    ],
+                ));
+            }
+        }
+    }
+    let saturated = instances.len();
+    instances.push(spec(drive, &[(Param::DemandFrequency, 20.0)]));
+    let batch = prepare(&instances, &common::timing(3.0, 1.0)).unwrap();
+    let mut phases = Vec::new();
+    for backend in backends() {
+        let r = backend.run(&batch);
+        for (i, r) in r[..saturated].iter().enumerate() {
+            let p = &instances[i].params;
+            assert_eq!(r.status, Status::Ok, "{}: {i}", backend.name());
+            let gain = metric(r, Metric::PressureGain);
+            // The reference shows the valve holds P_A still: no response at all.
+            if let Which::Cpu = backend {
+                assert!(gain < 1e-12, "cpu: {i}: gain {gain}");
+            }
+            assert_eq!(
+                r.metrics[Metric::PressurePhaseDeg.index()],
+                None,
+                "{}: no response at {} Hz, hose {} m³, demand ± {} Pa (gain {gain:e})",
+                backend.name(),
+                p[Param::DemandFrequency],
+                p[Param::HoseVolume],
+                p[Param::DemandAmplitude]
+            );
+        }
+        let phase = metric(&r[saturated], Metric::PressurePhaseDeg);
+        assert!(
+            (-90.0..-10.0).contains(&phase),
+            "{}: phase at 20 Hz {phase}",
+            backend.name()
+        );
+        phases.push(phase);
+    }
+    assert!(
+        phases.iter().all(|p| (p - phases[0]).abs() < 0.1),
+        "{phases:?}"
+    );
+}
+
 #[test]
 fn a_diverged_instance_is_frozen_and_never_disturbs_its_neighbours() {
     let fd = Modes::quarter_car(Control::Balance, Road::Sine);

@@ -53,6 +53,34 @@ pub const DRIVE_SUMS: &[Reduce] = &[
     Reduce::Sum,
 ];
 
+/// Below this fraction of the demand amplitude, P_A's fundamental is no response, and its
+/// phase is undefined (an empty cell, like every undefined metric).
+pub const ZERO_RESPONSE_OF_DEMAND: f64 = 1e-6;
+/// Below this fraction of the mean actuator pressure, likewise: 2⁻²³, f32's relative step, so
+/// one f32 step of the pressure the fundamental rides on (for a demand too small to set the
+/// scale, and for the GPU, whose state cannot hold less).
+pub const ZERO_RESPONSE_OF_PRESSURE: f64 = f32::EPSILON as f64;
+
+/// Whether a fundamental of `amplitude` (Pa) is no response to a demand of `demand_amp` about a
+/// mean actuator pressure `p_mean`: then its phase is undefined.
+///
+/// Where the relief valve holds P_A still (a demand past the cracking pressure) the f64
+/// reference's sums give an amplitude of exactly 0, or below 1e-12 Pa, and atan2 of them an
+/// arbitrary angle (it gave 0°). The GPU's f32 sums leave a spurious fundamental there whose
+/// size follows the pressure and the run, not the demand: measured at P_A ≈ 58 bar over 0.5 to
+/// 2000 Hz, demand amplitudes of 1 Pa to 30 bar, hose volumes of 1e-6 to 1 m³ and windows of 0.5
+/// to 11 s, 3e-9 to 2.2e-2 Pa (the largest at 0.5 Hz with a 1 m³ hose), at any angle up to 180°.
+/// A millionth of the demand (0.2 Pa for the shipped 2 bar) or one f32 step of the pressure
+/// (0.7 Pa at 58 bar, 30 times the largest of those) is taken as none. Genuine responses that
+/// small are found only at the edge of the parameter box (actuator volumes of 1e-2 m³ and more
+/// at 500 Hz and above, or a bulk modulus of 1e5 Pa: gains of 4e-10 to 8e-7), and the GPU
+/// resolves their phase to 2° to 3° at best, or not at all. The same rule on both backends: the
+/// phase of either is computed here, from its sums.
+pub fn zero_response(amplitude: f64, demand_amp: f64, p_mean: f64) -> bool {
+    amplitude < ZERO_RESPONSE_OF_DEMAND * demand_amp
+        || amplitude < ZERO_RESPONSE_OF_PRESSURE * p_mean.abs()
+}
+
 /// The hydraulic drive alone.
 pub struct HydraulicDrive;
 
@@ -130,7 +158,9 @@ impl Model for HydraulicDrive {
                 Metric::HydraulicPowerMean => Some(s[D_HYDRAULIC_POWER] / n),
                 Metric::PressureAmplitude => Some(amplitude),
                 Metric::PressureGain => (c.demand_amp > 0.0).then(|| amplitude / c.demand_amp),
-                Metric::PressurePhaseDeg => (c.demand_amp > 0.0).then(|| {
+                Metric::PressurePhaseDeg => (c.demand_amp > 0.0
+                    && !zero_response(amplitude, c.demand_amp, c.p_ref + s[D_PA_REL] / n))
+                .then(|| {
                     // P_A ≈ A sin(ωt + φ): the sine sum is A cos φ, the cosine sum A sin φ.
                     let deg = a_cos.atan2(a_sin).to_degrees();
                     if deg <= -180.0 {

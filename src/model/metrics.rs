@@ -48,7 +48,7 @@ base_metrics! {
     ControlActiveFraction "control_active_fraction" ["–"] "share of the window with F_n,demand > 0";
     PressureAmplitude "pressure_amplitude" ["Pa"] "amplitude of P_A's fundamental at demand_frequency";
     PressureGain "pressure_gain" ["–"] "pressure_amplitude / demand_amplitude";
-    PressurePhaseDeg "pressure_phase_deg" ["deg"] "phase of P_A's fundamental against the demand sine, (−180°, 180°], lag negative";
+    PressurePhaseDeg "pressure_phase_deg" ["deg"] "phase of P_A's fundamental against the demand sine, (−180°, 180°], lag negative; empty where P_A does not respond (its amplitude below 1e-6 of the demand or 1.2e-7 of P_A, one f32 step)";
 }
 
 /// The per-corner quantities of the full car, in the order of their rows at each corner.
