@@ -166,6 +166,11 @@ fn hostile_value(rng: &mut SplitMix64) -> Value {
         Value::String("ünïcødé ✓".into()),
         Value::String("passive".into()),
         Value::String("1e-5".into()),
+        // Control characters, which a name in a table cell must not hold.
+        Value::String("semi\nactive".into()),
+        Value::String("tab\there".into()),
+        Value::String("nul\0".into()),
+        Value::String("\u{1b}[31mred".into()),
         Value::Boolean(true),
         Value::Array(vec![]),
         Value::Array(vec![Value::Float(1.0), Value::String("x".into())]),
@@ -337,7 +342,7 @@ fn mutate(rng: &mut SplitMix64, doc: &Table) -> String {
 fn corrupt(rng: &mut SplitMix64, text: &str) -> String {
     let lines: Vec<&str> = text.lines().collect();
     let k = (rng.next_u64() % lines.len().max(1) as u64) as usize;
-    match rng.next_u64() % 5 {
+    match rng.next_u64() % 6 {
         0 => {
             let mut cut = (rng.next_u64() % (text.len() as u64 + 1)) as usize;
             while !text.is_char_boundary(cut) {
@@ -364,7 +369,19 @@ fn corrupt(rng: &mut SplitMix64, text: &str) -> String {
             }
             v.join("\n")
         }
-        _ => format!("\u{feff}{}\r\n[simulation]\r\n", text.replace('\n', "\r\n")),
+        4 => format!("\u{feff}{}\r\n[simulation]\r\n", text.replace('\n', "\r\n")),
+        // Nothing left but comments and blank lines.
+        _ => text
+            .lines()
+            .map(|l| {
+                if l.trim().is_empty() {
+                    l.to_string()
+                } else {
+                    format!("# {l}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
     }
 }
 
@@ -430,6 +447,15 @@ fn random_csv(rng: &mut SplitMix64) -> String {
             0 => line.push_str(",7"),
             1 => {
                 line.pop();
+            }
+            // A quoted first cell, closed or left open (the rest of the file is then inside it).
+            2 => line = format!("\"{line}"),
+            3 => {
+                if let Some((first, rest)) = line.split_once(',') {
+                    line = format!("\"{first}\",{rest}");
+                } else {
+                    line = format!("\"{line}\"");
+                }
             }
             _ => {}
         }
@@ -527,9 +553,11 @@ fn absurd_options_are_refused_on_one_line() {
         "b",
         "sobol",
         "morris",
+        "0,0",
+        "1,0",
     ];
     let commands: [(&str, &[&str]); 5] = [
-        ("simulate", &["--backend", "--out", "--params"]),
+        ("simulate", &["--backend", "--out", "--params", "--trace"]),
         (
             "map",
             &[
@@ -650,4 +678,109 @@ fn absurd_options_are_refused_on_one_line() {
         accepted >= 20 && refused >= 20,
         "accepted {accepted}, refused {refused}"
     );
+}
+
+/// Generated `RAYON_NUM_THREADS` values: digits of any length, signs, spaces, fractions, text.
+/// The binary runs (the cheapest command, `params`) exactly where the value is unset-like (empty,
+/// 0) or a whole number 1 to 1024, and is refused on one line naming the variable otherwise.
+#[test]
+fn generated_thread_counts_run_or_are_refused_on_one_line() {
+    let mut rng = SplitMix64::new(11);
+    let pieces = [
+        "0", "1", "7", "64", "1024", "1025", "-", "+", " ", ".", "e", "x", "\t",
+    ];
+    let (mut accepted, mut refused) = (0, 0);
+    for _ in 0..150 {
+        let value: String = (0..1 + rng.next_u64() % 4)
+            .map(|_| *pick(&mut rng, &pieces))
+            .collect();
+        let expect_ok = value.bytes().all(|b| b.is_ascii_digit())
+            && value.parse::<u128>().map_or(true, |n| n <= 1024);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+            .arg("params")
+            .env("RAYON_NUM_THREADS", &value)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        if expect_ok {
+            assert!(o.status.success(), "{value:?}: {err}");
+            accepted += 1;
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{value:?}: {err}");
+            assert_eq!(err.lines().count(), 1, "{value:?}: {err}");
+            assert!(
+                err.starts_with("error: RAYON_NUM_THREADS=") && err.contains("≤ 1024"),
+                "{value:?}: {err}"
+            );
+            refused += 1;
+        }
+    }
+    eprintln!("RAYON_NUM_THREADS: {accepted} accepted, {refused} refused on one line");
+    assert!(accepted >= 10 && refused >= 10, "{accepted} {refused}");
+}
+
+/// Generated tables for `pareto`: numeric, empty, text and quoted cells in a few columns. An
+/// objective column with no number in any row is refused naming it; otherwise the front is
+/// written, and its count of rows left out is the rows with a cell that is not a number.
+#[test]
+fn generated_pareto_tables_give_a_front_or_name_the_column_without_numbers() {
+    let dir = scratch("pareto");
+    let mut rng = SplitMix64::new(12);
+    let cells = [
+        "0.5", "1", "-2e3", "", "nan", "inf", "passive", "\"3\"", "x y",
+    ];
+    let (mut fronts, mut refused) = (0, 0);
+    for k in 0..120 {
+        let rows = 1 + (rng.next_u64() % 5) as usize;
+        let table: Vec<[&str; 2]> = (0..rows)
+            .map(|_| [*pick(&mut rng, &cells), *pick(&mut rng, &cells)])
+            .collect();
+        let mut text = String::from("a,b\n");
+        for r in &table {
+            text += &format!("{},{}\n", r[0], r[1]);
+        }
+        let path = dir.join(format!("{k}.csv"));
+        std::fs::write(&path, &text).unwrap();
+        let number = |c: &str| {
+            c.trim_matches('"')
+                .parse::<f64>()
+                .is_ok_and(|v| v.is_finite())
+        };
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_frictionmap"))
+            .args(["pareto", path.to_str().unwrap(), "--minimise", "a,b"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let empty_column = (0..2).find(|&c| !table.iter().any(|r| number(r[c])));
+        match empty_column {
+            Some(c) => {
+                assert_eq!(o.status.code(), Some(2), "{text}: {err}");
+                assert_eq!(err.lines().count(), 1, "{text}: {err}");
+                let name = ["a", "b"][c];
+                assert!(
+                    err.contains(&format!("column `{name}` has no numeric value")),
+                    "{text}: {err}"
+                );
+                refused += 1;
+            }
+            None => {
+                assert!(o.status.success(), "{text}: {err}");
+                let skipped = table
+                    .iter()
+                    .filter(|r| !number(r[0]) || !number(r[1]))
+                    .count();
+                assert_eq!(err.contains("rows left out"), skipped > 0, "{text}: {err}");
+                if skipped > 0 {
+                    assert!(
+                        err.contains(&format!("({skipped} rows left out")),
+                        "{text}: {err}"
+                    );
+                }
+                fronts += 1;
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!("pareto: {fronts} fronts, {refused} refused naming the column");
+    assert!(fronts >= 10 && refused >= 10, "{fronts} {refused}");
 }
