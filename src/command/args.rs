@@ -86,7 +86,8 @@ pub struct ObjectiveArgs {
     /// Evaluate every point on N road realisations (road_seed, road_seed + 1, …; 2 to 1000;
     /// random and iso8608 roads) and study their mean (a ratio is taken seed by seed). The
     /// tables gain the standard error and the 95 % Student-t interval; a ratio map hatches
-    /// the cells whose interval contains 1.
+    /// the cells whose interval contains 1. optimise: each design's objective is the mean over
+    /// the N roads, and each constraint aggregates over them as over a [sweep]'s conditions.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
     /// How the output is combined over the scenario's [sweep] conditions: every point (every
@@ -256,9 +257,10 @@ pub enum Command {
         /// 256). Morris: trajectories r, 2 to 100000 (r·(d + 1) runs; default 20).
         #[arg(long, allow_negative_numbers = true)]
         samples: Option<usize>,
-        /// Morris grid levels p (even, 2 to 1000).
-        #[arg(long, default_value_t = 4, allow_negative_numbers = true)]
-        levels: usize,
+        /// Morris grid levels p (even, 2 to 1000; default 4). Morris only: refused with
+        /// --method sobol, which has no grid.
+        #[arg(long, allow_negative_numbers = true)]
+        levels: Option<usize>,
         /// Seed of the design and of the bootstrap.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
