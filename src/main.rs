@@ -139,13 +139,11 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
     let force = cli.force;
     match cli.command {
-        Command::Params { markdown } => {
-            terminal::print_stdout(if markdown {
-                frictionmap::params::table_markdown()
-            } else {
-                frictionmap::params::table_text()
-            })
-        }
+        Command::Params { markdown } => terminal::print_stdout(if markdown {
+            frictionmap::params::table_markdown()
+        } else {
+            frictionmap::params::table_text()
+        }),
         Command::Optimise {
             scenario,
             objective,
@@ -325,7 +323,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     frictionmap::run::output::write_atomically(&path, &front.csv)?;
                     eprintln!("wrote {}", path.display());
                 }
-                None => terminal::print_stdout(String::from_utf8_lossy(&front.csv).into_owned())?,
+                None => terminal::print_stdout(String::from_utf8_lossy(&front.csv))?,
             }
             eprintln!(
                 "{} of {} rows are non-dominated{}",

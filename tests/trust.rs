@@ -40,7 +40,10 @@ fn failed(cmd: &mut std::process::Command, needle: &str) -> String {
     let o = cmd.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(1), "{cmd:?}: {err}");
-    assert!(err.contains(needle), "{cmd:?}: message lacks {needle:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{cmd:?}: message lacks {needle:?}: {err}"
+    );
     err
 }
 
@@ -154,7 +157,13 @@ fn studies_and_plots_never_replace_their_inputs() {
     // pareto --out the input.
     refused(
         frictionmap()
-            .args(["pareto", &s(&run), "--minimise", "transmissibility", "--force"])
+            .args([
+                "pareto",
+                &s(&run),
+                "--minimise",
+                "transmissibility",
+                "--force",
+            ])
             .args(["--out", &s(&run)]),
         "is the input table",
     );
@@ -188,14 +197,24 @@ fn an_earlier_runs_files_are_replaced_only_with_force() {
     assert_eq!(std::fs::read(mdir.join("map.csv")).unwrap(), first);
     succeed(map().arg("--force"));
     // Two optimise shards into one folder.
-    let opt_sc = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/design_sine_sweep.toml");
+    let opt_sc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/design_sine_sweep.toml"
+    );
     let odir = dir.join("opt");
     let opt = |k: usize| {
         let mut c = frictionmap();
-        c.args(["optimise", opt_sc, "--metric", "body_accel_rms", "--budget", "4"])
-            .args(["--case", "friction_damper"])
-            .args(["--backend", "cpu", "--shard", &format!("{k}/2")])
-            .args(["--out-dir", &s(&odir)]);
+        c.args([
+            "optimise",
+            opt_sc,
+            "--metric",
+            "body_accel_rms",
+            "--budget",
+            "4",
+        ])
+        .args(["--case", "friction_damper"])
+        .args(["--backend", "cpu", "--shard", &format!("{k}/2")])
+        .args(["--out-dir", &s(&odir)]);
         c
     };
     succeed(&mut opt(0));
@@ -232,7 +251,14 @@ fn a_second_run_into_a_locked_output_is_refused_and_a_dead_holders_lock_is_taken
     std::fs::write(&slow, SLOW).unwrap();
     let out = dir.join("r.csv");
     let mut first = frictionmap()
-        .args(["simulate", &s(&slow), "--backend", "cpu", "--batch-size", "8"])
+        .args([
+            "simulate",
+            &s(&slow),
+            "--backend",
+            "cpu",
+            "--batch-size",
+            "8",
+        ])
         .args(["--out", &s(&out)])
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -245,7 +271,7 @@ fn a_second_run_into_a_locked_output_is_refused_and_a_dead_holders_lock_is_taken
     assert!(lock.exists(), "the first run took no lock");
     let pid = first.id().to_string();
     let err = failed(
-        &mut simulate(&slow, &out).arg("--force"),
+        simulate(&slow, &out).arg("--force"),
         "is being written by another frictionmap run",
     );
     assert!(err.contains(&pid), "{err}");
@@ -272,7 +298,10 @@ fn results_that_would_go_nowhere_fail_with_one_line() {
     let bin = env!("CARGO_BIN_EXE_frictionmap");
     // Standard output closed: the rows would go nowhere.
     let o = std::process::Command::new("sh")
-        .args(["-c", &format!("'{bin}' simulate '{}' --backend cpu >&-", s(&sc))])
+        .args([
+            "-c",
+            &format!("'{bin}' simulate '{}' --backend cpu >&-", s(&sc)),
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -336,7 +365,10 @@ fn a_tampered_or_foreign_checkpoint_is_refused() {
     succeed(&mut resume());
     // An edited digit, swapped rows, CRLF line ends: each refused, the checkpoint kept.
     for (what, edit) in [
-        ("digit", &(|t: &str| t.replacen('1', "2", 1)) as &dyn Fn(&str) -> String),
+        (
+            "digit",
+            &(|t: &str| t.replacen('1', "2", 1)) as &dyn Fn(&str) -> String,
+        ),
         ("swap", &|t: &str| {
             let l: Vec<&str> = t.lines().collect();
             format!("{}\n{}\n{}\n", l[0], l[2], l[1])
@@ -351,7 +383,10 @@ fn a_tampered_or_foreign_checkpoint_is_refused() {
         let o = resume().output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
-        assert!(partial.exists() && state.exists(), "{what}: checkpoint lost");
+        assert!(
+            partial.exists() && state.exists(),
+            "{what}: checkpoint lost"
+        );
         assert!(!out.exists(), "{what}: a table was written");
         std::fs::remove_file(&partial).unwrap();
         std::fs::remove_file(&state).unwrap();
@@ -378,7 +413,9 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     let dir = scratch_dir("trust", "merge");
     let sc = scenario(&dir);
     for k in 0..2 {
-        succeed(simulate(&sc, &dir.join(format!("shard{k}.csv"))).args(["--shard", &format!("{k}/2")]));
+        succeed(
+            simulate(&sc, &dir.join(format!("shard{k}.csv"))).args(["--shard", &format!("{k}/2")]),
+        );
     }
     let shard = dir.join("shard1.csv");
     let good = std::fs::read_to_string(&shard).unwrap();
@@ -406,7 +443,8 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     ] {
         std::fs::write(&shard, &edited).unwrap();
         refused(
-            frictionmap().args(["merge", &s(&dir.join("shard0.csv")), &s(&shard)])
+            frictionmap()
+                .args(["merge", &s(&dir.join("shard0.csv")), &s(&shard)])
                 .args(["--out", &s(&merged)]),
             "was edited",
         );
@@ -419,14 +457,24 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
             .args(["--out", &s(&merged)]),
     );
     // A study's samples edited ×10 before --from-samples.
-    let sens_sc = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/sensitivity_hydraulics.toml");
+    let sens_sc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/sensitivity_hydraulics.toml"
+    );
     let sdir = dir.join("sens");
     let sens = |extra: &[&str]| {
         let mut c = frictionmap();
-        c.args(["sensitivity", sens_sc, "--method", "morris", "--samples", "2"])
-            .args(["--metric", "body_accel_rms", "--backend", "cpu"])
-            .args(["--case", "friction_damper"])
-            .args(extra);
+        c.args([
+            "sensitivity",
+            sens_sc,
+            "--method",
+            "morris",
+            "--samples",
+            "2",
+        ])
+        .args(["--metric", "body_accel_rms", "--backend", "cpu"])
+        .args(["--case", "friction_damper"])
+        .args(extra);
         c
     };
     succeed(&mut sens(&["--out-dir", &s(&sdir)]));
@@ -438,7 +486,12 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     *c.last_mut().unwrap() = format!("{:?}", v * 10.0);
     std::fs::write(&samples, text.replace(&row, &c.join(","))).unwrap();
     refused(
-        &mut sens(&["--from-samples", &s(&samples), "--out-dir", &s(&dir.join("again"))]),
+        &mut sens(&[
+            "--from-samples",
+            &s(&samples),
+            "--out-dir",
+            &s(&dir.join("again")),
+        ]),
         "was edited",
     );
 }
@@ -455,7 +508,9 @@ fn a_failed_replacement_on_a_full_disk_leaves_the_previous_pair() {
         .output()
         .is_ok_and(|o| o.status.success());
     if !mounted {
-        eprintln!("\n!!!!!!!! SKIPPING the full-disk test: cannot mount a tmpfs (not root?) !!!!!!!!\n");
+        eprintln!(
+            "\n!!!!!!!! SKIPPING the full-disk test: cannot mount a tmpfs (not root?) !!!!!!!!\n"
+        );
         return;
     }
     let result = std::panic::catch_unwind(|| {
@@ -515,8 +570,15 @@ fn generated_output_paths_never_lose_an_input() {
     let snapshot = |p: &Path| std::fs::read(p).unwrap();
     let (sc0, table0, precious0) = (snapshot(&sc), snapshot(&table), snapshot(&precious));
     let kinds = [
-        "scenario", "hardlink", "symlink_in", "dotdot", "symlink_out", "earlier", "folder",
-        "fifo", "new",
+        "scenario",
+        "hardlink",
+        "symlink_in",
+        "dotdot",
+        "symlink_out",
+        "earlier",
+        "folder",
+        "fifo",
+        "new",
     ];
     let commands = ["simulate", "simulate_batch", "pareto", "plot", "merge"];
     let mut counts = std::collections::BTreeMap::<String, usize>::new();
@@ -532,7 +594,11 @@ fn generated_output_paths_never_lose_an_input() {
                 }
                 let case = dir.join(format!("c{ci}-{ki}-{force}"));
                 std::fs::create_dir_all(&case).unwrap();
-                let target = case.join(if *command == "plot" { "out.png" } else { "out.csv" });
+                let target = case.join(if *command == "plot" {
+                    "out.png"
+                } else {
+                    "out.csv"
+                });
                 match *kind {
                     "scenario" => {}
                     "hardlink" => std::fs::hard_link(&sc, &target).unwrap(),
@@ -553,7 +619,11 @@ fn generated_output_paths_never_lose_an_input() {
                 }
                 // The command's own input, through `..`: simulate reads the scenario, the
                 // others the table.
-                let own = if command.starts_with("simulate") { "s.toml" } else { "table.csv" };
+                let own = if command.starts_with("simulate") {
+                    "s.toml"
+                } else {
+                    "table.csv"
+                };
                 let out = match *kind {
                     "scenario" => sc.clone(),
                     "dotdot" => case.join("..").join(own),
@@ -561,7 +631,9 @@ fn generated_output_paths_never_lose_an_input() {
                 };
                 let mut c = frictionmap();
                 match *command {
-                    "simulate" => c.args(["simulate", &s(&sc), "--backend", "cpu", "--out", &s(&out)]),
+                    "simulate" => {
+                        c.args(["simulate", &s(&sc), "--backend", "cpu", "--out", &s(&out)])
+                    }
                     "simulate_batch" => c
                         .args(["simulate", &s(&sc), "--backend", "cpu", "--batch-size", "2"])
                         .args(["--out", &s(&out)]),
@@ -614,14 +686,33 @@ fn generated_output_paths_never_lose_an_input() {
                 let what = format!("{command} onto {kind} (force {force}): {code:?}");
                 assert_eq!(snapshot(&sc), sc0, "{what}: the scenario changed");
                 assert_eq!(snapshot(&table), table0, "{what}: the input table changed");
-                assert_eq!(snapshot(&precious), precious0, "{what}: a linked file changed");
+                assert_eq!(
+                    snapshot(&precious),
+                    precious0,
+                    "{what}: a linked file changed"
+                );
                 assert!(code.is_some() && code != Some(101), "{what}");
-                if ["scenario", "hardlink", "symlink_in", "dotdot", "symlink_out"].contains(kind) {
+                if [
+                    "scenario",
+                    "hardlink",
+                    "symlink_in",
+                    "dotdot",
+                    "symlink_out",
+                ]
+                .contains(kind)
+                {
                     assert_ne!(code, Some(0), "{what}: written onto an input or a link");
                 }
                 if *kind == "earlier" && !force {
-                    assert_ne!(code, Some(0), "{what}: an earlier file replaced without --force");
-                    assert_eq!(std::fs::read_to_string(&target).unwrap(), "an earlier file\n");
+                    assert_ne!(
+                        code,
+                        Some(0),
+                        "{what}: an earlier file replaced without --force"
+                    );
+                    assert_eq!(
+                        std::fs::read_to_string(&target).unwrap(),
+                        "an earlier file\n"
+                    );
                 }
             }
         }

@@ -341,7 +341,8 @@ impl Rows for CheckpointRows<'_> {
         let f = self.rows.flush()?;
         f.sync_data()?;
         let bytes = f.metadata()?.len();
-        self.digest.update_from_file(self.table, self.bytes, bytes)?;
+        self.digest
+            .update_from_file(self.table, self.bytes, bytes)?;
         self.bytes = bytes;
         self.done += instances.len();
         save(

@@ -145,7 +145,16 @@ pub fn sensitivity(
 ) -> Result<(Sensitivity, Vec<PathBuf>), Error> {
     settings.check()?;
     prepare_dir(out_dir, "--out-dir")?;
-    crate::run::output::claim_in_dir(out_dir, &study_outputs(&source, out_dir, "samples", "sensitivity", &["indices.csv", "indices.png", "indices.svg"]))?;
+    crate::run::output::claim_in_dir(
+        out_dir,
+        &study_outputs(
+            &source,
+            out_dir,
+            "samples",
+            "sensitivity",
+            &["indices.csv", "indices.png", "indices.svg"],
+        ),
+    )?;
     let mut varied: Vec<_> = sc
         .space
         .iter()
@@ -362,13 +371,10 @@ fn study_outputs(
 ) -> Vec<String> {
     let csv = format!("{table}.csv");
     match source {
-        Source::Run {
-            shard: Some(_), ..
-        } => vec![csv, format!("{table}.meta.json")],
+        Source::Run { shard: Some(_), .. } => vec![csv, format!("{table}.meta.json")],
         _ => {
             let mut v = Vec::new();
-            let is_input =
-                matches!(source, Source::Samples(f) if crate::run::output::same_file(f, &out_dir.join(&csv)));
+            let is_input = matches!(source, Source::Samples(f) if crate::run::output::same_file(f, &out_dir.join(&csv)));
             if !is_input {
                 v.push(csv);
             }
@@ -418,7 +424,10 @@ pub fn map(
 ) -> Result<Vec<PathBuf>, Error> {
     crate::explore::map::check_steps(args.steps)?;
     prepare_dir(out_dir, "--out-dir")?;
-    crate::run::output::claim_in_dir(out_dir, &study_outputs(&source, out_dir, "map", "map", &["map.png", "map.svg"]))?;
+    crate::run::output::claim_in_dir(
+        out_dir,
+        &study_outputs(&source, out_dir, "map", "map", &["map.png", "map.svg"]),
+    )?;
     let mut varied: Vec<_> = sc
         .space
         .iter()

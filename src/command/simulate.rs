@@ -181,9 +181,7 @@ pub fn prepare(
     // A finished run's table is not replaced by accident (hours of results): only with --force,
     // or continued with --resume (which finds it finished and says so).
     if let Some(path) = args.out {
-        if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file())
-            && !args.force
-            && !args.resume
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file()) && !args.force && !args.resume
         {
             return Err(Error::input(format!(
                 "--out {} exists (an earlier run's table); add --force to replace it, or choose another --out",
@@ -552,7 +550,9 @@ pub fn run(
                     (None, Some(t)) => t.to_path_buf(),
                     _ => shown.clone(),
                 };
-                let len = std::fs::metadata(&table).map_err(|e| Error::io(&table, e))?.len();
+                let len = std::fs::metadata(&table)
+                    .map_err(|e| Error::io(&table, e))?
+                    .len();
                 let sha = crate::run::output::digest::file_sha256(&table)
                     .map_err(|e| Error::io(&table, e))?;
                 fields.insert("table_sha256".into(), sha.into());

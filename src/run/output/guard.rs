@@ -212,17 +212,15 @@ pub fn lock(path: &Path, what: &str) -> Result<(), Error> {
     if state().locks.iter().any(|(p, _)| *p == lk) {
         return Ok(());
     }
-    let parent_missing = lp.parent().is_some_and(|p| !p.as_os_str().is_empty() && !p.is_dir());
+    let parent_missing = lp
+        .parent()
+        .is_some_and(|p| !p.as_os_str().is_empty() && !p.is_dir());
     if parent_missing {
         // The folder's own check names the problem.
         return Ok(());
     }
-    let fail = |e: std::io::Error| {
-        Error::io(
-            path,
-            format!("cannot take its lock {}: {e}", lp.display()),
-        )
-    };
+    let fail =
+        |e: std::io::Error| Error::io(path, format!("cannot take its lock {}: {e}", lp.display()));
     for _ in 0..8 {
         if std::fs::symlink_metadata(&lp).is_ok_and(|m| !m.is_file()) {
             return Err(Error::input(format!(
