@@ -212,7 +212,8 @@ fn bad_shards_are_refused_naming_them() {
     .unwrap();
     refused(
         &mut merge(&[&parts[0], &parts[1], &unended, &parts[3]]),
-        "its last row has no line end",
+        // Its checksum no longer matches its metadata's.
+        "the table is incomplete or was edited",
     );
     // A row blanked, and two rows swapped.
     let lines: Vec<&str> = text.lines().collect();
@@ -232,11 +233,7 @@ fn bad_shards_are_refused_naming_them() {
         .unwrap();
         refused(
             &mut merge(&[&parts[0], &parts[1], &edited, &parts[3]]),
-            if edit == 0 {
-                "line 3 is blank"
-            } else {
-                "line 2 is numbered"
-            },
+            "the table is incomplete or was edited",
         );
     }
     // Metadata that is a pipe (reading it would block): refused, not waited on.
@@ -251,8 +248,12 @@ fn bad_shards_are_refused_naming_them() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "an I/O error: {err}");
-    assert!(err.contains("piped.meta.json: not a regular file"), "{err}");
+    // The input's fault, like a missing metadata file: exit 2.
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("piped.meta.json is needed to merge it: not a regular file"),
+        "{err}"
+    );
     // A shard record edited out of shape.
     let edited = dir.join("edited.csv");
     std::fs::copy(&parts[2], &edited).unwrap();
@@ -285,7 +286,7 @@ fn bad_shards_are_refused_naming_them() {
     succeed(&mut merge(&[&parts[0], &parts[1], &parts[2], &parts[3]]));
     refused(
         &mut merge(&[&parts[0], &parts[1], &parts[2], &parts[3]]),
-        "exists; add --force",
+        "add --force to replace it",
     );
     std::fs::remove_file(&out).unwrap();
     std::fs::remove_file(out.with_extension("meta.json")).unwrap();

@@ -586,12 +586,12 @@ fn generated_output_paths_never_lose_an_input() {
     for (ci, command) in commands.iter().enumerate() {
         for (ki, kind) in kinds.iter().enumerate() {
             for force in [false, true] {
-                n += 1;
                 // plot appends .png and .svg to its stem: only a picture name can be an
                 // input there, through a link.
                 if *command == "plot" && ["scenario", "dotdot"].contains(kind) {
                     continue;
                 }
+                n += 1;
                 let case = dir.join(format!("c{ci}-{ki}-{force}"));
                 std::fs::create_dir_all(&case).unwrap();
                 let target = case.join(if *command == "plot" {
@@ -671,9 +671,13 @@ fn generated_output_paths_never_lose_an_input() {
                     std::thread::sleep(std::time::Duration::from_millis(10));
                 };
                 if let Some(d) = drain {
-                    if status.is_none() {
-                        let _ = std::fs::OpenOptions::new().write(true).open(&target);
-                    }
+                    // Whether or not the run opened it, a writer now lets a waiting reader end
+                    // (O_NONBLOCK: where the reader is gone already, the open fails at once).
+                    use std::os::unix::fs::OpenOptionsExt;
+                    let _ = std::fs::OpenOptions::new()
+                        .write(true)
+                        .custom_flags(0o4000)
+                        .open(&target);
                     let _ = d.join();
                 }
                 let code = status.and_then(|s| s.code());

@@ -170,6 +170,8 @@ pub fn prepare(
         ));
     }
     if let (true, Some(path)) = (args.resume, args.out) {
+        // A run still writing it is said first: its checkpoint may not be there yet.
+        crate::run::output::guard::lock(path, "--out")?;
         let (_, state) = super::checkpoint::paths(path);
         if std::fs::symlink_metadata(&state).is_err() {
             return Err(Error::input(format!(
