@@ -281,7 +281,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 Rerun::Differs { original, again } => {
                     eprintln!(
-                        "not reproduced: the same inputs, but {} differs from {} (the same inputs give the same bytes on one backend and adapter: the original ran on another backend, adapter or GPU specialisation, or its table was edited since)",
+                        "not reproduced: the same inputs, but {} differs from the table {} describes (its SHA-256; the same inputs give the same bytes on one backend, adapter and format: the original ran on another backend, adapter or GPU specialisation, or was written as another format)",
                         again.display(),
                         original.display()
                     );

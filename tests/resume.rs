@@ -197,10 +197,7 @@ fn checkpoints_that_do_not_fit_are_refused() {
     succeed(&mut cmd(&[]));
     let first = std::fs::read(&out).unwrap();
     std::fs::write(&out, "kept\n").unwrap();
-    let e = refused(
-        &mut cmd(&[]),
-        "exists (an earlier run's table); add --force",
-    );
+    let e = refused(&mut cmd(&[]), "exists (an earlier run's file); add --force");
     assert!(e.contains(&s(&out)), "{e}");
     assert_eq!(std::fs::read(&out).unwrap(), b"kept\n");
     succeed(&mut cmd(&["--force"]));

@@ -724,3 +724,52 @@ fn generated_output_paths_never_lose_an_input() {
     eprintln!("{n} generated output attacks: {counts:?}");
     assert!(counts.get("exit 0").copied().unwrap_or(0) > 0);
 }
+
+#[test]
+fn reruns_and_refusals_name_what_is_true() {
+    let dir = scratch_dir("trust", "rerun");
+    let sc = scenario(&dir);
+    // --out at the scenario, without --force: refused as the scenario, not as "exists".
+    refused(&mut simulate(&sc, &sc), "is the scenario");
+    // A Parquet run whose stem also has a CSV of the same rows: rerun into a CSV compares
+    // with the table the metadata describes (the Parquet file's checksum), so it does not
+    // claim a byte-for-byte reproduction.
+    let pq = dir.join("y.parquet");
+    succeed(&mut simulate(&sc, &pq));
+    let csv = dir.join("y.csv");
+    succeed(frictionmap().current_dir(&dir).args([
+        "simulate",
+        "s.toml",
+        "--backend",
+        "cpu",
+        "--out",
+        "y2.csv",
+    ]));
+    std::fs::copy(dir.join("y2.csv"), &csv).unwrap();
+    let o = frictionmap()
+        .args([
+            "rerun",
+            &s(&dir.join("y.meta.json")),
+            "--out",
+            &s(&dir.join("y3.csv")),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("not reproduced"), "{err}");
+    // And the same format reproduces.
+    succeed(frictionmap().args([
+        "rerun",
+        &s(&dir.join("y.meta.json")),
+        "--out",
+        &s(&dir.join("y4.parquet")),
+    ]));
+    // --force with --batch-size starts over past a checkpoint left behind.
+    let out = dir.join("r.csv");
+    std::fs::write(dir.join("r.partial.csv"), "stale\n").unwrap();
+    std::fs::write(dir.join("r.partial.json"), "{\"stale\": true}\n").unwrap();
+    refused(simulate(&sc, &out).args(["--batch-size", "2"]), "--resume");
+    succeed(simulate(&sc, &out).args(["--batch-size", "2", "--force"]));
+    assert!(out.is_file() && !dir.join("r.partial.json").exists());
+}

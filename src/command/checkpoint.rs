@@ -100,6 +100,12 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
                 )))
             }
         };
+    // --force starts over: an earlier checkpoint is replaced like any earlier output.
+    let saved = if guard::force() && !resume {
+        None
+    } else {
+        saved
+    };
     match (saved, resume) {
         (None, false) => {
             // The checkpoint's files are new files of this run: never an input, a link or an
@@ -318,16 +324,13 @@ impl<'a> CheckpointRows<'a> {
         })
     }
 
-    /// Syncs the table and moves it onto `out`; the state goes.
-    pub fn finish(self, table: &Path, out: &Path) -> Result<(), Error> {
+    /// Syncs the finished table (the caller moves it into place, then removes the checkpoint).
+    pub fn finish(self, table: &Path) -> Result<(), Error> {
         let file = self
             .rows
             .finish()
             .map_err(|e| Error::io(table, e.to_string()))?;
-        file.sync_all().map_err(|e| Error::io(table, e))?;
-        drop(file);
-        std::fs::rename(table, out).map_err(|e| Error::io(out, e))?;
-        std::fs::remove_file(self.state).map_err(|e| Error::io(self.state, e))
+        file.sync_all().map_err(|e| Error::io(table, e))
     }
 }
 

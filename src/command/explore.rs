@@ -353,6 +353,8 @@ pub fn sensitivity(
         "sensitivity.meta.json",
     ]
     .iter()
+    // The --from-samples table itself is read, not written.
+    .filter(|f| !(samples_is_input && **f == "samples.csv"))
     .map(|f| out_dir.join(f))
     .collect();
     Ok((result, written))

@@ -125,15 +125,6 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
     if sub != "simulate" {
         return Ok(Rerun::Ran { out });
     }
-    // The original table: the metadata file's own name less `.meta.json`.
-    let original = {
-        let name = meta_path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(|n| n.strip_suffix(".meta.json"))
-            .unwrap_or("");
-        meta_path.with_file_name(format!("{name}.csv"))
-    };
     let hash_of = |m: &Value| {
         m.get("content_hash")
             .and_then(Value::as_str)
@@ -151,15 +142,26 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
             again: h1,
         });
     }
-    let a = std::fs::read(&original).map_err(|e| Error::io(&original, e))?;
+    // The original table as its metadata describes it: its checksum, not a file found by
+    // name (FILE.csv and FILE.parquet share FILE.meta.json, so a name can point at another
+    // table).
+    let recorded = meta
+        .get("table_sha256")
+        .and_then(Value::as_str)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{}: records no table_sha256 (written by an earlier version), so whether the table is reproduced cannot be told",
+                meta_path.display()
+            ))
+        })?;
     let b = std::fs::read(&out).map_err(|e| Error::io(&out, e))?;
-    if a == b {
+    if crate::run::output::digest::sha256_hex(&b) == recorded {
         Ok(Rerun::Identical {
             rows: b.iter().filter(|&&c| c == b'\n').count().saturating_sub(1),
         })
     } else {
         Ok(Rerun::Differs {
-            original,
+            original: meta_path.to_path_buf(),
             again: out,
         })
     }

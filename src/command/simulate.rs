@@ -181,14 +181,15 @@ pub fn prepare(
         }
     }
     // A finished run's table is not replaced by accident (hours of results): only with --force,
-    // or continued with --resume (which finds it finished and says so).
+    // or continued with --resume. Checked (and locked) before the planning, with the output
+    // rule's own checks (an input or a link is refused first, with or without --force).
     if let Some(path) = args.out {
-        if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file()) && !args.force && !args.resume
-        {
-            return Err(Error::input(format!(
-                "--out {} exists (an earlier run's table); add --force to replace it, or choose another --out",
-                path.display()
-            )));
+        crate::run::output::guard::input(scenario, "the scenario");
+        if let Some(p) = args.params {
+            crate::run::output::guard::input(p, "the --params table");
+        }
+        if !args.resume {
+            crate::run::output::guard::claim(path, "--out")?;
         }
     }
     let sc = Scenario::load(scenario)?;
@@ -516,7 +517,16 @@ pub fn run(
                     )
                     .map_err(|e| naming(e, &cp.table))?;
                     summary.instances += cp.done_rows;
-                    rows.finish(&cp.table, &shown)?;
+                    rows.finish(&cp.table)?;
+                    // The finished checkpoint table becomes the output's temporary file (a
+                    // second name for it), so that it goes into place with its metadata as one
+                    // change; the checkpoint stays until then, resumable if that fails.
+                    if let Some(temp) = csv.temp_path() {
+                        let temp = temp.to_path_buf();
+                        std::fs::remove_file(&temp)
+                            .and_then(|_| std::fs::hard_link(&cp.table, &temp))
+                            .map_err(|e| Error::io(&shown, e))?;
+                    }
                     summary
                 }
             };
@@ -548,10 +558,9 @@ pub fn run(
                 let mut fields = run_metadata(&record);
                 // The table's checksum, from its bytes as written (merge and --resume check
                 // it).
-                let table = match (&plan.checkpoint, csv.temp_path()) {
-                    (None, Some(t)) => t.to_path_buf(),
-                    _ => shown.clone(),
-                };
+                let table = csv
+                    .temp_path()
+                    .map_or_else(|| shown.clone(), Path::to_path_buf);
                 let len = std::fs::metadata(&table)
                     .map_err(|e| Error::io(&table, e))?
                     .len();
@@ -564,16 +573,19 @@ pub fn run(
                     .write_all(text.as_bytes())
                     .map_err(|e| Error::io(meta.path(), e))?;
                 written.push(meta.path().to_path_buf());
-                // A checkpointed table is in place already; its temporary file goes unused.
-                if plan.checkpoint.is_none() {
-                    csv.commit()?;
-                }
-                for f in per_seed.into_iter().chain(trace) {
-                    f.commit()?;
-                }
-                meta.commit()?;
+                // The table, its sidecars and its metadata as one change.
+                let mut files = vec![csv];
+                files.extend(per_seed.into_iter().chain(trace));
+                files.push(meta);
+                crate::run::output::commit_together(files)?;
             } else {
                 csv.commit()?;
+            }
+            if let Some(cp) = &plan.checkpoint {
+                // In place: the checkpoint goes.
+                for f in [&cp.table, &cp.state] {
+                    std::fs::remove_file(f).map_err(|e| Error::io(f, e))?;
+                }
             }
             Ok(SimulateReport {
                 resumed_rows,

@@ -280,37 +280,65 @@ pub fn write_pair(table: &Path, bytes: &[u8], meta: &Path, meta_bytes: &[u8]) ->
     m.file()
         .write_all(&meta_bytes)
         .map_err(|e| Error::io(meta, e))?;
-    if !(t.is_regular() && m.is_regular()) {
-        t.commit()?;
-        return m.commit();
+    commit_together(vec![t, m])
+}
+
+/// Moves several outputs into place as one change (a table, its metadata and its sidecars):
+/// every file is synced before any is renamed, and the previous file at each target is kept
+/// under a second name (a hard link) until all are in place. If one rename fails, those done
+/// are undone (the previous file put back, or the new one removed where there was none), so
+/// the previous set is left as it was, and the error names the file.
+pub fn commit_together(mut files: Vec<OutputFile>) -> Result<(), Error> {
+    for f in files.iter_mut() {
+        f.sync()?;
     }
-    t.sync()?;
-    m.sync()?;
-    // The previous table, kept under a second name until the metadata is in place.
-    let backup = table.with_file_name(format!(
-        ".{}.previous-{}",
-        table.file_name().unwrap_or_default().to_string_lossy(),
-        std::process::id()
-    ));
-    let kept = table.is_file() && std::fs::hard_link(table, &backup).is_ok();
-    if kept {
-        remove_on_signal(&backup);
-    }
-    let restore = |e: Error| {
-        if kept {
-            let _ = std::fs::rename(&backup, table);
-            forget_on_signal(&backup);
-        } else {
-            let _ = std::fs::remove_file(table);
+    let previous: Vec<Option<PathBuf>> = files
+        .iter()
+        .map(|f| {
+            if !f.is_regular() || !f.target.is_file() {
+                return None;
+            }
+            let backup = f.target.with_file_name(format!(
+                ".{}.previous-{}",
+                f.target.file_name().unwrap_or_default().to_string_lossy(),
+                std::process::id()
+            ));
+            let _ = std::fs::remove_file(&backup);
+            std::fs::hard_link(&f.target, &backup).ok()?;
+            remove_on_signal(&backup);
+            Some(backup)
+        })
+        .collect();
+    let targets: Vec<(PathBuf, bool)> = files
+        .iter()
+        .map(|f| (f.target.clone(), f.is_regular()))
+        .collect();
+    let forget = |previous: &[Option<PathBuf>]| {
+        for b in previous.iter().flatten() {
+            let _ = std::fs::remove_file(b);
+            forget_on_signal(b);
         }
-        e
     };
-    t.commit()?;
-    m.commit().map_err(restore)?;
-    if kept {
-        let _ = std::fs::remove_file(&backup);
-        forget_on_signal(&backup);
+    for (i, f) in files.into_iter().enumerate() {
+        if let Err(e) = f.commit() {
+            for (j, (target, regular)) in targets.iter().enumerate().take(i) {
+                if !regular {
+                    continue;
+                }
+                match &previous[j] {
+                    Some(b) => {
+                        let _ = std::fs::rename(b, target);
+                    }
+                    None => {
+                        let _ = std::fs::remove_file(target);
+                    }
+                }
+            }
+            forget(&previous);
+            return Err(e);
+        }
     }
+    forget(&previous);
     Ok(())
 }
 
@@ -381,16 +409,22 @@ fn short(e: &std::io::Error) -> String {
     }
 }
 
-/// Removes `.NAME.partial-PID…` files in `dir` whose process no longer runs.
+/// Removes `.NAME.partial-PID…` (temporary) and `.NAME.previous-PID` (kept while a set of
+/// outputs is replaced) files in `dir` whose process no longer runs.
 fn remove_stale(dir: &Path, name: &str) {
-    let prefix = format!(".{name}.partial-");
+    for kind in ["partial", "previous"] {
+        remove_stale_of(dir, &format!(".{name}.{kind}-"));
+    }
+}
+
+fn remove_stale_of(dir: &Path, prefix: &str) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for entry in entries.flatten() {
         let file = entry.file_name();
         let file = file.to_string_lossy();
-        let Some(rest) = file.strip_prefix(&prefix) else {
+        let Some(rest) = file.strip_prefix(prefix) else {
             continue;
         };
         let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
@@ -482,3 +516,64 @@ fn install_signal_cleanup() {
 
 #[cfg(not(unix))]
 fn install_signal_cleanup() {}
+
+#[cfg(test)]
+mod commit_tests {
+    use super::*;
+
+    #[test]
+    fn a_set_whose_last_rename_fails_leaves_the_previous_files() {
+        let dir = std::env::temp_dir().join(format!("frictionmap-commit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (table, meta, side) = (
+            dir.join("t.csv"),
+            dir.join("t.meta.json"),
+            dir.join("s.csv"),
+        );
+        std::fs::write(&table, "old table\n").unwrap();
+        std::fs::write(&meta, "old meta\n").unwrap();
+        for p in [&table, &meta] {
+            crate::run::output::guard::adopt(p);
+        }
+        let mut files = Vec::new();
+        for (p, text) in [
+            (&table, "new table\n"),
+            (&side, "new side\n"),
+            (&meta, "new meta\n"),
+        ] {
+            let mut f = OutputFile::create(p, "test output").unwrap();
+            f.file().write_all(text.as_bytes()).unwrap();
+            files.push(f);
+        }
+        // The metadata's target turns into a folder before the set moves: its rename fails
+        // after the table's and the side file's are done.
+        std::fs::remove_file(&meta).unwrap();
+        std::fs::create_dir(&meta).unwrap();
+        let e = commit_together(files).unwrap_err();
+        assert!(e.message.contains("t.meta.json"), "{}", e.message);
+        assert_eq!(std::fs::read_to_string(&table).unwrap(), "old table\n");
+        assert!(!side.exists(), "a file new to the set is removed again");
+        // Nothing hidden is left beside them.
+        let hidden: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.') && !n.ends_with(".lock"))
+            .collect();
+        assert!(hidden.is_empty(), "{hidden:?}");
+        // And without the fault the set moves whole.
+        std::fs::remove_dir(&meta).unwrap();
+        let mut files = Vec::new();
+        for (p, text) in [(&table, "new table\n"), (&meta, "new meta\n")] {
+            let mut f = OutputFile::create(p, "test output").unwrap();
+            f.file().write_all(text.as_bytes()).unwrap();
+            files.push(f);
+        }
+        commit_together(files).unwrap();
+        assert_eq!(std::fs::read_to_string(&table).unwrap(), "new table\n");
+        assert_eq!(std::fs::read_to_string(&meta).unwrap(), "new meta\n");
+        crate::run::output::guard::release_all();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -82,6 +82,11 @@ pub fn set_force(force: bool) {
     state().force = force;
 }
 
+/// Whether `--force` was given.
+pub fn force() -> bool {
+    state().force
+}
+
 /// Registers a file the run reads (`what` names it in messages: "the scenario"). A path that
 /// does not exist is no input yet; it is refused where it is opened.
 pub fn input(path: &Path, what: &str) {

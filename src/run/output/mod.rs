@@ -10,8 +10,8 @@ pub mod parquet;
 
 pub use self::csv::{format_result, format_value, Columns, ResultWriter};
 pub use file::{
-    claim_in_dir, prepare_dir, read_regular, same_file, write_atomically, write_pair, OutputFile,
-    MAX_METADATA_BYTES,
+    claim_in_dir, commit_together, prepare_dir, read_regular, same_file, write_atomically,
+    write_pair, OutputFile, MAX_METADATA_BYTES,
 };
 pub use meta::{metadata_path, run_metadata, RunRecord};
 
