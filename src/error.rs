@@ -109,8 +109,43 @@ pub fn open_input(path: &std::path::Path, what: &str) -> Result<std::fs::File, E
             )));
         }
     }
+    #[cfg(unix)]
+    if meta.file_type().is_fifo_like() {
+        // A FIFO with no writer would block open() for ever: open it without waiting, then
+        // read as usual. With no writer there the read ends at once (an empty input, refused
+        // as such); a writer that is there (a process substitution, `<(…)`) is read in full.
+        use std::os::unix::fs::OpenOptionsExt;
+        use std::os::unix::io::AsRawFd;
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path)
+            .map_err(|e| Error::input(format!("{what} {shown}: cannot read it: {e}")))?;
+        // SAFETY: F_GETFL/F_SETFL on a descriptor this function owns.
+        unsafe {
+            let fd = f.as_raw_fd();
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            if flags >= 0 {
+                libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
+            }
+        }
+        return Ok(f);
+    }
     std::fs::File::open(path)
         .map_err(|e| Error::input(format!("{what} {shown}: cannot read it: {e}")))
+}
+
+#[cfg(unix)]
+trait FifoLike {
+    fn is_fifo_like(&self) -> bool;
+}
+
+#[cfg(unix)]
+impl FifoLike for std::fs::FileType {
+    fn is_fifo_like(&self) -> bool {
+        use std::os::unix::fs::FileTypeExt;
+        self.is_fifo()
+    }
 }
 
 /// Reads a text file the user named as input, at most `limit` bytes (a scenario is a few

@@ -99,15 +99,15 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
 /// The files a command reads, named as in its messages: no output of the run may be one of
 /// them ([`frictionmap::run::output::guard`]). `merge` registers its shards itself, once it
 /// has found them in the folders it is given.
-fn inputs(command: &Command) -> Vec<(&std::path::Path, &'static str)> {
-    let mut v: Vec<(&std::path::Path, &'static str)> = Vec::new();
+fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
+    let mut v: Vec<(PathBuf, &'static str)> = Vec::new();
     match command {
         Command::Simulate {
             scenario, params, ..
         } => {
-            v.push((scenario, "the scenario"));
+            v.push((scenario.clone(), "the scenario"));
             if let Some(p) = params {
-                v.push((p, "the --params table"));
+                v.push((p.clone(), "the --params table"));
             }
         }
         Command::Map {
@@ -116,14 +116,27 @@ fn inputs(command: &Command) -> Vec<(&std::path::Path, &'static str)> {
         | Command::Sensitivity {
             scenario, shards, ..
         } => {
-            v.push((scenario, "the scenario"));
+            v.push((scenario.clone(), "the scenario"));
             if let Some(f) = &shards.from_samples {
-                v.push((f, "the --from-samples table"));
+                v.push((f.clone(), "the --from-samples table"));
+                // The metadata read with it: FILE.meta.json beside it (registered below with
+                // every input's), else the study's own in its folder (an unsharded study's
+                // table), as --from-samples reads them.
+                if !frictionmap::run::output::metadata_path(f).exists() {
+                    for name in ["sensitivity.meta.json", "map.meta.json"] {
+                        v.push((
+                            f.with_file_name(name),
+                            "the metadata of the --from-samples table",
+                        ));
+                    }
+                }
             }
         }
-        Command::Optimise { scenario, .. } => v.push((scenario, "the scenario")),
-        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => v.push((csv, "the input table")),
-        Command::Rerun { meta, .. } => v.push((meta, "the metadata file")),
+        Command::Optimise { scenario, .. } => v.push((scenario.clone(), "the scenario")),
+        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => {
+            v.push((csv.clone(), "the input table"))
+        }
+        Command::Rerun { meta, .. } => v.push((meta.clone(), "the metadata file")),
         _ => {}
     }
     v
@@ -132,9 +145,9 @@ fn inputs(command: &Command) -> Vec<(&std::path::Path, &'static str)> {
 fn run(cli: Cli) -> Result<(), Error> {
     frictionmap::run::output::guard::set_force(cli.force);
     for (path, what) in inputs(&cli.command) {
-        frictionmap::run::output::guard::input(path, what);
+        frictionmap::run::output::guard::input(&path, what);
         // A table's metadata beside it is read too.
-        let meta = frictionmap::run::output::metadata_path(path);
+        let meta = frictionmap::run::output::metadata_path(&path);
         frictionmap::run::output::guard::input(&meta, "the metadata of an input table");
     }
     let force = cli.force;

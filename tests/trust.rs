@@ -773,3 +773,82 @@ fn reruns_and_refusals_name_what_is_true() {
     succeed(simulate(&sc, &out).args(["--batch-size", "2", "--force"]));
     assert!(out.is_file() && !dir.join("r.partial.json").exists());
 }
+
+#[test]
+fn attacks_found_by_the_second_round_stay_closed() {
+    let dir = scratch_dir("trust", "round2");
+    let sc = scenario(&dir);
+    // A FIFO as the scenario, with no writer: refused at once (it would block in open()).
+    let fifo = dir.join("f.toml");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let t0 = std::time::Instant::now();
+    refused(&mut simulate(&fifo, &dir.join("o.csv")), "[simulation]");
+    assert!(t0.elapsed().as_secs() < 30);
+    // A shard whose metadata was rewritten with its edited table (a forged checksum): its
+    // cells are still checked.
+    for k in 0..2 {
+        succeed(simulate(&sc, &dir.join(format!("p{k}.csv"))).args(["--shard", &format!("{k}/2")]));
+    }
+    let p1 = dir.join("p1.csv");
+    let text = std::fs::read_to_string(&p1).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    let mut cells: Vec<&str> = last.split(',').collect();
+    let n = cells.len();
+    cells[n - 2] = "NaN";
+    let edited = text.replace(&last, &cells.join(","));
+    std::fs::write(&p1, &edited).unwrap();
+    let meta_path = dir.join("p1.meta.json");
+    let mut meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta_path).unwrap()).unwrap();
+    meta["table_sha256"] = sha256(edited.as_bytes()).into();
+    meta["table_bytes"] = (edited.len() as u64).into();
+    std::fs::write(&meta_path, meta.to_string()).unwrap();
+    let merged = dir.join("m.csv");
+    refused(
+        frictionmap().args([
+            "merge",
+            &s(&dir.join("p0.csv")),
+            &s(&p1),
+            "--out",
+            &s(&merged),
+        ]),
+        "is not a finite number",
+    );
+    assert!(!merged.exists());
+    // sensitivity --from-samples of an unsharded study into its own folder, with --force:
+    // its sensitivity.meta.json is the table's metadata, an input.
+    let sens_sc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/sensitivity_hydraulics.toml"
+    );
+    let sdir = dir.join("sens");
+    let sens = |extra: &[&str]| {
+        let mut c = frictionmap();
+        c.args([
+            "sensitivity",
+            sens_sc,
+            "--method",
+            "morris",
+            "--samples",
+            "2",
+        ])
+        .args(["--metric", "body_accel_rms", "--backend", "cpu"])
+        .args(["--case", "friction_damper", "--out-dir", &s(&sdir)])
+        .args(extra);
+        c
+    };
+    succeed(&mut sens(&[]));
+    let before = std::fs::read(sdir.join("sensitivity.meta.json")).unwrap();
+    refused(
+        &mut sens(&["--from-samples", &s(&sdir.join("samples.csv")), "--force"]),
+        "an output never replaces an input",
+    );
+    assert_eq!(
+        std::fs::read(sdir.join("sensitivity.meta.json")).unwrap(),
+        before
+    );
+}

@@ -53,9 +53,12 @@ pub fn computed_by(backend: &crate::run::Backend) -> Value {
 /// A checkpoint's file that is not as a checkpoint leaves it: an input error (exit 2), naming
 /// it and saying how to start over.
 fn broken(path: &Path, why: impl std::fmt::Display) -> Error {
+    let (table, state) = (path.with_extension("csv"), path.with_extension("json"));
     Error::input(format!(
-        "--resume: {} {why}; remove FILE.partial.csv and FILE.partial.json to start over",
-        path.display()
+        "--resume: {} {why}; remove {} and {} (or run with --force instead of --resume) to start over",
+        path.display(),
+        table.display(),
+        state.display()
     ))
 }
 
@@ -129,7 +132,9 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
             let v: Value = serde_json::from_str(&text).map_err(|e| {
                 Error::input(format!("{}: not a checkpoint: {e}", state.display()))
             })?;
-            let saved_hash = v.get("content_hash").and_then(Value::as_str).unwrap_or("");
+            let Some(saved_hash) = v.get("content_hash").and_then(Value::as_str) else {
+                return Err(broken(&state, "is not a checkpoint (no content_hash string)"));
+            };
             if saved_hash != hash {
                 return Err(Error::input(format!(
                     "--resume: {} is of another run (content hash {saved_hash}, this run's is {hash}): the scenario, a parameter table, the shard or the version changed; remove it and its table to start over",

@@ -539,6 +539,18 @@ pub fn map(
         },
         &study_fields,
     );
+    // Refused before anything is written (exit 2 writes nothing).
+    if !map.values().iter().flatten().any(|v| v.is_finite()) {
+        return Err(Error::input(format!(
+            "no cell of the map has a value of `{}`: every instance diverged, or the metric is undefined there{}; nothing was written",
+            objective.label(),
+            if objective.baseline.is_some() {
+                " or the baseline's is 0 (a still road gives 0/0)"
+            } else {
+                ""
+            }
+        )));
+    }
     write_table_and_meta(
         &map_csv,
         &map_table,
@@ -558,18 +570,6 @@ pub fn map(
         Some(a) => format!("{}({plain}) over the [sweep]", a.name()),
         None => plain,
     };
-    if !map.values().iter().flatten().any(|v| v.is_finite()) {
-        return Err(Error::input(format!(
-            "no cell of the map has a value of `{}`: every instance diverged, or the metric is undefined there{}; {} holds the raw metrics",
-            objective.label(),
-            if objective.baseline.is_some() {
-                " or the baseline's is 0 (a still road gives 0/0)"
-            } else {
-                ""
-            },
-            out_dir.join("map.csv").display()
-        )));
-    }
     let level = objective.baseline.as_ref().map(|_| 1.0);
     let hatch = level.map(|l| map.straddles(l)).unwrap_or_default();
     let seeds = if objective.seeds > 1 {

@@ -186,6 +186,58 @@ pub struct Merged {
 /// Checks the shards (one run: the same content hash and shard count; each shard once; all of
 /// them; their instance ranges contiguous and their row counts theirs) and writes the joined
 /// table to `out` and its metadata beside it.
+/// The columns of the tool's tables that hold names, not numbers (the modes and status).
+const TEXT_COLUMNS: [&str; 9] = [
+    "case",
+    "control",
+    "status",
+    "road",
+    "supply",
+    "demand",
+    "tyre",
+    "friction_dampers",
+    "input_wheel",
+];
+
+/// Every cell of a shard as the tool writes it: a name in a name column; in every other column
+/// an empty cell (a metric that does not apply) or a finite number, never NaN, an infinity, a
+/// control character or text. A second line of defence behind the checksum, for a shard whose
+/// metadata was rewritten with its table.
+fn check_cells(path: &Path, text: &str) -> Result<(), Error> {
+    let mut r = csv::ReaderBuilder::new().from_reader(text.as_bytes());
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| Error::input(format!("{}: not a table: {e}", path.display())))?
+        .iter()
+        .map(String::from)
+        .collect();
+    for (i, rec) in r.records().enumerate() {
+        let rec =
+            rec.map_err(|e| Error::input(format!("{}: row {}: {e}", path.display(), i + 1)))?;
+        for (cell, name) in rec.iter().zip(&header) {
+            let bad = if cell.chars().any(char::is_control) {
+                Some("holds a control character")
+            } else if TEXT_COLUMNS.contains(&name.as_str()) || cell.is_empty() {
+                None
+            } else {
+                match cell.parse::<f64>() {
+                    Ok(v) if v.is_finite() => None,
+                    Ok(_) => Some("is not a finite number"),
+                    Err(_) => Some("is not a number"),
+                }
+            };
+            if let Some(why) = bad {
+                return Err(Error::input(format!(
+                    "{}: row {}, column `{name}`: {cell:?} {why}, which the tool never writes: the table was edited",
+                    path.display(),
+                    i + 1
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
     // The merged table has its metadata beside it, so it must be a file of its own (never a
     // device, a pipe or a folder, beside which no sidecar belongs).
@@ -327,6 +379,7 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged, Error> {
                 p.csv.display()
             ))
         })?;
+        check_cells(&p.csv, &text)?;
         let (head, body) = text.split_once('\n').ok_or_else(|| {
             Error::input(format!("{}: empty, not a result table", p.csv.display()))
         })?;

@@ -106,7 +106,11 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
             .map_err(|e| Error::io(Path::new("."), e))?
             .join(out)
     };
-    let again = with_output(&args, flag, &out);
+    let mut again = with_output(&args, flag, &out);
+    // `rerun --force` may replace --out, as the run it starts may.
+    if crate::run::output::guard::force() && !again.iter().any(|a| a == "--force") {
+        again.push("--force".into());
+    }
     let exe = std::env::current_exe().map_err(|e| Error::io(Path::new("frictionmap"), e))?;
     let status = std::process::Command::new(&exe)
         .args(&again)

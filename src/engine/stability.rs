@@ -39,7 +39,7 @@ pub fn step_limit(modes: &[Mode]) -> StepLimit {
         mode: "none",
     };
     for m in modes {
-        let h = MARGIN * step_limit_along(m.re, m.im);
+        let h = MARGIN * step_limit_along_cached(m.re, m.im);
         // A mode that is not finite binds (h = 0 or NaN): the plan refuses it below DT_MIN.
         if !(h >= best.dt_max) {
             best = StepLimit {
@@ -50,6 +50,30 @@ pub fn step_limit(modes: &[Mode]) -> StepLimit {
         }
     }
     best
+}
+
+/// [`step_limit_along`] remembered per thread by the eigenvalue's bits: the walk is a pure
+/// function of (re, im), so a remembered value is the computed one exactly. A study's points
+/// often share their linearised modes (a μ–b map: friction does not enter them), and the walk
+/// was 70 % of planning a 1000 × 1000 map. The memory is bounded (cleared past 2¹⁶ entries).
+fn step_limit_along_cached(re: f64, im: f64) -> f64 {
+    use std::cell::RefCell;
+    use std::collections::HashMap;
+    thread_local! {
+        static SEEN: RefCell<HashMap<(u64, u64), f64>> = RefCell::new(HashMap::new());
+    }
+    SEEN.with(|seen| {
+        let mut seen = seen.borrow_mut();
+        if let Some(&h) = seen.get(&(re.to_bits(), im.to_bits())) {
+            return h;
+        }
+        if seen.len() >= 1 << 16 {
+            seen.clear();
+        }
+        let h = step_limit_along(re, im);
+        seen.insert((re.to_bits(), im.to_bits()), h);
+        h
+    })
 }
 
 /// The `dt = "auto"` choice for a batch whose tightest limit is `dt_limit`: the largest
@@ -77,6 +101,26 @@ mod tests {
         assert!(dt <= 6.1e-5 && (dt - 5e-5).abs() < 1e-18, "{dt}");
         let dt = auto_dt(3.0e-5);
         assert!(dt <= 3.0e-5 && dt > 2.4e-5, "{dt}");
+    }
+
+    #[test]
+    fn the_remembered_walk_is_the_walk() {
+        // Bit for bit, on first sight and when remembered, over rays of every angle and size
+        // (and a non-finite one).
+        let mut rng = crate::explore::design::SplitMix64::new(7);
+        for _ in 0..2000 {
+            let mag = 10f64.powf(-2.0 + 12.0 * rng.next_f64());
+            let angle = std::f64::consts::PI * (0.5 + rng.next_f64());
+            let (re, im) = (mag * angle.cos(), mag * angle.sin());
+            let once = step_limit_along(re, im);
+            for _ in 0..2 {
+                assert_eq!(step_limit_along_cached(re, im).to_bits(), once.to_bits());
+            }
+        }
+        assert!(
+            step_limit_along_cached(f64::NAN, 0.0).is_nan()
+                || step_limit_along(f64::NAN, 0.0) == step_limit_along_cached(f64::NAN, 0.0)
+        );
     }
 
     #[test]

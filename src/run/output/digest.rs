@@ -84,8 +84,8 @@ pub fn verify_table(
         )));
     };
     let actual = sha256_hex(table);
-    if actual != recorded {
-        let len = meta.get("table_bytes").and_then(|v| v.as_u64());
+    let len = meta.get("table_bytes").and_then(|v| v.as_u64());
+    if len.is_some_and(|n| n != table.len() as u64) || actual != recorded {
         let size = match len {
             Some(n) if n != table.len() as u64 => {
                 format!(" ({} bytes where {n} were written)", table.len())
