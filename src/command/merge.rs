@@ -186,8 +186,10 @@ pub struct Merged {
 /// Checks the shards (one run: the same content hash and shard count; each shard once; all of
 /// them; their instance ranges contiguous and their row counts theirs) and writes the joined
 /// table to `out` and its metadata beside it.
-/// The columns of the tool's tables that hold names, not numbers (the modes and status).
-const TEXT_COLUMNS: [&str; 9] = [
+/// The columns of the tool's tables that hold names, not numbers (the modes and status, a
+/// Sobol' design's matrix).
+const TEXT_COLUMNS: [&str; 10] = [
+    "matrix",
     "case",
     "control",
     "status",

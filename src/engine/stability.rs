@@ -107,19 +107,26 @@ mod tests {
     fn the_remembered_walk_is_the_walk() {
         // Bit for bit, on first sight and when remembered, over rays of every angle and size
         // (and a non-finite one).
-        let mut rng = crate::explore::design::SplitMix64::new(7);
+        // A small linear congruential stream (this layer uses nothing above it).
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
         for _ in 0..2000 {
-            let mag = 10f64.powf(-2.0 + 12.0 * rng.next_f64());
-            let angle = std::f64::consts::PI * (0.5 + rng.next_f64());
+            let mag = 10f64.powf(-2.0 + 12.0 * next());
+            let angle = std::f64::consts::PI * (0.5 + next());
             let (re, im) = (mag * angle.cos(), mag * angle.sin());
             let once = step_limit_along(re, im);
             for _ in 0..2 {
                 assert_eq!(step_limit_along_cached(re, im).to_bits(), once.to_bits());
             }
         }
-        assert!(
-            step_limit_along_cached(f64::NAN, 0.0).is_nan()
-                || step_limit_along(f64::NAN, 0.0) == step_limit_along_cached(f64::NAN, 0.0)
+        assert_eq!(
+            step_limit_along_cached(f64::NAN, 0.0).to_bits(),
+            step_limit_along(f64::NAN, 0.0).to_bits()
         );
     }
 
