@@ -173,12 +173,12 @@ fn a_terminated_run_leaves_no_temporary_file_and_stale_ones_are_removed() {
         "[simulation]\nduration = 600.0\nsettle_time = 0.5\n[sweep]\nmu = { from = 0.1, to = 0.5, steps = 64 }\n",
     );
     let out = dir.join("out.csv");
-    let mut child = bin()
+    let child = bin()
         .arg("simulate")
         .arg(&sc)
         .args(["--backend", "cpu", "--out"])
         .arg(&out)
-        .stderr(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let partial = |d: &Path| {
@@ -202,8 +202,10 @@ fn a_terminated_run_leaves_no_temporary_file_and_stale_ones_are_removed() {
         .status()
         .unwrap();
     assert!(kill.success());
-    let status = child.wait().unwrap();
-    assert!(!status.success());
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("interrupted by signal 15"), "{err}");
     assert_eq!(
         names(&dir),
         ["scenario.toml"],

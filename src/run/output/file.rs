@@ -507,6 +507,13 @@ fn install_signal_cleanup() {
                     let _ = std::fs::remove_file(p);
                 }
             }
+            let _ = std::io::Write::write_all(
+                &mut std::io::stderr(),
+                format!(
+                    "\ninterrupted by signal {sig}: no output was replaced and the temporary files are removed; a run with --batch-size continues from its last batch with --resume\n"
+                )
+                .as_bytes(),
+            );
             // Die of the signal as if it had not been caught.
             let _ = signal_hook::low_level::emulate_default_handler(sig);
             std::process::exit(128 + sig);
