@@ -189,6 +189,7 @@ pub fn sensitivity(
         },
         settings.seed
     );
+    planning_line(design.points.len());
     let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &design.points, &key)?;
     // The same for every shard of the study and for the study unsharded: what `merge` and
     // `--from-samples` check.
@@ -360,6 +361,16 @@ pub fn sensitivity(
     Ok((result, written))
 }
 
+/// Says that a large study is being planned (every instance of every point is checked and
+/// costed before the plan line), so that the seconds before the plan line are not silent.
+fn planning_line(points: usize) {
+    if points >= 10_000 {
+        eprintln!(
+            "planning {points} points (every instance of every point is checked and costed first)…"
+        );
+    }
+}
+
 /// The files a study writes into `out_dir`, checked before it runs: a shard's table
 /// (`TABLE.csv`) and its metadata, or the whole study's table (unless it is the
 /// `--from-samples` input itself, which is not written again), `STUDY.meta.json` and
@@ -448,6 +459,7 @@ pub fn map(
         ("steps", serde_json::json!(args.steps)),
     ];
     let key = format!("map x {} y {} steps {}", args.x, args.y, args.steps);
+    planning_line(grid.points.len());
     let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &grid.points, &key)?;
     study_fields.push(("content_hash", serde_json::json!(hash)));
     let map_csv = out_dir.join("map.csv");
