@@ -39,9 +39,22 @@ fn main() {
                 }
             }
             Err(e) if !e.use_stderr() => {
-                // --help and --version.
-                let _ = e.print();
-                0
+                // --help and --version: printed, or exit 1 where standard output is closed or
+                // full (as for every command that prints).
+                match terminal::check_stdout().and_then(|_| {
+                    e.print()
+                        .map_err(|err| Error::io(std::path::Path::new("standard output"), err))?;
+                    use std::io::Write;
+                    std::io::stdout()
+                        .flush()
+                        .map_err(|err| Error::io(std::path::Path::new("standard output"), err))
+                }) {
+                    Ok(()) => 0,
+                    Err(err) => {
+                        eprintln!("error: {}", err.message);
+                        1
+                    }
+                }
             }
             Err(e)
                 if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand =>

@@ -310,7 +310,12 @@ fn results_that_would_go_nowhere_fail_with_one_line() {
     // Standard output full: an error line, no panic (exit 101).
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full");
     if let Ok(full) = full {
-        for args in [&["params"][..], &["metrics"][..]] {
+        for args in [
+            &["params"][..],
+            &["metrics"][..],
+            &["--help"][..],
+            &["simulate", "--help"][..],
+        ] {
             let o = std::process::Command::new(bin)
                 .args(args)
                 .stdout(full.try_clone().unwrap())
