@@ -182,21 +182,7 @@ fn the_files_reproduce_and_an_impossible_constraint_reports_no_design() {
         summary.contains("\"feasible\": true") && summary.contains("\"evaluations\": 24"),
         "{summary}"
     );
-    let again = dir.join("again.csv");
-    common::succeed(
-        common::frictionmap()
-            .args([
-                "simulate",
-                &s(&sc),
-                "--params",
-                &s(&out.join("best_params.csv")),
-            ])
-            .args(["--backend", "cpu", "--out", &s(&again)]),
-    );
-    assert_eq!(
-        std::fs::read(&again).unwrap(),
-        std::fs::read(out.join("best.csv")).unwrap()
-    );
+    best_params_reproduce_best(&sc, &out, &dir.join("again.csv"));
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 1 + 4, "{history}");
 
@@ -593,21 +579,7 @@ fn with_seeds_each_design_is_the_mean_of_its_single_seed_runs() {
         "{best_params}"
     );
     assert_eq!(best_params.lines().count(), 4, "{best_params}");
-    let again = dir.join("again.csv");
-    common::succeed(
-        common::frictionmap()
-            .args([
-                "simulate",
-                &s(&sc),
-                "--params",
-                &s(&out.join("best_params.csv")),
-            ])
-            .args(["--backend", "cpu", "--out", &s(&again)]),
-    );
-    assert_eq!(
-        std::fs::read(&again).unwrap(),
-        std::fs::read(out.join("best.csv")).unwrap()
-    );
+    best_params_reproduce_best(&sc, &out, &dir.join("again.csv"));
 
     let refuse = |text: &str, needle: &str| {
         let sc = dir.join("refused.toml");
@@ -629,4 +601,28 @@ fn with_seeds_each_design_is_the_mean_of_its_single_seed_runs() {
         "--seeds needs a random road",
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `simulate SCENARIO --params best_params.csv` writes best.csv byte for byte (on the CPU
+/// reference, into `again`).
+fn best_params_reproduce_best(
+    sc: &std::path::Path,
+    out: &std::path::Path,
+    again: &std::path::Path,
+) {
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    common::succeed(
+        common::frictionmap()
+            .args([
+                "simulate",
+                &s(sc),
+                "--params",
+                &s(&out.join("best_params.csv")),
+            ])
+            .args(["--backend", "cpu", "--out", &s(again)]),
+    );
+    assert_eq!(
+        std::fs::read(again).unwrap(),
+        std::fs::read(out.join("best.csv")).unwrap()
+    );
 }

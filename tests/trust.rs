@@ -417,11 +417,7 @@ fn sha256(b: &[u8]) -> String {
 fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     let dir = scratch_dir("trust", "merge");
     let sc = scenario(&dir);
-    for k in 0..2 {
-        succeed(
-            simulate(&sc, &dir.join(format!("shard{k}.csv"))).args(["--shard", &format!("{k}/2")]),
-        );
-    }
+    two_shards(&sc, &dir, "shard");
     let shard = dir.join("shard1.csv");
     let good = std::fs::read_to_string(&shard).unwrap();
     let merged = dir.join("merged.csv");
@@ -462,27 +458,8 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
             .args(["--out", &s(&merged)]),
     );
     // A study's samples edited ×10 before --from-samples.
-    let sens_sc = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/sensitivity_hydraulics.toml"
-    );
     let sdir = dir.join("sens");
-    let sens = |extra: &[&str]| {
-        let mut c = frictionmap();
-        c.args([
-            "sensitivity",
-            sens_sc,
-            "--method",
-            "morris",
-            "--samples",
-            "2",
-        ])
-        .args(["--metric", "body_accel_rms", "--backend", "cpu"])
-        .args(["--case", "friction_damper"])
-        .args(extra);
-        c
-    };
-    succeed(&mut sens(&["--out-dir", &s(&sdir)]));
+    succeed(&mut morris(&["--out-dir", &s(&sdir)]));
     let samples = sdir.join("samples.csv");
     let text = std::fs::read_to_string(&samples).unwrap();
     let row = text.lines().nth(1).unwrap().to_string();
@@ -491,7 +468,7 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
     *c.last_mut().unwrap() = format!("{:?}", v * 10.0);
     std::fs::write(&samples, text.replace(&row, &c.join(","))).unwrap();
     refused(
-        &mut sens(&[
+        &mut morris(&[
             "--from-samples",
             &s(&samples),
             "--out-dir",
@@ -499,6 +476,29 @@ fn merge_and_from_samples_refuse_a_table_edited_after_it_was_written() {
         ]),
         "was edited",
     );
+}
+
+/// A short Morris study of the shipped hydraulics scenario on the CPU reference.
+fn morris(extra: &[&str]) -> std::process::Command {
+    let sc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/sensitivity_hydraulics.toml"
+    );
+    let mut c = frictionmap();
+    c.args(["sensitivity", sc, "--method", "morris", "--samples", "2"])
+        .args(["--metric", "body_accel_rms", "--backend", "cpu"])
+        .args(["--case", "friction_damper"])
+        .args(extra);
+    c
+}
+
+/// The scenario's two simulate shards, `STEM0.csv` and `STEM1.csv` in `dir`.
+fn two_shards(sc: &Path, dir: &Path, stem: &str) {
+    for k in 0..2 {
+        succeed(
+            simulate(sc, &dir.join(format!("{stem}{k}.csv"))).args(["--shard", &format!("{k}/2")]),
+        );
+    }
 }
 
 /// A small tmpfs as root: a full disk, for real. Elsewhere the test says loudly that it did
@@ -520,11 +520,7 @@ fn a_failed_replacement_on_a_full_disk_leaves_the_previous_pair() {
     }
     let result = std::panic::catch_unwind(|| {
         let sc = scenario(&dir);
-        for k in 0..2 {
-            succeed(
-                simulate(&sc, &dir.join(format!("p{k}.csv"))).args(["--shard", &format!("{k}/2")]),
-            );
-        }
+        two_shards(&sc, &dir, "p");
         let merged = mnt.join("merged.csv");
         let merge = || {
             let mut c = frictionmap();
@@ -795,9 +791,7 @@ fn attacks_found_by_the_second_round_stay_closed() {
     assert!(t0.elapsed().as_secs() < 30);
     // A shard whose metadata was rewritten with its edited table (a forged checksum): its
     // cells are still checked.
-    for k in 0..2 {
-        succeed(simulate(&sc, &dir.join(format!("p{k}.csv"))).args(["--shard", &format!("{k}/2")]));
-    }
+    two_shards(&sc, &dir, "p");
     let p1 = dir.join("p1.csv");
     let text = std::fs::read_to_string(&p1).unwrap();
     let last = text.lines().last().unwrap().to_string();
@@ -826,24 +820,10 @@ fn attacks_found_by_the_second_round_stay_closed() {
     assert!(!merged.exists());
     // sensitivity --from-samples of an unsharded study into its own folder, with --force:
     // its sensitivity.meta.json is the table's metadata, an input.
-    let sens_sc = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/sensitivity_hydraulics.toml"
-    );
     let sdir = dir.join("sens");
     let sens = |extra: &[&str]| {
-        let mut c = frictionmap();
-        c.args([
-            "sensitivity",
-            sens_sc,
-            "--method",
-            "morris",
-            "--samples",
-            "2",
-        ])
-        .args(["--metric", "body_accel_rms", "--backend", "cpu"])
-        .args(["--case", "friction_damper", "--out-dir", &s(&sdir)])
-        .args(extra);
+        let mut c = morris(&["--out-dir", &s(&sdir)]);
+        c.args(extra);
         c
     };
     succeed(&mut sens(&[]));
