@@ -766,6 +766,13 @@ fn reruns_and_refusals_name_what_is_true() {
         "--out",
         &s(&dir.join("y4.parquet")),
     ]));
+    // A Parquet shard is refused before any work (merge joins CSV shards).
+    let err = refused(
+        simulate(&sc, &dir.join("sh.parquet")).args(["--shard", "0/2"]),
+        "--shard",
+    );
+    assert!(!err.contains("done in"), "{err}");
+    assert!(!dir.join("sh.parquet").exists() && !dir.join("sh.meta.json").exists());
     // --force with --batch-size starts over past a checkpoint left behind.
     let out = dir.join("r.csv");
     std::fs::write(dir.join("r.partial.csv"), "stale\n").unwrap();

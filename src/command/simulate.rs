@@ -164,6 +164,12 @@ pub fn prepare(
             "writes a table for `frictionmap merge`, with its metadata beside it",
         )?;
     }
+    if args.parquet && args.shard.is_some() {
+        // merge joins CSV shards only: a Parquet shard would be computed and then refused.
+        return Err(Error::input(
+            "--shard writes its part for `frictionmap merge`, which joins CSV tables: give --out FILE.csv (a merged table can then be converted), not Parquet",
+        ));
+    }
     if args.force && args.resume {
         return Err(Error::input(
             "--force cannot be used with --resume: --force starts the run over, --resume continues it",
