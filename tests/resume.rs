@@ -112,6 +112,11 @@ fn a_killed_run_resumes_to_the_uninterrupted_table() {
         "resumed after kills at {kept:?} rows"
     );
     assert!(!state.exists() && !table.exists(), "the checkpoint is gone");
+    // The resumed run's metadata reruns (whole, without --resume) to the same table.
+    let again = dir.join("again.csv");
+    let err =
+        succeed(frictionmap().args(["rerun", &s(&dir.join("r.meta.json")), "--out", &s(&again)]));
+    assert!(err.contains("reproduced"), "{err}");
     // And so are the killed runs' hidden temporary files.
     let hidden: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()

@@ -106,6 +106,8 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
             .map_err(|e| Error::io(Path::new("."), e))?
             .join(out)
     };
+    // A resumed run is run again whole: its table is an uninterrupted run's, byte for byte.
+    let args: Vec<String> = args.iter().filter(|a| *a != "--resume").cloned().collect();
     let mut again = with_output(&args, flag, &out);
     // `rerun --force` may replace --out, as the run it starts may.
     if crate::run::output::guard::force() && !again.iter().any(|a| a == "--force") {
