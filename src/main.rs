@@ -41,14 +41,7 @@ fn main() {
             Err(e) if !e.use_stderr() => {
                 // --help and --version: printed, or exit 1 where standard output is closed or
                 // full (as for every command that prints).
-                match terminal::check_stdout().and_then(|_| {
-                    e.print()
-                        .map_err(|err| Error::io(std::path::Path::new("standard output"), err))?;
-                    use std::io::Write;
-                    std::io::stdout()
-                        .flush()
-                        .map_err(|err| Error::io(std::path::Path::new("standard output"), err))
-                }) {
+                match terminal::print_stdout(e.render().to_string()) {
                     Ok(()) => 0,
                     Err(err) => {
                         eprintln!("error: {}", err.message);
@@ -109,60 +102,8 @@ fn runtime_dir() -> Option<tempfile::TempDir> {
     Some(dir)
 }
 
-/// The files a command reads, named as in its messages: no output of the run may be one of
-/// them ([`frictionmap::run::output::guard`]). `merge` registers its shards itself, once it
-/// has found them in the folders it is given.
-fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
-    let mut v: Vec<(PathBuf, &'static str)> = Vec::new();
-    match command {
-        Command::Simulate {
-            scenario, params, ..
-        } => {
-            v.push((scenario.clone(), "the scenario"));
-            if let Some(p) = params {
-                v.push((p.clone(), "the --params table"));
-            }
-        }
-        Command::Map {
-            scenario, shards, ..
-        }
-        | Command::Sensitivity {
-            scenario, shards, ..
-        } => {
-            v.push((scenario.clone(), "the scenario"));
-            if let Some(f) = &shards.from_samples {
-                v.push((f.clone(), "the --from-samples table"));
-                // The metadata read with it: FILE.meta.json beside it (registered below with
-                // every input's), else the study's own in its folder (an unsharded study's
-                // table), as --from-samples reads them.
-                if !frictionmap::run::output::metadata_path(f).exists() {
-                    for name in ["sensitivity.meta.json", "map.meta.json"] {
-                        v.push((
-                            f.with_file_name(name),
-                            "the metadata of the --from-samples table",
-                        ));
-                    }
-                }
-            }
-        }
-        Command::Optimise { scenario, .. } => v.push((scenario.clone(), "the scenario")),
-        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => {
-            v.push((csv.clone(), "the input table"))
-        }
-        Command::Rerun { meta, .. } => v.push((meta.clone(), "the metadata file")),
-        _ => {}
-    }
-    v
-}
-
 fn run(cli: Cli) -> Result<(), Error> {
-    frictionmap::run::output::guard::set_force(cli.force);
-    for (path, what) in inputs(&cli.command) {
-        frictionmap::run::output::guard::input(&path, what);
-        // A table's metadata beside it is read too.
-        let meta = frictionmap::run::output::metadata_path(&path);
-        frictionmap::run::output::guard::input(&meta, "the metadata of an input table");
-    }
+    command::launch::register_inputs(&cli.command, cli.force);
     let force = cli.force;
     match cli.command {
         Command::Params { markdown } => terminal::print_stdout(if markdown {

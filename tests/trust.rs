@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{frictionmap, refused, scratch_dir, succeed};
+use common::{failed, frictionmap, refused, scratch_dir, succeed};
 use std::path::Path;
 
 const SCENARIO: &str = r#"
@@ -33,18 +33,6 @@ fn simulate(sc: &Path, out: &Path) -> std::process::Command {
     let mut c = frictionmap();
     c.args(["simulate", &s(sc), "--backend", "cpu", "--out", &s(out)]);
     c
-}
-
-/// Exit code 1 (a failure of the run, not of its input) and a message holding `needle`.
-fn failed(cmd: &mut std::process::Command, needle: &str) -> String {
-    let o = cmd.output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(1), "{cmd:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "{cmd:?}: message lacks {needle:?}: {err}"
-    );
-    err
 }
 
 #[test]

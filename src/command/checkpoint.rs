@@ -62,6 +62,14 @@ fn broken(path: &Path, why: impl std::fmt::Display) -> Error {
     ))
 }
 
+/// What a checkpoint is of: the run's content hash and, for a shard, which one.
+pub fn checkpoint_key(hash: &str, shard: Option<&crate::run::shard::ShardRecord>) -> String {
+    match shard {
+        Some(s) => format!("{hash}/shard-{}-of-{}", s.shard.index, s.shard.count),
+        None => hash.to_string(),
+    }
+}
+
 /// The largest `--batch-size`.
 pub const MAX_BATCH: usize = 1 << 20;
 
@@ -71,6 +79,24 @@ pub fn paths(out: &Path) -> (PathBuf, PathBuf) {
         out.with_extension("partial.csv"),
         out.with_extension("partial.json"),
     )
+}
+
+fn nothing_to_resume(state: &Path) -> Error {
+    Error::input(format!(
+        "--resume: nothing to resume, {} does not exist (a checkpointed run that was stopped leaves it); run without --resume",
+        state.display()
+    ))
+}
+
+/// Before planning a `--resume` into `out`: a run still writing it is named first (its
+/// checkpoint may not exist yet), then a missing checkpoint is refused.
+pub fn check_resumable(out: &Path) -> Result<(), Error> {
+    guard::lock(out, "--out")?;
+    let (_, state) = paths(out);
+    if std::fs::symlink_metadata(&state).is_err() {
+        return Err(nothing_to_resume(&state));
+    }
+    Ok(())
 }
 
 /// The checkpoint of a run into `out` with content hash `hash`: fresh, or (with `resume`) the
@@ -117,10 +143,7 @@ pub fn plan(out: &Path, hash: &str, batch: usize, resume: bool) -> Result<Checkp
             guard::claim(&state, "--batch-size: the checkpoint state")?;
             Ok(fresh)
         }
-        (None, true) => Err(Error::input(format!(
-            "--resume: nothing to resume, {} does not exist (a checkpointed run that was stopped leaves it); run without --resume",
-            state.display()
-        ))),
+        (None, true) => Err(nothing_to_resume(&state)),
         (Some(_), false) => Err(Error::input(format!(
             "an interrupted run into {} left a checkpoint ({}): add --resume to continue it, or remove {} and {} to start over",
             out.display(),

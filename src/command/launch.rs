@@ -2,7 +2,7 @@
 //! prepared and removed again if the run fails having made it, and a shard's `--shard` parsed
 //! with the specialisation that keeps its rows the unsharded run's.
 
-use super::args::{specialisation, BackendOpts, SpecialiseArg, StudyShardArgs};
+use super::args::{specialisation, BackendOpts, Command, SpecialiseArg, StudyShardArgs};
 use super::explore::Source;
 use super::terminal::{progress_bar, StudyProgress};
 use crate::error::Error;
@@ -10,7 +10,7 @@ use crate::run::output::file::remove_if_new_and_empty;
 use crate::run::output::prepare_dir;
 use crate::run::shard::Shard;
 use crate::run::Backend;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Runs `work` on a prepared `out_dir`; a folder this run created is removed again if it fails
 /// with nothing in it.
@@ -118,4 +118,61 @@ pub fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
     }
     eprintln!("backend: {}", backend.describe());
     Ok(backend)
+}
+
+/// The files a command reads, named as in its messages: no output of the run may be one of
+/// them ([`crate::run::output::guard`]). `merge` registers its shards itself, once it
+/// has found them in the folders it is given.
+fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
+    let mut v: Vec<(PathBuf, &'static str)> = Vec::new();
+    match command {
+        Command::Simulate {
+            scenario, params, ..
+        } => {
+            v.push((scenario.clone(), "the scenario"));
+            if let Some(p) = params {
+                v.push((p.clone(), "the --params table"));
+            }
+        }
+        Command::Map {
+            scenario, shards, ..
+        }
+        | Command::Sensitivity {
+            scenario, shards, ..
+        } => {
+            v.push((scenario.clone(), "the scenario"));
+            if let Some(f) = &shards.from_samples {
+                v.push((f.clone(), "the --from-samples table"));
+                // The metadata read with it: FILE.meta.json beside it (registered below with
+                // every input's), else the study's own in its folder (an unsharded study's
+                // table), as --from-samples reads them.
+                if !crate::run::output::metadata_path(f).exists() {
+                    for name in ["sensitivity.meta.json", "map.meta.json"] {
+                        v.push((
+                            f.with_file_name(name),
+                            "the metadata of the --from-samples table",
+                        ));
+                    }
+                }
+            }
+        }
+        Command::Optimise { scenario, .. } => v.push((scenario.clone(), "the scenario")),
+        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => {
+            v.push((csv.clone(), "the input table"))
+        }
+        Command::Rerun { meta, .. } => v.push((meta.clone(), "the metadata file")),
+        _ => {}
+    }
+    v
+}
+
+/// Registers every file `command` reads with the output rule (and its metadata beside it, which
+/// is read too), and whether `--force` was given: before anything is written.
+pub fn register_inputs(command: &Command, force: bool) {
+    crate::run::output::guard::set_force(force);
+    for (path, what) in inputs(command) {
+        crate::run::output::guard::input(&path, what);
+        let meta = crate::run::output::metadata_path(&path);
+        crate::run::output::guard::input(&meta, "the metadata of an input table");
+    }
 }

@@ -176,15 +176,7 @@ pub fn prepare(
         ));
     }
     if let (true, Some(path)) = (args.resume, args.out) {
-        // A run still writing it is said first: its checkpoint may not be there yet.
-        crate::run::output::guard::lock(path, "--out")?;
-        let (_, state) = super::checkpoint::paths(path);
-        if std::fs::symlink_metadata(&state).is_err() {
-            return Err(Error::input(format!(
-                "--resume: nothing to resume, {} does not exist (a checkpointed run that was stopped leaves it); run without --resume",
-                state.display()
-            )));
-        }
+        super::checkpoint::check_resumable(path)?;
     }
     // A finished run's table is not replaced by accident (hours of results): only with --force,
     // or continued with --resume. Checked (and locked) before the planning, with the output
@@ -325,7 +317,7 @@ pub fn prepare(
             }
             Some(super::checkpoint::plan(
                 path,
-                &checkpoint_key(&content_hash, shard.as_ref()),
+                &super::checkpoint::checkpoint_key(&content_hash, shard.as_ref()),
                 args.batch_size.unwrap_or(crate::run::STREAM_CHUNK),
                 args.resume,
             )?)
@@ -355,14 +347,6 @@ pub fn prepare(
         traces,
         out,
     })
-}
-
-/// What a checkpoint is of: the run's content hash and, for a shard, which one.
-fn checkpoint_key(hash: &str, shard: Option<&crate::run::shard::ShardRecord>) -> String {
-    match shard {
-        Some(s) => format!("{hash}/shard-{}-of-{}", s.shard.index, s.shard.count),
-        None => hash.to_string(),
-    }
 }
 
 /// What a finished run wrote.
@@ -489,7 +473,8 @@ pub fn run(
                     // The table builds up in the checkpoint instead of the temporary file,
                     // which goes unused; the instances of completed batches are not run again.
                     resumed_rows = cp.done_rows;
-                    let key = checkpoint_key(&plan.content_hash, plan.shard.as_ref());
+                    let key =
+                        super::checkpoint::checkpoint_key(&plan.content_hash, plan.shard.as_ref());
                     let first = plan.shard.as_ref().map_or(0, |s| s.range.start);
                     let mut rows = super::checkpoint::CheckpointRows::open(
                         &cp,
@@ -567,13 +552,8 @@ pub fn run(
                 let table = csv
                     .temp_path()
                     .map_or_else(|| shown.clone(), Path::to_path_buf);
-                let len = std::fs::metadata(&table)
-                    .map_err(|e| Error::io(&table, e))?
-                    .len();
-                let sha = crate::run::output::digest::file_sha256(&table)
+                crate::run::output::digest::record_file(&mut fields, &table)
                     .map_err(|e| Error::io(&table, e))?;
-                fields.insert("table_sha256".into(), sha.into());
-                fields.insert("table_bytes".into(), len.into());
                 let text = to_json(&fields);
                 meta.file()
                     .write_all(text.as_bytes())

@@ -212,15 +212,25 @@ pub fn succeed(cmd: &mut std::process::Command) -> String {
     err
 }
 
-/// Runs a command that must be refused as bad input: exit code 2 and a message holding
-/// `needle` (shown with the arguments if not); returns the standard error.
-pub fn refused(cmd: &mut std::process::Command, needle: &str) -> String {
+/// Runs a command that must fail at run time (exit 1: a file, the disk, an output another run
+/// holds) with a message holding `needle`; returns the standard error.
+pub fn failed(cmd: &mut std::process::Command, needle: &str) -> String {
+    exits_with(cmd, 1, needle)
+}
+
+fn exits_with(cmd: &mut std::process::Command, code: i32, needle: &str) -> String {
     let o = cmd.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{cmd:?}: {err}");
+    assert_eq!(o.status.code(), Some(code), "{cmd:?}: {err}");
     assert!(
         err.contains(needle),
         "{cmd:?}: message lacks {needle:?}: {err}"
     );
     err
+}
+
+/// Runs a command that must be refused as bad input: exit code 2 and a message holding
+/// `needle` (shown with the arguments if not); returns the standard error.
+pub fn refused(cmd: &mut std::process::Command, needle: &str) -> String {
+    exits_with(cmd, 2, needle)
 }

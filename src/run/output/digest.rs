@@ -60,8 +60,7 @@ impl Running {
 pub fn with_table_digest(meta: &[u8], table_sha256: &str, table_bytes: u64) -> Vec<u8> {
     match serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(meta) {
         Ok(mut m) => {
-            m.insert("table_sha256".into(), table_sha256.into());
-            m.insert("table_bytes".into(), table_bytes.into());
+            insert(&mut m, table_sha256, table_bytes);
             super::meta::to_json(&m).into_bytes()
         }
         Err(_) => meta.to_vec(),
@@ -98,6 +97,23 @@ pub fn verify_table(
         )));
     }
     Ok(())
+}
+
+/// Records a written table's checksum and length in its metadata fields (`table_sha256`,
+/// `table_bytes`), from the file's bytes.
+pub fn record_file(
+    fields: &mut serde_json::Map<String, serde_json::Value>,
+    path: &Path,
+) -> std::io::Result<()> {
+    let len = std::fs::metadata(path)?.len();
+    insert(fields, &file_sha256(path)?, len);
+    Ok(())
+}
+
+/// The two fields every table's metadata carries about its bytes.
+fn insert(fields: &mut serde_json::Map<String, serde_json::Value>, sha256: &str, bytes: u64) {
+    fields.insert("table_sha256".into(), sha256.into());
+    fields.insert("table_bytes".into(), bytes.into());
 }
 
 /// SHA-256 of a whole file.
