@@ -271,7 +271,6 @@ fn a_second_run_into_a_locked_output_is_refused_and_a_dead_holders_lock_is_taken
     assert!(first.wait().unwrap().success());
     assert!(!lock.exists(), "the lock file is removed at the end");
     // A lock file left by a process that died holds no lock: the next run takes it over.
-    std::fs::write(&lock, "999999999\n").unwrap();
     let quick = scenario(&dir);
     let out2 = dir.join("q.csv");
     std::fs::write(dir.join(".q.csv.lock"), "999999999\n").unwrap();
