@@ -147,7 +147,7 @@ impl Batch {
 }
 
 /// The modes that bound one instance's step, from its model.
-pub fn instance_modes(s: &InstanceSpec, c: &Coeffs) -> Vec<crate::model::Mode> {
+pub fn instance_modes(s: &InstanceSpec, c: &Coeffs) -> Vec<crate::model::ModeEntry> {
     match s.modes.model {
         ModelKind::QuarterCar => QuarterCar::modes(c, s.modes, &s.params),
         ModelKind::HydraulicDrive => HydraulicDrive::modes(c, s.modes, &s.params),

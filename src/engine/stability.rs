@@ -7,8 +7,8 @@
 // Comparisons are written `!(x >= limit)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::model::Mode;
-use crate::numerics::rk4::step_limit_along;
+use crate::model::{Mode, ModeEntry};
+use crate::numerics::rk4::{step_limit_along, step_limit_bounds, STABLE_STEPS};
 
 /// Fraction of RK4's stability limit a step may use.
 pub const MARGIN: f64 = 0.8;
@@ -31,14 +31,29 @@ pub struct StepLimit {
     pub mode: &'static str,
 }
 
-/// The binding mode of a list and the step it allows.
-pub fn step_limit(modes: &[Mode]) -> StepLimit {
+/// The binding mode of a list and the step it allows: the first mode of the smallest limit,
+/// exactly as if every mode were walked. The smallest upper bound on any known mode's walk
+/// ([`step_limit_bounds`]) is a ceiling on the answer: a mode whose lower bound, times the
+/// margin, is strictly above it is strictly above the smallest limit, so it is never the first
+/// smallest and is not walked; a deferred entry whose bound on |λ| puts every one of its modes
+/// there is not even computed. A study's instance typically walks two of its dozen modes.
+pub fn step_limit(entries: &[ModeEntry]) -> StepLimit {
+    let ceiling = entries
+        .iter()
+        .filter_map(|e| match e {
+            ModeEntry::Known(m) => Some(MARGIN * step_limit_bounds(m.re, m.im).1),
+            ModeEntry::Deferred { .. } => None,
+        })
+        .fold(f64::INFINITY, f64::min);
     let mut best = StepLimit {
         dt_max: f64::INFINITY,
         rate: 0.0,
         mode: "none",
     };
-    for m in modes {
+    let mut consider = |m: &Mode| {
+        if MARGIN * step_limit_bounds(m.re, m.im).0 > ceiling {
+            return;
+        }
         let h = MARGIN * step_limit_along_cached(m.re, m.im);
         // A mode that is not finite binds (h = 0 or NaN): the plan refuses it below DT_MIN.
         if !(h >= best.dt_max) {
@@ -47,6 +62,26 @@ pub fn step_limit(modes: &[Mode]) -> StepLimit {
                 rate: (m.re * m.re + m.im * m.im).sqrt(),
                 mode: m.name,
             };
+        }
+    };
+    for e in entries {
+        match e {
+            ModeEntry::Known(m) => consider(m),
+            ModeEntry::Deferred {
+                rate_bound,
+                compute,
+            } => {
+                // Every mode of the entry is real and negative with |λ| ≤ rate_bound, so its
+                // walk starts at least 239 grid steps of 0.01/rate_bound out (less 10⁻⁹ for
+                // rounding in the walk's own arithmetic).
+                let lowest = (STABLE_STEPS - 1) as f64 * (0.01 / rate_bound) * (1.0 - 1e-9);
+                if MARGIN * lowest > ceiling {
+                    continue;
+                }
+                for m in compute() {
+                    consider(&m);
+                }
+            }
         }
     }
     best
@@ -132,7 +167,10 @@ mod tests {
 
     #[test]
     fn a_non_finite_mode_binds() {
-        let l = step_limit(&[Mode::new("ok", -10.0, 0.0), Mode::new("bad", f64::NAN, 0.0)]);
+        let l = step_limit(&[
+            Mode::new("ok", -10.0, 0.0).into(),
+            Mode::new("bad", f64::NAN, 0.0).into(),
+        ]);
         assert_eq!(l.mode, "bad");
         assert_eq!(l.dt_max, 0.0);
     }

@@ -9,7 +9,7 @@ use super::metrics::{Metric, MetricValues, Status, N_METRICS};
 use super::modes::hydraulic_modes;
 use super::quarter_car::{pressures_out_of_bounds, Observables, State, N_STATES, PA, PS, Z, ZD};
 use super::road::{demand_phase_cos, demand_phase_sin, demand_sine};
-use super::{Forces, Mode, Model, Reduce};
+use super::{Forces, ModeEntry, Model, Reduce};
 use crate::params::ParamValues;
 
 /// Hydraulic drive alone, actuator blocked.
@@ -107,7 +107,7 @@ impl Model for HydraulicDrive {
     fn reference_pressure(_: &Coeffs, y0: &State) -> f64 {
         y0[PA]
     }
-    fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<Mode> {
+    fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<ModeEntry> {
         hydraulic_modes(c)
     }
     fn road_start(_: &Coeffs) {}

@@ -76,6 +76,36 @@ impl Mode {
     }
 }
 
+/// An entry of a model's list of modes: a mode, or modes on the closed negative real axis of
+/// |λ| at most `rate_bound` that cost a root solve and are computed only where that bound
+/// says they could bind ([`crate::engine::stability::step_limit`]).
+pub enum ModeEntry {
+    Known(Mode),
+    Deferred {
+        rate_bound: f64,
+        compute: Box<dyn Fn() -> Vec<Mode>>,
+    },
+}
+
+impl From<Mode> for ModeEntry {
+    fn from(m: Mode) -> ModeEntry {
+        ModeEntry::Known(m)
+    }
+}
+
+impl ModeEntry {
+    /// Every mode of the entries, each computed (tests, and messages that list them).
+    pub fn all(entries: &[ModeEntry]) -> Vec<Mode> {
+        entries
+            .iter()
+            .flat_map(|e| match e {
+                ModeEntry::Known(m) => vec![*m],
+                ModeEntry::Deferred { compute, .. } => compute(),
+            })
+            .collect()
+    }
+}
+
 /// One model, as both integrators see it. Every method is a function of one instance only.
 pub trait Model {
     /// The state vector.
@@ -105,7 +135,7 @@ pub trait Model {
     /// The pressure the sums are taken relative to (the initial P_A), so they stay small.
     fn reference_pressure(c: &Coeffs, y0: &Self::State) -> f64;
     /// The modes that bound the step (docs/model.md §3).
-    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode>;
+    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<ModeEntry>;
     /// The random roads' generators at t = 0.
     fn road_start(c: &Coeffs) -> Self::Roads;
     /// The step's inputs, advancing the generators (times only grow).

@@ -5,7 +5,7 @@
 use super::coeffs::Coeffs;
 use super::equilibrium::{bracketed_root, chamber_equilibrium};
 use super::hydraulics::{max_supply_pressure, orifice_flow, relief_flow, valve_areas};
-use super::Mode;
+use super::{Mode, ModeEntry};
 
 /// Eigenvalues of m s² + d s + k = 0 as (re, im).
 pub fn second_order_modes(m: f64, d: f64, k: f64) -> [(f64, f64); 2] {
@@ -45,25 +45,53 @@ fn pressure_modes(c: &Coeffs, z: f64) -> [f64; 2] {
     let j22 = -c.bv_s * (d1 + 1.0 / c.k_rv);
     let tr = j11 + j22;
     let det = j11 * j22 - j12 * j21;
-    // j12·j21 ≥ 0, so both eigenvalues are real.
+    // j12·j21 ≥ 0, so both eigenvalues are real; det = b_A·b_s·(d₁/k_rv + d₁d₃ + d₃/k_rv) ≥ 0,
+    // so both are ≤ 0. Cancellation in det could leave the smaller one a rounding error above
+    // zero, a mode no step is stable for: it is held at zero (no mode), as exact arithmetic
+    // gives, and as pressure_rate_bound takes for granted.
     let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
-    [0.5 * tr - disc, 0.5 * tr + disc]
+    [0.5 * tr - disc, (0.5 * tr + disc).min(0.0)]
 }
 
-/// The hydraulic drive's modes: the spool, and the pressures at the operating points.
-pub fn hydraulic_modes(c: &Coeffs) -> Vec<Mode> {
-    let mut modes = Vec::new();
+/// A bound on |λ| of both [`pressure_modes`] at spool position z from the valve's areas alone,
+/// without the equilibrium's root solves. Each orifice slope is largest at Δp = 0, where it is
+/// k·A/√p_tr ((½Δp² + p_tr²)/(Δp² + p_tr²)^{5/4} falls as Δp² grows); both eigenvalues are real
+/// and negative (det J ≥ 0, tr J < 0), so each |λ| ≤ |tr J| = b_A(d₁ + d₃) + b_s(d₁ + 1/k_rv).
+/// Infinite where p_tr = 0 (the slope has no bound); 10⁻⁶ above the exact bound for rounding.
+fn pressure_rate_bound(c: &Coeffs, z: f64) -> f64 {
+    let (a1, a3) = valve_areas(c, z);
+    let slope_max = |area: f64| c.orifice_k * area / c.p_tr.sqrt();
+    let (d1, d3) = (slope_max(a1), slope_max(a3));
+    let trace = c.bv_a * (d1 + d3) + c.bv_s * (d1 + 1.0 / c.k_rv);
+    if trace.is_finite() {
+        trace * (1.0 + 1e-6)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The hydraulic drive's modes: the spool, and the pressures at the operating points (each
+/// pair deferred behind [`pressure_rate_bound`]: their root solves were most of planning).
+pub fn hydraulic_modes(c: &Coeffs) -> Vec<ModeEntry> {
+    let mut modes: Vec<ModeEntry> = Vec::new();
     for (re, im) in second_order_modes(1.0, 2.0 * c.xi_v * c.w_n, c.w_n * c.w_n) {
-        modes.push(Mode::new("spool", re, im));
+        modes.push(Mode::new("spool", re, im).into());
     }
     for (name, z) in [
         ("actuator pressure at zero demand", -c.u),
         ("actuator pressure at valve null", 0.0),
         ("actuator pressure at full opening", c.u),
     ] {
-        for lam in pressure_modes(c, z) {
-            modes.push(Mode::new(name, lam, 0.0));
-        }
+        let c = *c;
+        modes.push(ModeEntry::Deferred {
+            rate_bound: pressure_rate_bound(&c, z),
+            compute: Box::new(move || {
+                pressure_modes(&c, z)
+                    .iter()
+                    .map(|&lam| Mode::new(name, lam, 0.0))
+                    .collect()
+            }),
+        });
     }
     modes
 }

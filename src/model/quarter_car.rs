@@ -10,7 +10,7 @@ use super::modes::{hydraulic_modes, second_order_modes};
 use super::random_road::{stage_index, stage_samples, track_start, Track};
 use super::road::road_input;
 use super::weighting::{vibration_dose_value, wk_modes, wk_output, wk_rates, WK_STATES};
-use super::{Forces, Mode, Model, Reduce};
+use super::{Forces, Mode, ModeEntry, Model, Reduce};
 use crate::params::ParamValues;
 
 /// State vector, shared with the hydraulic drive alone (unused entries stay 0):
@@ -216,28 +216,28 @@ impl Model for QuarterCar {
     fn reference_pressure(_: &Coeffs, y0: &State) -> f64 {
         y0[PA]
     }
-    fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<Mode> {
-        let mut modes = Vec::new();
+    fn modes(c: &Coeffs, _: Modes, _: &ParamValues) -> Vec<ModeEntry> {
+        let mut modes: Vec<ModeEntry> = Vec::new();
         // With the bump stops engaged the suspension is k_s + k_bs stiff: the step must hold
         // there too.
         let k_suspension = c.k_s + c.k_bs;
         for (re, im) in second_order_modes(c.m1, c.c, k_suspension) {
-            modes.push(Mode::new("body bounce", re, im));
+            modes.push(Mode::new("body bounce", re, im).into());
         }
         for (re, im) in second_order_modes(c.m2, c.c, k_suspension + c.k_t) {
-            modes.push(Mode::new("wheel hop", re, im));
+            modes.push(Mode::new("wheel hop", re, im).into());
         }
         let balance = c.control == Control::Balance as u32;
         if balance {
             // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
             let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);
             let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
-            modes.push(Mode::new("friction slope", -slope / m_rel, 0.0));
+            modes.push(Mode::new("friction slope", -slope / m_rel, 0.0).into());
         }
         if balance {
             modes.extend(hydraulic_modes(c));
         }
-        modes.extend(wk_modes());
+        modes.extend(wk_modes().into_iter().map(ModeEntry::from));
         modes
     }
     fn road_start(c: &Coeffs) -> Track {

@@ -20,7 +20,7 @@ use super::quarter_car::pressures_out_of_bounds;
 use super::random_road::{stage_index, stage_samples, track_start, Track};
 use super::road::{bump_steps_in, road_phase_rate};
 use super::weighting::{vibration_dose_value, wk_modes, wk_output, wk_rates, WK_STATES};
-use super::{Forces, Mode, Model, Reduce};
+use super::{Forces, Mode, ModeEntry, Model, Reduce};
 use crate::numerics::phase;
 use crate::params::{Param, ParamValues};
 
@@ -492,7 +492,7 @@ impl Model for FullCar {
     /// The eigenvalues of the linear vehicle's state matrix [[0, I], [−M⁻¹PᵀKP, −M⁻¹PᵀCP]]
     /// (nalgebra), the friction slope of each friction corner acting on that corner's
     /// working-space inverse mass (W M⁻¹ Wᵀ)ᵢᵢ, the road filter and the hydraulics.
-    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<Mode> {
+    fn modes(c: &Coeffs, modes: Modes, p: &ParamValues) -> Vec<ModeEntry> {
         use nalgebra::SMatrix;
         // With the bump stops engaged each suspension is k_s + k_bs stiff: the step must hold
         // there too.
@@ -511,10 +511,10 @@ impl Model for FullCar {
                 a[(7 + i, 7 + j)] = ac[(i, j)];
             }
         }
-        let mut out: Vec<Mode> = a
+        let mut out: Vec<ModeEntry> = a
             .complex_eigenvalues()
             .iter()
-            .map(|l| Mode::new("vehicle", l.re, l.im))
+            .map(|l| Mode::new("vehicle", l.re, l.im).into())
             .collect();
         let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
         for i in 0..4 {
@@ -522,13 +522,13 @@ impl Model for FullCar {
                 let inv_mass: f64 = (0..7)
                     .map(|j| (m.p[(i, j)] - m.p[(i + 4, j)]).powi(2) * minv[(j, j)])
                     .sum();
-                out.push(Mode::new("friction slope", -slope * inv_mass, 0.0));
+                out.push(Mode::new("friction slope", -slope * inv_mass, 0.0).into());
             }
         }
         if c.friction_mask != 0 {
             out.extend(hydraulic_modes(c));
         }
-        out.extend(wk_modes());
+        out.extend(wk_modes().into_iter().map(ModeEntry::from));
         out
     }
     fn road_start(c: &Coeffs) -> [Track; 4] {

@@ -64,7 +64,27 @@ fn amplification(re: f64, im: f64) -> f64 {
 /// Walk steps (of |hλ| = 0.01) that are stable on every ray of the closed left half-plane:
 /// |hλ| ≤ 2.4, inside the nearest point of RK4's stability boundary there (2.616, at 122°;
 /// the test `every_left_ray_is_stable_inside_the_start_of_the_walk` checks it on 3 600 rays).
-const STABLE_STEPS: usize = 240;
+pub const STABLE_STEPS: usize = 240;
+
+/// The walk's grid along the ray of λ (|λ| = `mag`): its spacing and its first point.
+fn walk_grid(re: f64, mag: f64) -> (f64, usize) {
+    (0.01 / mag, if re <= 0.0 { STABLE_STEPS } else { 1 })
+}
+
+/// Bounds on what [`step_limit_along`] returns for λ = re + j·im, without walking: the walk
+/// starts at its first grid point less one, only moves its lower end up, and stops at the 400th
+/// point, so its answer lies in `[(first − 1)·step, 400·step]` as computed here with the walk's
+/// own arithmetic. For the left half-plane the two are 239 and 400 grid steps, a factor 1.67:
+/// a mode whose lower bound is above another mode's upper bound can never bind.
+pub fn step_limit_bounds(re: f64, im: f64) -> (f64, f64) {
+    let mag = (re * re + im * im).sqrt();
+    if mag == 0.0 || !mag.is_finite() {
+        let h = if mag == 0.0 { f64::INFINITY } else { 0.0 };
+        return (h, h);
+    }
+    let (step, first) = walk_grid(re, mag);
+    ((first - 1) as f64 * step, 400.0 * step)
+}
 
 /// Largest h with |R(hλ)| ≤ 1 along the ray of λ = re + j·im (re ≤ 0); on the negative real
 /// axis |λ|h ≤ 2.785.
@@ -78,8 +98,7 @@ pub fn step_limit_along(re: f64, im: f64) -> f64 {
     // point, at 122°; STABLE_RADIUS keeps a margin), so the walk starts there: the same grid
     // points and the same answer, with a fifth of the evaluations. A ray into the right
     // half-plane is unstable from the start and is walked from the origin.
-    let step = 0.01 / mag;
-    let first = if re <= 0.0 { STABLE_STEPS } else { 1 };
+    let (step, first) = walk_grid(re, mag);
     let mut lo = (first - 1) as f64 * step;
     let mut hi = 0.0;
     for i in first..=400 {
@@ -95,6 +114,11 @@ pub fn step_limit_along(re: f64, im: f64) -> f64 {
     }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
+        if mid == lo || mid == hi {
+            // lo and hi are neighbouring numbers: every further halving gives one of them back
+            // and changes nothing (lo stays stable, hi unstable).
+            break;
+        }
         if amplification(mid * re, mid * im) > 1.0 + 1e-12 {
             hi = mid;
         } else {
