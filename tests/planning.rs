@@ -2,6 +2,9 @@
 //! walked; a shard plans only its own part and that part is the slice of the whole plan; a
 //! run stays inside a memory cap far below what holding every instance would take.
 
+// `!(x >= limit)` as the planner writes it: a NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod common;
 
 use frictionmap::engine::batch::{instance_modes, InstanceSpec};
