@@ -476,7 +476,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 );
             }
             let backend = open_backend(backend)?;
-            eprintln!("{}", plan_line(&plan.cost, &backend));
+            eprintln!(
+                "{}",
+                plan_line(&plan.cost.at_batch(plan.batch(&backend)), &backend)
+            );
             let bar = progress_bar(plan.cost.instance_steps);
             if let Some(cp) = &plan.checkpoint {
                 if cp.done_rows > 0 {

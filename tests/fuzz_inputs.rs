@@ -116,7 +116,7 @@ fn plan(text: &str, params: Option<&Path>) -> Result<Cost, Error> {
     if job.instances.len() > 5_000 {
         return Err(Error::input("too large to cost here"));
     }
-    choose_step(&job).map(|p| p.cost)
+    choose_step(&job, 1 << 15).map(|p| p.cost)
 }
 
 fn shipped_scenarios() -> Vec<(String, String)> {

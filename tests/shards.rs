@@ -1,5 +1,5 @@
 //! Shards (`simulate --shard K/N`) and `merge`: four shards merged are the unsharded table byte
-//! for byte, on the CPU reference and on the GPU; the split follows the work; the batch
+//! for byte, on the CPU reference and on the GPU; the split follows the estimated work; the batch
 //! systems' variables name the shard; a missing, duplicate, foreign or mixed-backend shard is
 //! refused with a message naming it.
 
@@ -84,9 +84,10 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
         // Every shard carries the whole run's content hash; the ranges tile the run.
         let hash = meta(&whole)["content_hash"].clone();
         let mut next = 0;
-        // Each shard's work: its rows' steps, duration/dt (the partition's measure), where a
-        // row does not repeat an earlier one (the passive car does not read μ, so it is
-        // computed once per road frequency).
+        // Each shard's estimated work, the partition's measure (planned without choosing any
+        // step, so that a shard plans only its own part): a row's steps at the largest step,
+        // duration/DT_MAX, where it does not repeat an earlier one (the passive car does not
+        // read μ, so it is computed once per road frequency).
         let mut work = Vec::new();
         let mut seen = std::collections::HashSet::new();
         let mut largest: f64 = 0.0;
@@ -106,8 +107,10 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
                     let x = x.unwrap();
                     let mu = if &x[icase] == "passive" { "" } else { &x[imu] };
                     let key = format!("{}/{}/{mu}", &x[icase], &x[if0]);
+                    // Each row ran at its own step, at most DT_MAX.
+                    assert!(x[idt].parse::<f64>().unwrap() <= 1e-4);
                     if seen.insert(key) {
-                        3.0 / x[idt].parse::<f64>().unwrap()
+                        3.0 / 1e-4
                     } else {
                         0.0
                     }
@@ -117,9 +120,9 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
             work.push(rows.iter().sum::<f64>());
         }
         assert_eq!(next, 30);
-        // Balanced by work: the 15 friction-damper instances take three times the passive
-        // car's steps, so the shards' instance counts differ while their work stays within
-        // one instance's of a quarter each.
+        // Balanced by estimated work: the 12 passive rows that repeat an earlier one weigh
+        // nothing, so the shards' instance counts differ while their work stays within one
+        // instance's of a quarter each.
         let total: f64 = work.iter().sum();
         for w in &work {
             assert!(

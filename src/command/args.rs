@@ -100,8 +100,9 @@ pub struct ObjectiveArgs {
 /// A study split over the tasks of an array job, or analysed from their merged rows.
 #[derive(clap::Args, Clone)]
 pub struct StudyShardArgs {
-    /// Evaluate only shard K of N of the study's points (0 ≤ K < N): contiguous parts balanced
-    /// by work, decided from the scenario and the settings alone. Writes only this shard's
+    /// Evaluate only shard K of N of the study's points (0 ≤ K < N): contiguous parts of equal
+    /// counts, decided from the scenario and the settings alone (only this shard's points are
+    /// planned). Writes only this shard's
     /// rows (sensitivity: samples.csv with samples.meta.json; map: map.csv with map.meta.json)
     /// to --out-dir; join the shards' tables with `frictionmap merge`, then analyse once with
     /// --from-samples. `auto` and `auto/N` as for simulate (Slurm, Kubernetes).
@@ -192,8 +193,9 @@ pub enum Command {
         )]
         trace_every: u64,
         /// Run only shard K of N of the instances (0 ≤ K < N): contiguous parts balanced by
-        /// work (instance-steps), decided from the scenario alone, for the tasks of an array
-        /// job; join the tables with `frictionmap merge`. `auto` takes K and N from a Slurm
+        /// estimated work (steps at the largest step times the model's cost; repeats of an
+        /// earlier instance count nothing), decided from the scenario alone without planning
+        /// the other shards, for the tasks of an array job; join the tables with `frictionmap merge`. `auto` takes K and N from a Slurm
         /// array task (SLURM_ARRAY_TASK_ID, _MIN, _MAX or _COUNT), `auto/N` K from a
         /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Needs --out.
         #[arg(long, value_name = "K/N")]

@@ -11,7 +11,7 @@ use crate::params::Param;
 use crate::run::output::{csv::write_error, meta::to_json};
 use crate::run::output::{metadata_path, run_metadata, OutputFile, ResultWriter, RunRecord};
 use crate::run::replicates::ReplicateWriter;
-use crate::run::{choose_step, run_streaming, Backend, Job, StreamSummary};
+use crate::run::{run_streaming, Backend, Job, StreamSummary};
 use crate::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -20,10 +20,12 @@ use std::path::{Path, PathBuf};
 pub struct SimulatePlan {
     pub scenario: Scenario,
     pub job: Job,
-    /// The steps and the cost of the whole plan, known before anything runs.
+    /// The steps and the cost of what this process runs (a shard's part, less the rows a
+    /// checkpoint holds), known before anything runs.
     pub cost: Cost,
-    /// Each instance's step, in run order.
+    /// Each planned instance's step, in run order, from instance `planned_from` of the job.
     pub steps: Vec<f64>,
+    pub planned_from: usize,
     /// A remark on the input (kept in the metadata too).
     pub note: Option<String>,
     /// Road realisations per instance (`--seeds`; 1 without).
@@ -116,9 +118,13 @@ fn streamed_option(args: &SimulateArgs, what: &str, why: &str) -> Result<(), Err
     }
 }
 
-/// Instances from which costing a plan takes long enough (seconds) that the caller is told
-/// first.
-pub const LARGE_PLAN: usize = 100_000;
+/// Instances from which planning may take a second (5 µs an instance on two cores for the
+/// quarter car, more for the seven-DOF car), so that the caller says so first.
+pub const LARGE_PLAN: usize = 20_000;
+
+/// The batch a plan is costed at before the backend is open (the CPU's and a software
+/// adapter's [`crate::run::default_batch`]); [`SimulatePlan::batch`] gives the backend's own.
+const NOMINAL_BATCH: usize = 1 << 15;
 
 /// The per-seed table beside a result file: `results.csv` → `results.seeds.csv`.
 pub fn per_seed_path(csv_path: &Path) -> PathBuf {
@@ -201,9 +207,6 @@ pub fn prepare(
         };
         job = crate::run::replicates::replicate(job, n, varies.as_deref())?;
     }
-    if job.instances.len() >= LARGE_PLAN {
-        large(job.instances.len());
-    }
     let out = match args.out {
         None => None,
         Some(path) => {
@@ -269,10 +272,12 @@ pub fn prepare(
             "--trace writes FILE.trace.csv beside the results: give --out FILE.csv",
         ));
     }
-    let crate::run::Plan { cost, steps } = choose_step(&job)?;
-    let (work, content_hash) = crate::run::shard::work_and_hash(&job, &steps)?;
-    let (job, cost, steps, shard) = match args.shard {
-        None => (job, cost, steps, None),
+    // One pass over the whole run that chooses no step: the content hash (the same for every
+    // shard) and each instance's estimated work, which places this shard's part. Then only
+    // this task's instances are planned: its shard, less what a checkpoint already holds.
+    let (work, content_hash) = crate::run::shard::work_and_hash(&job)?;
+    let (job, shard) = match args.shard {
+        None => (job, None),
         Some(shard) => {
             let range = shard.range(&work);
             let record = crate::run::shard::ShardRecord {
@@ -290,23 +295,17 @@ pub fn prepare(
             let part = crate::run::Job {
                 instances: Box::new(crate::run::shard::ShardSource {
                     inner: instances,
-                    range: range.clone(),
+                    range,
                 }),
                 timing,
                 columns,
                 sample,
                 warnings,
             };
-            // Each instance's step is its own: the shard's are the whole run's, costed anew.
-            let cost = if range.is_empty() {
-                Cost::none()
-            } else {
-                choose_step(&part)?.cost
-            };
-            (part, cost, steps[range].to_vec(), Some(record))
+            (part, Some(record))
         }
     };
-    let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;
+    drop(work);
     let checkpoint = match (args.out, args.batch_size.is_some() || args.resume) {
         (Some(path), true) => {
             if !out.as_ref().is_some_and(|o| o.csv.is_regular()) {
@@ -324,6 +323,21 @@ pub fn prepare(
         }
         _ => None,
     };
+    let n = job.instances.len();
+    let planned_from = checkpoint.as_ref().map_or(0, |cp| cp.done_rows.min(n));
+    let batch = checkpoint.as_ref().map(|cp| cp.batch);
+    let (cost, steps) = if planned_from == n {
+        (Cost::none(), Vec::new())
+    } else {
+        if n - planned_from >= LARGE_PLAN {
+            large(n - planned_from);
+        }
+        let plan =
+            crate::run::choose_step_in(&job, planned_from..n, batch.unwrap_or(NOMINAL_BATCH))?;
+        (plan.cost, plan.steps)
+    };
+    // Traces run without shards and checkpoints, so their steps are the whole job's.
+    let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;
     let explicit = |p: crate::params::Param| {
         sc.overridden.contains(&p)
             || job.columns.params.contains(&p)
@@ -338,6 +352,7 @@ pub fn prepare(
         job,
         cost,
         steps,
+        planned_from,
         note,
         seeds: args.seeds.unwrap_or(1),
         parquet: args.parquet,
@@ -347,6 +362,15 @@ pub fn prepare(
         traces,
         out,
     })
+}
+
+impl SimulatePlan {
+    /// Instances per streamed batch on `backend`: the checkpoint's, else the device's own.
+    pub fn batch(&self, backend: &Backend) -> usize {
+        self.checkpoint
+            .as_ref()
+            .map_or_else(|| crate::run::default_batch(backend), |cp| cp.batch)
+    }
 }
 
 /// What a finished run wrote.
@@ -500,7 +524,7 @@ pub fn run(
                     };
                     let mut summary = crate::run::run_streaming_in(
                         &rest,
-                        &plan.steps[cp.done_rows.min(n)..],
+                        &plan.steps,
                         backend,
                         &mut rows,
                         progress,

@@ -65,6 +65,8 @@ pub struct Cost {
     pub ring_len: u64,
     /// Bytes the engine holds at once (host and device, the largest streamed batch).
     pub peak_bytes: u64,
+    /// Bytes one instance of a streamed batch takes (the largest of the plan's instances).
+    pub instance_bytes: u64,
 }
 
 /// The cost of one step of a model relative to one step of the quarter car, measured on the
@@ -89,6 +91,7 @@ impl Cost {
             work: 0.0,
             ring_len: 0,
             peak_bytes: 0,
+            instance_bytes: 0,
         }
     }
 
@@ -117,7 +120,17 @@ impl Cost {
             work: self.work + other.work,
             ring_len: self.ring_len.max(other.ring_len),
             peak_bytes: self.peak_bytes.max(other.peak_bytes),
+            instance_bytes: self.instance_bytes.max(other.instance_bytes),
         })
+    }
+
+    /// The same plan streamed in batches of `batch` instances (at most the plan's own).
+    pub fn at_batch(&self, batch: usize) -> Cost {
+        let batch = (batch as u64).clamp(1, self.instances.max(1));
+        Cost {
+            peak_bytes: self.instance_bytes.saturating_mul(batch),
+            ..self.clone()
+        }
     }
 
     /// Seconds the plan takes at `rate` quarter-car instance-steps per second.
@@ -185,13 +198,14 @@ pub fn cost(
         .map(|s| s.modes.model)
         .unwrap_or(ModelKind::QuarterCar);
     let per = bytes_per_instance(model, ring_len);
-    let peak_bytes = per.saturating_mul(batch.min(instances.len()).max(1) as u64);
+    // A streamed batch of `batch` instances at once, whichever chunk of the plan this is.
+    let peak_bytes = per.saturating_mul(batch.max(1) as u64);
     if peak_bytes > memory_limit {
         return Err(Error::input(format!(
             "the run needs about {:.1} GiB at once ({} instances per batch × {:.1} KiB, rings of {ring_len} samples), \
              more than the {:.1} GiB available; raise dt, shorten friction_delay or run fewer instances",
             peak_bytes as f64 / (1u64 << 30) as f64,
-            batch.min(instances.len()),
+            batch,
             per as f64 / 1024.0,
             memory_limit as f64 / (1u64 << 30) as f64
         )));
@@ -204,6 +218,7 @@ pub fn cost(
         work,
         ring_len,
         peak_bytes,
+        instance_bytes: per,
     })
 }
 

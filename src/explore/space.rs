@@ -24,6 +24,32 @@ pub fn points_from_unit(
         .collect()
 }
 
+/// The run of a `[design]` over the `[space]`: its unit-cube points, kept as coordinates and
+/// mapped point by point as the run reaches them (every point is checked first).
+pub fn design_job(scenario: &Scenario, d: &DesignSpec) -> Result<Job, Error> {
+    let unit = design_unit(scenario, d)?;
+    let mut flat = Vec::with_capacity(unit.len() * scenario.space.len());
+    for (i, u) in unit.into_iter().enumerate() {
+        let p = points_from_unit(scenario, &scenario.space, std::slice::from_ref(&u));
+        check_consistency(&p[0]).map_err(|e| e.context(format!("design point {i}")))?;
+        flat.extend(u);
+    }
+    Ok(scenario.job_at_unit(scenario.space.clone(), flat))
+}
+
+/// A `[design]`'s points in the unit cube (its size was checked when it was parsed).
+fn design_unit(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<Vec<f64>>, Error> {
+    let dims = scenario.space.len();
+    Ok(match d.method {
+        DesignMethod::Grid => design::grid(d.samples, dims)
+            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
+        DesignMethod::Random => design::random(d.samples, dims, d.seed),
+        DesignMethod::Lhs => design::lhs(d.samples, dims, d.seed),
+        DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)
+            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
+    })
+}
+
 /// The points of a `[design]` over the `[space]` (its size was checked when it was parsed).
 pub fn design_points(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<ParamValues>, Error> {
     let dims = scenario.space.len();
@@ -49,7 +75,7 @@ pub fn simulate_job(
     params_csv: Option<&std::path::Path>,
 ) -> Result<Job, Error> {
     match (&scenario.design, params_csv) {
-        (Some(d), None) => Ok(scenario.job_at(design_points(scenario, d)?, vec![])),
+        (Some(d), None) => design_job(scenario, d),
         _ => scenario.job(params_csv),
     }
 }

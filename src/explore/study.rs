@@ -532,24 +532,37 @@ pub(crate) fn rows_under_header<'a>(
 }
 
 /// The instances that evaluate `runs` (every run of the first case, then every run of the
-/// baseline), each checked, with their steps; an error names the point, `per_point` runs
-/// standing for one.
+/// baseline), each checked, with their steps; an error names the point (numbered from
+/// `first_point`), `per_point` runs standing for one.
 pub(crate) fn checked_instances(
     scenario: &Scenario,
     objective: &Objective,
     runs: &[ParamValues],
     per_point: usize,
+    first_point: usize,
 ) -> Result<(Vec<InstanceSpec>, Vec<f64>), Error> {
     let all = objective.instances(scenario, runs);
     for (i, inst) in all.iter().enumerate() {
-        crate::scenario::check_consistency(&inst.params)
-            .map_err(|e| e.context(format!("point {}", (i % runs.len().max(1)) / per_point)))?;
+        crate::scenario::check_consistency(&inst.params).map_err(|e| {
+            e.context(format!(
+                "point {}",
+                first_point + (i % runs.len().max(1)) / per_point
+            ))
+        })?;
     }
     let steps = choose_steps(&all, &scenario.timing)?;
     Ok((all, steps))
 }
 
-/// [`evaluate`] at one seed per point.
+/// Points of a study per engine batch on `backend`: a batch of the device's size
+/// ([`crate::run::default_batch`]) over the objective's cases, at most [`POINTS_PER_BATCH`].
+fn points_per_batch(backend: &Backend, cases: usize) -> usize {
+    (crate::run::default_batch(backend) / cases.max(1)).clamp(1, POINTS_PER_BATCH)
+}
+
+/// [`evaluate`] at one seed per point: planned batch by batch (its instances made, checked,
+/// given their steps and costed, then dropped: only the steps are kept), the plan reported,
+/// then run batch by batch from the same points.
 fn evaluate_points(
     scenario: &Scenario,
     objective: &Objective,
@@ -558,58 +571,40 @@ fn evaluate_points(
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
     let n_cases = objective.cases().len();
-    let (all, steps) = checked_instances(scenario, objective, points, 1)?;
-    // Cost the plan, batch by batch, before anything runs. `all` holds every point of the
-    // first case, then every point of the baseline; a batch takes the same points of each.
     let memory = crate::engine::plan::available_memory();
     let n = points.len();
-    let per_batch = POINTS_PER_BATCH * n_cases;
-    let batch_of = |start: usize, end: usize| -> Vec<usize> {
-        (0..n_cases)
-            .flat_map(|c| (c * n + start)..(c * n + end))
-            .collect()
-    };
+    let per_batch = points_per_batch(backend, n_cases);
     let mut cost = crate::engine::plan::Cost::none();
-    for start in (0..n).step_by(POINTS_PER_BATCH) {
-        let end = (start + POINTS_PER_BATCH).min(n);
-        let idx = batch_of(start, end);
-        let instances: Vec<InstanceSpec> = idx.iter().map(|&i| all[i].clone()).collect();
-        let batch_steps: Vec<f64> = idx.iter().map(|&i| steps[i]).collect();
+    let mut batch_steps: Vec<Vec<f64>> = Vec::new();
+    for (b, chunk) in points.chunks(per_batch).enumerate() {
+        let (instances, steps) = checked_instances(scenario, objective, chunk, 1, b * per_batch)?;
         cost = cost.then(crate::run::cost_at_steps(
             &instances,
-            &batch_steps,
+            &steps,
             &scenario.timing,
-            per_batch,
+            per_batch * n_cases,
             memory,
         )?)?;
+        batch_steps.push(steps);
     }
-    drop(all);
+    let cost = cost.at_batch(per_batch * n_cases);
     progress.planned(&cost);
+    let all_steps = || batch_steps.iter().flatten().copied();
     let mut out = Vec::with_capacity(n);
     let mut stats = RunStats {
         dt: (
-            steps.iter().copied().fold(f64::INFINITY, f64::min),
-            steps.iter().copied().fold(0.0, f64::max),
+            all_steps().fold(f64::INFINITY, f64::min),
+            all_steps().fold(0.0, f64::max),
         ),
-        instances: steps.len(),
+        instances: all_steps().count(),
         computed: 0,
         instance_steps: 0,
         wall_seconds: 0.0,
     };
-    for (b, chunk) in points.chunks(POINTS_PER_BATCH).enumerate() {
-        let start = b * POINTS_PER_BATCH;
+    for (chunk, batch_steps) in points.chunks(per_batch).zip(&batch_steps) {
         let instances = objective.instances(scenario, chunk);
-        let batch_steps: Vec<f64> = batch_of(start, start + chunk.len())
-            .iter()
-            .map(|&i| steps[i])
-            .collect();
-        let run = crate::run::run_instances(
-            &instances,
-            &batch_steps,
-            &scenario.timing,
-            backend,
-            &|_| {},
-        )?;
+        let run =
+            crate::run::run_instances(&instances, batch_steps, &scenario.timing, backend, &|_| {})?;
         stats.computed += run.computed;
         stats.instance_steps += run.instance_steps;
         stats.wall_seconds += run.wall_seconds;

@@ -15,6 +15,7 @@ pub mod threads;
 pub use backend::{Backend, BackendChoice, Precision};
 pub use progress::Progress;
 pub use simulate::{
-    choose_step, cost_at_steps, run_batch, run_instances, run_streaming, run_streaming_in,
-    GroupedOutput, InstanceSource, Job, Plan, RunOutput, StreamSummary, STREAM_CHUNK,
+    choose_step, choose_step_in, cost_at_steps, default_batch, run_batch, run_instances,
+    run_streaming, run_streaming_in, GroupedOutput, InstanceSource, Job, Plan, RunOutput,
+    StreamSummary, STREAM_CHUNK,
 };

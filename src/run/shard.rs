@@ -1,12 +1,13 @@
 //! Shards: one run's instances split into N contiguous parts, one per task of a batch system's
-//! array job (a Slurm job array, a Kubernetes Indexed Job), balanced by work (instance-steps
-//! weighted by the model's step cost), decided from the scenario alone; and the content hash
+//! array job (a Slurm job array, a Kubernetes Indexed Job), balanced by estimated work (steps
+//! at the largest step weighted by the model's step cost), decided from the scenario alone
+//! without choosing any step; and the content hash
 //! that tells `merge` the shards belong together.
 //!
 //! Contiguous ranges keep the run order: the shards' tables, concatenated in shard order, are
 //! the unsharded table row for row (each row is a function of its instance alone).
 
-use super::simulate::{Job, STREAM_CHUNK};
+use super::simulate::{Job, PLAN_CHUNK};
 use crate::engine::batch::InstanceSpec;
 use crate::engine::plan::relative_step_cost;
 use crate::error::Error;
@@ -194,45 +195,85 @@ pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
     out
 }
 
-/// Each instance's work: its steps (to the end of its window) times its model's relative step
-/// cost, or nothing where an earlier instance of the run (`seen`, digests of the computed keys
-/// so far, [`InstanceSpec::computed_key`]) decides its result: the engine computes equal instances once (a study's
-/// baseline that does not read the studied parameters is one instance, not one per point).
+/// Each instance's estimated work, from the instance alone (no step is chosen for it): its
+/// steps to the end of its window at the largest step it may take (the fixed step, else
+/// [`DT_MAX`]) times its model's relative step cost, or nothing where an earlier instance of
+/// the run (`seen`, digests of the keys so far, [`InstanceSpec::computed_key`] without the step,
+/// which under `auto` is a function of the instance) decides its result: the engine computes
+/// equal instances once (a baseline that does not read the swept parameters is one instance,
+/// not one per point). Under `auto` a stiff instance takes more steps than this says: the
+/// estimate only balances shards, it never changes a row.
 pub fn instance_work(
     instances: &[InstanceSpec],
-    steps: &[f64],
     timing: &crate::engine::batch::Timing,
-    seen: &mut std::collections::HashSet<u128>,
+    seen: &mut SeenKeys,
 ) -> Vec<f64> {
-    instances
-        .iter()
-        .zip(steps)
-        .map(|(s, &dt)| {
-            if !seen.insert(key_digest(&s.computed_key(dt))) {
-                return 0.0;
-            }
+    use rayon::prelude::*;
+    let dt = largest_step(timing);
+    let each: Vec<(u128, f64)> = instances
+        .par_iter()
+        .map(|s| {
             let (_, k_end) =
                 metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
-            k_end as f64 * relative_step_cost(s.modes.model)
+            (
+                key_digest(&s.computed_key(0.0)),
+                k_end as f64 * relative_step_cost(s.modes.model),
+            )
         })
+        .collect();
+    each.into_iter()
+        .map(|(key, w)| if seen.insert(key) { w } else { 0.0 })
         .collect()
 }
 
-/// A 128-bit digest of a computed key: what a run's shard balance remembers of each instance
-/// (16 bytes, where the key is some fifty words). Two keys share a digest with odds near
-/// 2⁻¹²⁸ per pair, and then only the balance of the shards is affected, never a row.
-pub fn key_digest(key: &[u64]) -> u128 {
-    use std::hash::{Hash, Hasher};
-    let half = |salt: u64| {
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        salt.hash(&mut h);
-        key.hash(&mut h);
-        h.finish() as u128
-    };
-    half(0) << 64 | half(1)
+/// The digests of the computed keys seen so far in a run ([`key_digest`]): already
+/// well-mixed numbers, so the set takes their low word as its hash.
+pub type SeenKeys = std::collections::HashSet<u128, std::hash::BuildHasherDefault<DigestHasher>>;
+
+/// The hasher of [`SeenKeys`]: the low 64 bits of a digest.
+#[derive(Default)]
+pub struct DigestHasher(u64);
+
+impl std::hash::Hasher for DigestHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = self.0.rotate_left(8) ^ b as u64;
+        }
+    }
+    fn write_u128(&mut self, v: u128) {
+        self.0 = v as u64;
+    }
 }
 
-/// A run's content hash: 64-bit FNV-1a over what it computes, fed in order.
+/// The largest step an instance of `timing` may take: the fixed one, else [`DT_MAX`].
+fn largest_step(timing: &crate::engine::batch::Timing) -> f64 {
+    match timing.step {
+        crate::engine::batch::StepChoice::Fixed(dt) => dt,
+        crate::engine::batch::StepChoice::Auto => crate::engine::stability::DT_MAX,
+    }
+}
+
+/// A 128-bit digest of a computed key: what a run's shard balance remembers of each instance
+/// (16 bytes, where the key is some seventy words). Two keys share a digest with odds near
+/// 2⁻¹²⁸ per pair, and then only the balance of the shards is affected, never a row.
+pub fn key_digest(key: &[u64]) -> u128 {
+    let half = |salt: u64| {
+        let mut h = ContentHash(0xcbf2_9ce4_8422_2325 ^ salt);
+        for &w in key {
+            h.word(w);
+        }
+        h.0 as u128
+    };
+    half(0) << 64 | half(0x9e37_79b9_7f4a_7c15)
+}
+
+/// A run's content hash, fed in order one 64-bit word at a time: FNV-1a's multiply on the
+/// whole word, then the high half folded into the low (so that every bit reaches every
+/// other), a multiply and a shift per word where byte-wise FNV took eight (hashing every
+/// instance of a million-instance run is then a fraction of a second).
 pub struct ContentHash(u64);
 
 impl ContentHash {
@@ -242,36 +283,50 @@ impl ContentHash {
         h.bytes(env!("CARGO_PKG_VERSION").as_bytes());
         h
     }
+    pub fn word(&mut self, w: u64) {
+        self.0 = (self.0 ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+        self.0 ^= self.0 >> 29;
+    }
+    /// Bytes, eight to a word (the last one zero-padded); their count first, so that no two
+    /// sequences of byte strings feed the same words.
     pub fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        self.word(b.len() as u64);
+        for chunk in b.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..chunk.len()].copy_from_slice(chunk);
+            self.word(u64::from_le_bytes(w));
         }
     }
     pub fn f64(&mut self, v: f64) {
-        self.bytes(&v.to_bits().to_le_bytes());
+        self.word(v.to_bits());
     }
-    /// An instance as it is run: case, modes, every parameter and its step.
-    /// A string, length first, so that no two sequences of strings feed the same bytes.
+    /// A string (its length first, see [`ContentHash::bytes`]).
     pub fn str(&mut self, s: &str) {
-        self.bytes(&(s.len() as u64).to_le_bytes());
         self.bytes(s.as_bytes());
     }
-    /// An instance as it is run: case, modes ([`crate::model::Modes::words`]), every
-    /// parameter and its step.
-    pub fn instance(&mut self, s: &InstanceSpec, dt: f64) {
+    /// An instance as it is run: case, modes ([`crate::model::Modes::words`]) and every
+    /// parameter. Its step is not fed: it is the run's fixed step, or under `auto` a function
+    /// of the instance alone (and of this version), which [`ContentHash::timing`] records.
+    pub fn instance(&mut self, s: &InstanceSpec) {
         self.str(&s.case);
         for w in s.modes.words() {
-            self.bytes(&w.to_le_bytes());
+            self.word(w);
         }
-        for p in crate::params::PARAMS {
-            self.f64(s.params[p.id]);
+        for v in s.params.0 {
+            self.f64(v);
         }
-        self.f64(dt);
     }
+    /// The window and how the step is chosen (`auto`, or the fixed step).
     pub fn timing(&mut self, t: &crate::engine::batch::Timing) {
         self.f64(t.duration);
         self.f64(t.settle_time);
+        match t.step {
+            crate::engine::batch::StepChoice::Auto => self.word(0),
+            crate::engine::batch::StepChoice::Fixed(dt) => {
+                self.word(1);
+                self.f64(dt);
+            }
+        }
     }
     /// The hash as 16 hexadecimal digits.
     pub fn finish(&self) -> String {
@@ -285,25 +340,25 @@ impl Default for ContentHash {
     }
 }
 
-/// The run's work per instance and its content hash: the tool's version, the table's header,
-/// the timing and every instance (case, modes, every parameter, its step) in run order, so
-/// shards of the same resolved scenario (whatever its file is called) carry the same hash and
-/// any change to what is computed changes it.
-pub fn work_and_hash(job: &Job, steps: &[f64]) -> Result<(Vec<f64>, String), Error> {
+/// The run's estimated work per instance ([`instance_work`]) and its content hash: the
+/// tool's version, the table's header, the timing and every instance (case, modes, every
+/// parameter) in run order, so shards of the same resolved scenario (whatever its file is
+/// called) carry the same hash and any change to what is computed changes it. No step is
+/// chosen: every shard makes this pass over the whole run, and plans only its own part.
+pub fn work_and_hash(job: &Job) -> Result<(Vec<f64>, String), Error> {
     let mut h = ContentHash::new();
     h.bytes(job.columns.header().join(",").as_bytes());
     h.timing(&job.timing);
     let n = job.instances.len();
     let mut work = Vec::with_capacity(n);
-    let mut seen = std::collections::HashSet::new();
-    for start in (0..n).step_by(STREAM_CHUNK) {
-        let range = start..(start + STREAM_CHUNK).min(n);
-        let chunk = job.instances.instances(range.clone())?;
-        let chunk_steps = &steps[range];
-        for (s, &dt) in chunk.iter().zip(chunk_steps) {
-            h.instance(s, dt);
+    let mut seen = SeenKeys::default();
+    for start in (0..n).step_by(PLAN_CHUNK) {
+        let range = start..(start + PLAN_CHUNK).min(n);
+        let chunk = job.instances.instances(range)?;
+        for s in &chunk {
+            h.instance(s);
         }
-        work.extend(instance_work(&chunk, chunk_steps, &job.timing, &mut seen));
+        work.extend(instance_work(&chunk, &job.timing, &mut seen));
     }
     Ok((work, h.finish()))
 }

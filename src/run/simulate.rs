@@ -11,8 +11,24 @@ use crate::engine::plan::Cost;
 use crate::error::Error;
 use std::ops::Range;
 
-/// Instances per engine batch when streaming a run (bounds memory for designs of 10⁶ points).
+/// The most instances one streamed batch may hold (`--batch-size`'s ceiling).
 pub const STREAM_CHUNK: usize = 1 << 20;
+
+/// Instances planned at a time: planning holds one chunk of instances and keeps only their
+/// steps (8 bytes an instance).
+pub const PLAN_CHUNK: usize = 1 << 14;
+
+/// Instances per streamed batch unless `--batch-size` says otherwise, sized to the device: a
+/// hardware GPU fills its cores with 2¹⁸ instances (an H100 runs 2.7·10⁵ threads at once); the
+/// CPU reference and a software adapter are as fast per instance-step at 2¹⁵ (benches/README.md)
+/// and hold a batch's instances, coefficients, states and rows, about 6 KiB an instance on the
+/// host, so a batch is about 200 MiB.
+pub fn default_batch(backend: &Backend) -> usize {
+    match backend {
+        Backend::Gpu(ctx) if crate::engine::gpu::context::is_hardware(&ctx.info) => 1 << 18,
+        _ => 1 << 15,
+    }
+}
 
 /// The instances of a run, in run order, made on demand by index range.
 pub trait InstanceSource: Sync {
@@ -95,8 +111,8 @@ pub fn run_batch(
 
 fn chunks(n: usize) -> impl Iterator<Item = Range<usize>> {
     (0..n)
-        .step_by(STREAM_CHUNK)
-        .map(move |s| s..(s + STREAM_CHUNK).min(n))
+        .step_by(PLAN_CHUNK)
+        .map(move |s| s..(s + PLAN_CHUNK).min(n))
 }
 
 /// What a run of instances at their own steps returns.
@@ -136,20 +152,23 @@ pub fn run_instances(
             })
         })
         .collect();
-    let unique: Vec<InstanceSpec> = distinct.iter().map(|&i| instances[i].clone()).collect();
     let unique_steps: Vec<f64> = distinct.iter().map(|&i| steps[i]).collect();
-    let mut results: Vec<Option<InstanceResult>> = vec![None; unique.len()];
+    let mut results: Vec<Option<InstanceResult>> = vec![None; distinct.len()];
     let mut out = GroupedOutput {
         results: Vec::new(),
         backend: backend.describe(),
-        computed: unique.len(),
+        computed: distinct.len(),
         instance_steps: 0,
         wall_seconds: 0.0,
     };
     let mut done = 0u64;
     for (dt, idx) in group_by_step(&unique_steps) {
-        let group: Vec<InstanceSpec> = idx.iter().map(|&i| unique[i].clone()).collect();
+        let group: Vec<InstanceSpec> = idx
+            .iter()
+            .map(|&u| instances[distinct[u]].clone())
+            .collect();
         let batch = build_batch(&group, timing, dt)?;
+        drop(group);
         let steps_of_group = batch.instance_steps();
         let run = run_batch(batch, backend, &|d| progress(done + d))?;
         done += steps_of_group;
@@ -196,16 +215,25 @@ pub struct Plan {
     pub steps: Vec<f64>,
 }
 
-/// Plans a job (see [`Plan`]).
-pub fn choose_step(job: &Job) -> Result<Plan, Error> {
-    let n = job.instances.len();
+/// Plans a job (see [`Plan`]) to run in streamed batches of `batch` instances, a chunk of
+/// [`PLAN_CHUNK`] instances at a time (only the steps are kept).
+pub fn choose_step(job: &Job, batch: usize) -> Result<Plan, Error> {
+    choose_step_in(job, 0..job.instances.len(), batch)
+}
+
+/// Plans the job's instances `part` only (a shard's, or what a checkpoint has not done): the
+/// steps are those of the same instances in the whole plan, each being its instance's own.
+pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Plan, Error> {
+    let n = part.len();
     if n == 0 {
         return Err(Error::input("the run has no instances"));
     }
     let memory = crate::engine::plan::available_memory();
+    let batch = batch.clamp(1, n);
     let mut steps = Vec::with_capacity(n);
     let mut total = Cost::none();
     for range in chunks(n) {
+        let range = part.start + range.start..part.start + range.end;
         let (start, end) = (range.start, range.end);
         let instances = job.instances.instances(range)?;
         let chunk_steps = choose_steps(&instances, &job.timing).map_err(|e| {
@@ -219,7 +247,7 @@ pub fn choose_step(job: &Job) -> Result<Plan, Error> {
             &instances,
             &chunk_steps,
             &job.timing,
-            STREAM_CHUNK,
+            batch,
             memory,
         )?)?;
         steps.extend(chunk_steps);
@@ -241,7 +269,7 @@ pub struct StreamSummary {
     pub wall_seconds: f64,
 }
 
-/// Runs a job in batches of [`STREAM_CHUNK`], each instance at its step of `steps` (from
+/// Runs a job in batches of [`default_batch`], each instance at its step of `steps` (from
 /// [`choose_step`]), writing each batch's rows as it finishes. `progress` gets instance-steps
 /// done.
 pub fn run_streaming(
@@ -251,7 +279,14 @@ pub fn run_streaming(
     writer: &mut dyn Rows,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StreamSummary, Error> {
-    run_streaming_in(job, steps, backend, writer, progress, STREAM_CHUNK)
+    run_streaming_in(
+        job,
+        steps,
+        backend,
+        writer,
+        progress,
+        default_batch(backend),
+    )
 }
 
 /// [`run_streaming`] in batches of `batch` instances (each handed to `writer` as it finishes).

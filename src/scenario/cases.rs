@@ -73,6 +73,33 @@ impl Case {
         }
     }
 
+    /// Feeds what the case makes of a point into a content hash: its name, its modes on
+    /// `base` ([`Modes::words`]) and its overrides; the destructuring makes a new field a
+    /// compile error here.
+    pub fn hash_into(&self, h: &mut crate::run::shard::ContentHash, base: Modes) {
+        let Case {
+            name,
+            control: _,
+            road: _,
+            supply: _,
+            demand: _,
+            tyre: _,
+            input_wheel: _,
+            friction_mask: _,
+            overrides,
+        } = self;
+        // The mode fields all act through `modes`, which Modes::words encodes whole.
+        h.str(name);
+        for w in self.modes(base).words() {
+            h.word(w);
+        }
+        h.word(overrides.len() as u64);
+        for &(p, v) in overrides {
+            h.word(p as u64);
+            h.f64(v);
+        }
+    }
+
     /// The instance of this case at a parameter point (the case's overrides win).
     pub fn instance(&self, modes: Modes, point: &ParamValues) -> InstanceSpec {
         let mut params = *point;

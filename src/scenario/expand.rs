@@ -20,6 +20,14 @@ enum Points {
         axes: Vec<Axis>,
     },
     List(Vec<ParamValues>),
+    /// A unit-cube design mapped onto `[space]` ranges over the fixed values on demand
+    /// (`dims` coordinates a point, flat): 8 bytes a coordinate where a mapped point is 66
+    /// parameters, so a design of 10⁷ points is held in a quarter of a gigabyte.
+    Unit {
+        fixed: Box<ParamValues>,
+        axes: Vec<super::Range>,
+        unit: Vec<f64>,
+    },
 }
 
 /// Cases (outer) × points (inner), instance `i` made on demand.
@@ -53,9 +61,38 @@ impl Crossed {
         }
     }
 
+    /// The cases × a unit-cube design over `axes` (see [`Points::Unit`]), `unit` holding
+    /// `axes.len()` coordinates a point.
+    pub fn unit_design(scenario: &Scenario, axes: Vec<super::Range>, unit: Vec<f64>) -> Crossed {
+        let per_case = if axes.is_empty() {
+            0
+        } else {
+            unit.len() / axes.len()
+        };
+        Crossed {
+            cases: with_modes(scenario, scenario.case_list()),
+            per_case,
+            points: Points::Unit {
+                fixed: Box::new(scenario.fixed),
+                axes,
+                unit,
+            },
+        }
+    }
+
     fn point(&self, k: usize) -> ParamValues {
         match &self.points {
             Points::List(v) => v[k],
+            Points::Unit { fixed, axes, unit } => {
+                // The arithmetic of explore::space::points_from_unit, point by point.
+                let mut p = **fixed;
+                let d = axes.len();
+                for (axis, &x) in axes.iter().zip(&unit[k * d..(k + 1) * d]) {
+                    p[axis.param] =
+                        crate::explore::design::map_unit(x, axis.from, axis.to, axis.log);
+                }
+                p
+            }
             Points::Grid { fixed, axes } => {
                 let mut p = **fixed;
                 let mut rest = k;
@@ -94,12 +131,30 @@ impl Crossed {
                     stride *= a.values.len();
                 }
             }
-            Points::List(v) => {
-                for spec in PARAMS {
-                    if let Some(k) = v.iter().position(|p| p[spec.id] != v[0][spec.id]) {
-                        ks.push(k);
+            Points::List(_) | Points::Unit { .. } => {
+                // One pass over the points (a scan per parameter walked every point 66 times):
+                // the first point at which each parameter leaves its first value, in the
+                // parameters' order. A design's points vary only along its axes.
+                let first = self.point(0);
+                let mut at: Vec<Option<usize>> = vec![None; PARAMS.len()];
+                let mut open: Vec<usize> = match &self.points {
+                    Points::Unit { axes, .. } => axes.iter().map(|a| a.param as usize).collect(),
+                    _ => (0..PARAMS.len()).collect(),
+                };
+                for k in 1..self.per_case {
+                    if open.is_empty() {
+                        break;
                     }
+                    let p = self.point(k);
+                    open.retain(|&j| {
+                        let moved = p.0[j] != first.0[j];
+                        if moved {
+                            at[j] = Some(k);
+                        }
+                        !moved
+                    });
                 }
+                ks.extend(at.into_iter().flatten());
             }
         }
         let mut out = Vec::new();

@@ -154,6 +154,12 @@ impl Scenario {
         expand::job(self, Crossed::points(self, points), explicit, vec![])
     }
 
+    /// The run of a unit-cube design over `axes` (`axes.len()` coordinates a point, flat),
+    /// each point mapped onto the ranges only when the run reaches it.
+    pub fn job_at_unit(&self, axes: Vec<Range>, unit: Vec<f64>) -> Job {
+        expand::job(self, Crossed::unit_design(self, axes, unit), vec![], vec![])
+    }
+
     /// Where the scenario itself varies `road_seed` (its `[sweep]`, its `[space]` when
     /// `space` is true, a `[[case]]`), named for a message; `None` when it does not.
     pub fn varies_road_seed(&self, space: bool) -> Option<String> {
