@@ -189,8 +189,8 @@ pub fn sensitivity(
         },
         settings.seed
     );
-    planning_line(design.points.len());
-    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &design.points, &key)?;
+    planning_line(design.len());
+    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &design, &key)?;
     // The same for every shard of the study and for the study unsharded: what `merge` and
     // `--from-samples` check.
     study_fields.push(("content_hash", serde_json::json!(hash)));
@@ -211,7 +211,7 @@ pub fn sensitivity(
             )?;
             let samples = out_dir.join("samples.csv");
             let meta = out_dir.join("samples.meta.json");
-            let record = super::study_files::shard_record(shard, &range, design.points.len());
+            let record = super::study_files::shard_record(shard, &range, design.len());
             let fields = study_metadata(
                 sc,
                 objective,
@@ -236,7 +236,7 @@ pub fn sensitivity(
             progress,
             shard: None,
         } => {
-            let all = 0..design.points.len();
+            let all = 0..design.len();
             let part = crate::explore::sensitivity::evaluate_part(
                 sc, objective, &design, all, backend, progress,
             )?;
@@ -459,8 +459,8 @@ pub fn map(
         ("steps", serde_json::json!(args.steps)),
     ];
     let key = format!("map x {} y {} steps {}", args.x, args.y, args.steps);
-    planning_line(grid.points.len());
-    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &grid.points, &key)?;
+    planning_line(grid.len());
+    let (work, hash) = crate::explore::shard::work_and_hash(sc, objective, &grid, &key)?;
     study_fields.push(("content_hash", serde_json::json!(hash)));
     let map_csv = out_dir.join("map.csv");
     let (map, origin) = match source {
@@ -473,10 +473,13 @@ pub fn map(
             let (cells, stats) = if range.is_empty() {
                 (Vec::new(), crate::explore::study::RunStats::none())
             } else {
-                crate::explore::study::evaluate(
+                crate::explore::study::evaluate_source(
                     sc,
                     objective,
-                    &grid.points[range.clone()],
+                    &crate::explore::study::PartOf {
+                        inner: &grid,
+                        range: range.clone(),
+                    },
                     backend,
                     progress,
                 )?
@@ -491,7 +494,7 @@ pub fn map(
                 &cells,
             )?;
             let meta = out_dir.join("map.meta.json");
-            let record = super::study_files::shard_record(shard, &range, grid.points.len());
+            let record = super::study_files::shard_record(shard, &range, grid.len());
             let fields = study_metadata(
                 sc,
                 objective,
@@ -509,7 +512,7 @@ pub fn map(
                 shard.index,
                 shard.count,
                 cells.len(),
-                grid.points.len()
+                grid.len()
             );
             return Ok(vec![map_csv, meta]);
         }
@@ -519,7 +522,7 @@ pub fn map(
             shard: None,
         } => {
             let (cells, stats) =
-                crate::explore::study::evaluate(sc, objective, &grid.points, backend, progress)?;
+                crate::explore::study::evaluate_source(sc, objective, &grid, backend, progress)?;
             (
                 Map::from_cells(objective, grid, cells, stats),
                 Origin::Ran(backend),

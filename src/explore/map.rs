@@ -3,7 +3,7 @@
 //! output is a ratio and the map's z = 1 contour is where the friction damper and the baseline
 //! break even.
 
-use super::study::{evaluate, Evaluation, Objective};
+use super::study::{evaluate_source, Evaluation, Objective, PointSource};
 use crate::error::Error;
 use crate::params::{Param, ParamValues};
 use crate::run::output::format_value;
@@ -70,13 +70,41 @@ pub fn axes(scenario: &Scenario, x: &str, y: &str) -> Result<(Range, Range), Err
     Ok((xr, yr))
 }
 
-/// A map's grid: its axes, their values and the points, row by row (y outer, x inner).
+/// A map's grid: its axes, their values and the fixed values it varies them over; its points
+/// row by row (y outer, x inner), made on demand ([`PointSource`]).
 pub struct Grid {
     pub x: Range,
     pub y: Range,
     pub xs: Vec<f64>,
     pub ys: Vec<f64>,
-    pub points: Vec<ParamValues>,
+    pub fixed: ParamValues,
+}
+
+impl Grid {
+    /// Cells of the grid.
+    pub fn len(&self) -> usize {
+        self.xs.len() * self.ys.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl PointSource for Grid {
+    fn len(&self) -> usize {
+        Grid::len(self)
+    }
+    fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues> {
+        let steps = self.xs.len();
+        range
+            .map(|c| {
+                let mut p = self.fixed;
+                p[self.x.param] = self.xs[c % steps];
+                p[self.y.param] = self.ys[c / steps];
+                p
+            })
+            .collect()
+    }
 }
 
 /// The `steps` × `steps` grid of a map (the same for every shard of it).
@@ -85,21 +113,12 @@ pub fn grid(scenario: &Scenario, x: &str, y: &str, steps: usize) -> Result<Grid,
     check_steps(steps)?;
     let xs = spaced(xr.from, xr.to, steps, xr.log);
     let ys = spaced(yr.from, yr.to, steps, yr.log);
-    let mut points: Vec<ParamValues> = Vec::with_capacity(steps * steps);
-    for &yv in &ys {
-        for &xv in &xs {
-            let mut p = scenario.fixed;
-            p[xr.param] = xv;
-            p[yr.param] = yv;
-            points.push(p);
-        }
-    }
     Ok(Grid {
         x: xr,
         y: yr,
         xs,
         ys,
-        points,
+        fixed: scenario.fixed,
     })
 }
 
@@ -114,7 +133,7 @@ pub fn run(
     progress: &dyn crate::run::Progress,
 ) -> Result<Map, Error> {
     let g = grid(scenario, x, y, steps)?;
-    let (evals, stats) = evaluate(scenario, objective, &g.points, backend, progress)?;
+    let (evals, stats) = evaluate_source(scenario, objective, &g, backend, progress)?;
     Ok(Map::from_cells(objective, g, evals, stats))
 }
 
@@ -158,13 +177,13 @@ impl Map {
             "another metric, case, baseline, seeds or axes?",
         )?;
         let steps = g.xs.len();
-        let mut cells = Vec::with_capacity(g.points.len());
+        let mut cells = Vec::with_capacity(g.len());
         for (c, rec) in records.enumerate() {
             let rec = rec.map_err(|e| at(c + 1, e.to_string()))?;
-            if c >= g.points.len() {
+            if c >= g.len() {
                 return Err(at(
                     c + 1,
-                    format!("the grid has {} cells; the table has more", g.points.len()),
+                    format!("the grid has {} cells; the table has more", g.len()),
                 ));
             }
             let want = [format_value(g.xs[c % steps]), format_value(g.ys[c / steps])];
@@ -241,12 +260,12 @@ impl Map {
                 ci95,
             });
         }
-        if cells.len() != g.points.len() {
+        if cells.len() != g.len() {
             return Err(Error::input(format!(
                 "{}: {} cells where the grid has {}: the table is incomplete",
                 file.display(),
                 cells.len(),
-                g.points.len()
+                g.len()
             )));
         }
         Ok(cells)

@@ -3,10 +3,12 @@
 //! `indices.csv` and `samples.csv` (every evaluated point, so the indices can be recomputed with
 //! another tool) and a bar chart.
 
-use super::design::{saltelli, SaltelliBlock};
+use super::design::saltelli;
 use super::morris::{morris, morris_analyze};
 use super::sobol_indices::sobol_analyze;
-use super::study::{evaluate, points_from_unit, Objective};
+#[cfg(doc)]
+use super::study::points_from_unit;
+use super::study::{evaluate_source, Objective, PartOf, PointSource};
 use crate::error::Error;
 use crate::params::ParamValues;
 use crate::run::output::format_value;
@@ -162,18 +164,68 @@ fn index_rows(name: &str, items: &[IndexValue]) -> Vec<IndexRow> {
         .collect()
 }
 
-/// A study's design: its points in evaluation order, each with its labels in samples.csv.
+/// A study's design: its points in evaluation order, each with its labels in samples.csv,
+/// kept as unit-cube coordinates (`axes.len()` a point) and mapped onto the ranges point by
+/// point ([`PointSource`]), so that a study of 10⁶ rows holds 8 bytes a coordinate, not 66
+/// parameters a row.
 pub struct Design {
     pub axes: Vec<Range>,
-    pub labels: Vec<Vec<String>>,
-    pub points: Vec<ParamValues>,
     pub label_columns: Vec<&'static str>,
+    unit: Vec<f64>,
+    fixed: ParamValues,
     kind: DesignKind,
 }
 
 enum DesignKind {
-    Sobol(super::design::SaltelliDesign),
+    /// Saltelli's rows A, B, AB:0 … AB:d−1, N each.
+    Sobol {
+        n: usize,
+    },
     Morris(super::morris::MorrisDesign),
+}
+
+impl Design {
+    /// Rows of the design.
+    pub fn len(&self) -> usize {
+        self.unit.len() / self.axes.len().max(1)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Row i's point: the fixed values with each axis at its coordinate (the arithmetic of
+    /// [`points_from_unit`]).
+    pub fn point(&self, i: usize) -> ParamValues {
+        let d = self.axes.len();
+        let mut p = self.fixed;
+        for (axis, &x) in self.axes.iter().zip(&self.unit[i * d..(i + 1) * d]) {
+            p[axis.param] = super::design::map_unit(x, axis.from, axis.to, axis.log);
+        }
+        p
+    }
+    /// Row i's labels in samples.csv: its matrix (`A`, `B`, `AB:<parameter>`), or its
+    /// trajectory and step.
+    pub fn labels(&self, i: usize) -> Vec<String> {
+        match &self.kind {
+            DesignKind::Sobol { n } => vec![match i / n {
+                0 => "A".to_string(),
+                1 => "B".to_string(),
+                k => format!("AB:{}", self.axes[k - 2].param.name()),
+            }],
+            DesignKind::Morris(m) => {
+                let (t, step) = m.label(i);
+                vec![t.to_string(), step.to_string()]
+            }
+        }
+    }
+}
+
+impl PointSource for Design {
+    fn len(&self) -> usize {
+        Design::len(self)
+    }
+    fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues> {
+        range.map(|i| self.point(i)).collect()
+    }
 }
 
 /// The design of a study (the same for every shard of it: it depends on the scenario and the
@@ -182,42 +234,29 @@ pub fn design(scenario: &Scenario, settings: &Settings) -> Result<Design, Error>
     settings.check()?;
     let axes = space(scenario)?;
     let d = axes.len();
-    let names: Vec<String> = axes.iter().map(|a| a.param.name().to_string()).collect();
     match settings.method {
         Method::Sobol => {
             let design = saltelli(settings.samples, d, settings.seed)?;
-            let (labels, unit): (Vec<Vec<String>>, Vec<Vec<f64>>) = design
-                .rows()
-                .map(|r| {
-                    let label = match r.block {
-                        SaltelliBlock::A => "A".to_string(),
-                        SaltelliBlock::B => "B".to_string(),
-                        SaltelliBlock::Ab(i) => format!("AB:{}", names[i]),
-                    };
-                    (vec![label], r.point.to_vec())
-                })
-                .unzip();
-            let points = points_from_unit(scenario, &axes, &unit);
+            let mut unit = Vec::with_capacity(design.len() * d);
+            for r in design.rows() {
+                unit.extend_from_slice(r.point);
+            }
             Ok(Design {
                 axes,
-                labels,
-                points,
                 label_columns: vec!["matrix"],
-                kind: DesignKind::Sobol(design),
+                unit,
+                fixed: scenario.fixed,
+                kind: DesignKind::Sobol { n: design.n() },
             })
         }
         Method::Morris => {
             let design = morris(settings.samples, d, settings.levels, settings.seed)?;
-            let points = points_from_unit(scenario, &axes, &design.points);
-            let labels = design
-                .labels()
-                .map(|t| vec![t.0.to_string(), t.1.to_string()])
-                .collect();
+            let unit = design.points.iter().flatten().copied().collect();
             Ok(Design {
                 axes,
-                labels,
-                points,
                 label_columns: vec!["trajectory", "step"],
+                unit,
+                fixed: scenario.fixed,
                 kind: DesignKind::Morris(design),
             })
         }
@@ -237,7 +276,7 @@ pub fn run(
         scenario,
         objective,
         &design,
-        0..design.points.len(),
+        0..design.len(),
         backend,
         progress,
     )?;
@@ -254,17 +293,19 @@ pub fn evaluate_part(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<Sensitivity, Error> {
-    let points = &design.points[range.clone()];
-    let (evals, stats) = if points.is_empty() {
+    let part = PartOf {
+        inner: design,
+        range: range.clone(),
+    };
+    let (evals, stats) = if range.is_empty() {
         (Vec::new(), super::study::RunStats::none())
     } else {
-        evaluate(scenario, objective, points, backend, progress)?
+        evaluate_source(scenario, objective, &part, backend, progress)?
     };
-    let samples = design.labels[range.clone()]
-        .iter()
-        .zip(points)
+    let samples = range
+        .clone()
         .zip(&evals)
-        .map(|((l, p), e)| (l.clone(), *p, e.value))
+        .map(|(i, e)| (design.labels(i), design.point(i), e.value))
         .collect();
     Ok(Sensitivity {
         objective: objective.label(),
@@ -281,10 +322,10 @@ pub fn evaluate_part(
 impl Sensitivity {
     /// The indices of a study whose samples are all here (in the design's order).
     pub fn analysed(mut self, design: &Design, settings: &Settings) -> Result<Sensitivity, Error> {
-        if self.first_sample != 0 || self.samples.len() != design.points.len() {
+        if self.first_sample != 0 || self.samples.len() != design.len() {
             return Err(Error::input(format!(
                 "the indices need all {} samples of the design; {} are here, from sample {}",
-                design.points.len(),
+                design.len(),
                 self.samples.len(),
                 self.first_sample
             )));
@@ -298,8 +339,12 @@ impl Sensitivity {
             .collect();
         let mut indices = Vec::new();
         match &design.kind {
-            DesignKind::Sobol(d) => {
-                let (f_a, f_b, f_ab) = d.split_outputs(&values)?;
+            DesignKind::Sobol { n } => {
+                // Rows A, B, then AB:i for each input, N each (the length was checked above).
+                let n = *n;
+                let f_a = values[..n].to_vec();
+                let f_b = values[n..2 * n].to_vec();
+                let f_ab: Vec<Vec<f64>> = values[2 * n..].chunks(n).map(<[f64]>::to_vec).collect();
                 let idx = sobol_analyze(&f_a, &f_b, &f_ab, settings.bootstrap, settings.seed)?;
                 for (i, name) in names.iter().enumerate() {
                     indices.extend(index_rows(
@@ -360,27 +405,23 @@ impl Sensitivity {
             "another metric, case, baseline, seeds or [space]?",
         )?;
         let value_col = 1 + design.label_columns.len() + design.axes.len();
-        let mut samples = Vec::with_capacity(design.points.len());
+        let mut samples = Vec::with_capacity(design.len());
         let mut se = Vec::new();
         for (i, rec) in rows.enumerate() {
             let rec = rec.map_err(|e| at(i + 1, e.to_string()))?;
-            if i >= design.points.len() {
+            if i >= design.len() {
                 return Err(at(
                     i + 1,
                     format!(
                         "the design has {} samples; the table has more",
-                        design.points.len()
+                        design.len()
                     ),
                 ));
             }
             let mut want = vec![i.to_string()];
-            want.extend(design.labels[i].iter().cloned());
-            want.extend(
-                design
-                    .axes
-                    .iter()
-                    .map(|a| format_value(design.points[i][a.param])),
-            );
+            want.extend(design.labels(i));
+            let point = design.point(i);
+            want.extend(design.axes.iter().map(|a| format_value(point[a.param])));
             if rec.len() != header.len()
                 || rec
                     .iter()
@@ -418,17 +459,17 @@ impl Sensitivity {
                         ),
                     )
                 })?;
-            samples.push((design.labels[i].clone(), design.points[i], value));
+            samples.push((design.labels(i), point, value));
             if objective.seeds > 1 {
                 se.push(number(value_col + 1)?);
             }
         }
-        if samples.len() != design.points.len() {
+        if samples.len() != design.len() {
             return Err(Error::input(format!(
                 "{}: {} samples where the design has {}: the table is incomplete",
                 file.display(),
                 samples.len(),
-                design.points.len()
+                design.len()
             )));
         }
         Ok(Sensitivity {

@@ -7,9 +7,8 @@
 //! fixed step), so evaluating a part of the points gives exactly the rows the whole study
 //! gives for them.
 
-use super::study::{expanded, Objective};
+use super::study::{expanded, Objective, PointSource};
 use crate::error::Error;
-use crate::params::ParamValues;
 use crate::run::shard::ContentHash;
 use crate::scenario::Scenario;
 
@@ -27,7 +26,7 @@ const HASH_CHUNK: usize = 1 << 14;
 pub fn work_and_hash(
     scenario: &Scenario,
     objective: &Objective,
-    points: &[ParamValues],
+    points: &dyn PointSource,
     study: &str,
 ) -> Result<(Vec<f64>, String), Error> {
     let mut h = ContentHash::new();
@@ -40,13 +39,15 @@ pub fn work_and_hash(
             case.hash_into(&mut h, scenario.modes);
         }
     }
-    for chunk in points.chunks(HASH_CHUNK) {
-        let (_, runs, _) = expanded(scenario, objective, chunk)?;
+    let n = points.len();
+    for start in (0..n).step_by(HASH_CHUNK) {
+        let chunk = points.points(start..(start + HASH_CHUNK).min(n));
+        let (_, runs, _) = expanded(scenario, objective, &chunk)?;
         for r in &runs {
             for &v in &r.0 {
                 h.f64(v);
             }
         }
     }
-    Ok((vec![1.0; points.len()], h.finish()))
+    Ok((vec![1.0; n], h.finish()))
 }

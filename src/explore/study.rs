@@ -369,10 +369,76 @@ impl RunStats {
     }
 }
 
+/// A study's points, made on demand by index range (a map's grid, a sensitivity design), so
+/// that a study of 10⁶ points holds its points' coordinates, not 66 parameters each.
+pub trait PointSource: Sync {
+    fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Points `range`, in order.
+    fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues>;
+}
+
+/// Points held in a list.
+pub struct Listed<'a>(pub &'a [ParamValues]);
+
+impl PointSource for Listed<'_> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues> {
+        self.0[range].to_vec()
+    }
+}
+
+/// Points `range` of another source, renumbered from 0 (a shard's part).
+pub struct PartOf<'a> {
+    pub inner: &'a dyn PointSource,
+    pub range: std::ops::Range<usize>,
+}
+
+impl PointSource for PartOf<'_> {
+    fn len(&self) -> usize {
+        self.range.len()
+    }
+    fn points(&self, r: std::ops::Range<usize>) -> Vec<ParamValues> {
+        self.inner
+            .points(self.range.start + r.start..self.range.start + r.end)
+    }
+}
+
+/// The runs of a source's points: each point at each of its seeds or `[sweep]` conditions in
+/// turn ([`expanded`]), `per_point` runs a point.
+struct Runs<'a> {
+    scenario: &'a Scenario,
+    objective: &'a Objective,
+    points: &'a dyn PointSource,
+    per_point: usize,
+}
+
+impl PointSource for Runs<'_> {
+    fn len(&self) -> usize {
+        self.points.len() * self.per_point
+    }
+    fn points(&self, r: std::ops::Range<usize>) -> Vec<ParamValues> {
+        if r.is_empty() {
+            return Vec::new();
+        }
+        let first = r.start / self.per_point;
+        let last = (r.end - 1) / self.per_point;
+        let points = self.points.points(first..last + 1);
+        let (_, runs, _) = expanded(self.scenario, self.objective, &points)
+            .expect("the conditions were read when the runs were counted");
+        let skip = r.start - first * self.per_point;
+        runs[skip..skip + r.len()].to_vec()
+    }
+}
+
 /// Evaluates the objective at every point (at each of its seeds, then their mean), in batches
-/// of [`POINTS_PER_BATCH`], each instance at its own step (chosen or checked over every
-/// instance first) and the plan costed; returns one evaluation per point and what was run.
-/// `progress` hears the cost first, then points done after each batch.
+/// of the device's size, each instance at its own step and the plan costed batch by batch
+/// first; returns one evaluation per point and what was run. `progress` hears the cost
+/// first, then points done after each batch.
 pub fn evaluate(
     scenario: &Scenario,
     objective: &Objective,
@@ -380,22 +446,62 @@ pub fn evaluate(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
-    if let Some(aggregate) = objective.over_sweep {
-        return evaluate_over_sweep(scenario, objective, aggregate, points, backend, progress);
-    }
-    let n = objective.seeds;
-    if n <= 1 {
-        return evaluate_points(scenario, objective, points, backend, progress);
-    }
-    let at_seeds = seed_expanded(points, n);
-    let (evals, stats) = evaluate_points(
+    evaluate_source(scenario, objective, &Listed(points), backend, progress)
+}
+
+/// [`evaluate`] over points made on demand.
+pub fn evaluate_source(
+    scenario: &Scenario,
+    objective: &Objective,
+    points: &dyn PointSource,
+    backend: &Backend,
+    progress: &dyn crate::run::Progress,
+) -> Result<(Vec<Evaluation>, RunStats), Error> {
+    // The objective each run takes and how many runs stand for a point.
+    let (plain, _, per_point) = expanded(scenario, objective, &[])?;
+    let runs = Runs {
         scenario,
         objective,
-        &at_seeds,
+        points,
+        per_point,
+    };
+    let (evals, stats) = evaluate_points(
+        scenario,
+        &plain,
+        &runs,
+        per_point,
         backend,
-        &PerPoint(progress, n),
+        &PerPoint(progress, per_point),
     )?;
-    Ok((evals.chunks(n).map(Evaluation::over_seeds).collect(), stats))
+    let evals = match objective.over_sweep {
+        Some(aggregate) => evals
+            .chunks(per_point)
+            .map(|at| over_conditions(aggregate, at))
+            .collect(),
+        None if per_point > 1 => evals
+            .chunks(per_point)
+            .map(Evaluation::over_seeds)
+            .collect(),
+        None => evals,
+    };
+    Ok((evals, stats))
+}
+
+/// A point's evaluations at the `[sweep]` conditions combined by `aggregate`: the output, and
+/// the case's and the baseline's metric each the same way (no interval: the conditions are
+/// not replicates).
+fn over_conditions(aggregate: Aggregate, at: &[Evaluation]) -> Evaluation {
+    let combine = |v: Vec<Option<f64>>| {
+        let v: Option<Vec<f64>> = v.into_iter().collect();
+        v.map(|v| aggregate.of(&v)).filter(|x| x.is_finite())
+    };
+    Evaluation {
+        value: aggregate.of(&at.iter().map(|e| e.value).collect::<Vec<_>>()),
+        case_metric: combine(at.iter().map(|e| e.case_metric).collect()),
+        baseline_metric: combine(at.iter().map(|e| e.baseline_metric).collect()),
+        se: None,
+        ci95: None,
+    }
 }
 
 /// Each point at seeds 0 … n − 1 in turn.
@@ -455,44 +561,6 @@ impl crate::run::Progress for PerPoint<'_> {
     fn advanced(&self, done: usize, total: usize) {
         self.0.advanced(done / self.1, total / self.1)
     }
-}
-
-/// [`evaluate`] with every point at every `[sweep]` condition (the condition's swept values
-/// over the point), combined by `aggregate`: the output, and the case's and the baseline's
-/// metric each the same way (no interval: the conditions are not replicates).
-fn evaluate_over_sweep(
-    scenario: &Scenario,
-    objective: &Objective,
-    aggregate: Aggregate,
-    points: &[ParamValues],
-    backend: &Backend,
-    progress: &dyn crate::run::Progress,
-) -> Result<(Vec<Evaluation>, RunStats), Error> {
-    let (plain, expanded, nc) = expanded(scenario, objective, points)?;
-    let (evals, stats) = evaluate_points(
-        scenario,
-        &plain,
-        &expanded,
-        backend,
-        &PerPoint(progress, nc),
-    )?;
-    let combine = |v: Vec<Option<f64>>| {
-        let v: Option<Vec<f64>> = v.into_iter().collect();
-        v.map(|v| aggregate.of(&v)).filter(|x| x.is_finite())
-    };
-    Ok((
-        evals
-            .chunks(nc)
-            .map(|at| Evaluation {
-                value: aggregate.of(&at.iter().map(|e| e.value).collect::<Vec<_>>()),
-                case_metric: combine(at.iter().map(|e| e.case_metric).collect()),
-                baseline_metric: combine(at.iter().map(|e| e.baseline_metric).collect()),
-                se: None,
-                ci95: None,
-            })
-            .collect(),
-        stats,
-    ))
 }
 
 /// An error at row `row` (0 = the header) of a table read from `file`.
@@ -566,18 +634,32 @@ fn points_per_batch(backend: &Backend, cases: usize) -> usize {
 fn evaluate_points(
     scenario: &Scenario,
     objective: &Objective,
-    points: &[ParamValues],
+    points: &dyn PointSource,
+    per_point: usize,
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
     let n_cases = objective.cases().len();
     let memory = crate::engine::plan::available_memory();
     let n = points.len();
-    let per_batch = points_per_batch(backend, n_cases);
+    // Whole points to a batch, so that an error names the point.
+    let per_batch = (points_per_batch(backend, n_cases) / per_point).max(1) * per_point;
+    let ranges = || {
+        (0..n)
+            .step_by(per_batch)
+            .map(move |s| s..(s + per_batch).min(n))
+    };
     let mut cost = crate::engine::plan::Cost::none();
     let mut batch_steps: Vec<Vec<f64>> = Vec::new();
-    for (b, chunk) in points.chunks(per_batch).enumerate() {
-        let (instances, steps) = checked_instances(scenario, objective, chunk, 1, b * per_batch)?;
+    for range in ranges() {
+        let chunk = points.points(range.clone());
+        let (instances, steps) = checked_instances(
+            scenario,
+            objective,
+            &chunk,
+            per_point,
+            range.start / per_point,
+        )?;
         cost = cost.then(crate::run::cost_at_steps(
             &instances,
             &steps,
@@ -601,8 +683,9 @@ fn evaluate_points(
         instance_steps: 0,
         wall_seconds: 0.0,
     };
-    for (chunk, batch_steps) in points.chunks(per_batch).zip(&batch_steps) {
-        let instances = objective.instances(scenario, chunk);
+    for (range, batch_steps) in ranges().zip(&batch_steps) {
+        let chunk = points.points(range);
+        let instances = objective.instances(scenario, &chunk);
         let run =
             crate::run::run_instances(&instances, batch_steps, &scenario.timing, backend, &|_| {})?;
         stats.computed += run.computed;
