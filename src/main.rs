@@ -456,7 +456,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 parquet,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
-                eprintln!("planning {n} instances (every one is checked and costed first)…")
+                eprintln!("planning {n} instances…")
             })?;
             if let Some(note) = &plan.note {
                 eprintln!("note: {note}");

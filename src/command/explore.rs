@@ -361,13 +361,12 @@ pub fn sensitivity(
     Ok((result, written))
 }
 
-/// Says that a large study is being planned (every instance of every point is checked and
-/// costed before the plan line), so that the seconds before the plan line are not silent.
+/// Says that a large study is being planned (its points hashed, then this task's points'
+/// instances checked and costed before the plan line), so that a second or more before the
+/// plan line is not silent.
 fn planning_line(points: usize) {
     if points >= 10_000 {
-        eprintln!(
-            "planning {points} points (every instance of every point is checked and costed first)…"
-        );
+        eprintln!("planning {points} points…");
     }
 }
 

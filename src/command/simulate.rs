@@ -122,7 +122,7 @@ fn streamed_option(args: &SimulateArgs, what: &str, why: &str) -> Result<(), Err
 /// quarter car, more for the seven-DOF car), so that the caller says so first.
 pub const LARGE_PLAN: usize = 20_000;
 
-/// The batch a plan is costed at before the backend is open (the CPU's and a software
+/// The batch a plan is costed at before the backend is open (a software
 /// adapter's [`crate::run::default_batch`]); [`SimulatePlan::batch`] gives the backend's own.
 const NOMINAL_BATCH: usize = 1 << 15;
 
@@ -138,6 +138,7 @@ pub fn prepare(
     args: &SimulateArgs,
     large: &dyn Fn(usize),
 ) -> Result<SimulatePlan, Error> {
+    let started = std::time::Instant::now();
     if args.parquet {
         let refuse = |what: &str| {
             Err(Error::input(format!(
@@ -275,6 +276,9 @@ pub fn prepare(
     // One pass over the whole run that chooses no step: the content hash (the same for every
     // shard) and each instance's estimated work, which places this shard's part. Then only
     // this task's instances are planned: its shard, less what a checkpoint already holds.
+    if job.instances.len() >= LARGE_PLAN {
+        large(job.instances.len());
+    }
     let (work, content_hash) = crate::run::shard::work_and_hash(&job)?;
     let (job, shard) = match args.shard {
         None => (job, None),
@@ -329,12 +333,14 @@ pub fn prepare(
     let (cost, steps) = if planned_from == n {
         (Cost::none(), Vec::new())
     } else {
-        if n - planned_from >= LARGE_PLAN {
-            large(n - planned_from);
-        }
         let plan =
             crate::run::choose_step_in(&job, planned_from..n, batch.unwrap_or(NOMINAL_BATCH))?;
         (plan.cost, plan.steps)
+    };
+    // Everything since the scenario was read: the pass over the run and this task's plan.
+    let cost = Cost {
+        planning_seconds: started.elapsed().as_secs_f64(),
+        ..cost
     };
     // Traces run without shards and checkpoints, so their steps are the whole job's.
     let traces = plan_traces(args, &job, &steps, args.seeds.unwrap_or(1))?;

@@ -57,6 +57,8 @@ pub struct Cost {
     pub dt: f64,
     pub dt_largest: f64,
     pub instances: u64,
+    /// Distinct instances, those the engine computes (equal ones in a batch run once).
+    pub computed: u64,
     pub instance_steps: u64,
     /// The instance-steps weighted by each model's cost per step relative to the quarter car
     /// ([`relative_step_cost`]): what a backend's quarter-car rate divides into a time.
@@ -67,13 +69,20 @@ pub struct Cost {
     pub peak_bytes: u64,
     /// Bytes one instance of a streamed batch takes (the largest of the plan's instances).
     pub instance_bytes: u64,
+    /// Bytes held for the whole run, whatever the batch (each instance's step, the rows of a
+    /// study's output): [`Cost::at_batch`] adds them to a batch's.
+    pub held_bytes: u64,
+    /// Seconds the planning took (measured), which an estimate of the whole run includes.
+    pub planning_seconds: f64,
 }
 
-/// The cost of one step of a model relative to one step of the quarter car, measured on the
-/// CPU reference and lavapipe (benches/README.md): the drive has no wheel, body or ring; the
-/// seven-DOF car has 38 states and four rings.
-pub fn relative_step_cost(model: ModelKind) -> f64 {
-    match model {
+/// The cost of one step of an instance relative to one step of the semi-active quarter car,
+/// measured on the CPU reference and lavapipe (benches/README.md): the passive quarter car
+/// integrates no hydraulics (0.46 of a step on the CPU reference, 0.52 on lavapipe), the drive
+/// has no wheel, body or ring; the seven-DOF car has 38 states and four rings.
+pub fn relative_step_cost(modes: crate::model::Modes) -> f64 {
+    match modes.model {
+        ModelKind::QuarterCar if modes.control == crate::model::Control::Passive => 0.5,
         ModelKind::QuarterCar => 1.0,
         ModelKind::HydraulicDrive => 0.6,
         ModelKind::FullCar => 15.0,
@@ -87,11 +96,14 @@ impl Cost {
             dt,
             dt_largest: dt,
             instances: 0,
+            computed: 0,
             instance_steps: 0,
             work: 0.0,
             ring_len: 0,
             peak_bytes: 0,
             instance_bytes: 0,
+            held_bytes: 0,
+            planning_seconds: 0.0,
         }
     }
 
@@ -116,19 +128,28 @@ impl Cost {
             dt: self.dt.min(other.dt),
             dt_largest: self.dt_largest.max(other.dt_largest),
             instances: self.instances + other.instances,
+            computed: self.computed + other.computed,
             instance_steps,
             work: self.work + other.work,
             ring_len: self.ring_len.max(other.ring_len),
             peak_bytes: self.peak_bytes.max(other.peak_bytes),
             instance_bytes: self.instance_bytes.max(other.instance_bytes),
+            held_bytes: self.held_bytes + other.held_bytes,
+            planning_seconds: self.planning_seconds + other.planning_seconds,
         })
     }
 
-    /// The same plan streamed in batches of `batch` instances (at most the plan's own).
+    /// The same plan streamed in batches of `batch` instances (at most the plan's own), with
+    /// what the whole run holds besides.
     pub fn at_batch(&self, batch: usize) -> Cost {
         let batch = (batch as u64).clamp(1, self.instances.max(1));
+        // Every instance of a batch is held as specified; the engine's share only for the
+        // distinct ones (a study's baseline repeats at every point).
+        let specs = SPEC_BYTES.min(self.instance_bytes);
+        let distinct = self.computed as f64 / self.instances.max(1) as f64;
+        let per = specs as f64 + (self.instance_bytes - specs) as f64 * distinct;
         Cost {
-            peak_bytes: self.instance_bytes.saturating_mul(batch),
+            peak_bytes: ((per * batch as f64) as u64).saturating_add(self.held_bytes),
             ..self.clone()
         }
     }
@@ -146,6 +167,9 @@ fn too_many_steps(instances: u64) -> Error {
     ))
 }
 
+/// Bytes of one instance as specified (its case, modes and every parameter).
+const SPEC_BYTES: u64 = std::mem::size_of::<super::batch::InstanceSpec>() as u64;
+
 /// Words one instance needs on the host and the device (coefficients, state, compensation,
 /// road generators, sums and their compensation, model data, rings), at `ring_len` samples per
 /// ring.
@@ -156,7 +180,11 @@ fn bytes_per_instance(model: ModelKind, ring_len: u64) -> u64 {
         ModelKind::FullCar => (30, 24, 48, crate::model::vehicle::VEHICLE_STRIDE as u64, 4),
     };
     let coeffs = std::mem::size_of::<crate::model::Coeffs>() as u64;
-    let host = coeffs + 8 * (state + data) + std::mem::size_of::<MetricValues>() as u64;
+    // The batch's instances as specified and their copy for the engine's step group, besides
+    // the coefficients, states, data and results (measured: 5.1 KiB an instance of a
+    // quarter-car batch of 2¹⁵ on the CPU reference, of which this accounts for all but 3 %).
+    let host =
+        2 * SPEC_BYTES + coeffs + 8 * (state + data) + std::mem::size_of::<MetricValues>() as u64;
     let device = coeffs / 2 + 4 * (2 * state + road + 2 * sums + data + 2) + 4 * rings * ring_len;
     host + device
 }
@@ -179,7 +207,7 @@ pub fn cost(
     let work = windows
         .iter()
         .zip(instances)
-        .map(|(w, s)| w.1 as f64 * relative_step_cost(s.modes.model))
+        .map(|(w, s)| w.1 as f64 * relative_step_cost(s.modes))
         .sum();
     let max_delay = instances
         .iter()
@@ -214,11 +242,15 @@ pub fn cost(
         dt,
         dt_largest: dt,
         instances: instances.len() as u64,
+        computed: instances.len() as u64,
         instance_steps,
         work,
         ring_len,
         peak_bytes,
         instance_bytes: per,
+        // Each instance's step, kept until the end.
+        held_bytes: 8 * instances.len() as u64,
+        planning_seconds: 0.0,
     })
 }
 

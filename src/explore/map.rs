@@ -105,6 +105,11 @@ impl PointSource for Grid {
             })
             .collect()
     }
+    /// A row of map.csv as text (two coordinates, the output, two metrics, about 70
+    /// characters).
+    fn held_bytes_per_point(&self) -> u64 {
+        70
+    }
 }
 
 /// The `steps` × `steps` grid of a map (the same for every shard of it).

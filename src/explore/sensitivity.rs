@@ -109,8 +109,8 @@ pub struct Sensitivity {
     pub objective: String,
     pub axes: Vec<Range>,
     pub indices: Vec<IndexRow>,
-    /// (label columns, point, value) of every evaluated point, in evaluation order.
-    pub samples: Vec<(Vec<String>, ParamValues, f64)>,
+    /// (label columns, the axes' values, value) of every evaluated point, in evaluation order.
+    pub samples: Vec<(Vec<String>, Vec<f64>, f64)>,
     /// The first sample's number in the design (0 unless this is a shard's part).
     pub first_sample: usize,
     pub sample_label_columns: Vec<&'static str>,
@@ -202,6 +202,11 @@ impl Design {
         }
         p
     }
+    /// Row i's values of the axes, in the axes' order (its columns in samples.csv).
+    pub fn coordinates(&self, i: usize) -> Vec<f64> {
+        let p = self.point(i);
+        self.axes.iter().map(|a| p[a.param]).collect()
+    }
     /// Row i's labels in samples.csv: its matrix (`A`, `B`, `AB:<parameter>`), or its
     /// trajectory and step.
     pub fn labels(&self, i: usize) -> Vec<String> {
@@ -225,6 +230,13 @@ impl PointSource for Design {
     }
     fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues> {
         range.map(|i| self.point(i)).collect()
+    }
+    /// The design's coordinates (8 bytes each), the sample kept for samples.csv (its labels
+    /// and coordinates, two small vectors) and its row as text (about 12 characters a
+    /// number).
+    fn held_bytes_per_point(&self) -> u64 {
+        let d = self.axes.len() as u64;
+        8 * d + (100 + 8 * d) + (40 + 12 * d)
     }
 }
 
@@ -305,7 +317,7 @@ pub fn evaluate_part(
     let samples = range
         .clone()
         .zip(&evals)
-        .map(|(i, e)| (design.labels(i), design.point(i), e.value))
+        .map(|(i, e)| (design.labels(i), design.coordinates(i), e.value))
         .collect();
     Ok(Sensitivity {
         objective: objective.label(),
@@ -459,7 +471,7 @@ impl Sensitivity {
                         ),
                     )
                 })?;
-            samples.push((design.labels(i), point, value));
+            samples.push((design.labels(i), design.coordinates(i), value));
             if objective.seeds > 1 {
                 se.push(number(value_col + 1)?);
             }
@@ -525,7 +537,7 @@ impl Sensitivity {
         for (i, (labels, p, v)) in self.samples.iter().enumerate() {
             let mut row = vec![(self.first_sample + i).to_string()];
             row.extend(labels.iter().cloned());
-            row.extend(self.axes.iter().map(|a| format_value(p[a.param])));
+            row.extend(p.iter().map(|&x| format_value(x)));
             row.push(format_value(*v));
             if let Some(se) = &self.sample_se {
                 row.push(se[i].map(format_value).unwrap_or_default());

@@ -378,6 +378,11 @@ pub trait PointSource: Sync {
     }
     /// Points `range`, in order.
     fn points(&self, range: std::ops::Range<usize>) -> Vec<ParamValues>;
+    /// Bytes the source and its study's output hold for each point until the study ends
+    /// (coordinates, a table row's text), for the plan's memory figure.
+    fn held_bytes_per_point(&self) -> u64 {
+        0
+    }
 }
 
 /// Points held in a list.
@@ -406,6 +411,9 @@ impl PointSource for PartOf<'_> {
         self.inner
             .points(self.range.start + r.start..self.range.start + r.end)
     }
+    fn held_bytes_per_point(&self) -> u64 {
+        self.inner.held_bytes_per_point()
+    }
 }
 
 /// The runs of a source's points: each point at each of its seeds or `[sweep]` conditions in
@@ -432,6 +440,9 @@ impl PointSource for Runs<'_> {
             .expect("the conditions were read when the runs were counted");
         let skip = r.start - first * self.per_point;
         runs[skip..skip + r.len()].to_vec()
+    }
+    fn held_bytes_per_point(&self) -> u64 {
+        self.points.held_bytes_per_point() / self.per_point as u64
     }
 }
 
@@ -639,6 +650,7 @@ fn evaluate_points(
     backend: &Backend,
     progress: &dyn crate::run::Progress,
 ) -> Result<(Vec<Evaluation>, RunStats), Error> {
+    let started = std::time::Instant::now();
     let n_cases = objective.cases().len();
     let memory = crate::engine::plan::available_memory();
     let n = points.len();
@@ -669,7 +681,13 @@ fn evaluate_points(
         )?)?;
         batch_steps.push(steps);
     }
-    let cost = cost.at_batch(per_batch * n_cases);
+    let mut cost = cost.at_batch(per_batch * n_cases);
+    // A study also holds each run's evaluation until the end, and what its source says.
+    let held =
+        n as u64 * (std::mem::size_of::<Evaluation>() as u64 + points.held_bytes_per_point());
+    cost.held_bytes += held;
+    cost.peak_bytes += held;
+    cost.planning_seconds = started.elapsed().as_secs_f64();
     progress.planned(&cost);
     let all_steps = || batch_steps.iter().flatten().copied();
     let mut out = Vec::with_capacity(n);

@@ -95,19 +95,31 @@ impl Backend {
         }
     }
 
-    /// Quarter-car instance-steps per second this backend sustains on a large batch, for the
-    /// time estimate printed before a run: the semi-active quarter car's rate on the CPU
-    /// reference per thread (benches/README.md: 8.2–9.5 × 10⁶ on 2 threads), lavapipe's per
-    /// core on a real study (a 24 × 24 map with its passive baseline and four step sizes ran
-    /// 1.4 × 10⁸ instance-steps in 7.1 s on 2 cores, against 5 × 10⁷ for the benchmark's one
-    /// large batch), and a nominal 10⁹ for a hardware GPU, whose rate depends on the card. An
-    /// estimate, not a promise.
+    /// Semi-active quarter-car instance-steps per second this backend sustains on a real study,
+    /// for the time estimate printed before a run: on the CPU reference per thread (5.4 × 10⁶
+    /// on 2 threads for 2·10⁴ to 10⁶ instances of a design over μ, b and the actuator volume,
+    /// against 8.2–9.5 × 10⁶ for the benchmark's batch of default instances), lavapipe's per
+    /// core (4.7–5.0 × 10⁷ on 2 cores for 2·10⁵ instances of the same design, 21–22 s with
+    /// Mesa's shader cache warm or disabled), and a nominal 10⁹ for a
+    /// hardware GPU, whose rate depends on the card (benches/README.md). An estimate, not a
+    /// promise.
     pub fn nominal_rate(&self) -> f64 {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
         match self {
-            Backend::Cpu => 4.5e6 * rayon::current_num_threads() as f64,
-            Backend::Gpu(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu => 1.1e7 * cores,
+            Backend::Cpu => 2.8e6 * rayon::current_num_threads() as f64,
+            Backend::Gpu(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu => 2.4e7 * cores,
             Backend::Gpu(_) => 1e9,
+        }
+    }
+
+    /// Bytes the process holds before any batch (the program, its threads, the adapter's
+    /// driver and its compiled pipelines), measured as the peak resident set of small runs
+    /// (benches/README.md).
+    pub fn resident_bytes(&self) -> u64 {
+        match self {
+            Backend::Cpu => 8 << 20,
+            Backend::Gpu(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu => 100 << 20,
+            Backend::Gpu(_) => 300 << 20,
         }
     }
 

@@ -217,7 +217,7 @@ pub fn instance_work(
                 metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
             (
                 key_digest(&s.computed_key(0.0)),
-                k_end as f64 * relative_step_cost(s.modes.model),
+                k_end as f64 * relative_step_cost(s.modes),
             )
         })
         .collect();

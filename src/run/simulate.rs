@@ -19,14 +19,16 @@ pub const STREAM_CHUNK: usize = 1 << 20;
 pub const PLAN_CHUNK: usize = 1 << 14;
 
 /// Instances per streamed batch unless `--batch-size` says otherwise, sized to the device: a
-/// hardware GPU fills its cores with 2¹⁸ instances (an H100 runs 2.7·10⁵ threads at once); the
-/// CPU reference and a software adapter are as fast per instance-step at 2¹⁵ (benches/README.md)
-/// and hold a batch's instances, coefficients, states and rows, about 6 KiB an instance on the
-/// host, so a batch is about 200 MiB.
+/// hardware GPU fills its cores with 2¹⁸ instances (an H100 runs 2.7·10⁵ threads at once); a
+/// software adapter's 8-wide lanes on a few cores are as fast per instance-step at 2¹⁵, and
+/// the CPU reference's threads at 2¹⁴ (benches/README.md). A batch holds its instances,
+/// coefficients, states and rows, about 5 KiB an instance of the quarter car on the host: 80
+/// MiB on the CPU, 160 MiB with lavapipe (whose device memory is the host's).
 pub fn default_batch(backend: &Backend) -> usize {
     match backend {
         Backend::Gpu(ctx) if crate::engine::gpu::context::is_hardware(&ctx.info) => 1 << 18,
-        _ => 1 << 15,
+        Backend::Gpu(_) => 1 << 15,
+        Backend::Cpu => 1 << 14,
     }
 }
 
@@ -197,10 +199,19 @@ pub fn cost_at_steps(
 ) -> Result<Cost, Error> {
     let mut total = Cost::none();
     for (dt, idx) in group_by_step(steps) {
-        let group: Vec<InstanceSpec> = idx.iter().map(|&i| instances[i].clone()).collect();
-        total = total.then(crate::engine::plan::cost(
-            &group, timing, dt, batch, memory,
-        )?)?;
+        // The engine computes equal instances of a batch once ([`run_instances`]): their
+        // steps and work are counted once, the instances all.
+        let mut seen = std::collections::HashSet::new();
+        let group: Vec<InstanceSpec> = idx
+            .iter()
+            .filter(|&&i| seen.insert(instances[i].computed_key(dt)))
+            .map(|&i| instances[i].clone())
+            .collect();
+        let mut cost = crate::engine::plan::cost(&group, timing, dt, batch, memory)?;
+        let repeats = (idx.len() - group.len()) as u64;
+        cost.instances += repeats;
+        cost.held_bytes += 8 * repeats;
+        total = total.then(cost)?;
     }
     Ok(total)
 }
@@ -228,6 +239,7 @@ pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Pla
     if n == 0 {
         return Err(Error::input("the run has no instances"));
     }
+    let started = std::time::Instant::now();
     let memory = crate::engine::plan::available_memory();
     let batch = batch.clamp(1, n);
     let mut steps = Vec::with_capacity(n);
@@ -252,6 +264,7 @@ pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Pla
         )?)?;
         steps.extend(chunk_steps);
     }
+    total.planning_seconds = started.elapsed().as_secs_f64();
     Ok(Plan { cost: total, steps })
 }
 
