@@ -86,7 +86,7 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
         let mut next = 0;
         // Each shard's estimated work, the partition's measure (planned without choosing any
         // step, so that a shard plans only its own part): a row's steps at the largest step,
-        // duration/DT_MAX, where it does not repeat an earlier one (the passive car does not
+        // duration/DT_MAX, times its model's cost, where it does not repeat an earlier one (the passive car does not
         // read μ, so it is computed once per road frequency).
         let mut work = Vec::new();
         let mut seen = std::collections::HashSet::new();
@@ -109,8 +109,11 @@ fn merged_shards_are_the_unsharded_table_byte_for_byte() {
                     let key = format!("{}/{}/{mu}", &x[icase], &x[if0]);
                     // Each row ran at its own step, at most DT_MAX.
                     assert!(x[idt].parse::<f64>().unwrap() <= 1e-4);
+                    // Each step weighed by its model's cost (relative_step_cost: the passive
+                    // quarter car's is half the friction damper's).
+                    let cost = if &x[icase] == "passive" { 0.5 } else { 1.0 };
                     if seen.insert(key) {
-                        3.0 / 1e-4
+                        cost * 3.0 / 1e-4
                     } else {
                         0.0
                     }

@@ -164,18 +164,22 @@ pub fn step_limits(instances: &[InstanceSpec], timing: &Timing) -> Vec<StepLimit
     let mut by_hash: std::collections::HashMap<u64, Vec<usize>> = Default::default();
     // The instance standing for each distinct one.
     let mut first: Vec<usize> = Vec::new();
-    let of: Vec<usize> = instances
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
+    // Each key and its hash, on every core; the table is then filled in order.
+    let keys: Vec<(Vec<u64>, u64)> = instances
+        .par_iter()
+        .map(|s| {
             let key = s.computed_key(0.0);
             let mut h = std::collections::hash_map::DefaultHasher::new();
             key.hash(&mut h);
-            let candidates = by_hash.entry(h.finish()).or_default();
-            if let Some(&d) = candidates
-                .iter()
-                .find(|&&d| instances[first[d]].computed_key(0.0) == key)
-            {
+            (key, h.finish())
+        })
+        .collect();
+    let of: Vec<usize> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, (key, hash))| {
+            let candidates = by_hash.entry(*hash).or_default();
+            if let Some(&d) = candidates.iter().find(|&&d| keys[first[d]].0 == *key) {
                 return d;
             }
             first.push(i);

@@ -11,6 +11,7 @@ use crate::error::Error;
 use crate::model::coeffs::metrics_window;
 use crate::model::{MetricValues, ModelKind};
 use crate::params::Param;
+use std::borrow::Borrow;
 
 /// Most steps one instance may take: every step index and ring slot fits an i32 on the GPU
 /// (the delayed-force interpolation forms k + ⌊stage − T/dt⌋ signed) and a u32 in the records.
@@ -21,13 +22,14 @@ pub const MAX_INSTANCE_STEPS: u64 = 1_000_000_000_000_000;
 
 /// The metrics window of every instance at step `dt`, each checked: it must hold samples (for
 /// a sine input, a whole period) and fit [`MAX_STEPS`].
-pub fn check_windows(
-    instances: &[InstanceSpec],
+pub fn check_windows<S: Borrow<InstanceSpec>>(
+    instances: &[S],
     timing: &Timing,
     dt: f64,
 ) -> Result<Vec<(u64, u64)>, Error> {
     let mut out = Vec::with_capacity(instances.len());
     for (i, s) in instances.iter().enumerate() {
+        let s = s.borrow();
         let (k_start, k_end) =
             metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
         if k_end > MAX_STEPS || !(timing.duration / dt < MAX_STEPS as f64) {
@@ -191,8 +193,8 @@ fn bytes_per_instance(model: ModelKind, ring_len: u64) -> u64 {
 
 /// The cost of running `instances` at step `dt`, streamed in batches of at most `batch`
 /// instances; refused where the steps overflow or the memory exceeds `memory_limit` bytes.
-pub fn cost(
-    instances: &[InstanceSpec],
+pub fn cost<S: Borrow<InstanceSpec>>(
+    instances: &[S],
     timing: &Timing,
     dt: f64,
     batch: usize,
@@ -207,11 +209,11 @@ pub fn cost(
     let work = windows
         .iter()
         .zip(instances)
-        .map(|(w, s)| w.1 as f64 * relative_step_cost(s.modes))
+        .map(|(w, s)| w.1 as f64 * relative_step_cost(s.borrow().modes))
         .sum();
     let max_delay = instances
         .iter()
-        .map(|s| s.params[Param::FrictionDelay])
+        .map(|s| s.borrow().params[Param::FrictionDelay])
         .fold(0.0, f64::max);
     let ring_len = (max_delay / dt).ceil() + 2.0;
     if !(ring_len <= MAX_STEPS as f64) {
@@ -223,7 +225,7 @@ pub fn cost(
     let ring_len = ring_len as u64;
     let model = instances
         .first()
-        .map(|s| s.modes.model)
+        .map(|s| s.borrow().modes.model)
         .unwrap_or(ModelKind::QuarterCar);
     let per = bytes_per_instance(model, ring_len);
     // A streamed batch of `batch` instances at once, whichever chunk of the plan this is.

@@ -197,15 +197,22 @@ pub fn cost_at_steps(
     batch: usize,
     memory: u64,
 ) -> Result<Cost, Error> {
+    use rayon::prelude::*;
     let mut total = Cost::none();
     for (dt, idx) in group_by_step(steps) {
         // The engine computes equal instances of a batch once ([`run_instances`]): their
-        // steps and work are counted once, the instances all.
-        let mut seen = std::collections::HashSet::new();
-        let group: Vec<InstanceSpec> = idx
+        // steps and work are counted once, the instances all (by the keys' digests: a
+        // collision could only miscount the estimate).
+        let digests: Vec<u128> = idx
+            .par_iter()
+            .map(|&i| super::shard::key_digest(&instances[i].computed_key(dt)))
+            .collect();
+        let mut seen = super::shard::SeenKeys::default();
+        let group: Vec<&InstanceSpec> = idx
             .iter()
-            .filter(|&&i| seen.insert(instances[i].computed_key(dt)))
-            .map(|&i| instances[i].clone())
+            .zip(digests)
+            .filter(|&(_, d)| seen.insert(d))
+            .map(|(&i, _)| &instances[i])
             .collect();
         let mut cost = crate::engine::plan::cost(&group, timing, dt, batch, memory)?;
         let repeats = (idx.len() - group.len()) as u64;
