@@ -106,6 +106,12 @@ fn a_killed_run_resumes_to_the_uninterrupted_table() {
         err.contains(&format!("resuming: {last} rows of completed batches kept")),
         "{err}"
     );
+    // The checkpoint is read before the planning, and only the rest of the 30 is planned.
+    assert!(
+        err.contains(&format!("plan: {} instances,", 30 - last)),
+        "the resumed run plans only the {} instances left: {err}",
+        30 - last
+    );
     assert_eq!(
         std::fs::read(&whole).unwrap(),
         std::fs::read(&out).unwrap(),

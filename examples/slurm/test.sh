@@ -57,7 +57,20 @@ for _ in $(seq 300); do
     sleep 1
 done
 [ -f "$WORK/run/results.csv" ] || { echo "no merged table"; cat "$WORK"/run/*.log "$WORK"/*.log 2>/dev/null; exit 1; }
-"$FM" simulate "$SCENARIO" --backend cpu --out "$WORK/whole.csv" 2>/dev/null
+"$FM" simulate "$SCENARIO" --backend cpu --out "$WORK/whole.csv" 2>"$WORK/whole.log"
 cmp "$WORK/whole.csv" "$WORK/run/results.csv"
 shards=$(ls "$WORK"/run/shards/part-*.csv | wc -l)
 echo "slurm: $shards array tasks merged = the unsharded run, byte for byte ($(($(wc -l < "$WORK/whole.csv") - 1)) rows)"
+
+# Each task plans only its part: its plan line counts its own instances (together the whole
+# run's, each fewer), and says how long its planning took.
+planned() { sed -n 's/^plan: \([0-9]*\) instances.*planned in \([0-9.]*\) s.*/\1 \2/p' "$1"; }
+read -r whole_n whole_s < <(planned "$WORK/whole.log")
+sum=0
+for log in "$WORK"/run/frictionmap-shard-*_*.log; do
+    read -r n s < <(planned "$log") || { echo "no plan line in $log"; cat "$log"; exit 1; }
+    echo "slurm task $(basename "$log"): plan: $n of the run's $whole_n instances, planned in $s s (whole run: $whole_s s)"
+    [ "$n" -lt "$whole_n" ] || { echo "a task planned the whole run"; exit 1; }
+    sum=$((sum + n))
+done
+[ "$sum" -eq "$whole_n" ] || { echo "the tasks planned $sum instances, the run has $whole_n"; exit 1; }

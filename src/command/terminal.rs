@@ -42,7 +42,7 @@ impl crate::run::Progress for StudyProgress<'_> {
 /// The plan in one line: instances, step, instance-steps, memory and the estimated time.
 pub fn plan_line(cost: &Cost, backend: &Backend) -> String {
     format!(
-        "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; planned in {:.2} s, estimated {} more on this backend",
+        "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; planned in {:.3} s, estimated {} more on this backend",
         cost.instances,
         step_range(cost.dt, cost.dt_largest),
         cost.instance_steps,

@@ -89,7 +89,7 @@ impl Crossed {
                 let d = axes.len();
                 for (axis, &x) in axes.iter().zip(&unit[k * d..(k + 1) * d]) {
                     p[axis.param] =
-                        crate::explore::design::map_unit(x, axis.from, axis.to, axis.log);
+                        crate::numerics::unit::map_unit(x, axis.from, axis.to, axis.log);
                 }
                 p
             }
