@@ -14,6 +14,17 @@
 //! - [`explore`]: designs, sensitivity studies and maps over a scenario's `[space]`.
 //! - [`plot`]: pictures; [`command`]: the work of each subcommand of the command line.
 
+/// `eprintln!` that never panics: a line on standard error that cannot be written (a batch
+/// system's log file on a full disk, a closed pipe) is dropped and the run goes on to write its
+/// results, where `eprintln!` would panic and lose them.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod command;
 pub mod engine;
 pub mod error;

@@ -19,7 +19,7 @@ use std::path::PathBuf;
 fn main() {
     // Before anything can build rayon's pool (src/run/threads.rs says why).
     if let Err(e) = frictionmap::run::threads::check_environment() {
-        eprintln!("error: {}", e.message);
+        frictionmap::say!("error: {}", e.message);
         std::process::exit(e.exit_code());
     }
     let code = {
@@ -33,7 +33,7 @@ fn main() {
                 match result {
                     Ok(()) => 0,
                     Err(e) => {
-                        eprintln!("error: {}", e.message);
+                        frictionmap::say!("error: {}", e.message);
                         e.exit_code()
                     }
                 }
@@ -44,7 +44,7 @@ fn main() {
                 match terminal::print_stdout(e.render().to_string()) {
                     Ok(()) => 0,
                     Err(err) => {
-                        eprintln!("error: {}", err.message);
+                        frictionmap::say!("error: {}", err.message);
                         1
                     }
                 }
@@ -52,13 +52,13 @@ fn main() {
             Err(e)
                 if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand =>
             {
-                eprintln!(
+                frictionmap::say!(
                     "error: no command given; `frictionmap --help` lists them (simulate, map, sensitivity, plot, bench, params, …)"
                 );
                 2
             }
             Err(e) => {
-                eprintln!("{}", one_line(&e.render().to_string()));
+                frictionmap::say!("{}", one_line(&e.render().to_string()));
                 2
             }
         }
@@ -143,9 +143,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 None => seed,
             };
             if let Some(sh) = shard {
-                eprintln!(
+                frictionmap::say!(
                     "shard {}/{}: an independent search from seed {seed}",
-                    sh.index, sh.count
+                    sh.index,
+                    sh.count
                 );
             }
             match (method, objectives.is_empty()) {
@@ -195,7 +196,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 progress.bar.finish_and_clear();
                 let outcome = &done.outcome;
                 match &outcome.best {
-                    _ if !objectives.is_empty() => eprintln!(
+                    _ if !objectives.is_empty() => frictionmap::say!(
                         "front of {} designs evaluated ({} generations){}",
                         outcome.evaluations,
                         outcome.history.len(),
@@ -205,33 +206,33 @@ fn run(cli: Cli) -> Result<(), Error> {
                             ""
                         }
                     ),
-                    Some(b) => eprintln!(
+                    Some(b) => frictionmap::say!(
                         "best feasible objective {:.6} after {} designs in {} runs",
                         b.objective, outcome.evaluations, outcome.runs
                     ),
-                    None if constraints.is_empty() => eprintln!(
+                    None if constraints.is_empty() => frictionmap::say!(
                         "no design of the {} evaluated has a value of the objective (each diverged or its metric is undefined there); summary.json has no design",
                         outcome.evaluations
                     ),
-                    None => eprintln!(
+                    None => frictionmap::say!(
                         "no feasible design in {} evaluated: summary.json lists the constraints; relax them or widen the [space]",
                         outcome.evaluations
                     ),
                 }
                 if let Some(r) = &done.reference {
                     if r.objective.is_finite() {
-                        eprintln!(
+                        frictionmap::say!(
                             "the scenario's own design gives {:.6}{} (summary.json: reference)",
                             r.objective,
                             if r.feasible { "" } else { ", infeasible" }
                         );
                     } else {
-                        eprintln!(
+                        frictionmap::say!(
                             "the scenario's own design has no value of the objective (it diverged, or the metric or its baseline is 0 or undefined there)"
                         );
                     }
                 }
-                eprintln!("wrote {}", written(&done.written));
+                frictionmap::say!("wrote {}", written(&done.written));
                 Ok(())
             })
         }
@@ -239,15 +240,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             use command::rerun::Rerun;
             match command::rerun::rerun(&meta, &out)? {
                 Rerun::Identical { rows } => {
-                    eprintln!("reproduced: the same inputs and the same table, {rows} rows, byte for byte");
+                    frictionmap::say!("reproduced: the same inputs and the same table, {rows} rows, byte for byte");
                     Ok(())
                 }
                 Rerun::Ran { out } => {
-                    eprintln!("ran again into {}", out.display());
+                    frictionmap::say!("ran again into {}", out.display());
                     Ok(())
                 }
                 Rerun::Differs { original, again } => {
-                    eprintln!(
+                    frictionmap::say!(
                         "not reproduced: the same inputs, but {} differs from the table {} describes (its SHA-256; the same inputs give the same bytes on one backend, adapter and format: the original ran on another backend, adapter or GPU specialisation, or was written as another format)",
                         again.display(),
                         original.display()
@@ -255,7 +256,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     std::process::exit(1)
                 }
                 Rerun::InputsChanged { original, again } => {
-                    eprintln!(
+                    frictionmap::say!(
                         "not reproduced: the inputs changed since (content hash {original} then, {again} now): the scenario, a parameter table or the version differs"
                     );
                     std::process::exit(1)
@@ -264,7 +265,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Merge { inputs, out } => {
             let merged = command::merge::merge(&inputs, &out)?;
-            eprintln!(
+            frictionmap::say!(
                 "merged {} shards, {} rows; wrote {}",
                 merged.shards,
                 merged.rows,
@@ -288,11 +289,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             match out {
                 Some(path) => {
                     frictionmap::run::output::write_atomically(&path, &front.csv)?;
-                    eprintln!("wrote {}", path.display());
+                    frictionmap::say!("wrote {}", path.display());
                 }
                 None => terminal::print_stdout(String::from_utf8_lossy(&front.csv))?,
             }
-            eprintln!(
+            frictionmap::say!(
                 "{} of {} rows are non-dominated{}",
                 front.kept,
                 front.rows,
@@ -323,7 +324,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             // Rewriting the README in place is what this command is for.
             frictionmap::run::output::guard::adopt(&readme);
             frictionmap::run::output::write_atomically(&readme, new.as_bytes())?;
-            eprintln!("wrote {}", readme.display());
+            frictionmap::say!("wrote {}", readme.display());
             // The model document beside it carries the same generated tables.
             let model = readme.with_file_name("docs").join("model.md");
             if model.is_file() {
@@ -331,7 +332,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 if let Some(new) = command::docs::regenerate_readme(&text) {
                     frictionmap::run::output::guard::adopt(&model);
                     frictionmap::run::output::write_atomically(&model, new.as_bytes())?;
-                    eprintln!("wrote {}", model.display());
+                    frictionmap::say!("wrote {}", model.display());
                 }
             }
             Ok(())
@@ -386,7 +387,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 if let Backend::Gpu(ctx) = &mut g {
                     ctx.specialisation = specialisation(specialise);
                 }
-                eprintln!("gpu adapter: {}", g.describe());
+                frictionmap::say!("gpu adapter: {}", g.describe());
                 Some(g)
             } else {
                 None
@@ -420,7 +421,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let Some(Backend::Gpu(ctx)) = &gpu {
                 let (n, secs) = ctx.compile_stats();
-                eprintln!("compiled {n} GPU pipelines in {secs:.2} s (not in the rates above)");
+                frictionmap::say!(
+                    "compiled {n} GPU pipelines in {secs:.2} s (not in the rates above)"
+                );
             }
             Ok(())
         }
@@ -456,16 +459,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 parquet,
             };
             let plan = command::simulate::prepare(&scenario, &args, &|n| {
-                eprintln!("planning {n} instances…")
+                frictionmap::say!("planning {n} instances…")
             })?;
             if let Some(note) = &plan.note {
-                eprintln!("note: {note}");
+                frictionmap::say!("note: {note}");
             }
             for w in &plan.job.warnings {
-                eprintln!("warning: {w}");
+                frictionmap::say!("warning: {w}");
             }
             if let Some(s) = &plan.shard {
-                eprintln!(
+                frictionmap::say!(
                     "shard {} of {}: instances {} to {} of the run's {} (content hash {})",
                     s.shard.index,
                     s.shard.count,
@@ -476,14 +479,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                 );
             }
             let backend = open_backend(backend)?;
-            eprintln!(
+            frictionmap::say!(
                 "{}",
                 plan_line(&plan.cost.at_batch(plan.batch(&backend)), &backend)
             );
             let bar = progress_bar(plan.cost.instance_steps);
             if let Some(cp) = &plan.checkpoint {
                 if cp.done_rows > 0 {
-                    eprintln!(
+                    frictionmap::say!(
                         "resuming: {} rows of completed batches kept from {}; running the other {}",
                         cp.done_rows,
                         cp.table.display(),
@@ -496,7 +499,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let s = report.summary;
             // Rows kept from a checkpoint were not run by this process.
             let ran = s.instances.saturating_sub(report.resumed_rows);
-            eprintln!(
+            frictionmap::say!(
                 "done in {:.2} s on {}{}{}{}",
                 s.wall_seconds,
                 backend.describe(),
@@ -523,7 +526,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             );
             if !report.written.is_empty() {
-                eprintln!("wrote {}", written(&report.written));
+                frictionmap::say!("wrote {}", written(&report.written));
             }
             Ok(())
         }
@@ -572,7 +575,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let (result, files) =
                     command::explore::sensitivity(&sc, &objective, &settings, source, &out_dir)?;
                 if let Some(sh) = shard {
-                    eprintln!(
+                    frictionmap::say!(
                         "shard {}/{}: {} of the {} samples, from sample {}",
                         sh.index,
                         sh.count,
@@ -583,7 +586,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 } else {
                     print_indices(&result.indices);
                 }
-                eprintln!("wrote {}", written(&files));
+                frictionmap::say!("wrote {}", written(&files));
                 Ok(())
             })
         }
@@ -616,7 +619,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     source,
                     &out_dir,
                 )?;
-                eprintln!("wrote {}", written(&files));
+                frictionmap::say!("wrote {}", written(&files));
                 Ok(())
             })
         }
@@ -640,16 +643,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let stems = frictionmap::plot::plot_trace(&csv, &signals, out.as_deref(), psd)?;
                 for stem in stems {
                     if psd {
-                        eprintln!("wrote {0}.png, {0}.svg and {0}.csv", stem.display());
+                        frictionmap::say!("wrote {0}.png, {0}.svg and {0}.csv", stem.display());
                     } else {
-                        eprintln!("wrote {0}.png and {0}.svg", stem.display());
+                        frictionmap::say!("wrote {0}.png and {0}.svg", stem.display());
                     }
                 }
                 return Ok(());
             }
             let x = x.expect("clap requires --x without --trace");
             let stem = frictionmap::plot::plot_csv(&csv, &x, &y, out.as_deref(), log_x, log_y)?;
-            eprintln!("wrote {0}.png and {0}.svg", stem.display());
+            frictionmap::say!("wrote {0}.png and {0}.svg", stem.display());
             Ok(())
         }
     }

@@ -108,7 +108,7 @@ fn absurd_sweeps_are_refused_before_anything_is_generated() {
         "design-samples",
         &format!("{SPACE}[design]\nmethod = \"lhs\"\nsamples = 1000000000\n"),
         &["simulate", "{}", "--out", "{out}"],
-        &["design.samples", "1000000000", "at most 10000000"],
+        &["design.samples", "1000000000", "between 1 and 10000000"],
     );
 }
 

@@ -831,3 +831,27 @@ fn attacks_found_by_the_second_round_stay_closed() {
         before
     );
 }
+
+#[test]
+fn a_log_that_cannot_be_written_loses_no_result() {
+    // A batch system's log file on a full disk (/dev/full), or a log read by a pipe that closed:
+    // the lines are dropped, the run still writes its table (it panicked and lost it before).
+    let dir = scratch_dir("trust", "unwritable-log");
+    let sc = scenario(&dir);
+    let out = dir.join("full.csv");
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full");
+    let Ok(full) = full else {
+        eprintln!("SKIPPED: no /dev/full here");
+        return;
+    };
+    let status = frictionmap()
+        .args(["simulate", &s(&sc), "--backend", "cpu", "--shard", "1/3"])
+        .args(["--out", &s(&out)])
+        .stderr(full)
+        .status()
+        .unwrap();
+    assert!(status.success(), "{status}");
+    let rows = std::fs::read_to_string(&out).unwrap();
+    assert!(rows.lines().count() > 1, "{rows}");
+    assert!(dir.join("full.meta.json").exists());
+}

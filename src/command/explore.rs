@@ -163,7 +163,7 @@ pub fn sensitivity(
     varied.extend(sweep_varied(sc, objective));
     let warnings = sc.overridden(&varied);
     for w in &warnings {
-        eprintln!("warning: {w}");
+        crate::say!("warning: {w}");
     }
     let design = crate::explore::sensitivity::design(sc, settings)?;
     let mut study_fields = vec![
@@ -366,7 +366,7 @@ pub fn sensitivity(
 /// plan line is not silent.
 fn planning_line(points: usize) {
     if points >= 10_000 {
-        eprintln!("planning {points} points…");
+        crate::say!("planning {points} points…");
     }
 }
 
@@ -449,7 +449,7 @@ pub fn map(
     varied.extend(sweep_varied(sc, objective));
     let warnings = sc.overridden(&varied);
     for w in &warnings {
-        eprintln!("warning: {w}");
+        crate::say!("warning: {w}");
     }
     let grid = crate::explore::map::grid(sc, args.x, args.y, args.steps)?;
     let mut study_fields = vec![
@@ -506,7 +506,7 @@ pub fn map(
                 &warnings,
             );
             crate::run::output::write_pair(&map_csv, &table, &meta, fields.as_bytes())?;
-            eprintln!(
+            crate::say!(
                 "shard {}/{}: {} of the {} cells",
                 shard.index,
                 shard.count,

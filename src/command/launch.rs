@@ -114,9 +114,9 @@ pub fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
         ctx.specialisation = specialisation(opts.specialise);
     }
     if let Some(why) = note {
-        eprintln!("no GPU adapter ({why}); using the CPU reference");
+        crate::say!("no GPU adapter ({why}); using the CPU reference");
     }
-    eprintln!("backend: {}", backend.describe());
+    crate::say!("backend: {}", backend.describe());
     Ok(backend)
 }
 

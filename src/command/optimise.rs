@@ -187,7 +187,7 @@ pub fn optimise(
         .collect();
     let warnings = sc.overridden(&conditions);
     for w in &warnings {
-        eprintln!("warning: {w}");
+        crate::say!("warning: {w}");
     }
     // The scenario's own design first: the yardstick of the result, and the plan's size.
     let reference = reference_design(sc, &problem, backend)?;
@@ -204,7 +204,7 @@ pub fn optimise(
             crate::engine::plan::MAX_INSTANCE_STEPS as f64
         )));
     }
-    eprintln!(
+    crate::say!(
         "plan: {} designs in generations of {}, {} instances each ({} {}, {}); at the scenario's own design's steps that is about {:.2e} instance-steps, estimated {estimate} on this backend (each design takes its own step)",
         settings.budget,
         lambda0,

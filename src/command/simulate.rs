@@ -279,6 +279,7 @@ pub fn prepare(
     if job.instances.len() >= LARGE_PLAN {
         large(job.instances.len());
     }
+    let total_instances = job.instances.len();
     let (work, content_hash) = crate::run::shard::work_and_hash(&job)?;
     let (job, shard) = match args.shard {
         None => (job, None),
@@ -333,13 +334,26 @@ pub fn prepare(
     let (cost, steps) = if planned_from == n {
         (Cost::none(), Vec::new())
     } else {
-        let plan =
-            crate::run::choose_step_in(&job, planned_from..n, batch.unwrap_or(NOMINAL_BATCH))?;
+        let first = shard.as_ref().map_or(0, |s| s.range.start);
+        let plan = crate::run::choose_step_in(
+            &job,
+            planned_from..n,
+            first,
+            batch.unwrap_or(NOMINAL_BATCH),
+        )?;
         (plan.cost, plan.steps)
     };
     // Everything since the scenario was read: the pass over the run and this task's plan.
+    // The pass held each instance's estimated work and its key's digest (about 48 bytes with
+    // the set's slack), a chunk of instances with their keys (about 2 KiB each) and the
+    // source, which the run holds too.
+    let source = job.instances.held_bytes();
     let cost = Cost {
         planning_seconds: started.elapsed().as_secs_f64(),
+        planning_bytes: source
+            + 48 * total_instances as u64
+            + 2048 * crate::run::PLAN_CHUNK.min(total_instances) as u64,
+        held_bytes: cost.held_bytes + source,
         ..cost
     };
     // Traces run without shards and checkpoints, so their steps are the whole job's.

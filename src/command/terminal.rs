@@ -31,7 +31,7 @@ pub struct StudyProgress<'a> {
 impl crate::run::Progress for StudyProgress<'_> {
     fn planned(&self, cost: &Cost) {
         self.bar
-            .suspend(|| eprintln!("{}", plan_line(cost, self.backend)));
+            .suspend(|| crate::say!("{}", plan_line(cost, self.backend)));
     }
     fn advanced(&self, done: usize, total: usize) {
         self.bar.set_length(total as u64);
@@ -41,6 +41,12 @@ impl crate::run::Progress for StudyProgress<'_> {
 
 /// The plan in one line: instances, step, instance-steps, memory and the estimated time.
 pub fn plan_line(cost: &Cost, backend: &Backend) -> String {
+    if cost.instances == 0 {
+        return format!(
+            "plan: 0 instances (nothing to run here); planned in {:.3} s",
+            cost.planning_seconds
+        );
+    }
     format!(
         "plan: {} instances, dt = {} s, {} instance-steps, {:.1} MiB at once; planned in {:.3} s, estimated {} more on this backend",
         cost.instances,
@@ -96,11 +102,15 @@ pub fn bench_row(r: &BenchRow) -> String {
 pub fn print_indices(rows: &[IndexRow]) {
     for r in rows {
         match r.ci {
-            Some((lo, hi)) => eprintln!(
+            Some((lo, hi)) => crate::say!(
                 "{:<26} {:<8} {:>9.4}  [{:.4}, {:.4}]",
-                r.parameter, r.index, r.value, lo, hi
+                r.parameter,
+                r.index,
+                r.value,
+                lo,
+                hi
             ),
-            None => eprintln!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
+            None => crate::say!("{:<26} {:<8} {:>9.4}", r.parameter, r.index, r.value),
         }
     }
 }

@@ -246,101 +246,178 @@ pub fn group_by_step(steps: &[f64]) -> Vec<(f64, Vec<usize>)> {
 
 /// The step of every instance: under `Auto` each instance's own largest stable DT_MAX/n
 /// (a function of that instance alone); a fixed step is checked against every instance and
-/// given to all. Refused as [`choose_dt`] refuses.
+/// given to all. Refused as [`StepCheck::verdict`] refuses.
 pub fn choose_steps(instances: &[InstanceSpec], timing: &Timing) -> Result<Vec<f64>, Error> {
+    let mut check = StepCheck::new("instance", timing.step);
+    let steps = steps_checked(instances, timing, &mut check, &|i| i);
+    check.verdict()?;
+    Ok(steps)
+}
+
+/// [`choose_steps`] without the verdict: the steps, with every instance's limit added to
+/// `check` under the number `number(i)` (its place in the whole run), so that a plan made in
+/// parts is refused once, over all of them.
+pub fn steps_checked(
+    instances: &[InstanceSpec],
+    timing: &Timing,
+    check: &mut StepCheck,
+    number: &dyn Fn(usize) -> usize,
+) -> Vec<f64> {
     let limits = step_limits(instances, timing);
-    let dt = choose_dt_from(instances, timing, &limits)?;
-    Ok(match timing.step {
+    check.add(instances, &limits, number);
+    match timing.step {
         StepChoice::Auto => limits.iter().map(|l| auto_dt(l.dt_max)).collect(),
-        StepChoice::Fixed(_) => vec![dt; instances.len()],
-    })
+        StepChoice::Fixed(dt) => vec![dt; instances.len()],
+    }
 }
 
 /// One step for every instance: the smallest of their own steps under `Auto` (the tightest
 /// instance's), or the fixed step, checked.
 pub fn choose_dt(instances: &[InstanceSpec], timing: &Timing) -> Result<f64, Error> {
-    choose_dt_from(instances, timing, &step_limits(instances, timing))
+    let mut check = StepCheck::new("instance", timing.step);
+    check.add(instances, &step_limits(instances, timing), &|i| i);
+    check.verdict()?;
+    Ok(match timing.step {
+        StepChoice::Auto => auto_dt(check.tightest_limit()),
+        StepChoice::Fixed(dt) => dt,
+    })
 }
 
-/// The step for a run: `Auto` takes the largest DT_MAX/n stable for every instance; a fixed
-/// step is refused, with the offending instances named, if some instance is not stable at it.
-/// No step below [`DT_MIN`] is ever used: a plan that would need one is refused, naming the
-/// binding instance and mode.
-fn choose_dt_from(
-    instances: &[InstanceSpec],
-    timing: &Timing,
-    limits: &[StepLimit],
-) -> Result<f64, Error> {
-    if instances.is_empty() {
-        return Err(Error::input("the run has no instances"));
-    }
-    let (tightest_i, tightest) =
-        limits
-            .iter()
-            .enumerate()
-            .fold((0, f64::INFINITY), |best, (i, l)| {
-                // NaN limits (a model that cannot be linearised) count as the tightest.
-                if !(l.dt_max >= best.1) {
-                    (i, l.dt_max)
-                } else {
-                    best
-                }
-            });
-    if !(tightest >= DT_MIN) {
-        let l = &limits[tightest_i];
-        return Err(Error::input(format!(
-            "instance {tightest_i} needs dt ≤ {:.3e} s ({} mode, |λ| = {:.3e} 1/s), below the floor of {DT_MIN:e} s \
-             (10⁷ steps per simulated second; no suspension study needs less): {}",
-            l.dt_max,
-            l.mode,
-            l.rate,
-            describe(&instances[tightest_i].params)
-        )));
-    }
-    match timing.step {
-        StepChoice::Auto => Ok(auto_dt(tightest)),
-        StepChoice::Fixed(dt) => {
-            if !(dt >= DT_MIN) {
-                return Err(Error::input(format!(
-                    "dt = {dt:e} s is below the floor of {DT_MIN:e} s (10⁷ steps per simulated second; \
-                     no suspension study needs less)"
-                )));
-            }
-            let bad: Vec<usize> = (0..limits.len())
-                .filter(|&i| !(limits[i].dt_max >= dt))
-                .collect();
-            if bad.is_empty() {
-                return Ok(dt);
-            }
-            // One line: the count, the binding instance (the tightest one) with its mode and
-            // parameters, and the first few others by number.
-            let l = &limits[tightest_i];
-            let mut others: Vec<String> = bad
-                .iter()
-                .filter(|&&i| i != tightest_i)
-                .take(5)
-                .map(|i| i.to_string())
-                .collect();
-            if bad.len() > 6 {
-                others.push(format!("… {} more", bad.len() - 6));
-            }
-            let others = if others.is_empty() {
-                String::new()
-            } else {
-                format!("; also instances {}", others.join(", "))
-            };
-            Err(Error::input(format!(
-                "dt = {dt:e} s is too large for {} of {} instances (RK4 stability with margin {}): use dt ≤ {tightest:.3e} s \
-                 or dt = \"auto\"; instance {tightest_i} binds ({} mode, |λ| = {:.3e} 1/s; {}){others}",
-                bad.len(),
-                limits.len(),
-                super::stability::MARGIN,
-                l.mode,
-                l.rate,
-                describe(&instances[tightest_i].params)
-            )))
+/// What refuses a plan's steps, gathered over its parts: the tightest instance (the first of
+/// the smallest limit; a NaN limit counts as the tightest) and, for a fixed step, the
+/// instances it is too large for, each numbered in the whole run.
+pub struct StepCheck {
+    /// What an instance is called in a message ("instance", "point").
+    word: &'static str,
+    step: StepChoice,
+    /// The tightest instance so far: its number, its limit and its parameters described.
+    tightest: Option<(usize, StepLimit, String)>,
+    /// With a fixed step: how many instances it is too large for, and the first few of them.
+    bad: usize,
+    bad_first: Vec<usize>,
+    instances: usize,
+}
+
+impl StepCheck {
+    pub fn new(word: &'static str, step: StepChoice) -> StepCheck {
+        StepCheck {
+            word,
+            step,
+            tightest: None,
+            bad: 0,
+            bad_first: Vec::new(),
+            instances: 0,
         }
     }
+
+    /// Adds `instances` and their `limits`, instance i numbered `number(i)`.
+    pub fn add(
+        &mut self,
+        instances: &[InstanceSpec],
+        limits: &[StepLimit],
+        number: &dyn Fn(usize) -> usize,
+    ) {
+        for (i, l) in limits.iter().enumerate() {
+            let best = self.tightest.as_ref().map_or(f64::INFINITY, |t| t.1.dt_max);
+            // NaN limits (a model that cannot be linearised) count as the tightest.
+            if !(l.dt_max >= best) {
+                self.tightest = Some((number(i), l.clone(), describe(&instances[i].params)));
+            }
+            if let StepChoice::Fixed(dt) = self.step {
+                if !(l.dt_max >= dt) {
+                    self.bad += 1;
+                    if self.bad_first.len() < 7 {
+                        self.bad_first.push(number(i));
+                    }
+                }
+            }
+        }
+        self.instances += instances.len();
+    }
+
+    /// Refused if the tightest instance so far needs a step below [`DT_MIN`] (checked after
+    /// each part, before its steps are used).
+    pub fn floor(&self) -> Result<(), Error> {
+        let Some((tightest_i, l, described)) = &self.tightest else {
+            return Err(Error::input("the run has no instances"));
+        };
+        if !(l.dt_max >= DT_MIN) {
+            return Err(Error::input(format!(
+                "{} {tightest_i} needs dt ≤ {:.3e} s ({} mode, |λ| = {:.3e} 1/s), below the floor of {DT_MIN:e} s \
+                 (10⁷ steps per simulated second; no suspension study needs less): {described}",
+                self.word, l.dt_max, l.mode, l.rate,
+            )));
+        }
+        Ok(())
+    }
+
+    /// The smallest limit seen (infinite before any).
+    pub fn tightest_limit(&self) -> f64 {
+        self.tightest.as_ref().map_or(f64::INFINITY, |t| t.1.dt_max)
+    }
+
+    /// The refusal, if any: no step below [`DT_MIN`] is ever used (a plan that would need one
+    /// is refused, naming the binding instance and mode), and a fixed step must be stable for
+    /// every instance (else refused with the count, the binding instance and the first few
+    /// others by number).
+    pub fn verdict(&self) -> Result<(), Error> {
+        self.floor()?;
+        let word = self.word;
+        let Some((tightest_i, l, described)) = &self.tightest else {
+            return Err(Error::input("the run has no instances"));
+        };
+        let tightest = l.dt_max;
+        let StepChoice::Fixed(dt) = self.step else {
+            return Ok(());
+        };
+        if !(dt >= DT_MIN) {
+            return Err(Error::input(format!(
+                "dt = {dt:e} s is below the floor of {DT_MIN:e} s (10⁷ steps per simulated second; \
+                 no suspension study needs less)"
+            )));
+        }
+        if self.bad == 0 {
+            return Ok(());
+        }
+        // One line: the count, the binding instance (the tightest one) with its mode and
+        // parameters, and the first few others by number.
+        let mut others: Vec<String> = self
+            .bad_first
+            .iter()
+            .filter(|&&i| i != *tightest_i)
+            .take(5)
+            .map(|i| i.to_string())
+            .collect();
+        if self.bad > 6 {
+            others.push(format!("… {} more", self.bad - 6));
+        }
+        let others = if others.is_empty() {
+            String::new()
+        } else {
+            format!("; also {word}s {}", others.join(", "))
+        };
+        Err(Error::input(format!(
+            "dt = {dt:e} s is too large for {} of {} {word}s (RK4 stability with margin {}): use dt ≤ {:.3e} s \
+             or dt = \"auto\"; {word} {tightest_i} binds ({} mode, |λ| = {:.3e} 1/s; {described}){others}",
+            self.bad,
+            self.instances,
+            super::stability::MARGIN,
+            round_down(tightest),
+            l.mode,
+            l.rate,
+        )))
+    }
+}
+
+/// `x` rounded down to four significant digits, so that the bound a message suggests, typed
+/// back as printed, is stable.
+fn round_down(x: f64) -> f64 {
+    if !(x > 0.0) || !x.is_finite() {
+        return x;
+    }
+    let unit = 10f64.powi(x.log10().floor() as i32 - 3);
+    // Below the exact bound by a rounding error at most, so the printed digits are ≤ x.
+    ((x / unit) * (1.0 - 1e-12)).floor() * unit
 }
 
 /// One instance's model data, initial state and reference pressure (which it stores in `c`).

@@ -27,29 +27,41 @@ pub fn check_windows<S: Borrow<InstanceSpec>>(
     timing: &Timing,
     dt: f64,
 ) -> Result<Vec<(u64, u64)>, Error> {
-    let mut out = Vec::with_capacity(instances.len());
-    for (i, s) in instances.iter().enumerate() {
-        let s = s.borrow();
-        let (k_start, k_end) =
-            metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
-        if k_end > MAX_STEPS || !(timing.duration / dt < MAX_STEPS as f64) {
-            return Err(Error::input(format!(
-                "instance {i}: duration = {} s at dt = {dt:e} s is {:.3e} steps, more than the {MAX_STEPS} one \
-                 instance may take; shorten the run or raise dt",
-                timing.duration,
-                timing.duration / dt
-            )));
-        }
-        if k_end <= k_start {
-            return Err(Error::input(format!(
-                "instance {i}: the metrics window [settle_time, duration) holds no whole input period ({}); make \
-                 duration − settle_time at least one period",
-                super::batch::describe(&s.params)
-            )));
-        }
-        out.push((k_start, k_end));
+    instances
+        .iter()
+        .enumerate()
+        .map(|(i, s)| check_window(s.borrow(), timing, dt, &|| format!("instance {i}")))
+        .collect()
+}
+
+/// One instance's metrics window at step `dt`, checked as [`check_windows`] checks it; an
+/// error names the instance as `who` ("instance 35", "point 12").
+pub fn check_window(
+    s: &InstanceSpec,
+    timing: &Timing,
+    dt: f64,
+    who: &dyn Fn() -> String,
+) -> Result<(u64, u64), Error> {
+    let (k_start, k_end) =
+        metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
+    if k_end > MAX_STEPS || !(timing.duration / dt < MAX_STEPS as f64) {
+        return Err(Error::input(format!(
+            "{}: duration = {} s at dt = {dt:e} s is {:.3e} steps, more than the {MAX_STEPS} one \
+             instance may take; shorten the run or raise dt",
+            who(),
+            timing.duration,
+            timing.duration / dt
+        )));
     }
-    Ok(out)
+    if k_end <= k_start {
+        return Err(Error::input(format!(
+            "{}: the metrics window [settle_time, duration) holds no whole input period ({}); make \
+             duration − settle_time at least one period",
+            who(),
+            super::batch::describe(&s.params)
+        )));
+    }
+    Ok((k_start, k_end))
 }
 
 /// What a plan costs.
@@ -76,18 +88,23 @@ pub struct Cost {
     pub held_bytes: u64,
     /// Seconds the planning took (measured), which an estimate of the whole run includes.
     pub planning_seconds: f64,
+    /// Bytes the planning itself held at its peak (the pass over the whole run, a chunk of
+    /// instances, the instances' source): the memory at once is the larger of it and a
+    /// batch's.
+    pub planning_bytes: u64,
 }
 
 /// The cost of one step of an instance relative to one step of the semi-active quarter car,
-/// measured on the CPU reference and lavapipe (benches/README.md): the passive quarter car
-/// integrates no hydraulics (0.46 of a step on the CPU reference, 0.52 on lavapipe), the drive
-/// has no wheel, body or ring; the seven-DOF car has 38 states and four rings.
+/// measured on the CPU reference (CPU time of 2·10⁴-instance designs, benches/README.md): the
+/// passive quarter car integrates no hydraulics (0.46 of a step; 0.52 on lavapipe), the
+/// drive has no wheel or body but the same hydraulics, spool and demand (1.0), and the
+/// seven-DOF car 38 states, four corners and four rings (about 6).
 pub fn relative_step_cost(modes: crate::model::Modes) -> f64 {
     match modes.model {
         ModelKind::QuarterCar if modes.control == crate::model::Control::Passive => 0.5,
         ModelKind::QuarterCar => 1.0,
-        ModelKind::HydraulicDrive => 0.6,
-        ModelKind::FullCar => 15.0,
+        ModelKind::HydraulicDrive => 1.0,
+        ModelKind::FullCar => 6.0,
     }
 }
 
@@ -106,6 +123,7 @@ impl Cost {
             instance_bytes: 0,
             held_bytes: 0,
             planning_seconds: 0.0,
+            planning_bytes: 0,
         }
     }
 
@@ -138,6 +156,7 @@ impl Cost {
             instance_bytes: self.instance_bytes.max(other.instance_bytes),
             held_bytes: self.held_bytes + other.held_bytes,
             planning_seconds: self.planning_seconds + other.planning_seconds,
+            planning_bytes: self.planning_bytes.max(other.planning_bytes),
         })
     }
 
@@ -150,8 +169,9 @@ impl Cost {
         let specs = SPEC_BYTES.min(self.instance_bytes);
         let distinct = self.computed as f64 / self.instances.max(1) as f64;
         let per = specs as f64 + (self.instance_bytes - specs) as f64 * distinct;
+        let running = ((per * batch as f64) as u64).saturating_add(self.held_bytes);
         Cost {
-            peak_bytes: ((per * batch as f64) as u64).saturating_add(self.held_bytes),
+            peak_bytes: running.max(self.planning_bytes),
             ..self.clone()
         }
     }
@@ -253,6 +273,7 @@ pub fn cost<S: Borrow<InstanceSpec>>(
         // Each instance's step, kept until the end.
         held_bytes: 8 * instances.len() as u64,
         planning_seconds: 0.0,
+        planning_bytes: 0,
     })
 }
 

@@ -372,7 +372,7 @@ mod tests {
         ];
         for (name, f, target, budget) in cases {
             let (value, used) = run(f.as_ref(), 10, (-5.0, 5.0), target, budget, 3);
-            eprintln!("{name}: {value:e} in {used} evaluations");
+            crate::say!("{name}: {value:e} in {used} evaluations");
             assert!(
                 value <= target,
                 "{name}: {value:e} after {used} evaluations (target {target:e}, budget {budget})"
@@ -386,7 +386,7 @@ mod tests {
         // value below 0.5 is the global basin. Measured with seed 7: 38 512 evaluations over
         // the restarts; the budget is 100 000.
         let (value, used) = run(&rastrigin, 5, (-5.12, 5.12), 0.5, 100_000, 7);
-        eprintln!("rastrigin: {value:e} in {used} evaluations");
+        crate::say!("rastrigin: {value:e} in {used} evaluations");
         assert!(value < 0.5, "{value} after {used} evaluations");
     }
 

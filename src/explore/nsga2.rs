@@ -301,7 +301,7 @@ mod tests {
         // is 0.01 at 500.
         for (concave, name) in [(false, "ZDT1"), (true, "ZDT2")] {
             let (d, evaluations) = solve(concave, 5);
-            eprintln!("{name}: IGD {d:.5} after {evaluations} evaluations");
+            crate::say!("{name}: IGD {d:.5} after {evaluations} evaluations");
             assert!(d < 0.01, "{name}: IGD {d} after {evaluations} evaluations");
         }
     }

@@ -27,13 +27,25 @@ pub fn points_from_unit(
 /// The run of a `[design]` over the `[space]`: its unit-cube points, kept as coordinates and
 /// mapped point by point as the run reaches them (every point is checked first).
 pub fn design_job(scenario: &Scenario, d: &DesignSpec) -> Result<Job, Error> {
+    use rayon::prelude::*;
     let unit = design_unit(scenario, d)?;
-    let mut flat = Vec::with_capacity(unit.len() * scenario.space.len());
-    for (i, u) in unit.into_iter().enumerate() {
-        let p = points_from_unit(scenario, &scenario.space, std::slice::from_ref(&u));
-        check_consistency(&p[0]).map_err(|e| e.context(format!("design point {i}")))?;
-        flat.extend(u);
+    // Every point checked on every core; the first bad one (in order) is named.
+    let point = |u: &[f64]| {
+        let mut p = scenario.fixed;
+        for (axis, &x) in scenario.space.iter().zip(u) {
+            p[axis.param] = map_unit(x, axis.from, axis.to, axis.log);
+        }
+        p
+    };
+    if let Some(i) = unit
+        .par_iter()
+        .position_first(|u| check_consistency(&point(u)).is_err())
+    {
+        return Err(check_consistency(&point(&unit[i]))
+            .expect_err("the point was just refused")
+            .context(format!("design point {i}")));
     }
+    let flat: Vec<f64> = unit.into_iter().flatten().collect();
     Ok(scenario.job_at_unit(scenario.space.clone(), flat))
 }
 

@@ -2,7 +2,7 @@
 //! a baseline case at the same point) at many points of a scenario's `[space]`, streamed
 //! through the engine in batches, for sensitivity indices and robustness maps.
 
-use crate::engine::batch::{choose_steps, InstanceSpec};
+use crate::engine::batch::InstanceSpec;
 use crate::error::Error;
 use crate::model::metrics::Metric;
 use crate::params::ParamValues;
@@ -619,17 +619,21 @@ pub(crate) fn checked_instances(
     runs: &[ParamValues],
     per_point: usize,
     first_point: usize,
+    check: &mut crate::engine::batch::StepCheck,
 ) -> Result<(Vec<InstanceSpec>, Vec<f64>), Error> {
     let all = objective.instances(scenario, runs);
+    let point = |i: usize| first_point + (i % runs.len().max(1)) / per_point;
     for (i, inst) in all.iter().enumerate() {
-        crate::scenario::check_consistency(&inst.params).map_err(|e| {
-            e.context(format!(
-                "point {}",
-                first_point + (i % runs.len().max(1)) / per_point
-            ))
+        crate::scenario::check_consistency(&inst.params)
+            .map_err(|e| e.context(format!("point {}", point(i))))?;
+    }
+    let steps = crate::engine::batch::steps_checked(&all, &scenario.timing, check, &point);
+    check.floor()?;
+    for (i, (s, &dt)) in all.iter().zip(&steps).enumerate() {
+        crate::engine::plan::check_window(s, &scenario.timing, dt, &|| {
+            format!("point {}", point(i))
         })?;
     }
-    let steps = choose_steps(&all, &scenario.timing)?;
     Ok((all, steps))
 }
 
@@ -663,6 +667,8 @@ fn evaluate_points(
     };
     let mut cost = crate::engine::plan::Cost::none();
     let mut batch_steps: Vec<Vec<f64>> = Vec::new();
+    // The steps are refused once, over every batch, each instance named by its point.
+    let mut check = crate::engine::batch::StepCheck::new("point", scenario.timing.step);
     for range in ranges() {
         let chunk = points.points(range.clone());
         let (instances, steps) = checked_instances(
@@ -671,6 +677,7 @@ fn evaluate_points(
             &chunk,
             per_point,
             range.start / per_point,
+            &mut check,
         )?;
         cost = cost.then(crate::run::cost_at_steps(
             &instances,
@@ -681,6 +688,7 @@ fn evaluate_points(
         )?)?;
         batch_steps.push(steps);
     }
+    check.verdict()?;
     let mut cost = cost.at_batch(per_batch * n_cases);
     // A study also holds each run's evaluation until the end, and what its source says.
     let held =

@@ -54,7 +54,7 @@ pub fn take_over(e: Error) -> Result<(), Error> {
     }
     let mut f = FAILURE.lock().map_err(|_| e.clone())?;
     if f.is_none() {
-        eprintln!(
+        crate::say!(
             "warning: the GPU failed ({}); the remaining batches run on the CPU reference (the metadata says so)",
             e.message
         );

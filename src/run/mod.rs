@@ -17,5 +17,5 @@ pub use progress::Progress;
 pub use simulate::{
     choose_step, choose_step_in, cost_at_steps, default_batch, run_batch, run_instances,
     run_streaming, run_streaming_in, GroupedOutput, InstanceSource, Job, Plan, RunOutput,
-    StreamSummary, STREAM_CHUNK,
+    StreamSummary, PLAN_CHUNK, STREAM_CHUNK,
 };

@@ -195,35 +195,28 @@ pub fn partition(work: &[f64], count: usize) -> Vec<Range<usize>> {
     out
 }
 
-/// Each instance's estimated work, from the instance alone (no step is chosen for it): its
+/// One instance's estimated work, from the instance alone (no step is chosen for it): its
 /// steps to the end of its window at the largest step it may take (the fixed step, else
-/// [`DT_MAX`]) times its model's relative step cost, or nothing where an earlier instance of
-/// the run (`seen`, digests of the keys so far, [`InstanceSpec::computed_key`] without the step,
-/// which under `auto` is a function of the instance) decides its result: the engine computes
-/// equal instances once (a baseline that does not read the swept parameters is one instance,
-/// not one per point). Under `auto` a stiff instance takes more steps than this says: the
-/// estimate only balances shards, it never changes a row.
-pub fn instance_work(
-    instances: &[InstanceSpec],
-    timing: &crate::engine::batch::Timing,
-    seen: &mut SeenKeys,
-) -> Vec<f64> {
-    use rayon::prelude::*;
-    let dt = largest_step(timing);
-    let each: Vec<(u128, f64)> = instances
-        .par_iter()
-        .map(|s| {
-            let (_, k_end) =
-                metrics_window(s.modes, &s.params, dt, timing.settle_time, timing.duration);
-            (
-                key_digest(&s.computed_key(0.0)),
-                k_end as f64 * relative_step_cost(s.modes),
-            )
-        })
-        .collect();
-    each.into_iter()
-        .map(|(key, w)| if seen.insert(key) { w } else { 0.0 })
-        .collect()
+/// [`DT_MAX`]) times its model's relative step cost, with the digest of its key
+/// ([`InstanceSpec::computed_key`] without the step, which under `auto` is a function of the
+/// instance): an instance whose key an earlier one of the run had weighs nothing, since the
+/// engine computes equal instances once (a baseline that does not read the swept parameters is
+/// one instance, not one per point). Under `auto` a stiff instance takes more steps than this
+/// says: the estimate only balances shards, it never changes a row.
+///
+/// [`DT_MAX`]: crate::engine::stability::DT_MAX
+pub fn instance_work(s: &InstanceSpec, timing: &crate::engine::batch::Timing) -> (u128, f64) {
+    let (_, k_end) = metrics_window(
+        s.modes,
+        &s.params,
+        largest_step(timing),
+        timing.settle_time,
+        timing.duration,
+    );
+    (
+        key_digest(&s.computed_key(0.0)),
+        k_end as f64 * relative_step_cost(s.modes),
+    )
 }
 
 /// The digests of the computed keys seen so far in a run ([`key_digest`]): already
@@ -304,6 +297,13 @@ impl ContentHash {
     pub fn str(&mut self, s: &str) {
         self.bytes(s.as_bytes());
     }
+    /// An instance's own hash ([`ContentHash::instance`] from a fresh start), a word for a
+    /// run's hash to take in its place.
+    pub fn of_instance(s: &InstanceSpec) -> u64 {
+        let mut h = ContentHash(0xcbf2_9ce4_8422_2325);
+        h.instance(s);
+        h.0
+    }
     /// An instance as it is run: case, modes ([`crate::model::Modes::words`]) and every
     /// parameter. Its step is not fed: it is the run's fixed step, or under `auto` a function
     /// of the instance alone (and of this version), which [`ContentHash::timing`] records.
@@ -342,10 +342,15 @@ impl Default for ContentHash {
 
 /// The run's estimated work per instance ([`instance_work`]) and its content hash: the
 /// tool's version, the table's header, the timing and every instance (case, modes, every
-/// parameter) in run order, so shards of the same resolved scenario (whatever its file is
-/// called) carry the same hash and any change to what is computed changes it. No step is
-/// chosen: every shard makes this pass over the whole run, and plans only its own part.
+/// parameter; each instance's own hash, [`ContentHash::instance`], fed in run order), so shards
+/// of the same resolved scenario (whatever its file is called) carry the same hash and any
+/// change to what is computed changes it. No step is chosen: every shard makes this pass over
+/// the whole run, its instances made and weighed on every core, and plans only its own part.
 pub fn work_and_hash(job: &Job) -> Result<(Vec<f64>, String), Error> {
+    // An instance's own hash, its key's digest and its estimated work.
+    type Weighed = (u64, u128, f64);
+    use rayon::prelude::*;
+    const PIECE: usize = 1024;
     let mut h = ContentHash::new();
     h.bytes(job.columns.header().join(",").as_bytes());
     h.timing(&job.timing);
@@ -353,12 +358,32 @@ pub fn work_and_hash(job: &Job) -> Result<(Vec<f64>, String), Error> {
     let mut work = Vec::with_capacity(n);
     let mut seen = SeenKeys::default();
     for start in (0..n).step_by(PLAN_CHUNK) {
-        let range = start..(start + PLAN_CHUNK).min(n);
-        let chunk = job.instances.instances(range)?;
-        for s in &chunk {
-            h.instance(s);
+        let end = (start + PLAN_CHUNK).min(n);
+        let pieces: Vec<Range<usize>> = (start..end)
+            .step_by(PIECE)
+            .map(|s| s..(s + PIECE).min(end))
+            .collect();
+        let weighed: Vec<Result<Vec<Weighed>, Error>> = pieces
+            .into_par_iter()
+            .map(|r| {
+                Ok(job
+                    .instances
+                    .instances(r)?
+                    .iter()
+                    .map(|s| {
+                        let (key, w) = instance_work(s, &job.timing);
+                        (ContentHash::of_instance(s), key, w)
+                    })
+                    .collect())
+            })
+            .collect();
+        // In run order: the first error is the first bad instance's.
+        for piece in weighed {
+            for (instance, key, w) in piece? {
+                h.word(instance);
+                work.push(if seen.insert(key) { w } else { 0.0 });
+            }
         }
-        work.extend(instance_work(&chunk, &job.timing, &mut seen));
     }
     Ok((work, h.finish()))
 }
@@ -386,6 +411,9 @@ impl super::simulate::InstanceSource for ShardSource {
     fn instances(&self, r: Range<usize>) -> Result<Vec<InstanceSpec>, Error> {
         self.inner
             .instances(self.range.start + r.start..self.range.start + r.end)
+    }
+    fn held_bytes(&self) -> u64 {
+        self.inner.held_bytes()
     }
 }
 

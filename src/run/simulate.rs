@@ -5,7 +5,7 @@
 use super::backend::Backend;
 use super::output::csv::{Columns, Rows};
 use crate::engine::batch::{
-    build_batch, choose_steps, group_by_step, Batch, InstanceResult, InstanceSpec, Timing,
+    build_batch, group_by_step, steps_checked, Batch, InstanceResult, InstanceSpec, Timing,
 };
 use crate::engine::plan::Cost;
 use crate::error::Error;
@@ -40,6 +40,10 @@ pub trait InstanceSource: Sync {
     }
     /// Instances `range` (numbered in run order); an error names the first bad instance.
     fn instances(&self, range: Range<usize>) -> Result<Vec<InstanceSpec>, Error>;
+    /// Bytes the source holds for the whole run (a table's rows, a design's coordinates).
+    fn held_bytes(&self) -> u64 {
+        0
+    }
 }
 
 impl InstanceSource for Vec<InstanceSpec> {
@@ -48,6 +52,9 @@ impl InstanceSource for Vec<InstanceSpec> {
     }
     fn instances(&self, range: Range<usize>) -> Result<Vec<InstanceSpec>, Error> {
         Ok(self[range].to_vec())
+    }
+    fn held_bytes(&self) -> u64 {
+        std::mem::size_of_val(self.as_slice()) as u64
     }
 }
 
@@ -236,12 +243,19 @@ pub struct Plan {
 /// Plans a job (see [`Plan`]) to run in streamed batches of `batch` instances, a chunk of
 /// [`PLAN_CHUNK`] instances at a time (only the steps are kept).
 pub fn choose_step(job: &Job, batch: usize) -> Result<Plan, Error> {
-    choose_step_in(job, 0..job.instances.len(), batch)
+    choose_step_in(job, 0..job.instances.len(), 0, batch)
 }
 
 /// Plans the job's instances `part` only (a shard's, or what a checkpoint has not done): the
-/// steps are those of the same instances in the whole plan, each being its instance's own.
-pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Plan, Error> {
+/// steps are those of the same instances in the whole plan, each being its instance's own. A
+/// refusal numbers an instance in the whole run, whose instance `first` the job's first is (a
+/// shard's job starts at its part).
+pub fn choose_step_in(
+    job: &Job,
+    part: Range<usize>,
+    first: usize,
+    batch: usize,
+) -> Result<Plan, Error> {
     let n = part.len();
     if n == 0 {
         return Err(Error::input("the run has no instances"));
@@ -249,19 +263,24 @@ pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Pla
     let started = std::time::Instant::now();
     let memory = crate::engine::plan::available_memory();
     let batch = batch.clamp(1, n);
+    // The steps are refused once, over the whole part, with every instance named by its
+    // number in the run.
+    let mut check = crate::engine::batch::StepCheck::new("instance", job.timing.step);
     let mut steps = Vec::with_capacity(n);
     let mut total = Cost::none();
     for range in chunks(n) {
         let range = part.start + range.start..part.start + range.end;
-        let (start, end) = (range.start, range.end);
+        let start = range.start;
         let instances = job.instances.instances(range)?;
-        let chunk_steps = choose_steps(&instances, &job.timing).map_err(|e| {
-            if start == 0 {
-                e
-            } else {
-                e.context(format!("instances {start}..{end} (numbered from {start})"))
-            }
-        })?;
+        let chunk_steps =
+            steps_checked(&instances, &job.timing, &mut check, &|i| first + start + i);
+        check.floor()?;
+        // Every window, each instance named by its number in the run.
+        for (i, (s, &dt)) in instances.iter().zip(&chunk_steps).enumerate() {
+            crate::engine::plan::check_window(s, &job.timing, dt, &|| {
+                format!("instance {}", first + start + i)
+            })?;
+        }
         total = total.then(cost_at_steps(
             &instances,
             &chunk_steps,
@@ -271,6 +290,7 @@ pub fn choose_step_in(job: &Job, part: Range<usize>, batch: usize) -> Result<Pla
         )?)?;
         steps.extend(chunk_steps);
     }
+    check.verdict()?;
     total.planning_seconds = started.elapsed().as_secs_f64();
     Ok(Plan { cost: total, steps })
 }

@@ -191,6 +191,13 @@ impl InstanceSource for Crossed {
             })
             .collect()
     }
+    fn held_bytes(&self) -> u64 {
+        match &self.points {
+            Points::Grid { .. } => 0,
+            Points::List(v) => (v.len() * std::mem::size_of::<ParamValues>()) as u64,
+            Points::Unit { unit, .. } => 8 * unit.len() as u64,
+        }
+    }
 }
 
 /// The job of `crossed`: the columns are the parameters that vary (seen in the sample), the

@@ -114,20 +114,20 @@ pub(super) fn parse_design(
             ))
         }
     };
-    let whole = |key: &str, default: Option<f64>, min: f64| -> Result<f64, Error> {
+    let whole = |key: &str, default: Option<f64>, min: f64, max: f64| -> Result<f64, Error> {
         let v = match (t.get(key), default) {
             (Some(v), _) => as_number(&format!("design.{key}"), v)?,
             (None, Some(d)) => d,
             (None, None) => return Err(Error::input(format!("`[design]` needs `{key}`"))),
         };
-        if v.fract() != 0.0 || v < min || v > 1e9 {
+        if v.fract() != 0.0 || v < min || v > max {
             return Err(Error::input(format!(
-                "`design.{key}` = {v} must be a whole number between {min} and 1e9"
+                "`design.{key}` = {v} must be a whole number between {min} and {max}"
             )));
         }
         Ok(v)
     };
-    let samples = whole("samples", None, 1.0)? as usize;
+    let samples = whole("samples", None, 1.0, MAX_DESIGN_POINTS as f64)? as usize;
     let points = match method {
         DesignMethod::Grid => u32::try_from(space.len())
             .ok()
@@ -145,7 +145,7 @@ pub(super) fn parse_design(
             }
         )));
     }
-    let seed = whole("seed", Some(1.0), 0.0)? as u64;
+    let seed = whole("seed", Some(1.0), 0.0, 1e9)? as u64;
     if space.is_empty() {
         return Err(Error::input(
             "`[design]` samples the [space] table, which is missing or empty",

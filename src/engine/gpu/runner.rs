@@ -187,7 +187,7 @@ fn run_splitting(
     match run_chunk(ctx, sub, model, spec, progress) {
         Err(e) if e.kind == crate::error::ErrorKind::GpuOutOfMemory && sub.len() > 1 => {
             if OUT_OF_MEMORY_SPLITS.fetch_add(1, std::sync::atomic::Ordering::SeqCst) == 0 {
-                eprintln!(
+                crate::say!(
                     "warning: {}; running the batch of {} instances in halves (the metadata records how often)",
                     e.message,
                     sub.len()
