@@ -855,3 +855,17 @@ fn a_log_that_cannot_be_written_loses_no_result() {
     assert!(rows.lines().count() > 1, "{rows}");
     assert!(dir.join("full.meta.json").exists());
 }
+
+#[test]
+fn a_scenario_beside_its_table_of_the_same_name_is_run_again() {
+    // run.toml → run.csv and run.meta.json: the scenario has no metadata, so run.meta.json is
+    // the output's own (replaced with --force), not an input's.
+    let dir = scratch_dir("trust", "same-stem");
+    let sc = dir.join("run.toml");
+    std::fs::write(&sc, SCENARIO).unwrap();
+    let out = dir.join("run.csv");
+    succeed(&mut simulate(&sc, &out));
+    let first = std::fs::read(&out).unwrap();
+    succeed(simulate(&sc, &out).arg("--force"));
+    assert_eq!(std::fs::read(&out).unwrap(), first);
+}

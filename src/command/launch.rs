@@ -129,7 +129,7 @@ fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
         Command::Simulate {
             scenario, params, ..
         } => {
-            v.push((scenario.clone(), "the scenario"));
+            v.push((scenario.clone(), SCENARIO));
             if let Some(p) = params {
                 v.push((p.clone(), "the --params table"));
             }
@@ -140,7 +140,7 @@ fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
         | Command::Sensitivity {
             scenario, shards, ..
         } => {
-            v.push((scenario.clone(), "the scenario"));
+            v.push((scenario.clone(), SCENARIO));
             if let Some(f) = &shards.from_samples {
                 v.push((f.clone(), "the --from-samples table"));
                 // The metadata read with it: FILE.meta.json beside it (registered below with
@@ -156,7 +156,7 @@ fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
                 }
             }
         }
-        Command::Optimise { scenario, .. } => v.push((scenario.clone(), "the scenario")),
+        Command::Optimise { scenario, .. } => v.push((scenario.clone(), SCENARIO)),
         Command::Plot { csv, .. } | Command::Pareto { csv, .. } => {
             v.push((csv.clone(), "the input table"))
         }
@@ -166,13 +166,21 @@ fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
     v
 }
 
-/// Registers every file `command` reads with the output rule (and its metadata beside it, which
-/// is read too), and whether `--force` was given: before anything is written.
+/// What a scenario input is called in a refusal.
+const SCENARIO: &str = "the scenario";
+
+/// Registers every file `command` reads with the output rule (and a table's metadata beside
+/// it, which is read too), and whether `--force` was given: before anything is written.
 pub fn register_inputs(command: &Command, force: bool) {
     crate::run::output::guard::set_force(force);
     for (path, what) in inputs(command) {
         crate::run::output::guard::input(&path, what);
-        let meta = crate::run::output::metadata_path(&path);
-        crate::run::output::guard::input(&meta, "the metadata of an input table");
+        // A table's metadata is read with it (merge, --from-samples, plot); a scenario has
+        // none, and `X.toml` beside an output `X.csv` shares the name X.meta.json with the
+        // output's own metadata, which is no input.
+        if what != SCENARIO {
+            let meta = crate::run::output::metadata_path(&path);
+            crate::run::output::guard::input(&meta, "the metadata of an input table");
+        }
     }
 }
