@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 
 /// The layers, lowest first, each with the module-path prefixes it holds.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("params, error, numerics", &["params", "error", "numerics"]),
+    // `say!` (crate::say) is the crate root's logging macro, usable from every layer.
+    (
+        "params, error, numerics, say",
+        &["params", "error", "numerics", "say"],
+    ),
     ("model", &["model", "metrics"]),
     (
         "engine",

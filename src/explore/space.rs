@@ -62,24 +62,6 @@ fn design_unit(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<Vec<f64>>, Err
     })
 }
 
-/// The points of a `[design]` over the `[space]` (its size was checked when it was parsed).
-pub fn design_points(scenario: &Scenario, d: &DesignSpec) -> Result<Vec<ParamValues>, Error> {
-    let dims = scenario.space.len();
-    let unit = match d.method {
-        DesignMethod::Grid => design::grid(d.samples, dims)
-            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
-        DesignMethod::Random => design::random(d.samples, dims, d.seed),
-        DesignMethod::Lhs => design::lhs(d.samples, dims, d.seed),
-        DesignMethod::Sobol => design::sobol(d.samples, dims, d.seed)
-            .map_err(|e| e.context(format!("design.samples = {}", d.samples)))?,
-    };
-    let points = points_from_unit(scenario, &scenario.space, &unit);
-    for (i, p) in points.iter().enumerate() {
-        check_consistency(p).map_err(|e| e.context(format!("design point {i}")))?;
-    }
-    Ok(points)
-}
-
 /// The run of a scenario: its `[design]`'s points (when it has one and no `--params` CSV
 /// replaces them), else its sweep or CSV rows.
 pub fn simulate_job(
