@@ -37,9 +37,15 @@ impl Shard {
             ))
         };
         let number = |text: &str, what: &str| -> Result<usize, Error> {
-            text.trim()
-                .parse::<usize>()
-                .map_err(|_| bad(format!("{what} {text:?} is not a whole number")))
+            text.trim().parse::<usize>().map_err(|_| {
+                let digits =
+                    !text.trim().is_empty() && text.trim().bytes().all(|b| b.is_ascii_digit());
+                bad(if digits {
+                    format!("{what} {text:?} is too large")
+                } else {
+                    format!("{what} {text:?} is not a whole number")
+                })
+            })
         };
         let (k, n) = match spec.split_once('/') {
             None if spec.trim() == "auto" => from_env(None, env).map_err(bad)?,
@@ -78,11 +84,13 @@ fn from_env(
     let var = |name: &str| -> Result<Option<usize>, String> {
         match env(name) {
             None => Ok(None),
-            Some(v) => v
-                .trim()
-                .parse::<usize>()
-                .map(Some)
-                .map_err(|_| format!("{name} = {v:?} is not a whole number")),
+            Some(v) => v.trim().parse::<usize>().map(Some).map_err(|_| {
+                if !v.trim().is_empty() && v.trim().bytes().all(|b| b.is_ascii_digit()) {
+                    format!("{name} = {v:?} is too large")
+                } else {
+                    format!("{name} = {v:?} is not a whole number")
+                }
+            }),
         }
     };
     let slurm = var("SLURM_ARRAY_TASK_ID")?;
@@ -104,7 +112,12 @@ fn from_env(
     if let Some(id) = slurm {
         let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
         // A stepped array (--array=0-6:2) numbers its tasks MIN, MIN + STEP, …
-        let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+        let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+        if step == 0 {
+            return Err(
+                "SLURM_ARRAY_TASK_STEP = 0 is not a step; Slurm sets it to 1 or more".into(),
+            );
+        }
         let max = var("SLURM_ARRAY_TASK_MAX")?;
         if let Some(max) = max {
             if max < min {
@@ -145,9 +158,13 @@ fn from_env(
             ));
         }
         let k = (id - min) / step;
+        if count == 0 {
+            return Err("SLURM_ARRAY_TASK_COUNT = 0: an array has at least one task".into());
+        }
         if k >= count {
             return Err(format!(
-                "task {id} is task {k} of a Slurm array of {count} (MIN {min}, STEP {step}): a stepped array needs SLURM_ARRAY_TASK_STEP, which Slurm sets"
+                "SLURM_ARRAY_TASK_ID = {id} is task {k} (MIN {min}, STEP {step}), past the array's {count} tasks (IDs below {}); a stepped array (--array=0-6:2) also needs SLURM_ARRAY_TASK_STEP, which Slurm sets",
+                min.saturating_add(count.saturating_mul(step))
             ));
         }
         if let Some(n) = n_given {
@@ -494,6 +511,36 @@ mod tests {
         assert!(e.message.contains("ambiguous"), "{}", e.message);
         let e = Shard::parse("auto", &k8s).unwrap_err();
         assert!(e.message.contains("give --shard auto/N"), "{}", e.message);
+        // A step of 0, an array of no tasks and a number past u64 are named for what they are.
+        let zero_step = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "7"),
+            ("SLURM_ARRAY_TASK_STEP", "0"),
+        ]);
+        let e = Shard::parse("auto", &zero_step).unwrap_err();
+        assert!(
+            e.message.contains("SLURM_ARRAY_TASK_STEP = 0"),
+            "{}",
+            e.message
+        );
+        let no_tasks = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "0"),
+        ]);
+        let e = Shard::parse("auto", &no_tasks).unwrap_err();
+        assert!(
+            e.message.contains("SLURM_ARRAY_TASK_COUNT = 0"),
+            "{}",
+            e.message
+        );
+        let past = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ]);
+        let e = Shard::parse("auto", &past).unwrap_err();
+        assert!(e.message.contains("IDs below 3"), "{}", e.message);
+        let e = Shard::parse("0/18446744073709551616", &none).unwrap_err();
+        assert!(e.message.contains("is too large"), "{}", e.message);
         let e = Shard::parse("auto/2", &k8s).unwrap_err();
         assert!(
             e.message.contains("K = 3 is not below N = 2"),

@@ -510,7 +510,7 @@ fn install_signal_cleanup() {
             let _ = std::io::Write::write_all(
                 &mut std::io::stderr(),
                 format!(
-                    "\ninterrupted by signal {sig}: no output was replaced and the temporary files are removed; a run with --batch-size continues from its last batch with --resume\n"
+                    "\ninterrupted by signal {sig}: no output was replaced and the temporary files are removed (a `simulate` run with --batch-size continues from its last batch with --resume)\n"
                 )
                 .as_bytes(),
             );
