@@ -5,6 +5,7 @@ pub mod args;
 pub mod checkpoint;
 pub mod docs;
 pub mod explore;
+pub mod geometry;
 pub mod launch;
 pub mod merge;
 pub mod optimise;

@@ -14,6 +14,7 @@ pub mod morris;
 pub mod nsga2;
 pub mod optimise;
 pub mod pareto;
+pub mod points;
 pub mod sensitivity;
 pub mod shard;
 pub mod sobol_indices;
