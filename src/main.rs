@@ -117,9 +117,13 @@ fn run(cli: Cli) -> Result<(), Error> {
             method,
             objectives,
             constraints,
+            report,
             budget,
             population,
             seed,
+            validate_seeds,
+            validate_top,
+            trace_best,
             shard,
             backend,
             out_dir,
@@ -163,9 +167,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 _ => {}
             }
             let sc = Scenario::load(&scenario)?;
-            if objective.aggregate.is_some() && sc.sweep.is_empty() {
+            if objective.aggregate.is_some()
+                && sc.sweep.is_empty()
+                && objective.seeds.is_none_or(|n| n <= 1)
+            {
                 return Err(Error::input(format!(
-                    "--aggregate combines the [sweep]'s conditions, and {} has no [sweep]",
+                    "--aggregate combines the [sweep]'s conditions (or the roads of --seeds), and {} has neither",
                     sc.source
                 )));
             }
@@ -173,11 +180,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             let objective = objective.resolve(&sc)?;
             let args = command::optimise::OptimiseArgs {
                 extra_objectives: &objectives,
+                report: &report,
                 aggregate: aggregate_over_conditions,
                 constraints: &constraints,
                 budget,
                 population,
                 seed,
+                validate_seeds,
+                validate_top,
+                trace_best,
                 shard: shard.map(|s| (s, base_seed)),
                 out_dir: &out_dir,
             };
@@ -195,28 +206,36 @@ fn run(cli: Cli) -> Result<(), Error> {
                 )?;
                 progress.bar.finish_and_clear();
                 let outcome = &done.outcome;
-                match &outcome.best {
+                match &done.best {
                     _ if !objectives.is_empty() => frictionmap::say!(
                         "front of {} designs evaluated ({} generations){}",
                         outcome.evaluations,
                         outcome.history.len(),
                         if done.front_size == Some(0) {
-                            ": no design is feasible with a value of every objective, so pareto.csv has its header alone; relax the constraints, widen the [space], or check that the objectives are defined (a ratio to a baseline of 0 is not)"
+                            ": no design is feasible with a value of every objective, so pareto.csv holds the least violating front (its feasible column 0); relax the constraints, widen the [space], or check that the objectives are defined (a ratio to a baseline of 0 is not)"
                         } else {
                             ""
                         }
                     ),
                     Some(b) => frictionmap::say!(
-                        "best feasible objective {:.6} after {} designs in {} runs",
-                        b.objective, outcome.evaluations, outcome.runs
+                        "{} {:.6} after {} designs in {} runs",
+                        if done.appraisal.as_ref().is_some_and(|a| a.validation.is_some()) {
+                            "the answer, the best design feasible on the validation seeds, gives there"
+                        } else {
+                            "best feasible objective"
+                        },
+                        b.objective,
+                        outcome.evaluations,
+                        outcome.runs,
                     ),
                     None if constraints.is_empty() => frictionmap::say!(
                         "no design of the {} evaluated has a value of the objective (each diverged or its metric is undefined there); summary.json has no design",
                         outcome.evaluations
                     ),
                     None => frictionmap::say!(
-                        "no feasible design in {} evaluated: summary.json lists the constraints; relax them or widen the [space]",
-                        outcome.evaluations
+                        "no feasible design in {} evaluated{}: summary.json's least_violating has the closest design and each constraint's margin; relax them or widen the [space]",
+                        outcome.evaluations,
+                        if outcome.best.is_some() { " that holds on the validation seeds" } else { "" }
                     ),
                 }
                 if let Some(r) = &done.reference {
@@ -243,9 +262,38 @@ fn run(cli: Cli) -> Result<(), Error> {
                     frictionmap::say!("reproduced: the same inputs and the same table, {rows} rows, byte for byte");
                     Ok(())
                 }
-                Rerun::Ran { out } => {
-                    frictionmap::say!("ran again into {}", out.display());
-                    Ok(())
+                Rerun::Study {
+                    out,
+                    same,
+                    differ,
+                    missing,
+                } => {
+                    if same.is_empty() && differ.is_empty() && missing.is_empty() {
+                        frictionmap::say!(
+                            "ran again into {}; the original folder holds no result file to compare with",
+                            out.display()
+                        );
+                        return Ok(());
+                    }
+                    if differ.is_empty() && missing.is_empty() {
+                        frictionmap::say!(
+                            "reproduced: {} the same byte for byte in {}",
+                            same.join(", "),
+                            out.display()
+                        );
+                        return Ok(());
+                    }
+                    frictionmap::say!(
+                        "not reproduced in {}: {}{}{} (the same inputs give the same bytes on one backend and adapter: the original ran elsewhere, or the scenario or the version changed)",
+                        out.display(),
+                        if differ.is_empty() { String::new() } else { format!("{} differ", differ.join(", ")) },
+                        if !differ.is_empty() && !missing.is_empty() { "; " } else { "" },
+                        if missing.is_empty() { String::new() } else { format!("{} not written again", missing.join(", ")) },
+                    );
+                    if !same.is_empty() {
+                        frictionmap::say!("the same: {}", same.join(", "));
+                    }
+                    std::process::exit(1)
                 }
                 Rerun::Differs { original, again } => {
                     frictionmap::say!(
@@ -433,6 +481,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             backend,
             out,
             seeds,
+            baseline,
             trace,
             trace_every,
             shard,
@@ -450,6 +499,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 params: params.as_deref(),
                 out: out.as_deref(),
                 seeds,
+                baseline: baseline.as_deref(),
                 trace: &trace,
                 trace_every,
                 shard,

@@ -57,6 +57,8 @@ fn the_optimum_is_feasible_and_beats_a_sobol_design_of_the_same_budget() {
         budget,
         population: None,
         seed: 3,
+        concurrent: 6,
+        keep: 5,
     };
     let backend = Backend::Cpu;
     let lambda0 = 6;
@@ -118,6 +120,8 @@ fn gpu_and_cpu_searches_from_one_seed_reach_designs_of_the_same_objective() {
         budget: 90,
         population: None,
         seed: 5,
+        concurrent: 6,
+        keep: 5,
     };
     let run = |backend: &Backend| {
         optimise(&sc, &problem, &settings, 6, backend, &|_, _| {})
@@ -360,14 +364,14 @@ fn a_two_objective_front_is_non_dominated_and_feasible() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "b,actuator_volume,mean(body_accel_rms/passive),mean(hydraulic_power_mean),max(working_space_peak)<=0.011"
+        "b,actuator_volume,mean_body_accel_rms_over_passive,mean_hydraulic_power_mean,max_working_space_peak,feasible"
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert!(!rows.is_empty());
     for a in &rows {
-        assert!(a[4] <= 0.011, "feasible: {a:?}");
+        assert!(a[4] <= 0.011 && a[5] == 1.0, "feasible: {a:?}");
         for b in &rows {
             let dominates = b[2] <= a[2] && b[3] <= a[3] && (b[2] < a[2] || b[3] < a[3]);
             assert!(!dominates, "{b:?} dominates {a:?}");

@@ -116,3 +116,79 @@ fn metadata_records_the_run_and_rerun_reproduces_it() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `rerun` of a study folder says reproduced or not: a map, a sensitivity study and an
+/// optimisation run again into another folder give the same result files byte for byte (and
+/// optimise the same answer in summary.json); a result file changed since is named, exit 1.
+#[test]
+fn rerun_of_a_study_gives_a_verdict() {
+    let dir = scratch_dir("provenance", "study");
+    let sc = dir.join("s.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "{}\n[space]\nb = {{ from = 1.0, to = 3.0 }}\nmu = {{ from = 0.2, to = 0.6 }}\n{}",
+            SCENARIO.replace("[sweep]\nroad_frequency = [1.0, 2.0]\n", ""),
+            common::FRICTION_VS_PASSIVE
+        ),
+    )
+    .unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let fd = ["--case", "friction_damper", "--backend", "cpu"];
+    let runs: [(&str, Vec<&str>, &str, &str); 3] = [
+        (
+            "map",
+            vec!["--x", "b", "--y", "mu", "--steps", "3"],
+            "map.meta.json",
+            "map.csv",
+        ),
+        (
+            "sensitivity",
+            vec!["--method", "sobol", "--samples", "8"],
+            "sensitivity.meta.json",
+            "indices.csv",
+        ),
+        (
+            "optimise",
+            vec!["--budget", "12", "--population", "6"],
+            "summary.json",
+            "history.csv",
+        ),
+    ];
+    for (sub, args, meta, result) in runs {
+        let first = dir.join(format!("{sub}-1"));
+        succeed(
+            frictionmap()
+                .args([sub, &s(&sc), "--metric", "body_accel_rms"])
+                .args(fd)
+                .args(&args)
+                .args(["--out-dir", &s(&first)]),
+        );
+        let err = succeed(frictionmap().args([
+            "rerun",
+            &s(&first.join(meta)),
+            "--out",
+            &s(&dir.join(format!("{sub}-2"))),
+        ]));
+        assert!(
+            err.contains("reproduced:") && err.contains(result),
+            "{sub}: {err}"
+        );
+        // A result changed since: not reproduced, and named.
+        let mut bytes = std::fs::read(first.join(result)).unwrap();
+        bytes.extend_from_slice(b"\n");
+        std::fs::write(first.join(result), bytes).unwrap();
+        let o = frictionmap()
+            .args(["rerun", &s(&first.join(meta))])
+            .args(["--out", &s(&dir.join(format!("{sub}-3")))])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{sub}: {err}");
+        assert!(
+            err.contains("not reproduced in") && err.contains(&format!("{result} differ")),
+            "{sub}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

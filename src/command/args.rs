@@ -90,11 +90,13 @@ pub struct ObjectiveArgs {
     /// the N roads, and each constraint aggregates over them as over a [sweep]'s conditions.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
-    /// How the output is combined over the scenario's [sweep] conditions: every point (every
-    /// candidate design) is evaluated at each of them, e.g. a whole frequency band or several
-    /// road seeds [default: mean].
-    #[arg(long, value_enum)]
-    pub aggregate: Option<AggregateArg>,
+    /// How the output is combined over the scenario's [sweep] conditions (optimise: also over
+    /// --seeds): every point (every candidate design) is evaluated at each of them, e.g. a
+    /// whole frequency band or several road seeds. mean, max, min, rms, pNN (a percentile,
+    /// numpy's linear method, e.g. p95), mean+Ksd (sample sd, e.g. mean+2sd), or P>V / P<V
+    /// (the share of the conditions above or below V) [default: mean].
+    #[arg(long, value_parser = parse_aggregate, value_name = "AGG")]
+    pub aggregate: Option<crate::explore::study::Aggregate>,
 }
 
 /// A study split over the tasks of an array job, or analysed from their merged rows.
@@ -170,6 +172,11 @@ pub enum Command {
         /// Student-t interval); every replicate's own row goes to FILE.seeds.csv.
         #[arg(long, value_name = "N", allow_negative_numbers = true)]
         seeds: Option<usize>,
+        /// With --seeds: pair every other case with this [[case]] seed by seed (the same road
+        /// realisation) and write FILE.paired.csv: per instance, every metric's ratio to the
+        /// baseline's (METRIC_ratio), its standard error and 95 % interval over the seeds.
+        #[arg(long, value_name = "CASE", requires = "seeds")]
+        baseline: Option<String>,
         /// Write the time histories of these instances (numbers of the `instance` column, e.g.
         /// 0,3) to FILE.trace.csv beside --out: t, window (1 inside the metrics window) and the
         /// model's signals (body and wheel motion, road, working space, tyre force and load,
@@ -331,21 +338,53 @@ pub enum Command {
         objectives: Vec<String>,
         /// A bound on a metric of the case over the conditions: 'METRIC<=VALUE' or
         /// 'METRIC>=VALUE' (the max over the conditions for *_peak and *_max, the min for
-        /// *_min, else the mean; 'max(METRIC)<=VALUE' names it). Repeat for several. An
-        /// infeasible design is never reported as best.
+        /// *_min, else the mean; 'AGG(METRIC)<=VALUE' names it: mean, max, min, rms, pNN such
+        /// as p95, mean+Ksd such as mean+2sd), or the chance constraint 'P(METRIC>V)<=p' (the
+        /// share of the conditions, e.g. road seeds, on which METRIC exceeds V). Repeat for
+        /// several. An infeasible design is never reported as best.
         #[arg(long = "constraint", value_name = "'METRIC<=VALUE'")]
         constraints: Vec<String>,
+        /// Further metrics of the case to report beside each design (pareto.csv's columns,
+        /// summary.json's answer), aggregated like --metric; they steer nothing.
+        #[arg(long, value_delimiter = ',', value_name = "M[,M…]")]
+        report: Vec<String>,
         /// Designs to evaluate in all (1 to 10^6); each costs one instance per condition and
         /// case.
         #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
         budget: usize,
-        /// Designs per generation of the first run (default: enough to fill the backend; at
-        /// least 4 + ⌊3 ln n⌋); each restart doubles it.
+        /// Designs per generation of the first run (default: CMA-ES's 4 + ⌊3 ln n⌋ for n
+        /// design variables); each IPOP restart doubles it. Where a generation cannot fill the
+        /// device and the budget is large (over 50 × the population), the next restarts run
+        /// beside the first in the same batches.
         #[arg(long, allow_negative_numbers = true)]
         population: Option<usize>,
         /// Seed of the search.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+        /// On a random road: re-evaluate the leading designs (--validate-top) and the
+        /// references on N fresh road seeds, disjoint from the search's (the next after the
+        /// largest it used), every constraint re-checked; the answer is the best design
+        /// feasible there, with its 95 % interval over the seeds. 0: no validation.
+        #[arg(
+            long,
+            default_value_t = 16,
+            value_name = "N",
+            allow_negative_numbers = true
+        )]
+        validate_seeds: usize,
+        /// Also write the answer's time histories at the first condition beside the
+        /// baseline's (best.trace.csv; best-body_accel, best-working_space, best-tyre_load
+        /// .png/.svg) and the spectra of its body acceleration (best-psd.png/.svg/.csv).
+        #[arg(long)]
+        trace_best: bool,
+        /// The distinct leading designs of the search to validate (1 to 100).
+        #[arg(
+            long,
+            default_value_t = 5,
+            value_name = "K",
+            allow_negative_numbers = true
+        )]
+        validate_top: usize,
         /// Run shard K of N of a multi-start search (0 ≤ K < N; `auto`, `auto/N` as for
         /// simulate): an independent search from seed --seed + K into this task's --out-dir,
         /// recorded in its summary.json; the best of the N shards' results is the answer.
@@ -476,14 +515,9 @@ pub enum OptimiseMethodArg {
     Nsga2,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum AggregateArg {
-    /// The mean over the conditions.
-    Mean,
-    /// The worst (largest) value.
-    Max,
-    /// The root mean square.
-    Rms,
+/// `--aggregate`'s value ([`crate::explore::study::Aggregate::parse`]).
+fn parse_aggregate(text: &str) -> Result<crate::explore::study::Aggregate, String> {
+    crate::explore::study::Aggregate::parse(text)
 }
 
 impl ObjectiveArgs {
@@ -505,7 +539,7 @@ impl ObjectiveArgs {
     /// The aggregate over the [sweep] (mean unless given).
     pub fn aggregate(&self) -> crate::explore::optimise::Aggregate {
         self.aggregate
-            .map_or(crate::explore::optimise::Aggregate::Mean, |a| a.aggregate())
+            .unwrap_or(crate::explore::optimise::Aggregate::Mean)
     }
 
     /// A map's or a sensitivity study's objective combined over the scenario's [sweep];
@@ -523,17 +557,6 @@ impl ObjectiveArgs {
             )));
         }
         objective.over_sweep(scenario, self.aggregate(), studied)
-    }
-}
-
-impl AggregateArg {
-    pub fn aggregate(self) -> crate::explore::optimise::Aggregate {
-        use crate::explore::optimise::Aggregate;
-        match self {
-            AggregateArg::Mean => Aggregate::Mean,
-            AggregateArg::Max => Aggregate::Max,
-            AggregateArg::Rms => Aggregate::Rms,
-        }
     }
 }
 

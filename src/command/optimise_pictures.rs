@@ -46,13 +46,23 @@ pub(super) fn draw_convergence(
     Ok(Some(stem))
 }
 
+/// What a front's pictures mark beside the front.
+pub struct Marks {
+    /// Named points in objective space (every objective).
+    pub points: Vec<(String, Vec<f64>)>,
+    /// Named lines objective k = value (a constraint's limit, the baseline's ratio 1).
+    pub lines: Vec<(String, usize, f64)>,
+}
+
 /// The front's pictures: `front.png/.svg` for two objectives, and for three the pairwise
 /// panels `front-1-2`, `front-1-3` and `front-2-3` (objectives numbered as in pareto.csv),
-/// each the front's points joined in order of the first of the pair.
+/// each the front's feasible points joined in order of the first of the pair, with the marks:
+/// reference points as single markers and limit lines across the front's span.
 pub(super) fn draw_front(
     dir: &Path,
     names: &[String],
     points: &[Vec<f64>],
+    marks: &Marks,
 ) -> Result<Vec<PathBuf>, Error> {
     let n = names.len();
     let mut stems = Vec::new();
@@ -68,9 +78,39 @@ pub(super) fn draw_front(
             } else {
                 dir.join(format!("front-{}-{}", i + 1, j + 1))
             };
+            let mut series = vec![(format!("{} non-dominated designs", points.len()), xy)];
+            for (name, p) in &marks.points {
+                if p[i].is_finite() && p[j].is_finite() {
+                    series.push((name.clone(), vec![(p[i], p[j])]));
+                }
+            }
+            let span = |k: usize| {
+                let lo = points
+                    .iter()
+                    .chain(marks.points.iter().map(|m| &m.1))
+                    .map(|p| p[k])
+                    .filter(|v| v.is_finite())
+                    .fold(f64::MAX, f64::min);
+                let hi = points
+                    .iter()
+                    .chain(marks.points.iter().map(|m| &m.1))
+                    .map(|p| p[k])
+                    .filter(|v| v.is_finite())
+                    .fold(f64::MIN, f64::max);
+                (lo, hi)
+            };
+            for (name, k, v) in &marks.lines {
+                if *k == i {
+                    let (lo, hi) = span(j);
+                    series.push((name.clone(), vec![(*v, lo), (*v, hi)]));
+                } else if *k == j {
+                    let (lo, hi) = span(i);
+                    series.push((name.clone(), vec![(lo, *v), (hi, *v)]));
+                }
+            }
             crate::plot::lines(
                 &stem,
-                &[(format!("{} non-dominated designs", points.len()), xy)],
+                &series,
                 &crate::plot::Axis::linear(names[i].clone()),
                 &crate::plot::Axis::linear(names[j].clone()),
                 "Pareto front (both minimised)",

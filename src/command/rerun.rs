@@ -1,7 +1,10 @@
 //! `frictionmap rerun META.json --out PATH`: runs the command recorded in an output's metadata
 //! again (the same subcommand and options, from the same working directory), writing to PATH
 //! instead, and says whether the result is reproduced: for `simulate`, the same content hash
-//! (the same resolved inputs) and the same table byte for byte.
+//! (the same resolved inputs) and the same table byte for byte; for `map`, `sensitivity` and
+//! `optimise`, the same result files byte for byte (the map, the indices and samples, the
+//! history, best design and front) and, for `optimise`, the same answer in `summary.json`
+//! (design, objective, constraints, validation, references, diagnostics).
 
 use crate::error::Error;
 use crate::run::output::meta::metadata_path;
@@ -24,8 +27,77 @@ pub enum Rerun {
     Differs { original: PathBuf, again: PathBuf },
     /// `simulate`: the inputs changed since (the scenario, a parameter table, the version).
     InputsChanged { original: String, again: String },
-    /// Another subcommand: run again into the folder (its files to compare by hand).
-    Ran { out: PathBuf },
+    /// A study (`map`, `sensitivity`, `optimise`): run again into the folder `out`, its result
+    /// files compared with the original folder's: `same` byte for byte (or, for summary.json,
+    /// the same answer), `differ` not, `missing` in the original folder but not written again.
+    Study {
+        out: PathBuf,
+        same: Vec<String>,
+        differ: Vec<String>,
+        missing: Vec<String>,
+    },
+}
+
+/// A study's result files, compared byte for byte by a rerun.
+fn result_files(sub: &str) -> &'static [&'static str] {
+    match sub {
+        "map" => &["map.csv"],
+        "sensitivity" => &["indices.csv", "samples.csv"],
+        "optimise" => &["history.csv", "best_params.csv", "best.csv", "pareto.csv"],
+        _ => &[],
+    }
+}
+
+/// The keys of optimise's summary.json that hold its answer (the rest is provenance: times,
+/// hosts, versions).
+const ANSWER_KEYS: [&str; 9] = [
+    "design",
+    "objective",
+    "feasible",
+    "constraints",
+    "validation",
+    "references",
+    "diagnostics",
+    "least_violating",
+    "front_size",
+];
+
+/// Compares a study's rerun folder with the original one.
+fn compare_study(sub: &str, original: &Path, again: &Path) -> Rerun {
+    let mut same = vec![];
+    let mut differ = vec![];
+    let mut missing = vec![];
+    for name in result_files(sub) {
+        let Ok(a) = std::fs::read(original.join(name)) else {
+            continue;
+        };
+        match std::fs::read(again.join(name)) {
+            Ok(b) if a == b => same.push(name.to_string()),
+            Ok(_) => differ.push(name.to_string()),
+            Err(_) => missing.push(name.to_string()),
+        }
+    }
+    if sub == "optimise" {
+        let read = |d: &Path| -> Option<Value> {
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).ok()?).ok()
+        };
+        if let (Some(a), Some(b)) = (read(original), read(again)) {
+            let answer = |v: &Value| -> Vec<Option<Value>> {
+                ANSWER_KEYS.iter().map(|k| v.get(*k).cloned()).collect()
+            };
+            if answer(&a) == answer(&b) {
+                same.push("summary.json (its answer)".into());
+            } else {
+                differ.push("summary.json (its answer)".into());
+            }
+        }
+    }
+    Rerun::Study {
+        out: again.to_path_buf(),
+        same,
+        differ,
+        missing,
+    }
 }
 
 /// The recorded command line with its output option pointed at `out`.
@@ -129,7 +201,18 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
         )));
     }
     if sub != "simulate" {
-        return Ok(Rerun::Ran { out });
+        // The original folder: the one holding the metadata.
+        let original = meta_path
+            .parent()
+            .map(|p| {
+                if p.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    p
+                }
+            })
+            .unwrap_or(Path::new("."));
+        return Ok(compare_study(sub, original, &out));
     }
     let hash_of = |m: &Value| {
         m.get("content_hash")

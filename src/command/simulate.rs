@@ -28,6 +28,8 @@ pub struct SimulatePlan {
     pub note: Option<String>,
     /// Road realisations per instance (`--seeds`; 1 without).
     pub seeds: usize,
+    /// `--baseline CASE`: the case every other is paired with (FILE.paired.csv).
+    pub baseline: Option<String>,
     /// The table as Parquet.
     pub parquet: bool,
     /// The whole run's content hash (the same for its shards).
@@ -48,6 +50,8 @@ struct Outputs {
     per_seed: Option<OutputFile>,
     /// With `--trace`, the time histories (`FILE.trace.csv`).
     trace: Option<OutputFile>,
+    /// With `--baseline`, the paired ratios (`FILE.paired.csv`, [`crate::run::paired`]).
+    paired: Option<OutputFile>,
 }
 
 /// What `simulate` was asked for beyond the scenario.
@@ -59,6 +63,9 @@ pub struct SimulateArgs<'a> {
     pub out: Option<&'a Path>,
     /// `--seeds N`: every instance on N road realisations, summarised.
     pub seeds: Option<usize>,
+    /// `--baseline CASE` (with `--seeds`): every other case's metrics as ratios to CASE's,
+    /// paired seed by seed, into `FILE.paired.csv`.
+    pub baseline: Option<&'a str>,
     /// `--trace I,J,…`: the instances (numbered as in the table) whose time histories are
     /// written, every `trace_every` steps.
     pub trace: &'a [usize],
@@ -129,6 +136,11 @@ pub fn per_seed_path(csv_path: &Path) -> PathBuf {
     csv_path.with_extension("seeds.csv")
 }
 
+/// The paired-ratio table beside a result file: `results.csv` → `results.paired.csv`.
+pub fn paired_path(csv_path: &Path) -> PathBuf {
+    csv_path.with_extension("paired.csv")
+}
+
 /// Reads the scenario (and `--params`), opens the output files and chooses the step.
 /// `large(n)` is called before a plan of at least [`LARGE_PLAN`] instances is costed.
 pub fn prepare(
@@ -196,6 +208,39 @@ pub fn prepare(
         }
     }
     let sc = Scenario::load(scenario)?;
+    if let Some(b) = args.baseline {
+        if args.seeds.is_none() {
+            return Err(Error::input(format!(
+                "--baseline {b:?} pairs every case with {b:?} seed by seed: it needs --seeds N (a random road)"
+            )));
+        }
+        let names: Vec<&str> = sc.cases.iter().map(|c| c.name.as_str()).collect();
+        if !names.contains(&b) {
+            return Err(Error::input(format!(
+                "--baseline {b:?} is not a [[case]] of {}; its cases: {}",
+                sc.source,
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            )));
+        }
+        if names.len() < 2 {
+            return Err(Error::input(format!(
+                "--baseline {b:?}: {} has no other case to compare with it",
+                sc.source
+            )));
+        }
+        match args.out {
+            Some(p) if !std::fs::metadata(p).is_ok_and(|m| !m.is_file()) => {}
+            _ => {
+                return Err(Error::input(format!(
+                    "--baseline {b:?} writes FILE.paired.csv beside --out FILE.csv: give --out a regular file"
+                )))
+            }
+        }
+    }
     let mut job = simulate_job(&sc, args.params)?;
     if let Some(n) = args.seeds {
         let varies = match args.params {
@@ -221,6 +266,9 @@ pub fn prepare(
             if args.seeds.is_some() {
                 outputs.push((per_seed_path(path), "its per-seed table"));
             }
+            if args.baseline.is_some() {
+                outputs.push((paired_path(path), "its paired-ratio table"));
+            }
             if !args.trace.is_empty() {
                 outputs.push((trace_path(path), "its trace file"));
             }
@@ -245,7 +293,7 @@ pub fn prepare(
                     path.display()
                 )));
             }
-            let (meta, per_seed, trace) = if csv.is_regular() {
+            let (meta, per_seed, trace, paired) = if csv.is_regular() {
                 (
                     Some(beside(metadata_path(path), "metadata file")?),
                     args.seeds
@@ -254,15 +302,19 @@ pub fn prepare(
                     (!args.trace.is_empty())
                         .then(|| beside(trace_path(path), "trace file"))
                         .transpose()?,
+                    args.baseline
+                        .map(|_| beside(paired_path(path), "paired-ratio table"))
+                        .transpose()?,
                 )
             } else {
-                (None, None, None)
+                (None, None, None, None)
             };
             Some(Outputs {
                 csv,
                 meta,
                 per_seed,
                 trace,
+                paired,
             })
         }
     };
@@ -373,6 +425,7 @@ pub fn prepare(
         planned_from,
         note,
         seeds: args.seeds.unwrap_or(1),
+        baseline: args.baseline.map(str::to_string),
         parquet: args.parquet,
         content_hash,
         shard,
@@ -492,6 +545,7 @@ pub fn run(
                 meta,
                 mut per_seed,
                 trace,
+                mut paired,
             } = plan.out.take().expect("matched Some");
             let shown = csv.path().to_path_buf();
             let mut resumed_rows = 0;
@@ -567,6 +621,18 @@ pub fn run(
             if let Some(f) = &per_seed {
                 written.push(f.path().to_path_buf());
             }
+            if let (Some(file), Some(seeds), Some(baseline)) =
+                (&mut paired, &per_seed, plan.baseline.as_deref())
+            {
+                // The per-seed table as written (its temporary file until the commit below).
+                let source = seeds.temp_path().unwrap_or(seeds.path()).to_path_buf();
+                let bytes = std::fs::read(&source).map_err(|e| Error::io(&source, e))?;
+                let table = crate::run::paired::paired_table(&bytes, baseline, plan.seeds)?;
+                file.file()
+                    .write_all(&table)
+                    .map_err(|e| Error::io(file.path(), e))?;
+                written.push(file.path().to_path_buf());
+            }
             let trace = match (trace, &plan.traces) {
                 (Some(mut file), Some(tp)) => {
                     write_traces(tp, &plan.job.timing, &mut file)?;
@@ -603,7 +669,7 @@ pub fn run(
                 written.push(meta.path().to_path_buf());
                 // The table, its sidecars and its metadata as one change.
                 let mut files = vec![csv];
-                files.extend(per_seed.into_iter().chain(trace));
+                files.extend(per_seed.into_iter().chain(trace).chain(paired));
                 files.push(meta);
                 crate::run::output::commit_together(files)?;
             } else {

@@ -8,9 +8,14 @@ use crate::run::Backend;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
+/// A progress bar on a terminal; elsewhere (a log file, a batch system's output) a line every
+/// [`LINE_EVERY`] while the work runs.
 pub fn progress_bar(total: u64) -> indicatif::ProgressBar {
     if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
+        let bar = indicatif::ProgressBar::hidden();
+        bar.set_length(total);
+        progress_lines(&bar);
+        return bar;
     }
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
@@ -20,6 +25,50 @@ pub fn progress_bar(total: u64) -> indicatif::ProgressBar {
         .expect("valid template"),
     );
     bar
+}
+
+/// How often a run whose standard error is not a terminal says how far it has got.
+pub const LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Says `progress: P % (done of total), T elapsed, about R left` every [`LINE_EVERY`] while
+/// `bar` lives, is not finished and has started; the bar's own estimate gives R.
+fn progress_lines(bar: &indicatif::ProgressBar) {
+    let weak = bar.downgrade();
+    let tick = std::time::Duration::from_millis(250);
+    std::thread::spawn(move || {
+        let mut waited = std::time::Duration::ZERO;
+        loop {
+            std::thread::sleep(tick);
+            waited += tick;
+            let Some(bar) = weak.upgrade() else { return };
+            if bar.is_finished() {
+                return;
+            }
+            if waited < LINE_EVERY {
+                continue;
+            }
+            let (done, total) = (bar.position(), bar.length().unwrap_or(0));
+            if done == 0 || total == 0 || done >= total {
+                continue;
+            }
+            waited = std::time::Duration::ZERO;
+            crate::say!(
+                "progress: {:.0} % ({done} of {total}), {} elapsed, about {} left",
+                100.0 * done as f64 / total as f64,
+                seconds(bar.elapsed()),
+                seconds(bar.eta())
+            );
+        }
+    });
+}
+
+fn seconds(d: std::time::Duration) -> String {
+    let s = d.as_secs_f64();
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else {
+        format!("{:.1} min", s / 60.0)
+    }
 }
 
 /// A study's progress on standard error: the costed plan first, then a bar over its points.

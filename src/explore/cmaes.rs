@@ -1,14 +1,23 @@
 //! CMA-ES with ask/tell over a whole population, so that one generation is one engine batch:
 //! the (μ/μ_w, λ) evolution strategy with covariance matrix adaptation of Hansen, "The CMA
-//! Evolution Strategy: A Tutorial" (arXiv:1604.00772, 2016), Table 1 for the default strategy
-//! parameters and Fig. 6 / Eqs. (39)–(47) for the updates; positive recombination weights only.
+//! Evolution Strategy: A Tutorial" (arXiv:1604.00772), with the default strategy parameters of
+//! its Table 1 and the updates of its Fig. 6 / Eqs. (39)–(47), including the negative
+//! ("active") recombination weights of Eq. (53) that pycma also uses by default.
 //!
-//! The search runs in the unit cube of the design variables. Bounds are kept by reflection: a
-//! sample x is evaluated at r(x), the triangle wave of period 2 that maps every real number into
-//! [0, 1] (r(x) = x on [0, 1], r(1 + t) = 1 − t, r(−t) = t), so no sample is lost or clipped onto
-//! a face, and the distribution's state stays unconstrained (the "mirroring" boundary handling).
-//! [`Ipop`] restarts the strategy with a doubled population when a run stalls (Auger & Hansen,
-//! "A restart CMA evolution strategy with increasing population size", CEC 2005).
+//! The search runs in the unit cube of the design variables. Bounds are kept as pycma keeps
+//! them by default: a sample y is evaluated at T(y), a transformation that is the identity
+//! inside the cube but for a margin, quadratic across each bound (so the landscape stays
+//! smooth there and an optimum on a face is approached like an interior one) and periodic
+//! beyond ([`into_unit_cube`]); no sample is lost or clipped onto a face, and the
+//! distribution's state stays unconstrained. (Plain mirroring, the kink of |y| at a bound, was
+//! measured slower on the shipped sine-band design problem: 0.656 against 0.637 after 600
+//! designs, seed 1.)
+//! A run stops on the criteria of Hansen, "Benchmarking a BI-population CMA-ES on the BBOB-2009
+//! function testbed" (GECCO 2009), §2: TolX, TolFun, NoEffectAxis, NoEffectCoord,
+//! ConditionCov and Stagnation. [`Restarts`] restarts a stopped run with a doubled population
+//! (IPOP: Auger & Hansen, "A restart CMA evolution strategy with increasing population size",
+//! CEC 2005) and, where one generation is too small to fill the device, runs the next restarts
+//! of that schedule beside it, so that one batch holds several runs' candidates.
 
 use super::design::SplitMix64;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
@@ -21,12 +30,34 @@ pub fn default_population(n: usize) -> usize {
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stop {
-    /// The step size times the largest axis fell below `tol_x`.
+    /// σ times every coordinate's standard deviation, and σ times every component of the
+    /// evolution path p_c, fell below `tol_x`.
     TolX,
-    /// The best values of the last generations span less than `tol_fun`.
+    /// The best values of the last 10 + ⌈30n/λ⌉ generations and every value of the last one
+    /// span less than `tol_fun`.
     TolFun,
+    /// A tenth of a standard deviation along a principal axis no longer moves the mean.
+    NoEffectAxis,
+    /// A fifth of a standard deviation along a coordinate no longer moves the mean.
+    NoEffectCoord,
     /// The covariance matrix's condition number passed 10¹⁴.
     Condition,
+    /// Neither the best nor the median value of the latest 30 % of the last 20 % (at least
+    /// 120 + 30n/λ) generations improved on the earliest 30 %'s.
+    Stagnation,
+}
+
+impl Stop {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stop::TolX => "tolx",
+            Stop::TolFun => "tolfun",
+            Stop::NoEffectAxis => "noeffectaxis",
+            Stop::NoEffectCoord => "noeffectcoord",
+            Stop::Condition => "conditioncov",
+            Stop::Stagnation => "stagnation",
+        }
+    }
 }
 
 /// One CMA-ES run's state (Hansen 2016, Fig. 6).
@@ -34,7 +65,8 @@ pub enum Stop {
 pub struct Cmaes {
     n: usize,
     lambda: usize,
-    /// w₁…w_μ, μ = ⌊λ/2⌋.
+    mu: usize,
+    /// w₁…w_λ: positive for the best μ (summing to 1), negative after (Eq. 53).
     weights: Vec<f64>,
     mu_eff: f64,
     c_sigma: f64,
@@ -52,39 +84,67 @@ pub struct Cmaes {
     d: DVector<f64>,
     generation: usize,
     rng: SplitMix64,
-    /// The samples of the last `ask`, before reflection (the state moves in these).
+    /// Samples are evaluated transformed into the unit cube (the design search) or as they are
+    /// (the test functions).
+    bounded: bool,
+    /// The samples of the last `ask`, untransformed (the state moves in these).
     asked: Vec<DVector<f64>>,
+    /// Per generation, the best and the median fitness.
     best_history: Vec<f64>,
+    median_history: Vec<f64>,
     pub tol_x: f64,
     pub tol_fun: f64,
 }
 
 impl Cmaes {
-    /// A run from `mean` (unit-cube coordinates) with step size `sigma` and population
-    /// `lambda` (≥ 2), every random draw from `seed`.
+    /// A run in the unit cube from `mean` with step size `sigma` and population `lambda`
+    /// (≥ 2), every random draw from `seed`.
     pub fn new(mean: &[f64], sigma: f64, lambda: usize, seed: u64) -> Cmaes {
         let n = mean.len();
         let lambda = lambda.max(2);
         let mu = lambda / 2;
-        // w_i ∝ ln((λ + 1)/2) − ln i, i = 1…μ, normalised to sum 1 (Eq. 49 with μ = ⌊λ/2⌋).
-        let raw: Vec<f64> = (1..=mu)
+        let nf = n as f64;
+        // w'_i = ln((λ + 1)/2) − ln i, i = 1…λ (Eq. 49).
+        let raw: Vec<f64> = (1..=lambda)
             .map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln())
             .collect();
-        let total: f64 = raw.iter().sum();
-        let weights: Vec<f64> = raw.iter().map(|w| w / total).collect();
-        let mu_eff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
-        let nf = n as f64;
-        // Table 1.
+        let positive: f64 = raw[..mu].iter().sum();
+        let mu_eff = positive.powi(2) / raw[..mu].iter().map(|w| w * w).sum::<f64>();
+        // Table 1, α_cov = 2.
         let c_sigma = (mu_eff + 2.0) / (nf + mu_eff + 5.0);
         let d_sigma = 1.0 + 2.0 * (((mu_eff - 1.0) / (nf + 1.0)).sqrt() - 1.0).max(0.0) + c_sigma;
         let c_c = (4.0 + mu_eff / nf) / (nf + 4.0 + 2.0 * mu_eff / nf);
         let c_1 = 2.0 / ((nf + 1.3).powi(2) + mu_eff);
-        let c_mu =
-            (1.0 - c_1).min(2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
+        let c_mu = (1.0 - c_1)
+            .min(2.0 * (0.25 + mu_eff - 2.0 + 1.0 / mu_eff) / ((nf + 2.0).powi(2) + mu_eff));
+        // The negative weights (Eq. 53): scaled so that their sum is the smallest of α_μ⁻,
+        // α_μeff⁻ and α_posdef⁻.
+        let negative: f64 = raw[mu..].iter().map(|w| w.abs()).sum();
+        let weights: Vec<f64> = if negative > 0.0 {
+            let tail = &raw[mu..];
+            let mu_eff_minus =
+                tail.iter().sum::<f64>().powi(2) / tail.iter().map(|w| w * w).sum::<f64>();
+            let alpha_mu = 1.0 + c_1 / c_mu;
+            let alpha_mu_eff = 1.0 + 2.0 * mu_eff_minus / (mu_eff + 2.0);
+            let alpha_posdef = (1.0 - c_1 - c_mu) / (nf * c_mu);
+            let scale = alpha_mu.min(alpha_mu_eff).min(alpha_posdef);
+            raw.iter()
+                .map(|&w| {
+                    if w >= 0.0 {
+                        w / positive
+                    } else {
+                        scale * w / negative
+                    }
+                })
+                .collect()
+        } else {
+            raw.iter().map(|&w| w.max(0.0) / positive).collect()
+        };
         let chi_n = nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf));
         Cmaes {
             n,
             lambda,
+            mu,
             weights,
             mu_eff,
             c_sigma,
@@ -102,11 +162,19 @@ impl Cmaes {
             d: DVector::from_element(n, 1.0),
             generation: 0,
             rng: SplitMix64::new(seed),
+            bounded: true,
             asked: vec![],
             best_history: vec![],
-            tol_x: 1e-12,
-            tol_fun: 1e-12,
+            median_history: vec![],
+            tol_x: 1e-11,
+            tol_fun: 1e-11,
         }
+    }
+
+    /// The same run without bounds: candidates are evaluated where they are drawn.
+    pub fn unbounded(mut self) -> Cmaes {
+        self.bounded = false;
+        self
     }
 
     pub fn population(&self) -> usize {
@@ -118,9 +186,17 @@ impl Cmaes {
     pub fn generation(&self) -> usize {
         self.generation
     }
-    /// The distribution's mean, reflected into the unit cube.
+    /// The distribution's mean (transformed into the unit cube when the run is bounded).
     pub fn mean(&self) -> Vec<f64> {
-        self.mean.iter().map(|&x| reflect(x)).collect()
+        self.mean.iter().map(|&x| self.place(x)).collect()
+    }
+
+    fn place(&self, x: f64) -> f64 {
+        if self.bounded {
+            into_unit_cube(x)
+        } else {
+            x
+        }
     }
 
     fn normal(&mut self) -> f64 {
@@ -130,7 +206,8 @@ impl Cmaes {
         (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
     }
 
-    /// λ candidates x_k = m + σ B D z_k, z_k ~ N(0, I) (Eq. 38), each reflected into [0, 1]ⁿ.
+    /// λ candidates x_k = m + σ B D z_k, z_k ~ N(0, I) (Eq. 38), each transformed into [0, 1]ⁿ
+    /// when the run is bounded.
     pub fn ask(&mut self) -> Vec<Vec<f64>> {
         let bd = &self.b * DMatrix::from_diagonal(&self.d);
         let mut asked = Vec::with_capacity(self.lambda);
@@ -140,29 +217,37 @@ impl Cmaes {
         }
         let out = asked
             .iter()
-            .map(|x| x.iter().map(|&v| reflect(v)).collect())
+            .map(|x| x.iter().map(|&v| self.place(v)).collect())
             .collect();
         self.asked = asked;
         out
     }
 
     /// The fitness (to minimise) of the last `ask`'s candidates, in their order; non-finite
-    /// values rank last. Updates mean, paths, covariance and step size (Eqs. 39–47); returns
-    /// why the run should stop, if it should.
+    /// values rank last. Updates mean, paths, covariance and step size (Eqs. 39–47 with the
+    /// active update of Eq. 46); returns why the run should stop, if it should.
     pub fn tell(&mut self, fitness: &[f64]) -> Option<Stop> {
         assert_eq!(fitness.len(), self.asked.len(), "one fitness per candidate");
-        let mut order: Vec<usize> = (0..fitness.len()).collect();
         let key = |v: f64| if v.is_finite() { v } else { f64::INFINITY };
+        let mut order: Vec<usize> = (0..fitness.len()).collect();
         order.sort_by(|&a, &b| key(fitness[a]).total_cmp(&key(fitness[b])));
         let old = self.mean.clone();
-        let mut new_mean = DVector::zeros(self.n);
-        for (w, &i) in self.weights.iter().zip(&order) {
-            new_mean += *w * &self.asked[i];
+        let sigma = self.sigma;
+        // y_i = (x_i:λ − m)/σ, best first.
+        let ys: Vec<DVector<f64>> = order
+            .iter()
+            .map(|&i| (&self.asked[i] - &old) / sigma)
+            .collect();
+        let mut y_w = DVector::zeros(self.n);
+        for (w, y) in self.weights[..self.mu].iter().zip(&ys) {
+            y_w += *w * y;
         }
-        let y_w = (&new_mean - &old) / self.sigma;
+        // Eq. (41), c_m = 1.
+        self.mean = &old + sigma * &y_w;
         // C^{-1/2} = B D⁻¹ Bᵀ.
         let inv_d = DMatrix::from_diagonal(&self.d.map(|v| 1.0 / v));
         let c_inv_sqrt = &self.b * inv_d * self.b.transpose();
+        // Eq. (43).
         self.p_sigma = (1.0 - self.c_sigma) * &self.p_sigma
             + (self.c_sigma * (2.0 - self.c_sigma) * self.mu_eff).sqrt() * (&c_inv_sqrt * &y_w);
         let g = (self.generation + 1) as f64;
@@ -170,116 +255,273 @@ impl Cmaes {
         let h_sigma = ps_norm / (1.0 - (1.0 - self.c_sigma).powf(2.0 * g)).sqrt()
             < (1.4 + 2.0 / (self.n as f64 + 1.0)) * self.chi_n;
         let h = if h_sigma { 1.0 } else { 0.0 };
+        // Eq. (45).
         self.p_c = (1.0 - self.c_c) * &self.p_c
             + h * (self.c_c * (2.0 - self.c_c) * self.mu_eff).sqrt() * &y_w;
+        // Eqs. (46)–(47): the rank-μ term over all λ, a negative weight scaled by
+        // n / ‖C^{-1/2} y‖² so that it cannot shrink C without bound along y.
         let mut rank_mu = DMatrix::zeros(self.n, self.n);
-        for (w, &i) in self.weights.iter().zip(&order) {
-            let y = (&self.asked[i] - &old) / self.sigma;
-            rank_mu += *w * &y * y.transpose();
+        for (&w, y) in self.weights.iter().zip(&ys) {
+            let w = if w >= 0.0 {
+                w
+            } else {
+                let norm2 = (&c_inv_sqrt * y).norm_squared();
+                if norm2 > 0.0 {
+                    w * self.n as f64 / norm2
+                } else {
+                    0.0
+                }
+            };
+            rank_mu += w * y * y.transpose();
         }
+        let weight_sum: f64 = self.weights.iter().sum();
         let delta_h = (1.0 - h) * self.c_c * (2.0 - self.c_c);
-        self.c = (1.0 - self.c_1 - self.c_mu + self.c_1 * delta_h) * &self.c
+        self.c = (1.0 + self.c_1 * delta_h - self.c_1 - self.c_mu * weight_sum) * &self.c
             + self.c_1 * &self.p_c * self.p_c.transpose()
             + self.c_mu * rank_mu;
+        // Eq. (44).
         self.sigma *= ((self.c_sigma / self.d_sigma) * (ps_norm / self.chi_n - 1.0)).exp();
-        self.mean = new_mean;
+        // A flat generation (the best and the ⌈0.1 + λ/4⌉-th equal) says nothing of the
+        // landscape: widen the step rather than let it collapse.
+        let k = ((0.1 + self.lambda as f64 / 4.0).ceil() as usize).min(self.lambda - 1);
+        if key(fitness[order[0]]) == key(fitness[order[k]]) {
+            self.sigma *= (0.2 + self.c_sigma / self.d_sigma).exp();
+        }
         self.generation += 1;
         // B and D from C, kept symmetric against rounding.
         let sym = (&self.c + self.c.transpose()) * 0.5;
+        self.c = sym.clone();
         let eig = SymmetricEigen::new(sym);
         self.b = eig.eigenvectors;
         self.d = eig.eigenvalues.map(|v| v.max(1e-300).sqrt());
         self.best_history.push(key(fitness[order[0]]));
+        self.median_history
+            .push(key(fitness[order[fitness.len() / 2]]));
+        self.stop(fitness)
+    }
 
-        let d_max = self.d.max();
-        let d_min = self.d.min();
-        if self.sigma * d_max < self.tol_x {
+    /// The stopping criteria, checked after each update (Hansen 2009, §2).
+    fn stop(&self, fitness: &[f64]) -> Option<Stop> {
+        let n = self.n;
+        let sd: Vec<f64> = (0..n)
+            .map(|i| self.sigma * self.c[(i, i)].max(0.0).sqrt())
+            .collect();
+        if sd.iter().all(|&s| s < self.tol_x)
+            && self
+                .p_c
+                .iter()
+                .all(|&p| (self.sigma * p).abs() < self.tol_x)
+        {
             return Some(Stop::TolX);
         }
+        let span = 10 + (30 * n).div_ceil(self.lambda);
+        if self.best_history.len() >= span {
+            let finite: Vec<f64> = self.best_history[self.best_history.len() - span..]
+                .iter()
+                .chain(fitness)
+                .copied()
+                .collect();
+            let hi = finite.iter().copied().fold(f64::MIN, f64::max);
+            let lo = finite.iter().copied().fold(f64::MAX, f64::min);
+            if hi.is_finite() && hi - lo < self.tol_fun {
+                return Some(Stop::TolFun);
+            }
+        }
+        let axis = self.generation % n;
+        let step = 0.1 * self.sigma * self.d[axis];
+        if (0..n).all(|i| self.mean[i] == self.mean[i] + step * self.b[(i, axis)]) {
+            return Some(Stop::NoEffectAxis);
+        }
+        if (0..n).any(|i| self.mean[i] == self.mean[i] + 0.2 * sd[i]) {
+            return Some(Stop::NoEffectCoord);
+        }
+        let d_max = self.d.max();
+        let d_min = self.d.min();
         if (d_max / d_min).powi(2) > 1e14 {
             return Some(Stop::Condition);
         }
-        let span = 10 + (30 * self.n).div_ceil(self.lambda);
-        if self.best_history.len() >= span {
-            let recent = &self.best_history[self.best_history.len() - span..];
-            let hi = recent.iter().copied().fold(f64::MIN, f64::max);
-            let lo = recent.iter().copied().fold(f64::MAX, f64::min);
-            if hi - lo < self.tol_fun {
-                return Some(Stop::TolFun);
+        let g = self.best_history.len();
+        let window = ((0.2 * g as f64) as usize).max(120 + (30 * n) / self.lambda);
+        if g >= window && window >= 10 {
+            let recent = |h: &[f64]| {
+                let h = &h[g - window..];
+                let part = (0.3 * window as f64).ceil() as usize;
+                (median(&h[..part]), median(&h[window - part..]))
+            };
+            let (best_early, best_late) = recent(&self.best_history);
+            let (med_early, med_late) = recent(&self.median_history);
+            if best_late >= best_early && med_late >= med_early {
+                return Some(Stop::Stagnation);
             }
         }
         None
     }
 }
 
-/// The triangle wave of period 2 onto [0, 1]: the bound handling of every candidate.
-pub fn reflect(x: f64) -> f64 {
-    let t = x.rem_euclid(2.0);
-    if t <= 1.0 {
-        t
-    } else {
-        2.0 - t
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[s.len() / 2]
+}
+
+/// The bound handling of every candidate: pycma's `BoxConstraintsLinQuadTransformation` for
+/// [0, 1] (pycma 4.6, `cma/transformations.py`): the identity on [a, 1 − a], quadratic from
+/// a inside each bound to a beyond it (T(−a) = 0, T(1 + a) = 1, so that the landscape stays
+/// smooth at a bound and an optimum on a face is approached like an interior one, not through
+/// a kink), mirrored and continued periodically with period 2(1 + 2a); a = 0.05, pycma's
+/// margin max(1, |bound|)/20 for these bounds.
+pub fn into_unit_cube(y: f64) -> f64 {
+    const AL: f64 = 0.05;
+    const AU: f64 = 0.05;
+    let (lb, ub) = (0.0, 1.0);
+    let mut y = y;
+    // Shift into one period around the box.
+    let lo = lb - 2.0 * AL - (ub - lb) / 2.0;
+    let hi = ub + 2.0 * AU + (ub - lb) / 2.0;
+    if y < lo || y > hi {
+        let period = 2.0 * (ub - lb + AL + AU);
+        y -= period * ((y - lo) / period).floor();
     }
+    if y > ub + AU {
+        y -= 2.0 * (y - ub - AU);
+    }
+    if y < lb - AL {
+        y += 2.0 * (lb - AL - y);
+    }
+    if y < lb + AL {
+        y = lb + (y - (lb - AL)).powi(2) / 4.0 / AL;
+    }
+    if y > ub - AU {
+        y = ub - (y - (ub + AU)).powi(2) / 4.0 / AU;
+    }
+    y.clamp(lb, ub)
 }
 
-/// The best point found and what it took.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Best {
-    pub x: Vec<f64>,
-    pub value: f64,
-    pub evaluations: usize,
-    /// Runs started (1 + restarts).
+/// IPOP restarts as one stream of batches: run 0 starts at `first` (or anywhere in the start
+/// box), every later run anywhere in the start box with twice the population of the run before
+/// it. While the active runs' populations sum to less than `concurrent` candidates, the next
+/// run of the schedule starts beside them, so a batch holds every active run's generation (one
+/// run at a time when `concurrent` is at most λ₀, the sequential IPOP).
+pub struct Restarts {
+    n: usize,
+    sigma0: f64,
+    seed: u64,
+    /// Candidates one batch may hold before another run is started beside the active ones.
+    concurrent: usize,
+    start_box: (f64, f64),
+    first: Option<Vec<f64>>,
+    bounded: bool,
+    next_lambda: usize,
+    starts: SplitMix64,
+    active: Vec<Cmaes>,
+    /// Runs started so far.
     pub runs: usize,
+    /// Each finished run's population and why it stopped.
+    pub stops: Vec<(usize, Stop)>,
+    pub tol_x: f64,
+    pub tol_fun: f64,
 }
 
-/// IPOP-CMA-ES: runs from random starts in the unit cube, each with twice the population of the
-/// last, until `budget` evaluations are spent or `target` is reached. `evaluate` takes a whole
-/// population (one batch) and returns its values.
-pub struct Ipop {
-    pub lambda0: usize,
-    pub sigma0: f64,
-    pub budget: usize,
-    pub target: f64,
-    pub seed: u64,
-}
-
-impl Ipop {
-    pub fn minimise(&self, n: usize, mut evaluate: impl FnMut(&[Vec<f64>]) -> Vec<f64>) -> Best {
-        let mut starts = SplitMix64::new(self.seed ^ 0xC3A5_C85C_97CB_3127);
-        let mut best = Best {
-            x: vec![0.5; n],
-            value: f64::INFINITY,
-            evaluations: 0,
+impl Restarts {
+    /// Runs in the unit cube, the first from `first` (else a random point), population `lambda0`
+    /// doubling at each restart, step size `sigma0`.
+    pub fn new(
+        n: usize,
+        lambda0: usize,
+        sigma0: f64,
+        seed: u64,
+        first: Option<Vec<f64>>,
+    ) -> Restarts {
+        Restarts {
+            n,
+            sigma0,
+            seed,
+            concurrent: lambda0.max(2),
+            start_box: (0.0, 1.0),
+            first,
+            bounded: true,
+            next_lambda: lambda0.max(2),
+            starts: SplitMix64::new(seed ^ 0x005E_ED0F_0971_A15E),
+            active: vec![],
             runs: 0,
-        };
-        let mut lambda = self.lambda0.max(2);
-        while best.evaluations < self.budget && best.value > self.target {
-            let x0: Vec<f64> = (0..n).map(|_| starts.next_f64()).collect();
-            let mut es = Cmaes::new(
-                &x0,
-                self.sigma0,
-                lambda,
-                self.seed.wrapping_add(best.runs as u64),
-            );
-            best.runs += 1;
-            loop {
-                let xs = es.ask();
-                let f = evaluate(&xs);
-                best.evaluations += xs.len();
-                for (x, &v) in xs.iter().zip(&f) {
-                    if v.is_finite() && v < best.value {
-                        best.value = v;
-                        best.x = x.clone();
-                    }
-                }
-                let stop = es.tell(&f);
-                if stop.is_some() || best.evaluations >= self.budget || best.value <= self.target {
-                    break;
-                }
-            }
-            lambda *= 2;
+            stops: vec![],
+            tol_x: 1e-11,
+            tol_fun: 1e-11,
         }
-        best
+    }
+
+    /// Unbounded runs, restarted anywhere in [lo, hi]ⁿ (the test functions).
+    pub fn unbounded(mut self, lo: f64, hi: f64) -> Restarts {
+        self.bounded = false;
+        self.start_box = (lo, hi);
+        self
+    }
+
+    /// Lets later runs of the schedule start beside the first while the active populations
+    /// sum to at most `candidates` a batch.
+    pub fn concurrent(mut self, candidates: usize) -> Restarts {
+        self.concurrent = candidates.max(self.next_lambda);
+        self
+    }
+
+    fn start(&mut self) {
+        let x0: Vec<f64> = match self.first.take() {
+            Some(x) => x,
+            None => {
+                let (lo, hi) = self.start_box;
+                (0..self.n)
+                    .map(|_| lo + (hi - lo) * self.starts.next_f64())
+                    .collect()
+            }
+        };
+        let mut es = Cmaes::new(
+            &x0,
+            self.sigma0,
+            self.next_lambda,
+            self.seed.wrapping_add(self.runs as u64),
+        );
+        if !self.bounded {
+            es = es.unbounded();
+        }
+        es.tol_x = self.tol_x;
+        es.tol_fun = self.tol_fun;
+        self.active.push(es);
+        self.runs += 1;
+        self.next_lambda *= 2;
+    }
+
+    /// The next batch: every active run's candidates, in the order the runs started.
+    pub fn ask(&mut self) -> Vec<Vec<f64>> {
+        if self.active.is_empty() {
+            self.start();
+        }
+        while self.active.iter().map(Cmaes::population).sum::<usize>() + self.next_lambda
+            <= self.concurrent
+        {
+            self.start();
+        }
+        self.active.iter_mut().flat_map(|es| es.ask()).collect()
+    }
+
+    /// The step size of the oldest active run (the history's σ).
+    pub fn sigma(&self) -> f64 {
+        self.active.first().map_or(f64::NAN, Cmaes::sigma)
+    }
+
+    /// The fitness of the last batch, in its order; stopped runs leave the pool.
+    pub fn tell(&mut self, fitness: &[f64]) {
+        let mut at = 0;
+        let mut kept = Vec::with_capacity(self.active.len());
+        for mut es in std::mem::take(&mut self.active) {
+            let lambda = es.population();
+            match es.tell(&fitness[at..at + lambda]) {
+                Some(stop) => self.stops.push((lambda, stop)),
+                None => kept.push(es),
+            }
+            at += lambda;
+        }
+        assert_eq!(at, fitness.len(), "one fitness per candidate of the batch");
+        self.active = kept;
     }
 }
 
@@ -287,35 +529,8 @@ impl Ipop {
 mod tests {
     use super::*;
 
-    /// Minimises f over the unit cube mapped onto [lo, hi]ⁿ with one run; returns the best
-    /// value and the evaluations used.
-    fn run(
-        f: &dyn Fn(&[f64]) -> f64,
-        n: usize,
-        (lo, hi): (f64, f64),
-        target: f64,
-        budget: usize,
-        seed: u64,
-    ) -> (f64, usize) {
-        let map = |u: &[f64]| -> Vec<f64> { u.iter().map(|v| lo + (hi - lo) * v).collect() };
-        let ipop = Ipop {
-            lambda0: default_population(n),
-            sigma0: 0.3,
-            budget,
-            target,
-            seed,
-        };
-        let best = ipop.minimise(n, |xs| xs.iter().map(|x| f(&map(x))).collect());
-        (best.value, best.evaluations)
-    }
-
     fn sphere(x: &[f64]) -> f64 {
         x.iter().map(|v| v * v).sum()
-    }
-    fn rosenbrock(x: &[f64]) -> f64 {
-        x.windows(2)
-            .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-            .sum()
     }
     fn ellipsoid(x: &[f64]) -> f64 {
         let n = x.len() as f64;
@@ -324,15 +539,10 @@ mod tests {
             .map(|(i, v)| 1e6f64.powf(i as f64 / (n - 1.0)) * v * v)
             .sum()
     }
-    /// The ellipsoid in coordinates turned by a fixed orthogonal matrix (Gram–Schmidt of a
-    /// seeded random matrix): separability removed.
-    fn rotated(x: &[f64]) -> f64 {
-        let n = x.len();
-        let mut rng = SplitMix64::new(99);
-        let m = DMatrix::from_fn(n, n, |_, _| rng.next_f64() - 0.5);
-        let q = m.qr().q();
-        let y = &q * DVector::from_column_slice(x);
-        ellipsoid(y.as_slice())
+    fn rosenbrock(x: &[f64]) -> f64 {
+        x.windows(2)
+            .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
+            .sum()
     }
     fn rastrigin(x: &[f64]) -> f64 {
         10.0 * x.len() as f64
@@ -341,53 +551,147 @@ mod tests {
                 .sum::<f64>()
     }
 
-    #[test]
-    fn reflection_keeps_every_sample_inside_the_cube() {
-        for (x, r) in [
-            (0.3, 0.3),
-            (1.2, 0.8),
-            (-0.25, 0.25),
-            (2.5, 0.5),
-            (-1.75, 0.25),
-        ] {
-            assert!((reflect(x) - r).abs() < 1e-12, "{x}");
+    /// Evaluations until the best value seen is ≤ `target` (whole generations counted), over
+    /// IPOP restarts started in [lo, hi]ⁿ after the first from `x0`; None past `budget`.
+    fn evaluations_to_target(
+        f: fn(&[f64]) -> f64,
+        x0: Option<Vec<f64>>,
+        sigma0: f64,
+        (lo, hi): (f64, f64),
+        target: f64,
+        budget: usize,
+        seed: u64,
+    ) -> Option<usize> {
+        let n = 6;
+        let mut search =
+            Restarts::new(n, default_population(n), sigma0, seed, x0).unbounded(lo, hi);
+        let mut used = 0;
+        while used < budget {
+            let xs = search.ask();
+            let values: Vec<f64> = xs.iter().map(|x| f(x)).collect();
+            used += xs.len();
+            if values.iter().any(|&v| v <= target) {
+                return Some(used);
+            }
+            search.tell(&values);
         }
+        None
     }
 
     #[test]
-    fn cmaes_solves_the_standard_functions_within_their_budgets() {
-        // 10-D on [−5, 5], the optimum off-centre for the sphere and the ellipsoids (shifted by
-        // 1) so that the reflection cannot help. Measured with seed 3: sphere 1 580, ellipsoid
-        // 5 700, rotated ellipsoid 5 760, Rosenbrock 6 370 evaluations, in line with the
-        // tutorial's figures for λ = 10; the budgets are about twice that.
-        let shift = |f: fn(&[f64]) -> f64| {
-            move |x: &[f64]| f(&x.iter().map(|v| v - 1.0).collect::<Vec<_>>())
-        };
-        type Case = (&'static str, Box<dyn Fn(&[f64]) -> f64>, f64, usize);
-        let cases: Vec<Case> = vec![
-            ("sphere", Box::new(shift(sphere)), 1e-8, 3_000),
-            ("ellipsoid", Box::new(shift(ellipsoid)), 1e-8, 12_000),
-            ("rotated ellipsoid", Box::new(shift(rotated)), 1e-8, 12_000),
-            ("rosenbrock", Box::new(rosenbrock), 1e-6, 13_000),
+    fn cmaes_reaches_the_standard_targets_within_one_and_a_half_times_pycma() {
+        // pycma 4.6.0, n = 6, default population 9, seeds 1–15, the median evaluations until
+        // f ≤ 1e-8 (every run reached it): sphere from x0 = 3·1 with σ0 = 1: 909; ellipsoid
+        // (condition 10⁶) from 3·1, σ0 = 1: 1 980; Rosenbrock from 0, σ0 = 0.5: 2 223;
+        // Rastrigin with IPOP restarts from uniform starts in [−5, 5]⁶, σ0 = 2: 28 827 (pycma's
+        // defaults, active CMA). Measured with `cma.CMAEvolutionStrategy` ask/tell, whole
+        // generations counted, as here.
+        type Case = (&'static str, fn(&[f64]) -> f64, Option<Vec<f64>>, f64, f64);
+        let cases: [Case; 4] = [
+            ("sphere", sphere, Some(vec![3.0; 6]), 1.0, 909.0),
+            ("ellipsoid", ellipsoid, Some(vec![3.0; 6]), 1.0, 1980.0),
+            ("rosenbrock", rosenbrock, Some(vec![0.0; 6]), 0.5, 2223.0),
+            ("rastrigin", rastrigin, None, 2.0, 28827.0),
         ];
-        for (name, f, target, budget) in cases {
-            let (value, used) = run(f.as_ref(), 10, (-5.0, 5.0), target, budget, 3);
-            crate::say!("{name}: {value:e} in {used} evaluations");
+        for (name, f, x0, sigma0, pycma) in cases {
+            let mut used: Vec<usize> = (1..=15)
+                .map(|seed| {
+                    evaluations_to_target(f, x0.clone(), sigma0, (-5.0, 5.0), 1e-8, 200_000, seed)
+                        .unwrap_or(usize::MAX)
+                })
+                .collect();
+            used.sort();
+            let median = used[7];
+            crate::say!("{name}: median {median} evaluations (pycma {pycma}): {used:?}");
             assert!(
-                value <= target,
-                "{name}: {value:e} after {used} evaluations (target {target:e}, budget {budget})"
+                (median as f64) <= 1.5 * pycma,
+                "{name}: median {median} evaluations to 1e-8, more than 1.5 × pycma's {pycma}: {used:?}"
             );
         }
     }
 
     #[test]
-    fn ipop_finds_the_global_basin_of_a_bounded_rastrigin() {
-        // 5-D Rastrigin on [−5.12, 5.12]: every local minimum but the global one is ≥ 1, so a
-        // value below 0.5 is the global basin. Measured with seed 7: 38 512 evaluations over
-        // the restarts; the budget is 100 000.
-        let (value, used) = run(&rastrigin, 5, (-5.12, 5.12), 0.5, 100_000, 7);
-        crate::say!("rastrigin: {value:e} in {used} evaluations");
-        assert!(value < 0.5, "{value} after {used} evaluations");
+    fn the_bound_transformation_is_pycmas() {
+        // pycma 4.6: cma.transformations.BoxConstraintsLinQuadTransformation([[0, 1]]) at
+        // these points (the identity on [0.05, 0.95], quadratic across each bound, period 2.2).
+        for (y, pycma) in [
+            (0.3, 0.3),
+            (0.05, 0.05),
+            (0.9, 0.9),
+            (0.0, 0.012500000000000002),
+            (-0.05, 0.0),
+            (-0.15, 0.04999999999999999),
+            (1.0, 0.9874999999999999),
+            (1.1, 0.9874999999999999),
+            (1.3, 0.7999999999999999),
+            (2.6, 0.3999999999999999),
+            (-4.3, 0.10000000000000053),
+        ] {
+            let got = into_unit_cube(y);
+            assert!((got - pycma).abs() < 1e-12, "T({y}) = {got}, not {pycma}");
+        }
+        // Continuous everywhere: no jump between neighbouring points.
+        let mut last = into_unit_cube(-5.0);
+        for k in 1..=100_000 {
+            let y = -5.0 + k as f64 * 1e-4;
+            let t = into_unit_cube(y);
+            assert!(
+                (0.0..=1.0).contains(&t) && (t - last).abs() < 2e-4,
+                "at {y}"
+            );
+            last = t;
+        }
+        let mut es = Cmaes::new(&[0.95; 4], 0.5, 20, 3);
+        for x in es.ask() {
+            assert!(x.iter().all(|v| (0.0..=1.0).contains(v)), "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_bounded_search_finds_an_optimum_on_a_face_without_piling_onto_it() {
+        // f = Σ (x_i − 1.2)² on the cube: the optimum is the corner 1. The search must reach
+        // it, and its samples must not pile up on the face itself.
+        let mut es = Cmaes::new(&[0.3; 4], 0.3, 8, 5);
+        let mut on_face = 0;
+        let mut drawn = 0;
+        let mut best = f64::MAX;
+        for _ in 0..200 {
+            let xs = es.ask();
+            drawn += xs.len() * 4;
+            on_face += xs
+                .iter()
+                .flatten()
+                .filter(|&&v| v == 1.0 || v == 0.0)
+                .count();
+            let f: Vec<f64> = xs
+                .iter()
+                .map(|x| x.iter().map(|v| (v - 1.2).powi(2)).sum())
+                .collect();
+            best = f.iter().copied().fold(best, f64::min);
+            if es.tell(&f).is_some() {
+                break;
+            }
+        }
+        assert!((best - 4.0 * 0.04).abs() < 1e-6, "best {best}");
+        // Clipping a distribution centred on the face would put half its samples there; the
+        // transformation puts there only those that round to it once the run has converged
+        // onto the corner (0.13 % measured).
+        assert!(
+            on_face * 100 < drawn,
+            "{on_face} of {drawn} coordinates on a face"
+        );
+    }
+
+    #[test]
+    fn concurrent_restarts_share_a_batch_and_keep_the_schedule() {
+        // λ₀ = 9 and room for 40 candidates: runs of 9 and 18 start together (9 + 18 + 36 > 40).
+        let mut search = Restarts::new(6, 9, 0.3, 1, None).concurrent(40);
+        let xs = search.ask();
+        assert_eq!((xs.len(), search.runs), (27, 2));
+        // Sequential when there is no room.
+        let mut search = Restarts::new(6, 9, 0.3, 1, None);
+        assert_eq!(search.ask().len(), 9);
+        assert_eq!(search.runs, 1);
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! the batch ask/tell optimiser (with IPOP restarts) that design optimisation is built on.
 //! [`shard`](mod@shard) splits a study's points among the tasks of an array job.
 
+pub mod appraise;
 pub mod cmaes;
 pub mod design;
 pub mod map;

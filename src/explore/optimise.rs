@@ -3,20 +3,22 @@
 //! scenario's `[sweep]` (the operating conditions) for its case and the baseline case; a whole
 //! generation is one engine batch.
 //!
-//! The objective is the metric of the case (or its ratio to the baseline at the same condition)
-//! aggregated over the conditions (mean, max or RMS). A constraint `METRIC<=VALUE` (or `>=`)
+//! The objective is the metric of the case (or its ratio to the baseline at the same condition,
+//! paired) aggregated over the conditions by an [`Aggregate`]: mean, max, min, rms, a
+//! percentile `pNN`, `mean+Ksd`, or a share `P>V`. A constraint `METRIC<=VALUE` (or `>=`)
 //! bounds the case's metric aggregated over the conditions: by the maximum for a peak or a
-//! maximum (`*_peak`, `*_max`), by the minimum for `*_min`, by the mean otherwise; `max(M)`,
-//! `mean(M)`, `min(M)` or `rms(M)` name the aggregate explicitly.
+//! maximum (`*_peak`, `*_max`), by the minimum for `*_min`, by the mean otherwise;
+//! `AGG(M)<=V` names the aggregate (`p95(tyre_load_ratio)<=0.4`), and `P(M>V)<=p` is a chance
+//! constraint: the share of the conditions (the road seeds) on which M exceeds V is at most p.
 //!
 //! Constraints are handled by Deb's feasibility rules ("An efficient constraint handling method
 //! for genetic algorithms", 2000), through the ranking CMA-ES uses: a feasible candidate ranks by
 //! its objective; every infeasible one ranks after every feasible one of its generation, by its
 //! total violation Σ max(0, g_j) / max(|limit_j|, 1e-12); a candidate that diverged or has no
-//! value ranks last. The best design is the best *feasible* one evaluated; if none was feasible
-//! the run says so and reports no design.
+//! value ranks last. The search keeps its leading designs in that order, distinct ones only,
+//! for validation on road seeds it has not seen ([`Validation`]).
 
-use super::cmaes::{default_population, Cmaes};
+use super::cmaes::{Restarts, Stop};
 use super::design::map_unit;
 use crate::engine::batch::choose_steps;
 use crate::error::Error;
@@ -38,11 +40,12 @@ pub struct Constraint {
 }
 
 impl Constraint {
-    /// Parses `METRIC<=VALUE`, `METRIC>=VALUE`, or `AGG(METRIC)<=VALUE`.
+    /// Parses `METRIC<=VALUE`, `METRIC>=VALUE`, `AGG(METRIC)<=VALUE` or the chance constraint
+    /// `P(METRIC>V)<=p` (`P(METRIC<V)`, `>=` likewise).
     pub fn parse(text: &str) -> Result<Constraint, Error> {
         let bad = |why: String| {
             Error::input(format!(
-                "--constraint {text:?}: {why}; write e.g. 'working_space_peak<=0.03' or 'mean(hydraulic_power_mean)<=300'"
+                "--constraint {text:?}: {why}; write e.g. 'working_space_peak<=0.03', 'p95(tyre_load_ratio)<=0.4', 'mean+2sd(hydraulic_power_mean)<=300' or 'P(tyre_load_ratio>0.4)<=0.05'"
             ))
         };
         let (lhs, rhs, upper) = if let Some((l, r)) = text.split_once("<=") {
@@ -60,15 +63,33 @@ impl Constraint {
             .ok_or_else(|| bad(format!("the limit {:?} is not a finite number", rhs.trim())))?;
         let lhs = lhs.trim();
         let (aggregate, name) = match lhs.split_once('(') {
-            Some((agg, rest)) if rest.ends_with(')') => (
-                Some(Aggregate::from_name(agg.trim()).ok_or_else(|| {
-                    bad(format!("`{agg}` is not an aggregate (mean, max, min, rms)"))
-                })?),
-                rest[..rest.len() - 1].trim(),
-            ),
+            Some((agg, rest)) if rest.ends_with(')') => {
+                let inner = rest[..rest.len() - 1].trim();
+                if agg.trim() == "P" {
+                    let at = inner.find(['>', '<']).ok_or_else(|| {
+                        bad(format!(
+                            "`P({inner})` needs a threshold: P(METRIC>V) or P(METRIC<V)"
+                        ))
+                    })?;
+                    let aggregate =
+                        Aggregate::parse(&format!("P{}", &inner[at..])).map_err(&bad)?;
+                    if !(0.0..=1.0).contains(&limit) {
+                        return Err(bad(format!(
+                            "a probability's limit must lie in 0 ≤ p ≤ 1, not {limit}"
+                        )));
+                    }
+                    (Some(aggregate), inner[..at].trim())
+                } else {
+                    (Some(Aggregate::parse(agg).map_err(&bad)?), inner)
+                }
+            }
             Some(_) => return Err(bad("an unclosed parenthesis".into())),
             None => (None, lhs),
         };
+        if let Some(Aggregate::Share { .. }) = aggregate {
+        } else if name.contains(['<', '>']) {
+            return Err(bad(format!("`{name}`: a threshold belongs in P(METRIC>V)")));
+        }
         let metric = Metric::from_name(name).ok_or_else(|| {
             let hint = crate::params::suggest(name, Metric::ALL.iter().map(|m| m.name()))
                 .map(|s| format!(" (did you mean `{s}`?)"))
@@ -82,6 +103,22 @@ impl Constraint {
             upper,
             limit,
         })
+    }
+
+    /// The signed margin of an aggregated value: how far inside the limit it is (negative:
+    /// violated by that much), in the metric's units.
+    pub fn margin(&self, value: f64) -> f64 {
+        if self.upper {
+            self.limit - value
+        } else {
+            value - self.limit
+        }
+    }
+
+    /// The column name of the aggregated value: `max_working_space_peak`,
+    /// `p95_tyre_load_ratio`, `share_tyre_load_ratio_above_0.4`.
+    pub fn value_name(&self) -> String {
+        value_name(self.aggregate, self.metric.name())
     }
 
     /// The violation of an aggregated value, relative to the limit (0 when satisfied; ∞ when
@@ -100,12 +137,23 @@ impl Constraint {
 
     pub fn label(&self) -> String {
         format!(
-            "{}({}){}{}",
-            self.aggregate.name(),
-            self.metric.name(),
+            "{}{}{}",
+            self.aggregate.apply_to(self.metric.name()),
             if self.upper { "<=" } else { ">=" },
             self.limit
         )
+    }
+}
+
+/// A column name for `metric` aggregated by `aggregate`, letters, digits, `_` and `.` only.
+pub fn value_name(aggregate: Aggregate, metric: &str) -> String {
+    match aggregate {
+        Aggregate::Share { above, threshold } => format!(
+            "share_{metric}_{}_{threshold}",
+            if above { "above" } else { "below" }
+        ),
+        Aggregate::MeanPlusSd(k) => format!("mean_plus_{k}sd_{metric}"),
+        a => format!("{}_{metric}", a.name()),
     }
 }
 
@@ -136,6 +184,11 @@ pub struct Problem {
     /// Further objectives of a multi-objective search: metrics of the case, each aggregated
     /// like the first.
     pub extra_objectives: Vec<Metric>,
+    /// Further metrics of the case reported beside each design (`--report`), aggregated like
+    /// the objective; they steer nothing.
+    pub report: Vec<Metric>,
+    /// Every case runs on a random road: its designs can be validated on fresh road seeds.
+    pub random_road: bool,
 }
 
 impl Problem {
@@ -209,19 +262,36 @@ impl Problem {
                     "--seeds with a [sweep]: each design is already evaluated at every [sweep] condition; list the road_seed values in the [sweep] and they are aggregated with the rest",
                 ));
             }
-            if aggregate != Aggregate::Mean {
-                return Err(Error::input(format!(
-                    "--seeds {} averages the objective over the roads; --aggregate {} combines a [sweep]'s conditions",
-                    objective.seeds,
-                    aggregate.name()
-                )));
-            }
             (0..objective.seeds)
                 .map(|j| crate::run::replicates::at_seed(&scenario.fixed, j))
                 .collect()
         } else {
             scenario.sweep_points()?
         };
+        let aggregates = std::iter::once(("--aggregate".to_string(), aggregate)).chain(
+            constraints
+                .iter()
+                .map(|c| (format!("--constraint {:?}", c.label()), c.aggregate)),
+        );
+        for (who, a) in aggregates {
+            if conditions.len() < a.min_values() {
+                return Err(Error::input(format!(
+                    "{who}: {} needs at least {} conditions to aggregate over, and the search has {} (list road_seed values in the [sweep], or use --seeds N)",
+                    a.name(),
+                    a.min_values(),
+                    conditions.len()
+                )));
+            }
+        }
+        let random_road = objective
+            .instances(scenario, &[scenario.fixed])
+            .iter()
+            .all(|i| {
+                matches!(
+                    i.modes.road,
+                    crate::model::Road::Random | crate::model::Road::Iso8608
+                )
+            });
         Ok(Problem {
             objective,
             aggregate,
@@ -229,6 +299,8 @@ impl Problem {
             axes: scenario.space.clone(),
             conditions,
             extra_objectives: vec![],
+            report: vec![],
+            random_road,
         })
     }
 
@@ -258,10 +330,15 @@ pub struct Evaluated {
     pub unit: Vec<f64>,
     /// The objective aggregated over the conditions (NaN where undefined).
     pub objective: f64,
+    /// The objective's value at each condition, in the conditions' order (a ratio taken at
+    /// each condition: paired).
+    pub per_condition: Vec<f64>,
     /// Each constraint's aggregated value.
     pub constraint_values: Vec<f64>,
     /// The further objectives' aggregated values ([`Problem::extra_objectives`]).
     pub extra: Vec<f64>,
+    /// The reported metrics' aggregated values ([`Problem::report`]).
+    pub reported: Vec<f64>,
     /// Σ of the constraints' relative violations (0: feasible).
     pub violation: f64,
 }
@@ -277,19 +354,66 @@ impl Evaluated {
     pub fn feasible(&self) -> bool {
         self.violation == 0.0 && self.objective.is_finite()
     }
+
+    /// Deb's order as a sortable key: feasible by objective, then infeasible by violation,
+    /// then no value.
+    pub fn rank_key(&self) -> (u8, f64) {
+        if self.feasible() {
+            (0, self.objective)
+        } else if self.violation.is_finite() {
+            (1, self.violation)
+        } else {
+            (2, 0.0)
+        }
+    }
+
+    /// Whether `self` ranks strictly before `other` in Deb's order.
+    pub fn better_than(&self, other: &Evaluated) -> bool {
+        let (a, b) = (self.rank_key(), other.rank_key());
+        a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
+    }
 }
 
-/// Evaluates designs as one batch per step group (the engine's grouping).
+/// Evaluates designs at the search's conditions as one batch per step group (the engine's
+/// grouping).
 pub fn evaluate(
     scenario: &Scenario,
     problem: &Problem,
     designs: &[Vec<f64>],
     backend: &Backend,
 ) -> Result<(Vec<Evaluated>, u64), Error> {
-    let nc = problem.conditions.len();
+    evaluate_at(
+        scenario,
+        problem,
+        &problem.conditions,
+        designs,
+        &[],
+        backend,
+    )
+}
+
+/// Evaluates designs at `conditions` (the search's, or a validation's fresh road seeds), each
+/// design with the parameters `set` fixed on top of it (the control-off reference sets b = 0).
+pub fn evaluate_at(
+    scenario: &Scenario,
+    problem: &Problem,
+    conditions: &[ParamValues],
+    designs: &[Vec<f64>],
+    set: &[(crate::params::Param, f64)],
+    backend: &Backend,
+) -> Result<(Vec<Evaluated>, u64), Error> {
+    let nc = conditions.len();
     let points: Vec<ParamValues> = designs
         .iter()
-        .flat_map(|u| problem.conditions.iter().map(|c| problem.point(u, c)))
+        .flat_map(|u| {
+            conditions.iter().map(move |c| {
+                let mut p = problem.point(u, c);
+                for &(q, v) in set {
+                    p[q] = v;
+                }
+                p
+            })
+        })
         .collect();
     for p in &points {
         crate::scenario::check_consistency(p)?;
@@ -303,7 +427,7 @@ pub fn evaluate(
     let mut out = Vec::with_capacity(designs.len());
     for (d, unit) in designs.iter().enumerate() {
         let at = |c: usize| d * nc + c;
-        let values: Vec<f64> = (0..nc)
+        let per_condition: Vec<f64> = (0..nc)
             .map(|c| {
                 let a = metric(at(c), problem.objective.metric);
                 match problem.objective.baseline {
@@ -312,7 +436,7 @@ pub fn evaluate(
                 }
             })
             .collect();
-        let objective = problem.aggregate.of(&values);
+        let objective = problem.aggregate.of(&per_condition);
         let constraint_values: Vec<f64> = problem
             .constraints
             .iter()
@@ -321,15 +445,17 @@ pub fn evaluate(
                     .of(&(0..nc).map(|c| metric(at(c), k.metric)).collect::<Vec<_>>())
             })
             .collect();
-        let extra: Vec<f64> = problem
-            .extra_objectives
-            .iter()
-            .map(|&m| {
-                problem
-                    .aggregate
-                    .of(&(0..nc).map(|c| metric(at(c), m)).collect::<Vec<_>>())
-            })
-            .collect();
+        let aggregated = |ms: &[Metric]| -> Vec<f64> {
+            ms.iter()
+                .map(|&m| {
+                    problem
+                        .aggregate
+                        .of(&(0..nc).map(|c| metric(at(c), m)).collect::<Vec<_>>())
+                })
+                .collect()
+        };
+        let extra = aggregated(&problem.extra_objectives);
+        let reported = aggregated(&problem.report);
         let violation = problem
             .constraints
             .iter()
@@ -339,8 +465,10 @@ pub fn evaluate(
         out.push(Evaluated {
             unit: unit.clone(),
             objective,
+            per_condition,
             constraint_values,
             extra,
+            reported,
             violation: if objective.is_finite() {
                 violation
             } else {
@@ -351,26 +479,111 @@ pub fn evaluate(
     Ok((out, run.instance_steps))
 }
 
+/// Fresh road seeds to validate designs on: every distinct condition of the search (its
+/// `road_seed` aside) at each of `seeds` road seeds that the search never used (the next
+/// after the largest it did), seed by seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Validation {
+    pub seeds: Vec<f64>,
+    /// Seed-major: the first seed's conditions, then the second's, …
+    pub conditions: Vec<ParamValues>,
+    /// Conditions per seed.
+    pub per_seed: usize,
+}
+
+/// Road seeds at most one validation may take.
+pub const MAX_VALIDATE_SEEDS: usize = 1000;
+
+impl Problem {
+    /// The validation of this problem's designs on `seeds` fresh road seeds; None where a case
+    /// runs on a road without a seed (sine, bump: a design's values there do not depend on a
+    /// road realisation, so re-evaluating it would only repeat the search).
+    pub fn validation(&self, seeds: usize) -> Result<Option<Validation>, Error> {
+        use crate::params::Param;
+        if !self.random_road {
+            return Ok(None);
+        }
+        if !(2..=MAX_VALIDATE_SEEDS).contains(&seeds) {
+            return Err(Error::input(format!(
+                "--validate-seeds = {seeds} is not allowed; expected 2 ≤ seeds ≤ {MAX_VALIDATE_SEEDS} (an interval needs two), or 0 for none"
+            )));
+        }
+        let used = self
+            .conditions
+            .iter()
+            .map(|c| c[Param::RoadSeed])
+            .fold(f64::MIN, f64::max);
+        let first = used + 1.0;
+        let max = Param::RoadSeed.spec().max;
+        if first + (seeds - 1) as f64 > max {
+            return Err(Error::input(format!(
+                "--validate-seeds {seeds}: the fresh seeds from road_seed = {first} would reach {}, above road_seed's bound {max}",
+                first + (seeds - 1) as f64
+            )));
+        }
+        let mut distinct: Vec<ParamValues> = Vec::new();
+        for c in &self.conditions {
+            let mut c = *c;
+            c[Param::RoadSeed] = 0.0;
+            if !distinct.contains(&c) {
+                distinct.push(c);
+            }
+        }
+        let seeds: Vec<f64> = (0..seeds).map(|j| first + j as f64).collect();
+        let conditions = seeds
+            .iter()
+            .flat_map(|&s| {
+                distinct.iter().map(move |c| {
+                    let mut c = *c;
+                    c[Param::RoadSeed] = s;
+                    c
+                })
+            })
+            .collect();
+        Ok(Some(Validation {
+            seeds,
+            conditions,
+            per_seed: distinct.len(),
+        }))
+    }
+}
+
+impl Validation {
+    /// A design's objective seed by seed: the problem's aggregate over each seed's conditions
+    /// (the value itself where each seed has one condition).
+    pub fn per_seed(&self, problem: &Problem, e: &Evaluated) -> Vec<f64> {
+        e.per_condition
+            .chunks(self.per_seed)
+            .map(|c| problem.aggregate.of(c))
+            .collect()
+    }
+}
+
 /// The search's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct Settings {
     /// Designs to evaluate in all.
     pub budget: usize,
-    /// Designs per generation (default: enough to fill the backend, see [`default_lambda`]).
+    /// Designs in the first run's generation (default: CMA-ES's own 4 + ⌊3 ln n⌋).
     pub population: Option<usize>,
     pub seed: u64,
+    /// Designs one batch may hold: later IPOP runs start beside the first while the active
+    /// runs' generations sum to at most this ([`Restarts::concurrent`]).
+    pub concurrent: usize,
+    /// Distinct leading designs kept for validation.
+    pub keep: usize,
 }
 
 /// Designs at most one search may evaluate.
 pub const MAX_BUDGET: usize = 1_000_000;
 
-/// The default population: enough designs that a generation holds `fill` instances (a GPU
-/// wants thousands), but no more than a tenth of the budget, so that the search gets at least
-/// ten generations to adapt; never below CMA-ES's own 4 + ⌊3 ln n⌋.
-pub fn default_lambda(n: usize, instances_per_design: usize, fill: usize, budget: usize) -> usize {
-    fill.div_ceil(instances_per_design.max(1))
-        .min(budget / 10)
-        .max(default_population(n))
+/// Designs a batch may hold by default: enough to fill the device (`fill_designs`), but no
+/// more than a two-hundredth of the budget, so that concurrent runs never take from the first
+/// run the generations it needs to converge (measured on the shipped sine-band problem: a run
+/// of λ = 9 is still improving after 1 500 designs, so below about 5 000 designs the search
+/// stays sequential IPOP; concurrency pays where the budget is large and a generation small).
+pub fn default_concurrency(lambda0: usize, fill_designs: usize, budget: usize) -> usize {
+    fill_designs.min(budget / 200).max(lambda0)
 }
 
 /// One generation of the history.
@@ -378,8 +591,13 @@ pub fn default_lambda(n: usize, instances_per_design: usize, fill: usize, budget
 pub struct Generation {
     pub generation: usize,
     pub evaluations: usize,
-    /// The best feasible objective so far (NaN: none yet).
+    /// The objective of the best design so far in Deb's order: the best feasible one, or
+    /// while none is feasible the least violating one (NaN only while no design has a value).
     pub best: f64,
+    /// Whether that best design is feasible.
+    pub best_feasible: bool,
+    /// Its total relative violation (0 when feasible).
+    pub best_violation: f64,
     /// The median objective of this generation's candidates with one.
     pub median: f64,
     pub sigma: f64,
@@ -391,10 +609,59 @@ pub struct Generation {
 pub struct Outcome {
     /// The best feasible design (None: no evaluated design was feasible).
     pub best: Option<Evaluated>,
+    /// The leading distinct designs in Deb's order (at most [`Settings::keep`]; designs
+    /// within 1 % of the range of one another in every variable count as one): the best
+    /// feasible first, or the least violating when none is feasible.
+    pub leaders: Vec<Evaluated>,
     pub history: Vec<Generation>,
     pub evaluations: usize,
     pub runs: usize,
+    /// Each finished run's population and why it stopped.
+    pub stops: Vec<(usize, Stop)>,
     pub instance_steps: u64,
+}
+
+impl Outcome {
+    fn new(runs: usize) -> Outcome {
+        Outcome {
+            best: None,
+            leaders: vec![],
+            history: vec![],
+            evaluations: 0,
+            runs,
+            stops: vec![],
+            instance_steps: 0,
+        }
+    }
+}
+
+/// Designs within this distance of one another in every unit coordinate are one design for
+/// the leaders (1 % of each variable's range).
+const SAME_DESIGN: f64 = 0.01;
+
+/// Takes `e` into the leading distinct designs, kept in Deb's order, at most `keep`.
+fn lead(leaders: &mut Vec<Evaluated>, e: &Evaluated, keep: usize) {
+    if keep == 0 || e.rank_key().0 == 2 {
+        return;
+    }
+    let same = |a: &Evaluated| {
+        a.unit
+            .iter()
+            .zip(&e.unit)
+            .all(|(x, y)| (x - y).abs() < SAME_DESIGN)
+    };
+    if let Some(k) = leaders.iter().position(same) {
+        if !e.better_than(&leaders[k]) {
+            return;
+        }
+        leaders.remove(k);
+    }
+    let at = leaders
+        .iter()
+        .position(|l| e.better_than(l))
+        .unwrap_or(leaders.len());
+    leaders.insert(at, e.clone());
+    leaders.truncate(keep);
 }
 
 /// Ranks a generation by Deb's rules as CMA-ES fitness: feasible by objective, then infeasible
@@ -419,14 +686,24 @@ fn fitness(gen: &[Evaluated]) -> Vec<f64> {
         .collect()
 }
 
-/// What a multi-objective search found: the final front of feasible designs (empty if none was
-/// feasible) and the history (`best` and `median` of the first objective).
+/// What a multi-objective search found: the final first front (its feasible designs, or the
+/// least violating where none is feasible; each flagged by [`Evaluated::feasible`]) and the
+/// history (`best` and `median` of the first objective).
 #[derive(Clone, Debug)]
 pub struct FrontOutcome {
     pub front: Vec<Evaluated>,
     pub history: Vec<Generation>,
     pub evaluations: usize,
     pub instance_steps: u64,
+}
+
+fn check_budget(budget: usize) -> Result<(), Error> {
+    if !(1..=MAX_BUDGET).contains(&budget) {
+        return Err(Error::input(format!(
+            "--budget = {budget} is not allowed; expected 1 ≤ designs ≤ {MAX_BUDGET}"
+        )));
+    }
+    Ok(())
 }
 
 /// NSGA-II on the problem's objectives (the first, then [`Problem::extra_objectives`]) under
@@ -440,26 +717,15 @@ pub fn optimise_front(
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
 ) -> Result<FrontOutcome, Error> {
-    if !(1..=MAX_BUDGET).contains(&settings.budget) {
-        return Err(Error::input(format!(
-            "--budget = {} is not allowed; expected 1 ≤ designs ≤ {MAX_BUDGET}",
-            settings.budget
-        )));
-    }
+    check_budget(settings.budget)?;
     let mut ga = super::nsga2::Nsga2::new(problem.axes.len(), population, settings.seed);
-    let mut tracker = Outcome {
-        best: None,
-        history: vec![],
-        evaluations: 0,
-        runs: 1,
-        instance_steps: 0,
-    };
+    let mut tracker = Outcome::new(1);
     while tracker.evaluations + ga.size() <= settings.budget.max(ga.size()) {
         let xs = ga.ask();
         let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
         tracker.evaluations += xs.len();
         tracker.instance_steps += steps;
-        record(&mut tracker, &evals, f64::NAN);
+        record(&mut tracker, &evals, f64::NAN, 0);
         progress(tracker.evaluations.min(settings.budget), settings.budget);
         let f: Vec<Vec<f64>> = evals.iter().map(Evaluated::objectives).collect();
         let v: Vec<f64> = evals.iter().map(|e| e.violation).collect();
@@ -468,29 +734,33 @@ pub fn optimise_front(
             break;
         }
     }
+    // The final first front (by constrained domination: the feasible non-dominated designs,
+    // or where none is feasible the least violating), re-simulated, its values from this run.
     let front = ga
         .front()
         .into_iter()
-        .filter(|i| i.violation == 0.0 && i.f.iter().all(|v| *v < f64::MAX))
+        .filter(|i| i.f.iter().all(|v| *v < f64::MAX))
         .map(|i| i.x)
         .collect::<Vec<_>>();
-    // The front re-simulated, its values from this run.
     let front = if front.is_empty() {
         vec![]
     } else {
         evaluate(scenario, problem, &front, backend)?.0
     };
     Ok(FrontOutcome {
-        front: front.into_iter().filter(|e| e.feasible()).collect(),
+        front: front
+            .into_iter()
+            .filter(|e| e.objectives().iter().all(|v| v.is_finite()))
+            .collect(),
         history: tracker.history,
         evaluations: tracker.evaluations,
         instance_steps: tracker.instance_steps,
     })
 }
 
-/// Takes a generation into the outcome: the best feasible design so far and a history row
-/// (`sigma` NaN for the initial design).
-fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64) {
+/// Takes a batch into the outcome: the best feasible design so far, the leaders and a history
+/// row (`sigma` NaN for the initial design).
+fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64, keep: usize) {
     for e in evals {
         let better = match &outcome.best {
             None => true,
@@ -499,6 +769,7 @@ fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64) {
         if e.feasible() && better {
             outcome.best = Some(e.clone());
         }
+        lead(&mut outcome.leaders, e, keep.max(1));
     }
     let mut with_value: Vec<f64> = evals
         .iter()
@@ -506,10 +777,13 @@ fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64) {
         .filter(|v| v.is_finite())
         .collect();
     with_value.sort_by(f64::total_cmp);
+    let leader = outcome.leaders.first();
     outcome.history.push(Generation {
         generation: outcome.history.len(),
         evaluations: outcome.evaluations,
-        best: outcome.best.as_ref().map_or(f64::NAN, |b| b.objective),
+        best: leader.map_or(f64::NAN, |b| b.objective),
+        best_feasible: leader.is_some_and(Evaluated::feasible),
+        best_violation: leader.map_or(f64::NAN, |b| b.violation),
         median: with_value
             .get(with_value.len() / 2)
             .copied()
@@ -520,8 +794,9 @@ fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64) {
     });
 }
 
-/// IPOP-CMA-ES on the problem: runs from random starts, each with twice the population of the
-/// last, until `settings.budget` designs are evaluated.
+/// IPOP-CMA-ES on the problem ([`Restarts`]): an initial scrambled Sobol' design of λ₀ points,
+/// the first run from its best point, restarts from random points with twice the population,
+/// until `settings.budget` designs are evaluated.
 pub fn optimise(
     scenario: &Scenario,
     problem: &Problem,
@@ -530,27 +805,15 @@ pub fn optimise(
     backend: &Backend,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Outcome, Error> {
-    if !(1..=MAX_BUDGET).contains(&settings.budget) {
-        return Err(Error::input(format!(
-            "--budget = {} is not allowed; expected 1 ≤ designs ≤ {MAX_BUDGET}",
-            settings.budget
-        )));
-    }
+    check_budget(settings.budget)?;
     let n = problem.axes.len();
-    let mut starts = super::design::SplitMix64::new(settings.seed ^ 0x005E_ED0F_0971_A15E);
-    let mut outcome = Outcome {
-        best: None,
-        history: vec![],
-        evaluations: 0,
-        runs: 0,
-        instance_steps: 0,
-    };
-    let mut lambda = lambda0.max(2);
+    let mut outcome = Outcome::new(0);
+    let lambda = lambda0.max(2);
     // The first generation is a scrambled Sobol' design of λ points over the whole space, and
     // the first run starts from its best: a run started at the centre settles in whichever basin
     // is nearest (measured on a two-basin μ–b–volume problem: 0.6467 from the centre against
     // 0.6446 for the best point of a 150-point Sobol' design).
-    let mut x_first = vec![0.5; n];
+    let mut x_first = None;
     if settings.budget >= 2 * lambda {
         let unit = super::design::sobol(lambda, n, settings.seed)?;
         let (evals, steps) = evaluate(scenario, problem, &unit, backend)?;
@@ -558,47 +821,34 @@ pub fn optimise(
         outcome.instance_steps += steps;
         let f = fitness(&evals);
         if let Some(k) = (0..f.len()).min_by(|&a, &b| f[a].total_cmp(&f[b])) {
-            x_first = unit[k].clone();
+            x_first = Some(unit[k].clone());
         }
-        record(&mut outcome, &evals, f64::NAN);
+        record(&mut outcome, &evals, f64::NAN, settings.keep);
         progress(outcome.evaluations, settings.budget);
     }
+    let mut search =
+        Restarts::new(n, lambda, 0.3, settings.seed, x_first).concurrent(settings.concurrent);
+    // A design resolved to 1e-4 of its range, or an objective flat to 1e-6, is as far as an
+    // engineering answer needs: stop and restart with a larger population (IPOP), which spends
+    // the rest of the budget looking for a better basin.
+    search.tol_x = 1e-4;
+    search.tol_fun = 1e-6;
     while outcome.evaluations < settings.budget {
-        // The first run starts at the design's best point, the restarts anywhere.
-        let x0: Vec<f64> = if outcome.runs == 0 {
-            x_first.clone()
-        } else {
-            (0..n).map(|_| starts.next_f64()).collect()
-        };
-        let mut es = Cmaes::new(
-            &x0,
-            0.3,
-            lambda,
-            settings.seed.wrapping_add(outcome.runs as u64),
-        );
-        // A design resolved to 1e-4 of its range, or an objective flat to 1e-6, is as far as
-        // an engineering answer needs: stop and restart with a larger population (IPOP), which
-        // spends the rest of the budget looking for a better basin.
-        es.tol_x = 1e-4;
-        es.tol_fun = 1e-6;
-        outcome.runs += 1;
-        loop {
-            let mut xs = es.ask();
-            xs.truncate(settings.budget - outcome.evaluations);
-            let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
-            outcome.evaluations += xs.len();
-            outcome.instance_steps += steps;
-            record(&mut outcome, &evals, es.sigma());
-            progress(outcome.evaluations, settings.budget);
-            if xs.len() < es.population() || outcome.evaluations >= settings.budget {
-                break;
-            }
-            if es.tell(&fitness(&evals)).is_some() {
-                break;
-            }
+        let mut xs = search.ask();
+        let asked = xs.len();
+        xs.truncate(settings.budget - outcome.evaluations);
+        let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
+        outcome.evaluations += xs.len();
+        outcome.instance_steps += steps;
+        record(&mut outcome, &evals, search.sigma(), settings.keep);
+        progress(outcome.evaluations, settings.budget);
+        if xs.len() < asked {
+            break;
         }
-        lambda *= 2;
+        search.tell(&fitness(&evals));
     }
+    outcome.runs = search.runs;
+    outcome.stops = search.stops.clone();
     Ok(outcome)
 }
 
@@ -630,6 +880,38 @@ mod tests {
         ] {
             assert!(Constraint::parse(bad).is_err(), "{bad}");
         }
+        // Quantiles, a safety margin and the chance constraint.
+        let c = Constraint::parse("p95(tyre_load_ratio)<=0.4").unwrap();
+        assert_eq!(c.aggregate, Aggregate::Percentile(95.0));
+        assert_eq!(c.value_name(), "p95_tyre_load_ratio");
+        let c = Constraint::parse("mean+2sd(hydraulic_power_mean)<=300").unwrap();
+        assert_eq!(c.aggregate, Aggregate::MeanPlusSd(2.0));
+        assert_eq!(c.label(), "mean+2sd(hydraulic_power_mean)<=300");
+        let c = Constraint::parse("P(tyre_load_ratio>0.4)<=0.05").unwrap();
+        assert_eq!(
+            (c.metric.name(), c.aggregate, c.limit),
+            (
+                "tyre_load_ratio",
+                Aggregate::Share {
+                    above: true,
+                    threshold: 0.4
+                },
+                0.05
+            )
+        );
+        assert_eq!(c.label(), "P(tyre_load_ratio>0.4)<=0.05");
+        assert_eq!(c.value_name(), "share_tyre_load_ratio_above_0.4");
+        assert_eq!(Constraint::parse(&c.label()).unwrap(), c);
+        assert_eq!(c.margin(0.03), 0.05 - 0.03);
+        for (bad, needle) in [
+            ("P(tyre_load_ratio>0.4)<=2", "0 ≤ p ≤ 1"),
+            ("P(tyre_load_ratio)<=0.1", "needs a threshold"),
+            ("tyre_load_ratio>0.4<=0.1", "belongs in P("),
+            ("p200(tyre_load_ratio)<=0.1", "outside 0 ≤ p ≤ 100"),
+        ] {
+            let e = Constraint::parse(bad).unwrap_err();
+            assert!(e.message.contains(needle), "{bad}: {}", e.message);
+        }
         let e = Constraint::parse("working_space_peek<=1").unwrap_err();
         assert!(
             e.message.contains("did you mean `working_space_peak`?"),
@@ -647,8 +929,10 @@ mod tests {
         let e = |objective: f64, violation: f64| Evaluated {
             unit: vec![],
             objective,
+            per_condition: vec![],
             constraint_values: vec![],
             extra: vec![],
+            reported: vec![],
             violation,
         };
         // Feasible by objective, then infeasible by violation, then no value.

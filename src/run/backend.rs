@@ -125,24 +125,7 @@ impl Backend {
 
     /// The plan's estimated wall time on this backend, in words ("about 3 s", "about 2.1 h").
     pub fn estimate(&self, cost: &crate::engine::plan::Cost) -> String {
-        let s = cost.seconds_at(self.nominal_rate());
-        if s < 0.1 {
-            return "under 0.1 s".into();
-        }
-        let (value, unit) = if s < 120.0 {
-            (s, "s")
-        } else if s < 7200.0 {
-            (s / 60.0, "min")
-        } else if s < 172_800.0 {
-            (s / 3600.0, "h")
-        } else {
-            (s / 86_400.0, "days")
-        };
-        if value < 10.0 {
-            format!("about {value:.1} {unit}")
-        } else {
-            format!("about {value:.0} {unit}")
-        }
+        duration_text(cost.seconds_at(self.nominal_rate()))
     }
 
     /// Names the integrator and adapter (name, device type, backend, driver).
@@ -163,4 +146,25 @@ fn cpu_description() -> String {
         "cpu reference (f64 RK4, {} threads)",
         rayon::current_num_threads()
     )
+}
+
+/// An estimated duration in words: "under 0.1 s", "about 4.2 s", "about 12 min".
+pub fn duration_text(s: f64) -> String {
+    if s < 0.1 {
+        return "under 0.1 s".into();
+    }
+    let (value, unit) = if s < 120.0 {
+        (s, "s")
+    } else if s < 7200.0 {
+        (s / 60.0, "min")
+    } else if s < 172_800.0 {
+        (s / 3600.0, "h")
+    } else {
+        (s / 86_400.0, "days")
+    };
+    if value < 10.0 {
+        format!("about {value:.1} {unit}")
+    } else {
+        format!("about {value:.0} {unit}")
+    }
 }

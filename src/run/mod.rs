@@ -6,6 +6,7 @@ pub mod backend;
 pub mod bench;
 pub mod fallback;
 pub mod output;
+pub mod paired;
 pub mod progress;
 pub mod replicates;
 pub mod shard;
