@@ -544,7 +544,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                     );
                 }
             }
-            let report = command::simulate::run(plan, &backend, &|done| bar.set_position(done))?;
+            let total = plan.cost.instance_steps;
+            let timed = terminal::Timed::new("instance-steps");
+            let report = command::simulate::run(plan, &backend, &|done| {
+                bar.set_position(done);
+                timed.observe(&bar, done, total);
+            })?;
             bar.finish_and_clear();
             let s = report.summary;
             // Rows kept from a checkpoint were not run by this process.

@@ -342,3 +342,31 @@ b = [1.0, 3.0]
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Without a terminal, a run says how far it has got every few seconds and, once its first
+/// part is timed, what the rest will take on this backend.
+#[test]
+fn a_long_run_without_a_terminal_reports_progress() {
+    let dir = common::scratch_dir("design_answers", "progress");
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/map_mu_b.toml");
+    let started = std::time::Instant::now();
+    let err = common::succeed(
+        common::frictionmap()
+            .args(["map", &s(&scenario), "--x", "mu", "--y", "b"])
+            .args(["--metric", "body_accel_rms", "--case", "friction_damper"])
+            .args(["--steps", "16", "--backend", "cpu"])
+            .args(["--out-dir", &s(&dir.join("map"))]),
+    );
+    let took = started.elapsed();
+    eprintln!("the map took {took:?}");
+    // Lines come every 5 s and the timing after 2 s; a machine fast enough to finish sooner
+    // has nothing to report.
+    if took >= std::time::Duration::from_secs(7) {
+        assert!(err.contains("progress: "), "{err}");
+        assert!(err.contains("timed on the first"), "{err}");
+    }
+    if took >= std::time::Duration::from_secs(3) {
+        assert!(err.contains("timed on the first"), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,9 +32,11 @@ pub fn study(
 ) -> Result<(), Error> {
     in_out_dir(out_dir, || {
         let backend = open_backend(backend)?;
+        // optimise times its first generation itself (it also estimates its validation).
         let progress = StudyProgress {
             bar: progress_bar(0),
             backend: &backend,
+            timed: None,
         };
         work(&backend, &progress)
     })
@@ -58,6 +60,7 @@ pub fn study_with_source(
         let progress = StudyProgress {
             bar: progress_bar(0),
             backend: &backend,
+            timed: Some(super::terminal::Timed::new("instance-steps")),
         };
         let done = work(Source::Run {
             backend: &backend,

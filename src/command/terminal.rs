@@ -71,10 +71,12 @@ fn seconds(d: std::time::Duration) -> String {
     }
 }
 
-/// A study's progress on standard error: the costed plan first, then a bar over its points.
+/// A study's progress on standard error: the costed plan first, then a bar over its points,
+/// and (where `timed` is set) what the rest will take once the first part has been timed.
 pub struct StudyProgress<'a> {
     pub bar: indicatif::ProgressBar,
     pub backend: &'a Backend,
+    pub timed: Option<Timed>,
 }
 
 impl crate::run::Progress for StudyProgress<'_> {
@@ -85,6 +87,55 @@ impl crate::run::Progress for StudyProgress<'_> {
     fn advanced(&self, done: usize, total: usize) {
         self.bar.set_length(total as u64);
         self.bar.set_position(done as u64);
+        if let Some(t) = &self.timed {
+            t.observe(&self.bar, done as u64, total as u64);
+        }
+    }
+}
+
+/// How long the first part of a run must take before its rate stands for the rest.
+pub const TIMED_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// The plan line's estimate is nominal (the backend's rates); this says once, when the first
+/// part of the run has taken [`TIMED_AFTER`] or more, what the rest will take at the rate this
+/// backend has shown so far (its batches, its planning, its real speed).
+pub struct Timed {
+    started: std::time::Instant,
+    said: std::sync::atomic::AtomicBool,
+    /// What is counted: "points", "instance-steps".
+    what: &'static str,
+}
+
+impl Timed {
+    pub fn new(what: &'static str) -> Timed {
+        Timed {
+            started: std::time::Instant::now(),
+            said: std::sync::atomic::AtomicBool::new(false),
+            what,
+        }
+    }
+
+    /// `done` of `total` are finished: the first time that took [`TIMED_AFTER`], say what is
+    /// left.
+    pub fn observe(&self, bar: &indicatif::ProgressBar, done: u64, total: u64) {
+        use std::sync::atomic::Ordering;
+        if done == 0 || done >= total || self.said.load(Ordering::Relaxed) {
+            return;
+        }
+        let t = self.started.elapsed();
+        if t < TIMED_AFTER || self.said.swap(true, Ordering::Relaxed) {
+            return;
+        }
+        let rest = t.as_secs_f64() * (total - done) as f64 / done as f64;
+        bar.suspend(|| {
+            crate::say!(
+                "timed on the first {:.0} % of the {} ({:.1} s): {} more",
+                100.0 * done as f64 / total as f64,
+                self.what,
+                t.as_secs_f64(),
+                crate::run::backend::duration_text(rest)
+            )
+        });
     }
 }
 

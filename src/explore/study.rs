@@ -474,7 +474,7 @@ impl RunStats {
 /// Evaluates the objective at every point (at each of its seeds, then their mean), in batches
 /// of the device's size, each instance at its own step and the plan costed batch by batch
 /// first; returns one evaluation per point and what was run. `progress` hears the cost
-/// first, then points done after each batch.
+/// first, then the instance-steps done (of the plan's), within a batch and after each.
 pub fn evaluate(
     scenario: &Scenario,
     objective: &Objective,
@@ -734,11 +734,17 @@ fn evaluate_points(
         instance_steps: 0,
         wall_seconds: 0.0,
     };
+    // Progress in instance-steps, within a batch too (a study is often one batch).
+    let total_steps = cost.instance_steps.max(1);
+    let mut steps_before = 0u64;
     for (range, batch_steps) in ranges().zip(&batch_steps) {
         let chunk = points.points(range);
         let instances = objective.instances(scenario, &chunk);
         let run =
-            crate::run::run_instances(&instances, batch_steps, &scenario.timing, backend, &|_| {})?;
+            crate::run::run_instances(&instances, batch_steps, &scenario.timing, backend, &|d| {
+                progress.advanced((steps_before + d) as usize, total_steps as usize)
+            })?;
+        steps_before += run.instance_steps;
         stats.computed += run.computed;
         stats.instance_steps += run.instance_steps;
         stats.wall_seconds += run.wall_seconds;
@@ -761,7 +767,7 @@ fn evaluate_points(
                 ci95: None,
             });
         }
-        progress.advanced(out.len(), n);
+        progress.advanced(steps_before.min(total_steps) as usize, total_steps as usize);
     }
     Ok((out, stats))
 }
