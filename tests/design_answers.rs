@@ -1,6 +1,7 @@
 //! Design answers an engineer can sign: `optimise` validates its leading designs on road seeds
-//! the search never saw and answers with the best one feasible there (its interval equal to
-//! the statistics of separate runs), flags a variable on a bound of its range, a variable the
+//! the search never saw and answers with the best one feasible there (its interval, its
+//! quantile, mean + 2 sd and chance-constraint values equal to the statistics of separate runs
+//! computed as numpy computes them), flags a variable on a bound of its range, a variable the
 //! objective is flat in, and a control law that adds nothing (the control-off reference), on
 //! constructed cases whose answer is known; `simulate --seeds N --baseline CASE` writes paired
 //! ratios equal to those computed from its per-seed table.
@@ -59,6 +60,10 @@ fn validation_on_fresh_seeds_rejects_an_overfitted_optimum_and_its_interval_is_t
             .args(["optimise", &s(&sc), "--metric", "body_accel_rms"])
             .args(["--baseline", "passive", "--budget", "60"])
             .args(["--constraint", "max(working_space_peak)<=0.05"])
+            // Never binding: their values on the fresh seeds are checked below.
+            .args(["--constraint", "p90(working_space_peak)<=1"])
+            .args(["--constraint", "mean+2sd(working_space_peak)<=1"])
+            .args(["--constraint", "P(working_space_peak>0.045)<=1"])
             .args(["--validate-top", "100", "--backend", "cpu"])
             .args(["--out-dir", &s(&out)]),
     );
@@ -134,6 +139,30 @@ fn validation_on_fresh_seeds_rejects_an_overfitted_optimum_and_its_interval_is_t
         answer["constraints"][0]["margin"].as_f64().unwrap(),
         0.05 - peak
     ));
+    // The quantile, the safety margin and the chance constraint over the separate runs, as
+    // numpy computes them: np.percentile(x, 90) (method "linear": position 0.9 (n − 1)
+    // between order statistics), x.mean() + 2 * x.std(ddof=1), np.mean(x > 0.045).
+    let mut x = of("friction_damper", "working_space_peak");
+    x.sort_by(f64::total_cmp);
+    let h = 0.9 * (x.len() - 1) as f64;
+    let (lo, frac) = (h.floor() as usize, h - h.floor());
+    let p90 = x[lo] + frac * (x[lo + 1] - x[lo]);
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let share = x.iter().filter(|&&v| v > 0.045).count() as f64 / n;
+    for (k, want) in [(1, p90), (2, mean + 2.0 * sd), (3, share)] {
+        let got = answer["constraints"][k]["value"].as_f64().unwrap();
+        assert!(
+            close(got, want),
+            "{}: {got} against {want}",
+            answer["constraints"][k]["constraint"]
+        );
+    }
+    assert!(
+        share > 0.0 && share < 1.0,
+        "the threshold splits the seeds: {share}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -314,11 +314,14 @@ pub enum Command {
     },
     /// Optimise the design variables of the scenario's [space] with CMA-ES (IPOP restarts):
     /// the objective is --metric of --case (or its ratio to --baseline at the same condition)
-    /// aggregated over every [sweep] point; each generation is one batch. Writes best.csv (the
-    /// best feasible design re-simulated at every condition, every case), best_params.csv (so
-    /// that `simulate SCENARIO --params best_params.csv` reproduces best.csv), summary.json,
-    /// history.csv and convergence.png/.svg; with --method nsga2, pareto.csv and front.png/.svg
-    /// instead of the best design. Example:
+    /// aggregated over every [sweep] point; each generation is one batch. On a random road the
+    /// leading designs are then validated on fresh road seeds (--validate-seeds) and the answer
+    /// is the best design feasible there, with its 95 % interval, beside the baseline, the
+    /// scenario's own design and the control switched off (b = 0), and warnings for a variable
+    /// on a bound or flat. Writes best.csv (the answer re-simulated at every condition, every
+    /// case), best_params.csv (so that `simulate SCENARIO --params best_params.csv` reproduces
+    /// best.csv), summary.json, history.csv and convergence.png/.svg; with --method nsga2,
+    /// pareto.csv and front.png/.svg instead of the best design. Example:
     /// `frictionmap optimise scenarios/design_sine_sweep.toml --metric body_accel_wk_rms --baseline passive --constraint 'working_space_peak<=0.02' --budget 600`
     Optimise {
         /// Scenario file (TOML) with a [space] table (the design variables) and optionally a
