@@ -529,7 +529,10 @@ fn with_seeds_each_design_is_the_mean_of_its_single_seed_runs() {
     assert_eq!(summary["seeds"], 3, "{summary}");
     assert_eq!(summary["conditions"], 3, "{summary}");
     let b = summary["design"]["b"].as_f64().expect("a design");
-    let objective = summary["objective"].as_f64().unwrap();
+    // The answer on the search's roads (best.csv's), against the design on each road alone.
+    let objective = summary["on_search_conditions"]["objective"]
+        .as_f64()
+        .unwrap();
     // The design on each road alone, through simulate.
     let mut ratios = Vec::new();
     let mut peaks = Vec::new();
@@ -569,7 +572,9 @@ fn with_seeds_each_design_is_the_mean_of_its_single_seed_runs() {
         ratios[0] != ratios[1] && ratios[1] != ratios[2],
         "{ratios:?}"
     );
-    let peak = summary["constraints"][0]["value"].as_f64().unwrap();
+    let peak = summary["on_search_conditions"]["constraints"][0]["value"]
+        .as_f64()
+        .unwrap();
     let worst = peaks.iter().copied().fold(f64::MIN, f64::max);
     assert!(
         (peak / worst - 1.0).abs() < 1e-12,

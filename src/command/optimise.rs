@@ -202,9 +202,21 @@ pub fn optimise(
     } else {
         problem.validation(args.validate_seeds)?
     };
-    let lambda0 = args
-        .population
-        .unwrap_or_else(|| default_population(problem.axes.len()));
+    // CMA-ES's first population, or NSGA-II's: --population, else a tenth of the budget
+    // (pymoo's habit of 10 to 20 generations at these budgets), even, within 8 and 200, never
+    // above the budget.
+    let lambda0 = if problem.extra_objectives.is_empty() {
+        args.population
+            .unwrap_or_else(|| default_population(problem.axes.len()))
+    } else {
+        (args
+            .population
+            .unwrap_or_else(|| (args.budget / 10).clamp(8, 200))
+            .min(args.budget)
+            / 2
+            * 2)
+        .max(4)
+    };
     let settings = Settings {
         budget: args.budget,
         population: args.population,
@@ -290,7 +302,7 @@ pub fn optimise(
             let appraisal = per_design * appraised_designs as f64 * appraisal_conditions as f64
                 / problem.conditions.len() as f64;
             crate::say!(
-                "timed on the first {done} designs ({:.1} s): about {} more for the search, {} for the validation and references",
+                "timed on the first {done} designs ({:.1} s): {} more for the search, {} for the validation and references",
                 started.elapsed().as_secs_f64(),
                 crate::run::backend::duration_text(search_left),
                 crate::run::backend::duration_text(appraisal)
@@ -371,9 +383,7 @@ pub fn optimise(
     for w in warnings.iter().skip(sc_warnings) {
         crate::say!("warning: {w}");
     }
-    if !warnings.is_empty() {
-        summary.insert("warnings".into(), json!(warnings));
-    }
+    summary.insert("warnings".into(), json!(warnings));
     summary.insert("notes".into(), json!(notes));
     summary.insert(
         "validation".into(),
@@ -426,23 +436,45 @@ pub fn optimise(
                 .iter()
                 .find(|l| l.unit == best.evaluated.unit)
                 .map_or(f64::NAN, |l| l.objective);
-            summary.insert("feasible".into(), json!(again.feasible()));
+            // The answer as it was checked (on the validation seeds, or the search's own
+            // conditions on a road without seeds): feasible there by construction.
+            summary.insert("feasible".into(), json!(best.evaluated.feasible()));
+            summary.insert(
+                "checked_on".into(),
+                json!(match appraisal.validation {
+                    Some(_) => "validation",
+                    None => "search_conditions",
+                }),
+            );
             summary.insert(
                 "design".into(),
                 json!(design_json(sc, &problem, &again.unit)),
             );
-            summary.insert("objective".into(), json!(again.objective));
+            summary.insert("objective".into(), json!(best.evaluated.objective));
+            summary.insert("interval".into(), interval_json(&best.interval));
             summary.insert("objective_in_search".into(), json!(in_search));
             summary.insert(
                 "constraints".into(),
-                json!(constraints_json(&problem, &again.constraint_values)),
+                json!(constraints_json(
+                    &problem,
+                    &best.evaluated.constraint_values
+                )),
+            );
+            // The same design re-simulated at the search's conditions: best.csv's rows.
+            summary.insert(
+                "on_search_conditions".into(),
+                json!({
+                    "objective": number(again.objective),
+                    "feasible": again.feasible(),
+                    "constraints": constraints_json(&problem, &again.constraint_values),
+                }),
             );
             summary.insert(
                 "report".into(),
                 json!(problem
                     .report
                     .iter()
-                    .zip(&again.reported)
+                    .zip(&best.evaluated.reported)
                     .map(|(m, &v)| (
                         crate::explore::optimise::value_name(problem.aggregate, m.name()),
                         number(v)
@@ -575,23 +607,40 @@ fn validation_json(sc: &Scenario, problem: &Problem, a: &Appraisal) -> serde_jso
 }
 
 fn reference_json(problem: &Problem, r: &crate::explore::appraise::Reference) -> serde_json::Value {
-    let design: serde_json::Map<String, serde_json::Value> = problem
-        .axes
-        .iter()
-        .map(|a| a.param)
-        .chain(
-            (r.name == "control_off")
-                .then_some(crate::params::Param::B)
-                .filter(|b| !problem.axes.iter().any(|a| a.param == *b)),
-        )
-        .map(|p| (p.name().to_string(), json!(r.point[p])))
-        .collect();
+    // The baseline car reads none of the design variables: it has no design to show.
+    let design: serde_json::Map<String, serde_json::Value> = if r.name == "baseline" {
+        Default::default()
+    } else {
+        problem
+            .axes
+            .iter()
+            .map(|a| a.param)
+            .chain(
+                (r.name == "control_off")
+                    .then_some(crate::params::Param::B)
+                    .filter(|b| !problem.axes.iter().any(|a| a.param == *b)),
+            )
+            .map(|p| (p.name().to_string(), json!(r.point[p])))
+            .collect()
+    };
+    let constraints: Vec<serde_json::Value> =
+        constraints_json(problem, &r.checked.evaluated.constraint_values)
+            .into_iter()
+            .zip(&r.applies)
+            .map(|(mut c, &applies)| {
+                if !applies {
+                    c["satisfied"] = serde_json::Value::Null;
+                    c["applies"] = json!(false);
+                }
+                c
+            })
+            .collect();
     json!({
         "what": r.what,
         "design": design,
         "objective": number(r.checked.evaluated.objective),
         "feasible": r.checked.evaluated.feasible(),
-        "constraints": constraints_json(problem, &r.checked.evaluated.constraint_values),
+        "constraints": constraints,
         "interval": interval_json(&r.checked.interval),
         "minus_answer": interval_json(&r.versus_answer),
     })
@@ -638,21 +687,47 @@ fn appraisal_notes(
         (_, None) => {}
         (Some(v), Some(ans)) => {
             let k = a.answer.unwrap_or(0);
-            notes.push(format!(
-                "validated on {} fresh road seeds ({} to {}): {} of the {} leading designs feasible; the answer (search rank {}) gives {}{}",
-                v.seeds.len(),
-                v.seeds[0],
-                v.seeds[v.seeds.len() - 1],
-                a.candidates.iter().filter(|c| c.evaluated.feasible()).count(),
-                a.candidates.len(),
-                k + 1,
-                fmt(ans),
-                if ans.evaluated.feasible() { "" } else { ", infeasible there too: summary.json's least_violating has the margins" }
-            ));
+            let feasible = a.candidates.iter().filter(|c| c.evaluated.feasible()).count();
+            notes.push(if ans.evaluated.feasible() {
+                format!(
+                    "validated on {} fresh road seeds ({} to {}): {feasible} of the {} leading designs feasible; the answer (search rank {}) gives {}",
+                    v.seeds.len(),
+                    v.seeds[0],
+                    v.seeds[v.seeds.len() - 1],
+                    a.candidates.len(),
+                    k + 1,
+                    fmt(ans),
+                )
+            } else {
+                format!(
+                    "validated on {} fresh road seeds ({} to {}): none of the {} leading designs is feasible there, so there is no answer; the least violating (search rank {}) gives {} (summary.json's least_violating has each constraint's margin)",
+                    v.seeds.len(),
+                    v.seeds[0],
+                    v.seeds[v.seeds.len() - 1],
+                    a.candidates.len(),
+                    k + 1,
+                    fmt(ans),
+                )
+            });
         }
+        (None, Some(_)) if problem.random_road => notes.push(
+            "--validate-seeds 0: the leading designs were re-simulated on the search's own road seeds only (nothing held out)".into(),
+        ),
         (None, Some(_)) => notes.push(
             "the road has no seed: the leading designs were re-simulated on the search's own conditions (nothing to hold out)".into(),
         ),
+    }
+    if a.validation.is_some()
+        && problem
+            .constraints
+            .iter()
+            .any(|c| matches!(c.aggregate, Aggregate::Max | Aggregate::Min))
+    {
+        notes.push(format!(
+            "a max or min over road seeds grows with their number: the validation takes it over {} conditions, the search over {}; a percentile (p90), mean+Ksd or P(M>V) limit does not grow so",
+            a.validation.as_ref().map_or(0, |v| v.conditions.len()),
+            problem.conditions.len()
+        ));
     }
     if a.search_best_failed {
         let c = &a.candidates[0];
@@ -672,10 +747,10 @@ fn appraisal_notes(
         for r in &a.references {
             let vs = match &r.versus_answer {
                 Some(d) => match d.ci95 {
-                    Some((lo, hi)) => format!(", {:+.6} against the answer (95 % interval {lo:+.6} to {hi:+.6}, paired by seed)", d.mean),
+                    Some((lo, hi)) => format!(", {:+.6} against the answer (its objective less the answer's; 95 % interval {lo:+.6} to {hi:+.6}, paired by seed)", d.mean),
                     None => String::new(),
                 },
-                None => format!(", {:+.6} against the answer", r.checked.evaluated.objective - ans.evaluated.objective),
+                None => format!(", {:+.6} against the answer (its objective less the answer's)", r.checked.evaluated.objective - ans.evaluated.objective),
             };
             notes.push(format!(
                 "reference {}: {}{}{}",
@@ -701,6 +776,19 @@ fn appraisal_notes(
                     warnings.push(format!(
                         "with the control off (b = 0) the answer's hardware does as well or better ({}): the balance law adds nothing measurable here",
                         fmt(&r.checked)
+                    ));
+                } else if no_gain {
+                    let broken: Vec<String> = problem
+                        .constraints
+                        .iter()
+                        .zip(&r.checked.evaluated.constraint_values)
+                        .filter(|(k, &v)| k.violation(v) > 0.0)
+                        .map(|(k, _)| k.label())
+                        .collect();
+                    notes.push(format!(
+                        "with the control off (b = 0) the answer's hardware rides as well or better ({}) but fails {}: the balance law buys feasibility at a cost in the objective",
+                        fmt(&r.checked),
+                        broken.join(", ")
                     ));
                 }
             }
@@ -1089,16 +1177,7 @@ fn front(
         )));
     }
     // An even population within the budget.
-    // NSGA-II's population: --population, else a tenth of the budget (pymoo's habit of 10
-    // to 20 generations at these budgets), even, within 8 and 200, never above the budget.
-    let population = args
-        .population
-        .unwrap_or_else(|| (settings.budget / 10).clamp(8, 200))
-        .min(settings.budget)
-        / 2
-        * 2;
-    let population = population.max(4);
-    let _ = lambda0;
+    let population = lambda0;
     let out = crate::explore::optimise::optimise_front(
         sc, problem, settings, population, backend, progress,
     )?;
@@ -1188,6 +1267,13 @@ fn front(
     }
     let feasible = out.front.iter().filter(|e| e.feasible()).count();
     summary.insert("front_size".into(), json!(feasible));
+    summary.insert(
+        "notes".into(),
+        json!([format!(
+            "a front is not validated on fresh road seeds{}: to sign one of its designs, run it with simulate --seeds N --baseline CASE, or optimise with that design's neighbourhood as the [space]",
+            if problem.random_road { "" } else { " (this road has none)" }
+        )]),
+    );
     summary.insert("front_rows".into(), json!(out.front.len()));
     summary.insert("reference".into(), reference.json.clone());
     summary.insert("feasible".into(), json!(feasible > 0));

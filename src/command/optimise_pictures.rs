@@ -4,30 +4,47 @@
 use crate::error::Error;
 use std::path::{Path, PathBuf};
 
-/// `convergence.png/.svg`: the best feasible objective so far and each generation's median
-/// against the designs evaluated, from the history. None where no generation has a value to
+/// `convergence.png/.svg`: the best feasible objective so far (and, before the first feasible
+/// design, the least violating one's, as its own line) and each generation's median against
+/// the designs evaluated, from the history. None where no generation has a value to
 /// draw (no candidate had an objective).
 pub(super) fn draw_convergence(
     dir: &Path,
     history: &[crate::explore::optimise::Generation],
     objective: &str,
 ) -> Result<Option<PathBuf>, Error> {
-    let series = vec![
-        (
-            "best feasible so far".to_string(),
-            history
-                .iter()
-                .map(|g| (g.evaluations as f64, g.best))
-                .collect::<Vec<_>>(),
-        ),
-        (
-            "generation median".to_string(),
-            history
-                .iter()
-                .map(|g| (g.evaluations as f64, g.median))
-                .collect(),
-        ),
-    ];
+    // The best so far is drawn as two lines: while no design is feasible it is the least
+    // violating one's objective, which may rise as the violation falls.
+    let best = |feasible: bool| -> Vec<(f64, f64)> {
+        history
+            .iter()
+            .map(|g| {
+                let y = if g.best_feasible == feasible {
+                    g.best
+                } else {
+                    f64::NAN
+                };
+                (g.evaluations as f64, y)
+            })
+            .collect()
+    };
+    let mut series = vec![];
+    for (name, feasible) in [
+        ("best feasible so far", true),
+        ("least violating so far (none feasible yet)", false),
+    ] {
+        let line = best(feasible);
+        if line.iter().any(|p| p.1.is_finite()) {
+            series.push((name.to_string(), line));
+        }
+    }
+    series.push((
+        "generation median".to_string(),
+        history
+            .iter()
+            .map(|g| (g.evaluations as f64, g.median))
+            .collect(),
+    ));
     if !series
         .iter()
         .flat_map(|s| &s.1)
@@ -79,8 +96,17 @@ pub(super) fn draw_front(
                 dir.join(format!("front-{}-{}", i + 1, j + 1))
             };
             let mut series = vec![(format!("{} non-dominated designs", points.len()), xy)];
+            // A reference far outside the front (more than the front's own span beyond it in
+            // either objective) would squash the front into a corner: it is left out here and
+            // stays in summary.json.
+            let near = |v: f64, k: usize| {
+                let lo = points.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
+                let hi = points.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
+                let span = (hi - lo).max(1e-12 * hi.abs().max(1.0));
+                v >= lo - span && v <= hi + span
+            };
             for (name, p) in &marks.points {
-                if p[i].is_finite() && p[j].is_finite() {
+                if p[i].is_finite() && p[j].is_finite() && near(p[i], i) && near(p[j], j) {
                     series.push((name.clone(), vec![(p[i], p[j])]));
                 }
             }

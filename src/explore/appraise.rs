@@ -69,6 +69,9 @@ pub struct Reference {
     pub point: ParamValues,
     /// Its objective less the answer's, seed by seed (mean, se, interval); None without seeds.
     pub versus_answer: Option<Replicates>,
+    /// Per constraint: whether its metric applies to the reference (the passive car has no
+    /// hydraulic power); one that does not is left out of its violation.
+    pub applies: Vec<bool>,
 }
 
 /// The appraisal of a search's outcome.
@@ -203,24 +206,31 @@ pub fn appraise(
                 .instances(scenario, &[scenario.fixed])
                 .first()
                 .map(|i| i.modes);
-            if let Some(modes) = modes {
-                let e = &mut c.evaluated;
-                if e.objective.is_finite() {
-                    e.violation = problem
-                        .constraints
-                        .iter()
-                        .zip(&e.constraint_values)
-                        .filter(|(k, _)| k.metric.applies(modes))
-                        .map(|(k, &v)| k.violation(v))
-                        .sum();
-                }
+            let applies: Vec<bool> = problem
+                .constraints
+                .iter()
+                .map(|k| modes.is_none_or(|m| k.metric.applies(m)))
+                .collect();
+            let e = &mut c.evaluated;
+            if e.objective.is_finite() {
+                e.violation = problem
+                    .constraints
+                    .iter()
+                    .zip(&e.constraint_values)
+                    .zip(&applies)
+                    .filter(|(_, &a)| a)
+                    .map(|((k, &v), _)| k.violation(v))
+                    .sum();
             }
             references.push(Reference {
                 name: "baseline",
-                what: format!("the baseline case \"{base}\""),
+                what: format!(
+                    "the baseline case \"{base}\" (its ratio to itself is 1 by definition)"
+                ),
                 versus_answer: versus(&c),
                 point: point_of(&u, &[]),
                 checked: c,
+                applies,
             });
         }
         references.push(Reference {
@@ -229,6 +239,7 @@ pub fn appraise(
             versus_answer: versus(&own_checked),
             point: scenario.fixed,
             checked: own_checked,
+            applies: vec![true; problem.constraints.len()],
         });
         let balance = problem
             .objective
@@ -244,6 +255,7 @@ pub fn appraise(
                 versus_answer: versus(&c),
                 point: point_of(&u, &set),
                 checked: c,
+                applies: vec![true; problem.constraints.len()],
             });
         }
         for (axis, &x) in problem.axes.iter().zip(&u) {

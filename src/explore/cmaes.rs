@@ -45,6 +45,8 @@ pub enum Stop {
     /// Neither the best nor the median value of the latest 30 % of the last 20 % (at least
     /// 120 + 30n/λ) generations improved on the earliest 30 %'s.
     Stagnation,
+    /// Not a criterion of the run's own: the search's budget ran out while it was active.
+    Budget,
 }
 
 impl Stop {
@@ -56,6 +58,7 @@ impl Stop {
             Stop::NoEffectCoord => "noeffectcoord",
             Stop::Condition => "conditioncov",
             Stop::Stagnation => "stagnation",
+            Stop::Budget => "budget",
         }
     }
 }
@@ -501,6 +504,11 @@ impl Restarts {
             self.start();
         }
         self.active.iter_mut().flat_map(|es| es.ask()).collect()
+    }
+
+    /// The populations of the runs still active.
+    pub fn active_populations(&self) -> Vec<usize> {
+        self.active.iter().map(Cmaes::population).collect()
     }
 
     /// The step size of the oldest active run (the history's σ).
