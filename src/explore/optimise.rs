@@ -720,12 +720,30 @@ pub fn optimise_front(
     check_budget(settings.budget)?;
     let mut ga = super::nsga2::Nsga2::new(problem.axes.len(), population, settings.seed);
     let mut tracker = Outcome::new(1);
+    // Every feasible design evaluated that no other beats in every objective: the answer is
+    // the front of the whole search, not only of its last population (which may have lost a
+    // point of the front to crowding).
+    let mut archive: Vec<Evaluated> = Vec::new();
     while tracker.evaluations + ga.size() <= settings.budget.max(ga.size()) {
         let xs = ga.ask();
         let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
         tracker.evaluations += xs.len();
         tracker.instance_steps += steps;
         record(&mut tracker, &evals, f64::NAN, 0);
+        for e in evals
+            .iter()
+            .filter(|e| e.feasible() && e.objectives().iter().all(|v| v.is_finite()))
+        {
+            let f = e.objectives();
+            if archive
+                .iter()
+                .any(|a| super::pareto::dominates(&a.objectives(), &f) || a.objectives() == f)
+            {
+                continue;
+            }
+            archive.retain(|a| !super::pareto::dominates(&f, &a.objectives()));
+            archive.push(e.clone());
+        }
         progress(tracker.evaluations.min(settings.budget), settings.budget);
         let f: Vec<Vec<f64>> = evals.iter().map(Evaluated::objectives).collect();
         let v: Vec<f64> = evals.iter().map(|e| e.violation).collect();
@@ -734,14 +752,18 @@ pub fn optimise_front(
             break;
         }
     }
-    // The final first front (by constrained domination: the feasible non-dominated designs,
-    // or where none is feasible the least violating), re-simulated, its values from this run.
-    let front = ga
-        .front()
-        .into_iter()
-        .filter(|i| i.f.iter().all(|v| *v < f64::MAX))
-        .map(|i| i.x)
-        .collect::<Vec<_>>();
+    // The front of every feasible design evaluated, or where none was feasible the final
+    // population's first front by constrained domination (the least violating), re-simulated,
+    // its values from this run.
+    let front: Vec<Vec<f64>> = if archive.is_empty() {
+        ga.front()
+            .into_iter()
+            .filter(|i| i.f.iter().all(|v| *v < f64::MAX))
+            .map(|i| i.x)
+            .collect()
+    } else {
+        archive.into_iter().map(|e| e.unit).collect()
+    };
     let front = if front.is_empty() {
         vec![]
     } else {
