@@ -153,6 +153,19 @@ fn run(cli: Cli) -> Result<(), Error> {
                     sh.count
                 );
             }
+            if method == OptimiseMethodArg::Nsga2 {
+                for (given, option) in [
+                    (validate_seeds.is_some(), "--validate-seeds"),
+                    (validate_top.is_some(), "--validate-top"),
+                    (trace_best, "--trace-best"),
+                ] {
+                    if given {
+                        return Err(Error::input(format!(
+                            "{option} belongs to the single-objective search: a front (--method nsga2) is not validated or traced; check a design of pareto.csv with simulate --seeds N --baseline CASE"
+                        )));
+                    }
+                }
+            }
             match (method, objectives.is_empty()) {
                 (OptimiseMethodArg::Nsga2, true) => {
                     return Err(Error::input(
@@ -186,8 +199,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 budget,
                 population,
                 seed,
-                validate_seeds,
-                validate_top,
+                validate_seeds: validate_seeds.unwrap_or(16),
+                validate_top: validate_top.unwrap_or(5),
                 trace_best,
                 shard: shard.map(|s| (s, base_seed)),
                 out_dir: &out_dir,
@@ -270,10 +283,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 } => {
                     if same.is_empty() && differ.is_empty() && missing.is_empty() {
                         frictionmap::say!(
-                            "ran again into {}; the original folder holds no result file to compare with",
+                            "not reproduced: ran again into {}, but neither folder holds a result file to compare",
                             out.display()
                         );
-                        return Ok(());
+                        std::process::exit(1)
                     }
                     if differ.is_empty() && missing.is_empty() {
                         frictionmap::say!(
@@ -284,11 +297,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                         return Ok(());
                     }
                     frictionmap::say!(
-                        "not reproduced in {}: {}{}{} (the same inputs give the same bytes on one backend and adapter: the original ran elsewhere, or the scenario or the version changed)",
+                        "not reproduced in {}: {}{}{} (the same inputs give the same bytes on one backend and adapter: the original ran elsewhere, the scenario or the version changed, or a result file was changed since)",
                         out.display(),
                         if differ.is_empty() { String::new() } else { format!("{} differ", differ.join(", ")) },
                         if !differ.is_empty() && !missing.is_empty() { "; " } else { "" },
-                        if missing.is_empty() { String::new() } else { format!("{} not written again", missing.join(", ")) },
+                        if missing.is_empty() { String::new() } else { format!("{} missing", missing.join(", ")) },
                     );
                     if !same.is_empty() {
                         frictionmap::say!("the same: {}", same.join(", "));

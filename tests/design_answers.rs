@@ -399,3 +399,79 @@ fn a_long_run_without_a_terminal_reports_progress() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The new options refuse what they cannot do, naming the option and the value, before any
+/// work.
+#[test]
+fn the_design_options_refuse_bad_input_before_any_work() {
+    let dir = common::scratch_dir("design_answers", "refusals");
+    let sc = dir.join("s.toml");
+    std::fs::write(&sc, sine(1.4, 0.007, 1.5)).unwrap();
+    let full = dir.join("full.toml");
+    std::fs::write(
+        &full,
+        "[simulation]\nmodel = \"full_car\"\nroad = \"sine\"\nduration = 1.0\nsettle_time = 0.5\n[space]\nb = { from = 1.0, to = 3.0 }\n",
+    )
+    .unwrap();
+    let base = |scenario: &Path, metric: &str| {
+        let mut c = common::frictionmap();
+        c.args(["optimise", &s(scenario), "--metric", metric])
+            .args(["--backend", "cpu", "--budget", "8"])
+            .args(["--out-dir", &s(&dir.join("out"))]);
+        c
+    };
+    let fd = ["--baseline", "passive"];
+    for (args, needle) in [
+        (vec!["--aggregate", "p>0.4"], "`p>0.4` is not an aggregate"),
+        (vec!["--aggregate", "p101"], "outside 0 ≤ p ≤ 100"),
+        (
+            vec!["--constraint", "P((working_space_peak>0.01))<=0.5"],
+            "one pair of parentheses",
+        ),
+        (
+            vec!["--constraint", "max(P(working_space_peak>0.01))<=0.5"],
+            "one pair of parentheses",
+        ),
+        (
+            vec!["--report", "working_space_peak,"],
+            "an empty metric name",
+        ),
+        (vec!["--validate-top", "0"], "--validate-top = 0"),
+        (
+            vec![
+                "--method",
+                "nsga2",
+                "--objectives",
+                "hydraulic_power_mean",
+                "--validate-seeds",
+                "4",
+            ],
+            "--validate-seeds belongs to the single-objective search",
+        ),
+        (
+            vec![
+                "--method",
+                "nsga2",
+                "--objectives",
+                "hydraulic_power_mean",
+                "--trace-best",
+            ],
+            "--trace-best belongs to the single-objective search",
+        ),
+    ] {
+        common::refused(base(&sc, "body_accel_rms").args(fd).args(&args), needle);
+    }
+    common::refused(
+        base(&full, "body_accel_rms_rr").arg("--trace-best"),
+        "--trace-best draws the quarter car's",
+    );
+    assert!(!dir.join("out").join("summary.json").exists());
+    // simulate --baseline without --seeds says what it needs.
+    common::refused(
+        common::frictionmap()
+            .args(["simulate", &s(&sc), "--baseline", "passive"])
+            .args(["--out", &s(&dir.join("r.csv"))]),
+        "it needs --seeds N",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

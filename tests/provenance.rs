@@ -174,6 +174,34 @@ fn rerun_of_a_study_gives_a_verdict() {
             err.contains("reproduced:") && err.contains(result),
             "{sub}: {err}"
         );
+        // The original folder itself is never the rerun's output.
+        refused(
+            frictionmap()
+                .args(["rerun", &s(&first.join(meta)), "--out", &s(&first)])
+                .arg("--force"),
+            "that is the folder of",
+        );
+        // A result file gone from the original folder: nothing to compare it with, said.
+        let gone = dir.join(format!("{sub}-gone"));
+        succeed(
+            frictionmap()
+                .args([sub, &s(&sc), "--metric", "body_accel_rms"])
+                .args(fd)
+                .args(&args)
+                .args(["--out-dir", &s(&gone)]),
+        );
+        std::fs::remove_file(gone.join(result)).unwrap();
+        let o = frictionmap()
+            .args(["rerun", &s(&gone.join(meta))])
+            .args(["--out", &s(&dir.join(format!("{sub}-gone-again")))])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{sub}: {err}");
+        assert!(
+            err.contains("gone from the original folder"),
+            "{sub}: {err}"
+        );
         // A result changed since: not reproduced, and named.
         let mut bytes = std::fs::read(first.join(result)).unwrap();
         bytes.extend_from_slice(b"\n");

@@ -175,7 +175,7 @@ pub enum Command {
         /// With --seeds: pair every other case with this [[case]] seed by seed (the same road
         /// realisation) and write FILE.paired.csv: per instance, every metric's ratio to the
         /// baseline's (METRIC_ratio), its standard error and 95 % interval over the seeds.
-        #[arg(long, value_name = "CASE", requires = "seeds")]
+        #[arg(long, value_name = "CASE")]
         baseline: Option<String>,
         /// Write the time histories of these instances (numbers of the `instance` column, e.g.
         /// 0,3) to FILE.trace.csv beside --out: t, window (1 inside the metrics window) and the
@@ -367,27 +367,18 @@ pub enum Command {
         /// On a random road: re-evaluate the leading designs (--validate-top) and the
         /// references on N fresh road seeds, disjoint from the search's (the next after the
         /// largest it used), every constraint re-checked; the answer is the best design
-        /// feasible there, with its 95 % interval over the seeds. 0: no validation.
-        #[arg(
-            long,
-            default_value_t = 16,
-            value_name = "N",
-            allow_negative_numbers = true
-        )]
-        validate_seeds: usize,
+        /// feasible there, with its 95 % interval over the seeds. 0: no validation
+        /// [default: 16].
+        #[arg(long, value_name = "N", allow_negative_numbers = true)]
+        validate_seeds: Option<usize>,
         /// Also write the answer's time histories at the first condition beside the
         /// baseline's (best.trace.csv; best-body_accel, best-working_space, best-tyre_load
         /// .png/.svg) and the spectra of its body acceleration (best-psd.png/.svg/.csv).
         #[arg(long)]
         trace_best: bool,
-        /// The distinct leading designs of the search to validate (1 to 100).
-        #[arg(
-            long,
-            default_value_t = 5,
-            value_name = "K",
-            allow_negative_numbers = true
-        )]
-        validate_top: usize,
+        /// The distinct leading designs of the search to validate (1 to 100) [default: 5].
+        #[arg(long, value_name = "K", allow_negative_numbers = true)]
+        validate_top: Option<usize>,
         /// Run shard K of N of a multi-start search (0 ≤ K < N; `auto`, `auto/N` as for
         /// simulate): an independent search from seed --seed + K into this task's --out-dir,
         /// recorded in its summary.json; the best of the N shards' results is the answer.

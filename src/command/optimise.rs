@@ -197,6 +197,13 @@ pub fn optimise(
             args.validate_top
         )));
     }
+    if args.trace_best && sc.modes.model != crate::model::ModelKind::QuarterCar {
+        return Err(Error::input(format!(
+            "--trace-best draws the quarter car's body_accel, working_space and tyre_load; {} is a {} model: trace the answer with simulate SCENARIO --params best_params.csv --trace 0 instead",
+            sc.source,
+            sc.modes.model.name()
+        )));
+    }
     let validation = if args.validate_seeds == 0 || !problem.extra_objectives.is_empty() {
         None
     } else {
@@ -1081,6 +1088,12 @@ fn reported_metrics(
     names
         .iter()
         .map(|n| {
+            let n = n.trim();
+            if n.is_empty() {
+                return Err(Error::input(
+                    "--report: an empty metric name (a stray comma?); write e.g. --report working_space_peak,tyre_load_ratio",
+                ));
+            }
             let m = Metric::from_name(n).ok_or_else(|| {
                 let hint = crate::params::suggest(n, Metric::ALL.iter().map(|m| m.name()))
                     .map(|s| format!(" (did you mean `{s}`?)"))

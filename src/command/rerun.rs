@@ -29,7 +29,7 @@ pub enum Rerun {
     InputsChanged { original: String, again: String },
     /// A study (`map`, `sensitivity`, `optimise`): run again into the folder `out`, its result
     /// files compared with the original folder's: `same` byte for byte (or, for summary.json,
-    /// the same answer), `differ` not, `missing` in the original folder but not written again.
+    /// the same answer), `differ` not, `missing` in one folder but not the other (said which).
     Study {
         out: PathBuf,
         same: Vec<String>,
@@ -68,13 +68,16 @@ fn compare_study(sub: &str, original: &Path, again: &Path) -> Rerun {
     let mut differ = vec![];
     let mut missing = vec![];
     for name in result_files(sub) {
-        let Ok(a) = std::fs::read(original.join(name)) else {
-            continue;
-        };
-        match std::fs::read(again.join(name)) {
-            Ok(b) if a == b => same.push(name.to_string()),
-            Ok(_) => differ.push(name.to_string()),
-            Err(_) => missing.push(name.to_string()),
+        match (
+            std::fs::read(original.join(name)),
+            std::fs::read(again.join(name)),
+        ) {
+            (Ok(a), Ok(b)) if a == b => same.push(name.to_string()),
+            (Ok(_), Ok(_)) => differ.push(name.to_string()),
+            (Ok(_), Err(_)) => missing.push(format!("{name} (not written again)")),
+            // Written again, but the original folder no longer has it: nothing to compare.
+            (Err(_), Ok(_)) => missing.push(format!("{name} (gone from the original folder)")),
+            (Err(_), Err(_)) => {}
         }
     }
     if sub == "optimise" {
@@ -149,6 +152,12 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
                 meta_path.display()
             ))
         })?;
+    if args.is_empty() {
+        return Err(Error::input(format!(
+            "{}: its command_line is not a list of words (written by an older version, or not by frictionmap)",
+            meta_path.display()
+        )));
+    }
     let sub = args.first().map(String::as_str).unwrap_or("");
     let (_, flag) = RERUNNABLE
         .iter()
@@ -159,15 +168,15 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
                 meta_path.display()
             ))
         })?;
-    let dir = meta
-        .get("working_directory")
-        .and_then(Value::as_str)
+    let recorded_dir = meta.get("working_directory").and_then(Value::as_str);
+    let dir = recorded_dir
         .map(PathBuf::from)
         .filter(|d| d.is_dir())
         .ok_or_else(|| {
             Error::input(format!(
-                "{}: the folder it was run from is gone; the recorded command names its inputs relative to it",
-                meta_path.display()
+                "{}: the folder it was run from, {}, is gone; the recorded command names its inputs relative to it",
+                meta_path.display(),
+                recorded_dir.map_or("(not recorded)".to_string(), |d| format!("{d:?}"))
             ))
         })?;
     // The output as the user named it, made absolute here (the run starts in `dir`).
@@ -178,6 +187,49 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
             .map_err(|e| Error::io(Path::new("."), e))?
             .join(out)
     };
+    // The rerun never writes over what it compares with: the original table or folder.
+    let original_dir = meta_path
+        .parent()
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        })
+        .unwrap_or(Path::new("."));
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    };
+    if sub == "simulate" {
+        if out.exists() && !out.is_file() {
+            return Err(Error::input(format!(
+                "rerun --out {}: not a regular file; rerun writes the table and its metadata to compare them: name a new file",
+                out.display()
+            )));
+        }
+        if same(&metadata_path(&out), meta_path) {
+            return Err(Error::input(format!(
+                "rerun --out {}: that is the table {} describes; name a new file, so that the two can be compared",
+                out.display(),
+                meta_path.display()
+            )));
+        }
+    } else if same(&out, original_dir) {
+        return Err(Error::input(format!(
+            "rerun --out {}: that is the folder of {}; name a new folder, so that the two can be compared",
+            out.display(),
+            meta_path.display()
+        )));
+    }
+    if out.exists() && !crate::run::output::guard::force() {
+        return Err(Error::input(format!(
+            "rerun --out {}: it exists; name a new {} or add --force",
+            out.display(),
+            if sub == "simulate" { "file" } else { "folder" }
+        )));
+    }
     // A resumed run is run again whole: its table is an uninterrupted run's, byte for byte.
     let args: Vec<String> = args.iter().filter(|a| *a != "--resume").cloned().collect();
     let mut again = with_output(&args, flag, &out);
@@ -201,18 +253,7 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
         )));
     }
     if sub != "simulate" {
-        // The original folder: the one holding the metadata.
-        let original = meta_path
-            .parent()
-            .map(|p| {
-                if p.as_os_str().is_empty() {
-                    Path::new(".")
-                } else {
-                    p
-                }
-            })
-            .unwrap_or(Path::new("."));
-        return Ok(compare_study(sub, original, &out));
+        return Ok(compare_study(sub, original_dir, &out));
     }
     let hash_of = |m: &Value| {
         m.get("content_hash")

@@ -65,6 +65,11 @@ impl Constraint {
         let (aggregate, name) = match lhs.split_once('(') {
             Some((agg, rest)) if rest.ends_with(')') => {
                 let inner = rest[..rest.len() - 1].trim();
+                if inner.contains(['(', ')']) {
+                    return Err(bad(format!(
+                        "`{lhs}`: one pair of parentheses, around the metric (AGG(METRIC)) or the event (P(METRIC>V)); a chance constraint is not taken inside another aggregate"
+                    )));
+                }
                 if agg.trim() == "P" {
                     let at = inner.find(['>', '<']).ok_or_else(|| {
                         bad(format!(
@@ -549,9 +554,14 @@ impl Problem {
 }
 
 impl Validation {
-    /// A design's objective seed by seed: the problem's aggregate over each seed's conditions
-    /// (the value itself where each seed has one condition).
+    /// A design's objective seed by seed: the problem's aggregate over each seed's conditions,
+    /// or where each seed has one condition the value there.
     pub fn per_seed(&self, problem: &Problem, e: &Evaluated) -> Vec<f64> {
+        if self.per_seed == 1 {
+            // One condition a seed: the value there (an aggregate of one value, as mean+Ksd
+            // or a share would take it, says nothing of the seed).
+            return e.per_condition.clone();
+        }
         e.per_condition
             .chunks(self.per_seed)
             .map(|c| problem.aggregate.of(c))

@@ -89,11 +89,7 @@ impl Aggregate {
                 )),
             };
         }
-        if let Some(rest) = t
-            .strip_prefix('P')
-            .or_else(|| t.strip_prefix('p'))
-            .filter(|r| r.starts_with(['>', '<']))
-        {
+        if let Some(rest) = t.strip_prefix('P').filter(|r| r.starts_with(['>', '<'])) {
             let above = rest.starts_with('>');
             return match number(&rest[1..]) {
                 Some(threshold) => Ok(Aggregate::Share { above, threshold }),
