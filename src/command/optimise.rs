@@ -293,16 +293,23 @@ pub fn optimise(
             front_size: Some(size),
         });
     }
-    // The estimate above is nominal (the backend's rates); the first generation, timed, says
-    // what a design costs here: its planning, its batch and the backend's real rate.
+    // The estimate above is nominal (the backend's rates); the first part of the search, timed,
+    // says what a design costs here: its planning, its batch and the backend's real rate.
     let started = std::time::Instant::now();
     let calibrated = std::cell::Cell::new(false);
     let appraised_designs = args.validate_top + 3 + 2 * problem.axes.len();
     let appraisal_conditions = validation
         .as_ref()
         .map_or(problem.conditions.len(), |v| v.conditions.len());
+    // Timed once a tenth of the budget (and at least 2 s) has run: the first generation alone
+    // is the Sobol' design, cheaper than the search's converging ones (measured 34 % low).
     let calibrating = |done: usize, total: usize| {
-        if !calibrated.get() && done > 0 && done < total {
+        if !calibrated.get()
+            && done > 0
+            && done < total
+            && done * 10 >= total
+            && started.elapsed() >= super::terminal::TIMED_AFTER
+        {
             calibrated.set(true);
             let per_design = started.elapsed().as_secs_f64() / done as f64;
             let search_left = per_design * (total - done) as f64;
