@@ -1084,14 +1084,40 @@ fn front_marks(
     Ok(super::optimise_pictures::Marks { points, lines })
 }
 
+/// `name` as a metric of the objective's case, for option `option` (`--report`,
+/// `--objectives`): unknown names get the nearest one, a metric the case has none of says so.
+fn case_metric(
+    sc: &Scenario,
+    objective: &Objective,
+    option: &str,
+    name: &str,
+) -> Result<crate::model::metrics::Metric, Error> {
+    use crate::model::metrics::Metric;
+    let modes = case_modes(sc, objective);
+    let m = Metric::from_name(name).ok_or_else(|| {
+        let hint = crate::params::suggest(name, Metric::ALL.iter().map(|m| m.name()))
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default();
+        Error::input(format!("{option}: `{name}` is not a metric{hint}"))
+    })?;
+    if !m.applies(modes) {
+        return Err(Error::input(format!(
+            "{option}: `{name}` does not apply to {}",
+            crate::explore::study::describe_case(
+                objective.case.as_deref().unwrap_or_default(),
+                modes
+            )
+        )));
+    }
+    Ok(m)
+}
+
 /// The metrics of `--report`, each a metric of the case.
 fn reported_metrics(
     sc: &Scenario,
     objective: &Objective,
     names: &[String],
 ) -> Result<Vec<crate::model::metrics::Metric>, Error> {
-    use crate::model::metrics::Metric;
-    let modes = case_modes(sc, objective);
     names
         .iter()
         .map(|n| {
@@ -1101,22 +1127,7 @@ fn reported_metrics(
                     "--report: an empty metric name (a stray comma?); write e.g. --report working_space_peak,tyre_load_ratio",
                 ));
             }
-            let m = Metric::from_name(n).ok_or_else(|| {
-                let hint = crate::params::suggest(n, Metric::ALL.iter().map(|m| m.name()))
-                    .map(|s| format!(" (did you mean `{s}`?)"))
-                    .unwrap_or_default();
-                Error::input(format!("--report: `{n}` is not a metric{hint}"))
-            })?;
-            if !m.applies(modes) {
-                return Err(Error::input(format!(
-                    "--report: `{n}` does not apply to {}",
-                    crate::explore::study::describe_case(
-                        objective.case.as_deref().unwrap_or_default(),
-                        modes
-                    )
-                )));
-            }
-            Ok(m)
+            case_metric(sc, objective, "--report", n)
         })
         .collect()
 }
@@ -1127,7 +1138,6 @@ fn extra_objectives(
     objective: &Objective,
     names: &[String],
 ) -> Result<Vec<crate::model::metrics::Metric>, Error> {
-    let modes = case_modes(sc, objective);
     if names.len() > 2 {
         return Err(Error::input(format!(
             "--objectives names {} further objectives; a front takes two or three objectives in all",
@@ -1146,29 +1156,10 @@ fn extra_objectives(
     names
         .iter()
         .map(|n| {
-            let m = crate::model::metrics::Metric::from_name(n).ok_or_else(|| {
-                let hint = crate::params::suggest(
-                    n,
-                    crate::model::metrics::Metric::ALL.iter().map(|m| m.name()),
-                )
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-                Error::input(format!("--objectives: `{n}` is not a metric{hint}"))
-            })?;
-            if !m.applies(modes) || m == objective.metric {
+            let m = case_metric(sc, objective, "--objectives", n)?;
+            if m == objective.metric {
                 return Err(Error::input(format!(
-                    "--objectives: `{n}` {}",
-                    if m == objective.metric {
-                        "is already the --metric".to_string()
-                    } else {
-                        format!(
-                            "does not apply to {}",
-                            crate::explore::study::describe_case(
-                                objective.case.as_deref().unwrap_or_default(),
-                                modes
-                            )
-                        )
-                    }
+                    "--objectives: `{n}` is already the --metric"
                 )));
             }
             Ok(m)
