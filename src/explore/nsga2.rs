@@ -1,8 +1,8 @@
 //! NSGA-II with ask/tell over a whole population (Deb, Pratap, Agarwal & Meyarivan, "A fast and
 //! elitist multiobjective genetic algorithm: NSGA-II", IEEE TEC 6(2), 2002): fast non-dominated
 //! sorting, crowding distance, binary tournaments on (rank, crowding), simulated binary
-//! crossover (SBX, η_c = 15) and polynomial mutation (η_m = 20, probability 1/n), in the unit
-//! cube. Constraints by constrained domination (§VI of the paper): a feasible point dominates an
+//! crossover (SBX, η_c = 15, a pair with probability 0.9) and polynomial mutation (η_m = 20,
+//! probability 1/n), both in their bounded forms as pymoo 0.6 uses them, in the unit cube. Constraints by constrained domination (§VI of the paper): a feasible point dominates an
 //! infeasible one, and of two infeasible points the smaller total violation dominates.
 
 use super::design::SplitMix64;
@@ -208,35 +208,68 @@ impl Nsga2 {
         }
     }
 
-    /// Simulated binary crossover per variable with probability ½ (Deb & Agrawal 1995).
+    /// Simulated binary crossover of a pair with probability 0.9, each variable with
+    /// probability ½, in its bounded form (Deb & Agrawal 1995; the spread factor limited so
+    /// that no child leaves [0, 1], as pymoo 0.6's `SBX(eta=15, prob=0.9)` does it, children
+    /// exchanged with probability ½).
     fn sbx(&mut self, a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (mut c1, mut c2) = (a.to_vec(), b.to_vec());
+        if self.rng.next_f64() >= 0.9 {
+            return (c1, c2);
+        }
+        let eta = self.eta_c;
         for i in 0..self.n {
-            if self.rng.next_f64() < 0.5 {
-                let u = self.rng.next_f64();
-                let beta = if u <= 0.5 {
-                    (2.0 * u).powf(1.0 / (self.eta_c + 1.0))
-                } else {
-                    (1.0 / (2.0 * (1.0 - u))).powf(1.0 / (self.eta_c + 1.0))
-                };
-                c1[i] = (0.5 * ((1.0 + beta) * a[i] + (1.0 - beta) * b[i])).clamp(0.0, 1.0);
-                c2[i] = (0.5 * ((1.0 - beta) * a[i] + (1.0 + beta) * b[i])).clamp(0.0, 1.0);
+            if self.rng.next_f64() >= 0.5 || (a[i] - b[i]).abs() <= 1e-14 {
+                continue;
             }
+            let (y1, y2) = if a[i] < b[i] {
+                (a[i], b[i])
+            } else {
+                (b[i], a[i])
+            };
+            let delta = y2 - y1;
+            let r = self.rng.next_f64();
+            let betaq = |beta: f64| {
+                let alpha = 2.0 - beta.powf(-(eta + 1.0));
+                if r <= 1.0 / alpha {
+                    (r * alpha).powf(1.0 / (eta + 1.0))
+                } else {
+                    (1.0 / (2.0 - r * alpha)).powf(1.0 / (eta + 1.0))
+                }
+            };
+            let low = 0.5 * ((y1 + y2) - betaq(1.0 + 2.0 * y1 / delta) * delta);
+            let high = 0.5 * ((y1 + y2) + betaq(1.0 + 2.0 * (1.0 - y2) / delta) * delta);
+            // The child nearer each parent goes to it, then the two swap with probability ½.
+            let (mut x1, mut x2) = if a[i] < b[i] {
+                (low, high)
+            } else {
+                (high, low)
+            };
+            if self.rng.next_f64() < 0.5 {
+                std::mem::swap(&mut x1, &mut x2);
+            }
+            c1[i] = x1.clamp(0.0, 1.0);
+            c2[i] = x2.clamp(0.0, 1.0);
         }
         (c1, c2)
     }
 
-    /// Polynomial mutation of each variable with probability 1/n (Deb & Goyal 1996).
+    /// Polynomial mutation of each variable with probability 1/n, in its bounded form (Deb &
+    /// Goyal 1996; pymoo 0.6's `PM(eta=20)`).
     fn mutate(&mut self, mut x: Vec<f64>) -> Vec<f64> {
+        let eta = self.eta_m;
+        let power = 1.0 / (eta + 1.0);
         for v in x.iter_mut() {
             if self.rng.next_f64() < 1.0 / self.n as f64 {
-                let u = self.rng.next_f64();
-                let delta = if u < 0.5 {
-                    (2.0 * u).powf(1.0 / (self.eta_m + 1.0)) - 1.0
+                let r = self.rng.next_f64();
+                let dq = if r <= 0.5 {
+                    let xy = 1.0 - *v;
+                    (2.0 * r + (1.0 - 2.0 * r) * xy.powf(eta + 1.0)).powf(power) - 1.0
                 } else {
-                    1.0 - (2.0 * (1.0 - u)).powf(1.0 / (self.eta_m + 1.0))
+                    let xy = *v;
+                    1.0 - (2.0 * (1.0 - r) + 2.0 * (r - 0.5) * xy.powf(eta + 1.0)).powf(power)
                 };
-                *v = (*v + delta).clamp(0.0, 1.0);
+                *v = (*v + dq).clamp(0.0, 1.0);
             }
         }
         x
