@@ -218,111 +218,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                     &|done, total| frictionmap::run::Progress::advanced(progress, done, total),
                 )?;
                 progress.bar.finish_and_clear();
-                let outcome = &done.outcome;
-                match &done.best {
-                    _ if !objectives.is_empty() => frictionmap::say!(
-                        "front of {} designs evaluated ({} generations){}",
-                        outcome.evaluations,
-                        outcome.history.len(),
-                        if done.front_size == Some(0) {
-                            ": no design is feasible with a value of every objective, so pareto.csv holds the least violating front (its feasible column 0); relax the constraints, widen the [space], or check that the objectives are defined (a ratio to a baseline of 0 is not)"
-                        } else {
-                            ""
-                        }
-                    ),
-                    Some(b) => frictionmap::say!(
-                        "{} {:.6} after {} designs in {} runs",
-                        if done.appraisal.as_ref().is_some_and(|a| a.validation.is_some()) {
-                            "the answer, the best design feasible on the validation seeds, gives there"
-                        } else {
-                            "best feasible objective"
-                        },
-                        b.objective,
-                        outcome.evaluations,
-                        outcome.runs,
-                    ),
-                    None if constraints.is_empty() => frictionmap::say!(
-                        "no design of the {} evaluated has a value of the objective (each diverged or its metric is undefined there); summary.json has no design",
-                        outcome.evaluations
-                    ),
-                    None => frictionmap::say!(
-                        "no feasible design in {} evaluated{}: summary.json's least_violating has the closest design and each constraint's margin; relax them or widen the [space]",
-                        outcome.evaluations,
-                        if outcome.best.is_some() { " that holds on the validation seeds" } else { "" }
-                    ),
-                }
-                if let Some(r) = &done.reference {
-                    if r.objective.is_finite() {
-                        frictionmap::say!(
-                            "the scenario's own design gives {:.6}{} (summary.json: reference)",
-                            r.objective,
-                            if r.feasible { "" } else { ", infeasible" }
-                        );
-                    } else {
-                        frictionmap::say!(
-                            "the scenario's own design has no value of the objective (it diverged, or the metric or its baseline is 0 or undefined there)"
-                        );
-                    }
-                }
+                command::optimise::say_outcome(&done, constraints.is_empty());
                 frictionmap::say!("wrote {}", written(&done.written));
                 Ok(())
             })
         }
         Command::Rerun { meta, out } => {
-            use command::rerun::Rerun;
-            match command::rerun::rerun(&meta, &out)? {
-                Rerun::Identical { rows } => {
-                    frictionmap::say!("reproduced: the same inputs and the same table, {rows} rows, byte for byte");
-                    Ok(())
-                }
-                Rerun::Study {
-                    out,
-                    same,
-                    differ,
-                    missing,
-                } => {
-                    if same.is_empty() && differ.is_empty() && missing.is_empty() {
-                        frictionmap::say!(
-                            "not reproduced: ran again into {}, but neither folder holds a result file to compare",
-                            out.display()
-                        );
-                        std::process::exit(1)
-                    }
-                    if differ.is_empty() && missing.is_empty() {
-                        frictionmap::say!(
-                            "reproduced: {} the same byte for byte in {}",
-                            same.join(", "),
-                            out.display()
-                        );
-                        return Ok(());
-                    }
-                    frictionmap::say!(
-                        "not reproduced in {}: {}{}{} (the same inputs give the same bytes on one backend and adapter: the original ran elsewhere, the scenario or the version changed, or a result file was changed since)",
-                        out.display(),
-                        if differ.is_empty() { String::new() } else { format!("{} differ", differ.join(", ")) },
-                        if !differ.is_empty() && !missing.is_empty() { "; " } else { "" },
-                        if missing.is_empty() { String::new() } else { format!("{} missing", missing.join(", ")) },
-                    );
-                    if !same.is_empty() {
-                        frictionmap::say!("the same: {}", same.join(", "));
-                    }
-                    std::process::exit(1)
-                }
-                Rerun::Differs { original, again } => {
-                    frictionmap::say!(
-                        "not reproduced: the same inputs, but {} differs from the table {} describes (its SHA-256; the same inputs give the same bytes on one backend, adapter and format: the original ran on another backend, adapter or GPU specialisation, or was written as another format)",
-                        again.display(),
-                        original.display()
-                    );
-                    std::process::exit(1)
-                }
-                Rerun::InputsChanged { original, again } => {
-                    frictionmap::say!(
-                        "not reproduced: the inputs changed since (content hash {original} then, {again} now): the scenario, a parameter table or the version differs"
-                    );
-                    std::process::exit(1)
-                }
+            if !command::rerun::say_verdict(command::rerun::rerun(&meta, &out)?) {
+                std::process::exit(1)
             }
+            Ok(())
         }
         Command::Merge { inputs, out } => {
             let merged = command::merge::merge(&inputs, &out)?;

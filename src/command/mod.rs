@@ -9,6 +9,8 @@ pub mod geometry;
 pub mod launch;
 pub mod merge;
 pub mod optimise;
+mod optimise_files;
+mod optimise_front;
 mod optimise_pictures;
 pub mod pareto;
 pub mod rerun;

@@ -111,19 +111,10 @@ pub(super) fn draw_front(
                 }
             }
             let span = |k: usize| {
-                let lo = points
-                    .iter()
-                    .chain(marks.points.iter().map(|m| &m.1))
-                    .map(|p| p[k])
+                let all = points.iter().chain(marks.points.iter().map(|m| &m.1));
+                all.map(|p| p[k])
                     .filter(|v| v.is_finite())
-                    .fold(f64::MAX, f64::min);
-                let hi = points
-                    .iter()
-                    .chain(marks.points.iter().map(|m| &m.1))
-                    .map(|p| p[k])
-                    .filter(|v| v.is_finite())
-                    .fold(f64::MIN, f64::max);
-                (lo, hi)
+                    .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)))
             };
             for (name, k, v) in &marks.lines {
                 if *k == i {

@@ -297,6 +297,65 @@ pub fn rerun(meta_path: &Path, out: &Path) -> Result<Rerun, Error> {
     }
 }
 
+/// Says a rerun's verdict on standard error; true when the result was reproduced.
+pub fn say_verdict(r: Rerun) -> bool {
+    match r {
+        Rerun::Identical { rows } => {
+            crate::say!(
+                "reproduced: the same inputs and the same table, {rows} rows, byte for byte"
+            );
+            true
+        }
+        Rerun::Study {
+            out,
+            same,
+            differ,
+            missing,
+        } => {
+            if same.is_empty() && differ.is_empty() && missing.is_empty() {
+                crate::say!(
+                        "not reproduced: ran again into {}, but neither folder holds a result file to compare",
+                        out.display()
+                    );
+                return false;
+            }
+            if differ.is_empty() && missing.is_empty() {
+                crate::say!(
+                    "reproduced: {} the same byte for byte in {}",
+                    same.join(", "),
+                    out.display()
+                );
+                return true;
+            }
+            crate::say!(
+                    "not reproduced in {}: {}{}{} (the same inputs give the same bytes on one backend and adapter: the original ran elsewhere, the scenario or the version changed, or a result file was changed since)",
+                    out.display(),
+                    if differ.is_empty() { String::new() } else { format!("{} differ", differ.join(", ")) },
+                    if !differ.is_empty() && !missing.is_empty() { "; " } else { "" },
+                    if missing.is_empty() { String::new() } else { format!("{} missing", missing.join(", ")) },
+                );
+            if !same.is_empty() {
+                crate::say!("the same: {}", same.join(", "));
+            }
+            false
+        }
+        Rerun::Differs { original, again } => {
+            crate::say!(
+                    "not reproduced: the same inputs, but {} differs from the table {} describes (its SHA-256; the same inputs give the same bytes on one backend, adapter and format: the original ran on another backend, adapter or GPU specialisation, or was written as another format)",
+                    again.display(),
+                    original.display()
+                );
+            false
+        }
+        Rerun::InputsChanged { original, again } => {
+            crate::say!(
+                    "not reproduced: the inputs changed since (content hash {original} then, {again} now): the scenario, a parameter table or the version differs"
+                );
+            false
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,12 +10,98 @@
 //! Student-t 95 % interval ([`crate::numerics::stats::replicates`]). A difference between two
 //! designs is taken seed by seed too (paired, common random roads).
 
-use super::optimise::{evaluate_at, Evaluated, Outcome, Problem, Validation};
+use super::optimise::{evaluate_at, Evaluated, Outcome, Problem};
+use crate::error::Error as ValidationError;
 use crate::error::Error;
 use crate::numerics::stats::{replicates, Replicates};
 use crate::params::{Param, ParamValues};
 use crate::run::Backend;
 use crate::scenario::Scenario;
+
+/// Fresh road seeds to validate designs on: every distinct condition of the search (its
+/// `road_seed` aside) at each of `seeds` road seeds that the search never used (the next
+/// after the largest it did), seed by seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Validation {
+    pub seeds: Vec<f64>,
+    /// Seed-major: the first seed's conditions, then the second's, …
+    pub conditions: Vec<ParamValues>,
+    /// Conditions per seed.
+    pub per_seed: usize,
+}
+
+/// Road seeds at most one validation may take.
+pub const MAX_VALIDATE_SEEDS: usize = 1000;
+
+impl Problem {
+    /// The validation of this problem's designs on `seeds` fresh road seeds; None where a case
+    /// runs on a road without a seed (sine, bump: a design's values there do not depend on a
+    /// road realisation, so re-evaluating it would only repeat the search).
+    pub fn validation(&self, seeds: usize) -> Result<Option<Validation>, ValidationError> {
+        use crate::params::Param;
+        if !self.random_road {
+            return Ok(None);
+        }
+        if !(2..=MAX_VALIDATE_SEEDS).contains(&seeds) {
+            return Err(ValidationError::input(format!(
+                "--validate-seeds = {seeds} is not allowed; expected 2 ≤ seeds ≤ {MAX_VALIDATE_SEEDS} (an interval needs two), or 0 for none"
+            )));
+        }
+        let used = self
+            .conditions
+            .iter()
+            .map(|c| c[Param::RoadSeed])
+            .fold(f64::MIN, f64::max);
+        let first = used + 1.0;
+        let max = Param::RoadSeed.spec().max;
+        if first + (seeds - 1) as f64 > max {
+            return Err(ValidationError::input(format!(
+                "--validate-seeds {seeds}: the fresh seeds from road_seed = {first} would reach {}, above road_seed's bound {max}",
+                first + (seeds - 1) as f64
+            )));
+        }
+        let mut distinct: Vec<ParamValues> = Vec::new();
+        for c in &self.conditions {
+            let mut c = *c;
+            c[Param::RoadSeed] = 0.0;
+            if !distinct.contains(&c) {
+                distinct.push(c);
+            }
+        }
+        let seeds: Vec<f64> = (0..seeds).map(|j| first + j as f64).collect();
+        let conditions = seeds
+            .iter()
+            .flat_map(|&s| {
+                distinct.iter().map(move |c| {
+                    let mut c = *c;
+                    c[Param::RoadSeed] = s;
+                    c
+                })
+            })
+            .collect();
+        Ok(Some(Validation {
+            seeds,
+            conditions,
+            per_seed: distinct.len(),
+        }))
+    }
+}
+
+impl Validation {
+    /// A design's objective seed by seed: the problem's aggregate over each seed's conditions,
+    /// or where each seed has one condition the value there.
+    pub fn per_seed(&self, problem: &Problem, e: &Evaluated) -> Vec<f64> {
+        if self.per_seed == 1 {
+            // One condition a seed: the value there (an aggregate of one value, as mean+Ksd
+            // or a share would take it, says nothing of the seed).
+            return e.per_condition.clone();
+        }
+        e.per_condition
+            .chunks(self.per_seed)
+            .map(|c| problem.aggregate.of(c))
+            .collect()
+    }
+}
 
 /// A design evaluated on the appraisal's conditions.
 #[derive(Clone, Debug)]

@@ -7,9 +7,12 @@
 //! the batch ask/tell optimiser (with IPOP restarts) that design optimisation is built on.
 //! [`shard`](mod@shard) splits a study's points among the tasks of an array job.
 
+pub mod aggregate;
 pub mod appraise;
 pub mod cmaes;
+pub mod constraint;
 pub mod design;
+pub mod front;
 pub mod map;
 pub mod morris;
 pub mod nsga2;

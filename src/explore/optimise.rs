@@ -18,8 +18,11 @@
 //! value ranks last. The search keeps its leading designs in that order, distinct ones only,
 //! for validation on road seeds it has not seen ([`Validation`]).
 
+pub use super::appraise::{Validation, MAX_VALIDATE_SEEDS};
 use super::cmaes::{Restarts, Stop};
 use super::design::map_unit;
+use super::front::check_budget;
+pub use super::front::{optimise_front, FrontOutcome};
 use crate::engine::batch::choose_steps;
 use crate::error::Error;
 use crate::model::metrics::Metric;
@@ -27,153 +30,8 @@ use crate::params::ParamValues;
 use crate::run::Backend;
 use crate::scenario::{Range, Scenario};
 
+pub use super::constraint::{value_name, Constraint};
 pub use super::study::Aggregate;
-
-/// A bound on a metric of the case aggregated over the conditions.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Constraint {
-    pub metric: Metric,
-    pub aggregate: Aggregate,
-    /// true: value ≤ limit; false: value ≥ limit.
-    pub upper: bool,
-    pub limit: f64,
-}
-
-impl Constraint {
-    /// Parses `METRIC<=VALUE`, `METRIC>=VALUE`, `AGG(METRIC)<=VALUE` or the chance constraint
-    /// `P(METRIC>V)<=p` (`P(METRIC<V)`, `>=` likewise).
-    pub fn parse(text: &str) -> Result<Constraint, Error> {
-        let bad = |why: String| {
-            Error::input(format!(
-                "--constraint {text:?}: {why}; write e.g. 'working_space_peak<=0.03', 'p95(tyre_load_ratio)<=0.4', 'mean+2sd(hydraulic_power_mean)<=300' or 'P(tyre_load_ratio>0.4)<=0.05'"
-            ))
-        };
-        let (lhs, rhs, upper) = if let Some((l, r)) = text.split_once("<=") {
-            (l, r, true)
-        } else if let Some((l, r)) = text.split_once(">=") {
-            (l, r, false)
-        } else {
-            return Err(bad("no <= or >=".into()));
-        };
-        let limit: f64 = rhs
-            .trim()
-            .parse()
-            .ok()
-            .filter(|v: &f64| v.is_finite())
-            .ok_or_else(|| bad(format!("the limit {:?} is not a finite number", rhs.trim())))?;
-        let lhs = lhs.trim();
-        let (aggregate, name) = match lhs.split_once('(') {
-            Some((agg, rest)) if rest.ends_with(')') => {
-                let inner = rest[..rest.len() - 1].trim();
-                if inner.contains(['(', ')']) {
-                    return Err(bad(format!(
-                        "`{lhs}`: one pair of parentheses, around the metric (AGG(METRIC)) or the event (P(METRIC>V)); a chance constraint is not taken inside another aggregate"
-                    )));
-                }
-                if agg.trim() == "P" {
-                    let at = inner.find(['>', '<']).ok_or_else(|| {
-                        bad(format!(
-                            "`P({inner})` needs a threshold: P(METRIC>V) or P(METRIC<V)"
-                        ))
-                    })?;
-                    let aggregate =
-                        Aggregate::parse(&format!("P{}", &inner[at..])).map_err(&bad)?;
-                    if !(0.0..=1.0).contains(&limit) {
-                        return Err(bad(format!(
-                            "a probability's limit must lie in 0 ≤ p ≤ 1, not {limit}"
-                        )));
-                    }
-                    (Some(aggregate), inner[..at].trim())
-                } else {
-                    (Some(Aggregate::parse(agg).map_err(&bad)?), inner)
-                }
-            }
-            Some(_) => return Err(bad("an unclosed parenthesis".into())),
-            None => (None, lhs),
-        };
-        if let Some(Aggregate::Share { .. }) = aggregate {
-        } else if name.contains(['<', '>']) {
-            return Err(bad(format!("`{name}`: a threshold belongs in P(METRIC>V)")));
-        }
-        let metric = Metric::from_name(name).ok_or_else(|| {
-            let hint = crate::params::suggest(name, Metric::ALL.iter().map(|m| m.name()))
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            bad(format!("`{name}` is not a metric{hint}"))
-        })?;
-        let aggregate = aggregate.unwrap_or_else(|| implied_aggregate(metric));
-        Ok(Constraint {
-            metric,
-            aggregate,
-            upper,
-            limit,
-        })
-    }
-
-    /// The signed margin of an aggregated value: how far inside the limit it is (negative:
-    /// violated by that much), in the metric's units.
-    pub fn margin(&self, value: f64) -> f64 {
-        if self.upper {
-            self.limit - value
-        } else {
-            value - self.limit
-        }
-    }
-
-    /// The column name of the aggregated value: `max_working_space_peak`,
-    /// `p95_tyre_load_ratio`, `share_tyre_load_ratio_above_0.4`.
-    pub fn value_name(&self) -> String {
-        value_name(self.aggregate, self.metric.name())
-    }
-
-    /// The violation of an aggregated value, relative to the limit (0 when satisfied; ∞ when
-    /// there is no value).
-    pub fn violation(&self, value: f64) -> f64 {
-        if !value.is_finite() {
-            return f64::INFINITY;
-        }
-        let g = if self.upper {
-            value - self.limit
-        } else {
-            self.limit - value
-        };
-        g.max(0.0) / self.limit.abs().max(1e-12)
-    }
-
-    pub fn label(&self) -> String {
-        format!(
-            "{}{}{}",
-            self.aggregate.apply_to(self.metric.name()),
-            if self.upper { "<=" } else { ">=" },
-            self.limit
-        )
-    }
-}
-
-/// A column name for `metric` aggregated by `aggregate`, letters, digits, `_` and `.` only.
-pub fn value_name(aggregate: Aggregate, metric: &str) -> String {
-    match aggregate {
-        Aggregate::Share { above, threshold } => format!(
-            "share_{metric}_{}_{threshold}",
-            if above { "above" } else { "below" }
-        ),
-        Aggregate::MeanPlusSd(k) => format!("mean_plus_{k}sd_{metric}"),
-        a => format!("{}_{metric}", a.name()),
-    }
-}
-
-/// A metric's aggregate over the conditions when the constraint does not say: the maximum of a
-/// peak or maximum, the minimum of a minimum, else the mean.
-fn implied_aggregate(m: Metric) -> Aggregate {
-    let name = m.name();
-    if name.contains("_peak") || name.contains("_max") {
-        Aggregate::Max
-    } else if name.contains("_min") {
-        Aggregate::Min
-    } else {
-        Aggregate::Mean
-    }
-}
 
 /// What is optimised.
 #[derive(Clone, Debug)]
@@ -484,91 +342,6 @@ pub fn evaluate_at(
     Ok((out, run.instance_steps))
 }
 
-/// Fresh road seeds to validate designs on: every distinct condition of the search (its
-/// `road_seed` aside) at each of `seeds` road seeds that the search never used (the next
-/// after the largest it did), seed by seed.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Validation {
-    pub seeds: Vec<f64>,
-    /// Seed-major: the first seed's conditions, then the second's, …
-    pub conditions: Vec<ParamValues>,
-    /// Conditions per seed.
-    pub per_seed: usize,
-}
-
-/// Road seeds at most one validation may take.
-pub const MAX_VALIDATE_SEEDS: usize = 1000;
-
-impl Problem {
-    /// The validation of this problem's designs on `seeds` fresh road seeds; None where a case
-    /// runs on a road without a seed (sine, bump: a design's values there do not depend on a
-    /// road realisation, so re-evaluating it would only repeat the search).
-    pub fn validation(&self, seeds: usize) -> Result<Option<Validation>, Error> {
-        use crate::params::Param;
-        if !self.random_road {
-            return Ok(None);
-        }
-        if !(2..=MAX_VALIDATE_SEEDS).contains(&seeds) {
-            return Err(Error::input(format!(
-                "--validate-seeds = {seeds} is not allowed; expected 2 ≤ seeds ≤ {MAX_VALIDATE_SEEDS} (an interval needs two), or 0 for none"
-            )));
-        }
-        let used = self
-            .conditions
-            .iter()
-            .map(|c| c[Param::RoadSeed])
-            .fold(f64::MIN, f64::max);
-        let first = used + 1.0;
-        let max = Param::RoadSeed.spec().max;
-        if first + (seeds - 1) as f64 > max {
-            return Err(Error::input(format!(
-                "--validate-seeds {seeds}: the fresh seeds from road_seed = {first} would reach {}, above road_seed's bound {max}",
-                first + (seeds - 1) as f64
-            )));
-        }
-        let mut distinct: Vec<ParamValues> = Vec::new();
-        for c in &self.conditions {
-            let mut c = *c;
-            c[Param::RoadSeed] = 0.0;
-            if !distinct.contains(&c) {
-                distinct.push(c);
-            }
-        }
-        let seeds: Vec<f64> = (0..seeds).map(|j| first + j as f64).collect();
-        let conditions = seeds
-            .iter()
-            .flat_map(|&s| {
-                distinct.iter().map(move |c| {
-                    let mut c = *c;
-                    c[Param::RoadSeed] = s;
-                    c
-                })
-            })
-            .collect();
-        Ok(Some(Validation {
-            seeds,
-            conditions,
-            per_seed: distinct.len(),
-        }))
-    }
-}
-
-impl Validation {
-    /// A design's objective seed by seed: the problem's aggregate over each seed's conditions,
-    /// or where each seed has one condition the value there.
-    pub fn per_seed(&self, problem: &Problem, e: &Evaluated) -> Vec<f64> {
-        if self.per_seed == 1 {
-            // One condition a seed: the value there (an aggregate of one value, as mean+Ksd
-            // or a share would take it, says nothing of the seed).
-            return e.per_condition.clone();
-        }
-        e.per_condition
-            .chunks(self.per_seed)
-            .map(|c| problem.aggregate.of(c))
-            .collect()
-    }
-}
-
 /// The search's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct Settings {
@@ -632,7 +405,7 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    fn new(runs: usize) -> Outcome {
+    pub(crate) fn new(runs: usize) -> Outcome {
         Outcome {
             best: None,
             leaders: vec![],
@@ -696,103 +469,9 @@ fn fitness(gen: &[Evaluated]) -> Vec<f64> {
         .collect()
 }
 
-/// What a multi-objective search found: the final first front (its feasible designs, or the
-/// least violating where none is feasible; each flagged by [`Evaluated::feasible`]) and the
-/// history (`best` and `median` of the first objective).
-#[derive(Clone, Debug)]
-pub struct FrontOutcome {
-    pub front: Vec<Evaluated>,
-    pub history: Vec<Generation>,
-    pub evaluations: usize,
-    pub instance_steps: u64,
-}
-
-fn check_budget(budget: usize) -> Result<(), Error> {
-    if !(1..=MAX_BUDGET).contains(&budget) {
-        return Err(Error::input(format!(
-            "--budget = {budget} is not allowed; expected 1 ≤ designs ≤ {MAX_BUDGET}"
-        )));
-    }
-    Ok(())
-}
-
-/// NSGA-II on the problem's objectives (the first, then [`Problem::extra_objectives`]) under
-/// its constraints, `population` designs a generation, until `settings.budget` designs are
-/// evaluated.
-pub fn optimise_front(
-    scenario: &Scenario,
-    problem: &Problem,
-    settings: &Settings,
-    population: usize,
-    backend: &Backend,
-    progress: &dyn Fn(usize, usize),
-) -> Result<FrontOutcome, Error> {
-    check_budget(settings.budget)?;
-    let mut ga = super::nsga2::Nsga2::new(problem.axes.len(), population, settings.seed);
-    let mut tracker = Outcome::new(1);
-    // Every feasible design evaluated that no other beats in every objective: the answer is
-    // the front of the whole search, not only of its last population (which may have lost a
-    // point of the front to crowding).
-    let mut archive: Vec<Evaluated> = Vec::new();
-    while tracker.evaluations + ga.size() <= settings.budget.max(ga.size()) {
-        let xs = ga.ask();
-        let (evals, steps) = evaluate(scenario, problem, &xs, backend)?;
-        tracker.evaluations += xs.len();
-        tracker.instance_steps += steps;
-        record(&mut tracker, &evals, f64::NAN, 0);
-        for e in evals
-            .iter()
-            .filter(|e| e.feasible() && e.objectives().iter().all(|v| v.is_finite()))
-        {
-            let f = e.objectives();
-            if archive
-                .iter()
-                .any(|a| super::pareto::dominates(&a.objectives(), &f) || a.objectives() == f)
-            {
-                continue;
-            }
-            archive.retain(|a| !super::pareto::dominates(&f, &a.objectives()));
-            archive.push(e.clone());
-        }
-        progress(tracker.evaluations.min(settings.budget), settings.budget);
-        let f: Vec<Vec<f64>> = evals.iter().map(Evaluated::objectives).collect();
-        let v: Vec<f64> = evals.iter().map(|e| e.violation).collect();
-        ga.tell(&f, &v);
-        if tracker.evaluations >= settings.budget {
-            break;
-        }
-    }
-    // The front of every feasible design evaluated, or where none was feasible the final
-    // population's first front by constrained domination (the least violating), re-simulated,
-    // its values from this run.
-    let front: Vec<Vec<f64>> = if archive.is_empty() {
-        ga.front()
-            .into_iter()
-            .filter(|i| i.f.iter().all(|v| *v < f64::MAX))
-            .map(|i| i.x)
-            .collect()
-    } else {
-        archive.into_iter().map(|e| e.unit).collect()
-    };
-    let front = if front.is_empty() {
-        vec![]
-    } else {
-        evaluate(scenario, problem, &front, backend)?.0
-    };
-    Ok(FrontOutcome {
-        front: front
-            .into_iter()
-            .filter(|e| e.objectives().iter().all(|v| v.is_finite()))
-            .collect(),
-        history: tracker.history,
-        evaluations: tracker.evaluations,
-        instance_steps: tracker.instance_steps,
-    })
-}
-
 /// Takes a batch into the outcome: the best feasible design so far, the leaders and a history
 /// row (`sigma` NaN for the initial design).
-fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64, keep: usize) {
+pub(crate) fn record(outcome: &mut Outcome, evals: &[Evaluated], sigma: f64, keep: usize) {
     for e in evals {
         let better = match &outcome.best {
             None => true,
@@ -897,99 +576,5 @@ pub fn optimise(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn constraints_parse_with_their_implied_aggregates() {
-        let c = Constraint::parse("working_space_peak<=0.03").unwrap();
-        assert_eq!(
-            (c.aggregate, c.upper, c.limit),
-            (Aggregate::Max, true, 0.03)
-        );
-        let c = Constraint::parse("hydraulic_power_mean <= 300").unwrap();
-        assert_eq!(c.aggregate, Aggregate::Mean);
-        let c = Constraint::parse("rms(body_accel_rms)>=0.1").unwrap();
-        assert_eq!((c.aggregate, c.upper), (Aggregate::Rms, false));
-        assert_eq!(c.violation(0.05), 0.5);
-        assert_eq!(c.violation(0.2), 0.0);
-        assert_eq!(c.violation(f64::NAN), f64::INFINITY);
-        for bad in [
-            "working_space_peak",
-            "working_space_peek<=1",
-            "working_space_peak<=x",
-            "avg(working_space_peak)<=1",
-            "max(working_space_peak<=1",
-            "working_space_peak<=inf",
-        ] {
-            assert!(Constraint::parse(bad).is_err(), "{bad}");
-        }
-        // Quantiles, a safety margin and the chance constraint.
-        let c = Constraint::parse("p95(tyre_load_ratio)<=0.4").unwrap();
-        assert_eq!(c.aggregate, Aggregate::Percentile(95.0));
-        assert_eq!(c.value_name(), "p95_tyre_load_ratio");
-        let c = Constraint::parse("mean+2sd(hydraulic_power_mean)<=300").unwrap();
-        assert_eq!(c.aggregate, Aggregate::MeanPlusSd(2.0));
-        assert_eq!(c.label(), "mean+2sd(hydraulic_power_mean)<=300");
-        let c = Constraint::parse("P(tyre_load_ratio>0.4)<=0.05").unwrap();
-        assert_eq!(
-            (c.metric.name(), c.aggregate, c.limit),
-            (
-                "tyre_load_ratio",
-                Aggregate::Share {
-                    above: true,
-                    threshold: 0.4
-                },
-                0.05
-            )
-        );
-        assert_eq!(c.label(), "P(tyre_load_ratio>0.4)<=0.05");
-        assert_eq!(c.value_name(), "share_tyre_load_ratio_above_0.4");
-        assert_eq!(Constraint::parse(&c.label()).unwrap(), c);
-        assert_eq!(c.margin(0.03), 0.05 - 0.03);
-        for (bad, needle) in [
-            ("P(tyre_load_ratio>0.4)<=2", "0 ≤ p ≤ 1"),
-            ("P(tyre_load_ratio)<=0.1", "needs a threshold"),
-            ("tyre_load_ratio>0.4<=0.1", "belongs in P("),
-            ("p200(tyre_load_ratio)<=0.1", "outside 0 ≤ p ≤ 100"),
-        ] {
-            let e = Constraint::parse(bad).unwrap_err();
-            assert!(e.message.contains(needle), "{bad}: {}", e.message);
-        }
-        let e = Constraint::parse("working_space_peek<=1").unwrap_err();
-        assert!(
-            e.message.contains("did you mean `working_space_peak`?"),
-            "{}",
-            e.message
-        );
-    }
-
-    #[test]
-    fn aggregates_and_feasibility_ranking() {
-        assert_eq!(Aggregate::Mean.of(&[1.0, 3.0]), 2.0);
-        assert_eq!(Aggregate::Max.of(&[1.0, 3.0]), 3.0);
-        assert_eq!(Aggregate::Rms.of(&[3.0, 4.0]), (12.5f64).sqrt());
-        assert!(Aggregate::Mean.of(&[1.0, f64::NAN]).is_nan());
-        let e = |objective: f64, violation: f64| Evaluated {
-            unit: vec![],
-            objective,
-            per_condition: vec![],
-            constraint_values: vec![],
-            extra: vec![],
-            reported: vec![],
-            violation,
-        };
-        // Feasible by objective, then infeasible by violation, then no value.
-        let gen = [
-            e(5.0, 0.0),
-            e(1.0, 0.2),
-            e(2.0, 0.0),
-            e(0.5, 0.1),
-            e(f64::NAN, f64::INFINITY),
-        ];
-        let f = fitness(&gen);
-        let mut order: Vec<usize> = (0..5).collect();
-        order.sort_by(|&a, &b| f[a].total_cmp(&f[b]));
-        assert_eq!(order, vec![2, 0, 3, 1, 4]);
-    }
-}
+#[path = "optimise_tests.rs"]
+mod tests;

@@ -10,7 +10,6 @@
 
 use crate::error::Error;
 use crate::model::metrics::Metric;
-use crate::numerics::stats::replicates;
 use crate::run::output::csv::format_value;
 
 /// The paired table from the per-seed table's bytes: one row per instance of a case other
@@ -126,16 +125,10 @@ pub fn paired_table(per_seed: &[u8], baseline: &str, seeds: usize) -> Result<Vec
                         x / y
                     })
                     .collect();
-                match replicates(&ratios) {
-                    Some(r) => {
-                        row.push(format_value(r.mean));
-                        row.push(r.se.map(format_value).unwrap_or_default());
-                        let (lo, hi) = r.ci95.map_or((None, None), |c| (Some(c.0), Some(c.1)));
-                        row.push(lo.map(format_value).unwrap_or_default());
-                        row.push(hi.map(format_value).unwrap_or_default());
-                    }
-                    None => row.extend(std::iter::repeat_n(String::new(), 4)),
-                }
+                row.extend(crate::run::replicates::statistics_cells(
+                    &ratios,
+                    &format_value,
+                ));
             }
             out.write_record(&row).map_err(w)?;
         }

@@ -189,16 +189,7 @@ impl<W: Write, S: Write> ReplicateWriter<W, S> {
                 .iter()
                 .map(|(_, r)| r.metrics[m.index()].unwrap_or(f64::NAN))
                 .collect();
-            match replicates(&values) {
-                Some(r) => {
-                    row.push(fmt(r.mean));
-                    row.push(r.se.map(fmt).unwrap_or_default());
-                    let (lo, hi) = r.ci95.map_or((None, None), |c| (Some(c.0), Some(c.1)));
-                    row.push(lo.map(fmt).unwrap_or_default());
-                    row.push(hi.map(fmt).unwrap_or_default());
-                }
-                None => row.extend(std::iter::repeat_n(String::new(), 4)),
-            }
+            row.extend(statistics_cells(&values, &fmt));
         }
         let status = self
             .pending
@@ -228,6 +219,23 @@ impl<W: Write, S: Write> Rows for ReplicateWriter<W, S> {
             }
         }
         Ok(())
+    }
+}
+
+/// The four cells of replicates' statistics: mean, standard error, 95 % interval's ends, each
+/// written by `fmt` (empty where undefined: one replicate, or one not finite).
+pub fn statistics_cells(values: &[f64], fmt: &dyn Fn(f64) -> String) -> [String; 4] {
+    match replicates(values) {
+        Some(r) => {
+            let (lo, hi) = r.ci95.map_or((None, None), |c| (Some(c.0), Some(c.1)));
+            [
+                fmt(r.mean),
+                r.se.map(fmt).unwrap_or_default(),
+                lo.map(fmt).unwrap_or_default(),
+                hi.map(fmt).unwrap_or_default(),
+            ]
+        }
+        None => Default::default(),
     }
 }
 
