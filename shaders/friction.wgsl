@@ -18,12 +18,35 @@ fn friction_force(c: Coeffs, f_n_delayed: f32, xd: f32) -> f32 {
     return -c.mu * f_n_delayed * sgn_eps(c, xd);
 }
 
-// Balance logic (eq. 18): b k_s |x| on the return stroke (x ẋ ≤ 0).
-fn balance_demand(c: Coeffs, x: f32, xd: f32) -> f32 {
-    return select(0.0, balance_demand_with(c, c.k_s, x, xd), c.control == CONTROL_BALANCE);
+// control_demand of friction.rs: the normal-force demand of the control law (docs/model.md
+// §2.2) for a spring of rate k_s, working space x, its rate xd, body and wheel velocities.
+fn control_demand(c: Coeffs, k_s: f32, x: f32, xd: f32, v_body: f32, v_wheel: f32) -> f32 {
+    if c.control == CONTROL_BALANCE {
+        return balance_demand(c, k_s, x, xd);
+    } else if c.control == CONTROL_SKYHOOK {
+        return skyhook_demand(c, v_body, xd);
+    } else if c.control == CONTROL_GROUNDHOOK {
+        return groundhook_demand(c, v_wheel, xd);
+    } else if c.control == CONTROL_HYBRID {
+        return c.hybrid_alpha * skyhook_demand(c, v_body, xd)
+            + (1.0 - c.hybrid_alpha) * groundhook_demand(c, v_wheel, xd);
+    } else if c.control == CONTROL_CONSTANT {
+        return c.f_const;
+    }
+    return 0.0;
 }
 
-// The balance law for a suspension spring of rate k_s (a corner of the full car).
-fn balance_demand_with(c: Coeffs, k_s: f32, x: f32, xd: f32) -> f32 {
+// Balance logic (eq. 18): b k_s |x| on the return stroke (x ẋ ≤ 0).
+fn balance_demand(c: Coeffs, k_s: f32, x: f32, xd: f32) -> f32 {
     return select(0.0, c.b * k_s * abs(x), x * xd <= 0.0);
+}
+
+// Karnopp's on–off skyhook: b c_sky |ẋ_body| (at least F_min) while ẋ_body ẋ > 0, else F_min.
+fn skyhook_demand(c: Coeffs, v_body: f32, xd: f32) -> f32 {
+    return select(c.f_min, max(c.b * c.c_sky * abs(v_body), c.f_min), v_body * xd > 0.0);
+}
+
+// The groundhook: b c_gnd |ẋ_wheel| (at least F_min) while −ẋ_wheel ẋ > 0, else F_min.
+fn groundhook_demand(c: Coeffs, v_wheel: f32, xd: f32) -> f32 {
+    return select(c.f_min, max(c.b * c.c_gnd * abs(v_wheel), c.f_min), -v_wheel * xd > 0.0);
 }

@@ -227,11 +227,11 @@ fn corner_road(c: Coeffs, corner: u32, k: u32, stage: f32, random: vec3<f32>) ->
 }
 
 // One corner's friction damper (the loop body of full_car_rhs in vehicle.rs).
-fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd: f32, f_n_delayed: f32) -> CornerDamper {
+fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd: f32, v_body: f32, v_wheel: f32, f_n_delayed: f32) -> CornerDamper {
     var out = CornerDamper(vec4<f32>(0.0), 0.0, 0.0, 0.0);
     if has_damper(c, corner) {
         out.f_f = friction_force(c, f_n_delayed, wsd);
-        let f_demand = balance_demand_with(c, spring, ws, wsd);
+        let f_demand = control_demand(c, spring, ws, wsd, v_body, v_wheel);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, h.w);
         let rates = hydraulic_rates(c, h.x, h.z, h.w);
         out.dh = vec4<f32>(h.y, spool_accel(c, z_cmd, h.x, h.y), rates.x, rates.y);
@@ -272,10 +272,10 @@ fn model_rhs(c: Coeffs, v: InstanceData, y: State, k: u32, stage: f32, inputs: I
     obs.tyre_force = v.tyre_k * obs.tyre_deflection;
     obs.contact_lost = select(vec4<f32>(0.0), vec4<f32>(1.0), v.static_load - obs.tyre_force <= vec4<f32>(0.0));
     obs.tyre_load_ratio = obs.tyre_force / v.static_load;
-    let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, f_n.x);
-    let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, f_n.y);
-    let d2 = corner_damper(c, v.spring.z, 2u, y.h2, obs.working_space.z, obs.working_rate.z, f_n.z);
-    let d3 = corner_damper(c, v.spring.w, 3u, y.h3, obs.working_space.w, obs.working_rate.w, f_n.w);
+    let d0 = corner_damper(c, v.spring.x, 0u, y.h0, obs.working_space.x, obs.working_rate.x, zda.x, zdb.x, f_n.x);
+    let d1 = corner_damper(c, v.spring.y, 1u, y.h1, obs.working_space.y, obs.working_rate.y, zda.y, zdb.y, f_n.y);
+    let d2 = corner_damper(c, v.spring.z, 2u, y.h2, obs.working_space.z, obs.working_rate.z, zda.z, zdb.z, f_n.z);
+    let d3 = corner_damper(c, v.spring.w, 3u, y.h3, obs.working_space.w, obs.working_rate.w, zda.w, zdb.w, f_n.w);
     obs.friction_force = vec4<f32>(d0.f_f, d1.f_f, d2.f_f, d3.f_f);
     obs.q1 = vec4<f32>(d0.q1, d1.q1, d2.q1, d3.q1);
     obs.demand_active = vec4<f32>(d0.demand_on, d1.demand_on, d2.demand_on, d3.demand_on);

@@ -13,9 +13,9 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     var f_f = 0.0;
     var q1 = 0.0;
     var f_demand = 0.0;
-    if c.control == CONTROL_BALANCE {
+    if c.control != CONTROL_PASSIVE {
         f_f = friction_force(c, f_n_delayed, xd);
-        f_demand = balance_demand(c, x, xd);
+        f_demand = control_demand(c, c.k_s, x, xd, y.car.y, y.car.w);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, y.hyd.w);
         let rates = hydraulic_rates(c, y.hyd.x, y.hyd.z, y.hyd.w);
         dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);

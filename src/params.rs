@@ -124,6 +124,16 @@ parameter_table! {
         "actual friction coefficient of the pads (eq. 3)";
     B "b" "b" ["–"] default 2.0 bounds [0.0, 20.0] Real FrictionDamper
         "balance-law gain b = 1/μ_assumed (eq. 18); μb = 1 cancels the spring on the return stroke";
+    SkyhookGain "skyhook_gain" "c_sky" ["N·s/m"] default 1500.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = skyhook or hybrid: normal-force demand b c_sky |ẋ_body| while the body moves away from the wheel (friction ≈ c_sky |ẋ_body| at μb = 1)";
+    GroundhookGain "groundhook_gain" "c_gnd" ["N·s/m"] default 1500.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = groundhook or hybrid: normal-force demand b c_gnd |ẋ_wheel| while the wheel moves towards the body";
+    HybridBlend "hybrid_blend" "α" ["–"] default 0.5 bounds [0.0, 1.0] Real FrictionDamper
+        "control = hybrid: demand α·skyhook + (1 − α)·groundhook";
+    MinimumNormalForce "minimum_normal_force" "F_min" ["N"] default 0.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = skyhook, groundhook or hybrid: the least normal-force demand (the law's off state)";
+    ConstantNormalForce "constant_normal_force" "F_c" ["N"] default 300.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = constant: the fixed normal-force demand of a friction damper without control";
     FrictionDelay "friction_delay" "T" ["s"] default 0.01 bounds [0.0, 0.2] Real FrictionDamper
         "frictional memory: pure delay of the friction force on the normal force (eq. 3)";
     FrictionVelocityScale "friction_velocity_scale" "v_ε" ["m/s"] default 0.0025 bounds [1.0e-5, 1.0] Real FrictionDamper

@@ -127,9 +127,13 @@ fn instances_that_differ_in_one_mode_are_each_computed() {
             }
         }
     }
-    // The pairs above: 4 models' control, road, supply, demand and tyre changes, and the full
-    // car's wheels and dampers.
-    assert_eq!(pairs, 4 * 7 + 4 + 4, "pairs");
+    // The pairs above: 4 models' control (every other law), road, supply, demand and tyre
+    // changes, and the full car's wheels and dampers.
+    assert_eq!(
+        pairs,
+        4 * (Control::ALL.len() - 1 + 3 + 1 + 1 + 1) + 4 + 4,
+        "pairs"
+    );
 }
 
 /// A value of `p` inside its bounds other than the default.
@@ -172,7 +176,7 @@ fn instances_that_differ_in_one_read_parameter_are_each_computed() {
                 if !frictionmap::model::reads(modes, spec.id) {
                     continue;
                 }
-                if *control == Control::Balance && *road != Road::Bump {
+                if control.has_friction_damper() && *road != Road::Bump {
                     // Each parameter once on the friction damper (the bump road), and the
                     // road parameters on every road.
                     if spec.group != frictionmap::params::Group::RoadInput {

@@ -260,7 +260,7 @@ fn bounds_flat_variables_and_a_useless_control_law_are_flagged_where_the_answer_
         summary["validation"]["candidates"][0]["objective"]
     );
     assert!(
-        err.contains("the balance law adds nothing measurable here"),
+        err.contains("the control law adds nothing measurable here"),
         "{err}"
     );
     assert!(summary["warnings"]

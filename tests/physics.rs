@@ -299,7 +299,7 @@ fn balance_law_cancels_the_spring_on_the_return_stroke() {
         let mut y = initial_state(&c);
         y[0] = x; // x₂ = 0, so x = x₁
         y[V1] = xd;
-        let f_n = balance_demand(&c, x, xd);
+        let f_n = balance_demand(&c, c.k_s, x, xd);
         assert!(f_n > 0.0);
         let (dy, _) = quarter_car_rhs(&c, &y, 0, 0.0, &[0.0; 3], f_n);
         let net = dy[V1] * c.m1;
@@ -311,7 +311,7 @@ fn balance_law_cancels_the_spring_on_the_return_stroke() {
     }
     assert!(checked > 300);
     // On the compression-extension stroke (x ẋ > 0) the law demands nothing.
-    assert_eq!(balance_demand(&c, 0.01, 0.1), 0.0);
+    assert_eq!(balance_demand(&c, c.k_s, 0.01, 0.1), 0.0);
 }
 
 #[test]

@@ -288,7 +288,7 @@ pub(super) fn appraisal_notes(
                 };
                 if no_gain && r.checked.evaluated.feasible() {
                     warnings.push(format!(
-                        "with the control off (b = 0) the answer's hardware does as well or better ({}): the balance law adds nothing measurable here",
+                        "with the control off (b = 0) the answer's hardware does as well or better ({}): the control law adds nothing measurable here",
                         fmt(&r.checked)
                     ));
                 } else if no_gain {
@@ -300,7 +300,7 @@ pub(super) fn appraisal_notes(
                         .map(|(k, _)| k.label())
                         .collect();
                     notes.push(format!(
-                        "with the control off (b = 0) the answer's hardware rides as well or better ({}) but fails {}: the balance law buys feasibility at a cost in the objective",
+                        "with the control off (b = 0) the answer's hardware rides as well or better ({}) but fails {}: the control law buys feasibility at a cost in the objective",
                         fmt(&r.checked),
                         broken.join(", ")
                     ));

@@ -327,17 +327,23 @@ pub fn appraise(
             checked: own_checked,
             applies: vec![true; problem.constraints.len()],
         });
-        let balance = problem
+        // Every law but `constant` scales its demand by b (friction.rs control_demand): b = 0
+        // leaves the hardware with the law's minimum force, the control switched off.
+        let law = problem
             .objective
             .instances(scenario, &[scenario.fixed])
             .first()
-            .is_some_and(|i| i.modes.control == crate::model::Control::Balance);
-        if balance {
+            .map(|i| i.modes.control)
+            .filter(|c| c.has_friction_damper() && *c != crate::model::Control::Constant);
+        if let Some(law) = law {
             let set = [(Param::B, 0.0)];
             let c = check(std::slice::from_ref(&u), &set, problem)?.remove(0);
             references.push(Reference {
                 name: "control_off",
-                what: "the answer's hardware with the balance law's gain b = 0".into(),
+                what: format!(
+                    "the answer's hardware with the {} law's gain b = 0",
+                    law.name()
+                ),
                 versus_answer: versus(&c),
                 point: point_of(&u, &set),
                 checked: c,

@@ -16,13 +16,31 @@ pub enum ModelKind {
     FullCar = 2,
 }
 
-/// `control` of the quarter car.
+/// `control`: whether the car has a friction damper, and which law sets its normal-force demand
+/// (docs/model.md §2.2). Every law's demand goes through the same valve, actuator and frictional
+/// memory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Control {
     /// No friction damper (F_f ≡ 0, hydraulics not simulated): the conventional car.
     Passive = 0,
-    /// Friction damper driven by the balance logic (eq. 18).
+    /// The paper's balance logic (eq. 18): b k_s |x| on the return stroke.
     Balance = 1,
+    /// Karnopp's on–off skyhook: b c_sky |ẋ_body| while the body moves away from the wheel's
+    /// side it is damped towards (ẋ_body ẋ > 0), else the minimum.
+    Skyhook = 2,
+    /// The groundhook: the same on the wheel's velocity (−ẋ_wheel ẋ > 0).
+    Groundhook = 3,
+    /// α·skyhook + (1 − α)·groundhook.
+    Hybrid = 4,
+    /// A fixed normal force: a friction damper without control.
+    Constant = 5,
+}
+
+impl Control {
+    /// Whether the car carries a friction damper (every law but `passive`).
+    pub fn has_friction_damper(self) -> bool {
+        self != Control::Passive
+    }
 }
 
 /// Road input of the quarter car (docs/model.md §4).
@@ -69,7 +87,7 @@ macro_rules! impl_names {
     };
 }
 impl_names!(ModelKind { QuarterCar = "quarter_car", HydraulicDrive = "hydraulic_drive", FullCar = "full_car" });
-impl_names!(Control { Passive = "passive", Balance = "balance" });
+impl_names!(Control { Passive = "passive", Balance = "balance", Skyhook = "skyhook", Groundhook = "groundhook", Hybrid = "hybrid", Constant = "constant" });
 impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "iso8608" });
 impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
@@ -312,7 +330,12 @@ coefficient_record! {
         bs_clear: "bump-stop clearance [m]",
         wheel_load: "static tyre load (M₁ + M₂)g [N]: the unilateral tyre's force stops at −wheel_load",
         mu: "friction coefficient",
-        b: "balance-law gain",
+        b: "control gain b = 1/μ_assumed of every law but constant",
+        c_sky: "skyhook gain [N·s/m]",
+        c_gnd: "groundhook gain [N·s/m]",
+        hybrid_alpha: "hybrid law's share of skyhook",
+        f_min: "the least normal-force demand of the skyhook, groundhook and hybrid laws [N]",
+        f_const: "the constant law's normal force [N]",
         delay_steps: "frictional memory T/dt [steps]",
         delay_frac: "frictional memory: fractional part of T/dt (GPU; exact in f32 where T/dt is not)",
         v_eps: "sgn smoothing velocity [m/s]",
@@ -526,6 +549,11 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         wheel_load: (m1 + p[Param::UnsprungMass]) * GRAVITY,
         mu: p[Param::Mu],
         b: p[Param::B],
+        c_sky: p[Param::SkyhookGain],
+        c_gnd: p[Param::GroundhookGain],
+        hybrid_alpha: p[Param::HybridBlend],
+        f_min: p[Param::MinimumNormalForce],
+        f_const: p[Param::ConstantNormalForce],
         delay_steps,
         delay_frac: delay_steps - delay_steps.floor(),
         v_eps: p[Param::FrictionVelocityScale],

@@ -4,6 +4,7 @@
 //! solved jointly: an outer root on P_s, an inner one on P_A.
 
 use super::coeffs::{Coeffs, Control, Demand, ModelKind};
+use super::friction::control_demand;
 use super::hydraulics::{
     max_supply_pressure, orifice_flow, relief_flow, valve_areas, valve_command,
 };
@@ -60,8 +61,10 @@ fn initial_command(c: &Coeffs, p_s: f64) -> f64 {
             c.spool_mean
         }
     } else {
-        // The car starts at rest, x = 0, so the balance demand is zero.
-        valve_command(c, 0.0, p_s)
+        // The car starts at rest (x = ẋ = 0): the law's demand at rest, zero for the balance
+        // logic, the minimum force for the skyhook and groundhook laws, the constant law's force.
+        let at_rest = control_demand(c, c.k_s, 0.0, 0.0, 0.0, 0.0);
+        valve_command(c, at_rest * c.inv_a_p, p_s)
     }
 }
 
@@ -90,7 +93,7 @@ pub fn hydraulic_equilibrium(c: &Coeffs) -> (f64, f64, f64) {
 pub fn initial_state(c: &Coeffs) -> State {
     let mut y = [0.0; N_STATES];
     let hydraulics_simulated =
-        c.model == ModelKind::HydraulicDrive as u32 || c.control == Control::Balance as u32;
+        c.model == ModelKind::HydraulicDrive as u32 || c.control != Control::Passive as u32;
     if hydraulics_simulated {
         let (z, p_a, p_s) = hydraulic_equilibrium(c);
         y[Z] = z;

@@ -36,22 +36,57 @@ pub fn friction_force(c: &Coeffs, f_n_delayed: f64, xd: f64) -> f64 {
     -c.mu * f_n_delayed * sgn_eps(c, xd)
 }
 
-/// Balance logic (eq. 18): demand b k_s |x| on the return stroke (x ẋ ≤ 0), nothing otherwise.
-/// With μb = 1 the friction force then cancels the spring force on the sprung mass.
-pub fn balance_demand(c: &Coeffs, x: f64, xd: f64) -> f64 {
+/// The friction damper's normal-force demand F_n,demand under its control law
+/// (docs/model.md §2.2), for a suspension of spring rate `k_s` with working space `x`, its rate
+/// `xd` = ẋ_body − ẋ_wheel, the body's velocity `v_body` above the damper and the wheel's
+/// `v_wheel`. Every law but `constant` scales by b = 1/μ_assumed, so that at μb = 1 the friction
+/// force is what the law asks for; b = 0 switches the control off (the minimum force remains).
+pub fn control_demand(c: &Coeffs, k_s: f64, x: f64, xd: f64, v_body: f64, v_wheel: f64) -> f64 {
     if c.control == Control::Balance as u32 {
-        balance_demand_with(c, c.k_s, x, xd)
+        balance_demand(c, k_s, x, xd)
+    } else if c.control == Control::Skyhook as u32 {
+        skyhook_demand(c, v_body, xd)
+    } else if c.control == Control::Groundhook as u32 {
+        groundhook_demand(c, v_wheel, xd)
+    } else if c.control == Control::Hybrid as u32 {
+        c.hybrid_alpha * skyhook_demand(c, v_body, xd)
+            + (1.0 - c.hybrid_alpha) * groundhook_demand(c, v_wheel, xd)
+    } else if c.control == Control::Constant as u32 {
+        c.f_const
     } else {
         0.0
     }
 }
 
-/// The balance law for a suspension spring of rate `k_s` (a corner of the full car).
-pub fn balance_demand_with(c: &Coeffs, k_s: f64, x: f64, xd: f64) -> f64 {
+/// Balance logic (eq. 18): b k_s |x| on the return stroke (x ẋ ≤ 0), nothing otherwise. With
+/// μb = 1 the friction force then cancels the spring force on the sprung mass.
+pub fn balance_demand(c: &Coeffs, k_s: f64, x: f64, xd: f64) -> f64 {
     if x * xd <= 0.0 {
         c.b * k_s * x.abs()
     } else {
         0.0
+    }
+}
+
+/// Karnopp's on–off skyhook: a damper to the sky pushes the body by −c_sky ẋ_body, which the
+/// suspension's friction (always −sgn(ẋ)) can give only while ẋ_body ẋ > 0: b c_sky |ẋ_body| then,
+/// at least F_min; F_min otherwise.
+pub fn skyhook_demand(c: &Coeffs, v_body: f64, xd: f64) -> f64 {
+    if v_body * xd > 0.0 {
+        (c.b * c.c_sky * v_body.abs()).max(c.f_min)
+    } else {
+        c.f_min
+    }
+}
+
+/// The groundhook: a damper to the ground pushes the wheel by −c_gnd ẋ_wheel; the friction on
+/// the wheel is +sgn(ẋ), so while −ẋ_wheel ẋ > 0: b c_gnd |ẋ_wheel|, at least F_min; F_min
+/// otherwise.
+pub fn groundhook_demand(c: &Coeffs, v_wheel: f64, xd: f64) -> f64 {
+    if -v_wheel * xd > 0.0 {
+        (c.b * c.c_gnd * v_wheel.abs()).max(c.f_min)
+    } else {
+        c.f_min
     }
 }
 
@@ -152,5 +187,59 @@ mod tests {
             sgn_eps(&c, f64::NAN).is_nan(),
             "NaN stays NaN (the divergence test sees it)"
         );
+    }
+
+    /// Each law's demand by hand at the defaults (b = 2, k_s = 12 kN/m, c_sky = c_gnd =
+    /// 1 500 N·s/m, α = 0.5, F_c = 300 N) and F_min = 50 N: on and off on each side of its
+    /// switching condition, the floor where the on-state demand is below it.
+    #[test]
+    fn each_law_demands_what_it_says() {
+        let mut p = ParamValues::default();
+        p[crate::params::Param::MinimumNormalForce] = 50.0;
+        let law =
+            |control: Control| build(Modes::quarter_car(control, Road::Sine), &p, 1e-4, (0, 10));
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        let demand = |control, x, xd, vb, vw| {
+            let c = law(control);
+            control_demand(&c, c.k_s, x, xd, vb, vw)
+        };
+        // Balance (eq. 18): b k_s |x| on the return stroke only.
+        assert!(close(
+            demand(Control::Balance, 0.01, -0.2, 0.0, 0.0),
+            2.0 * 12000.0 * 0.01
+        ));
+        assert_eq!(demand(Control::Balance, 0.01, 0.2, 0.0, 0.0), 0.0);
+        // Skyhook: on while ẋ_body ẋ > 0.
+        assert!(close(
+            demand(Control::Skyhook, 0.0, 0.1, 0.3, 0.2),
+            2.0 * 1500.0 * 0.3
+        ));
+        assert!(close(
+            demand(Control::Skyhook, 0.0, -0.1, -0.3, -0.2),
+            2.0 * 1500.0 * 0.3
+        ));
+        assert_eq!(demand(Control::Skyhook, 0.0, -0.1, 0.3, 0.4), 50.0);
+        assert_eq!(
+            demand(Control::Skyhook, 0.0, 0.1, 0.01, -0.09),
+            50.0,
+            "floor: 30 N < 50 N"
+        );
+        // Groundhook: on while −ẋ_wheel ẋ > 0 (the wheel moving towards the body).
+        assert!(close(
+            demand(Control::Groundhook, 0.0, 0.1, -0.1, -0.2),
+            2.0 * 1500.0 * 0.2
+        ));
+        assert_eq!(demand(Control::Groundhook, 0.0, 0.1, 0.3, 0.2), 50.0);
+        // Hybrid: the blend of the two.
+        let (sky, ground) = (2.0 * 1500.0 * 0.3, 50.0);
+        assert!(close(
+            demand(Control::Hybrid, 0.0, 0.1, 0.3, 0.2),
+            0.5 * sky + 0.5 * ground
+        ));
+        // Constant: whatever the motion; passive: nothing.
+        for (x, xd, vb, vw) in [(0.0, 0.0, 0.0, 0.0), (0.02, -0.3, 0.5, 0.8)] {
+            assert_eq!(demand(Control::Constant, x, xd, vb, vw), 300.0);
+            assert_eq!(demand(Control::Passive, x, xd, vb, vw), 0.0);
+        }
     }
 }

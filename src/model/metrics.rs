@@ -3,7 +3,7 @@
 //! per-corner rows are generated from [`CornerQuantity`] × [`CORNERS`], so a corner metric's
 //! name, unit and doc exist in one place.
 
-use super::coeffs::{Control, Demand, ModelKind, Modes, Road, CORNERS};
+use super::coeffs::{Demand, ModelKind, Modes, Road, CORNERS};
 use std::sync::LazyLock;
 
 /// A metric: an index into the metric table, in output column order.
@@ -122,7 +122,7 @@ impl CornerQuantity {
             ActuatorPressurePeak => ("actuator_pressure_peak", "Pa", "max P_A of the {corner} friction damper"),
             FrictionPowerMean => ("friction_power_mean", "W", "mean dissipation of the {corner} friction damper"),
             HydraulicPowerMean => ("hydraulic_power_mean", "W", "mean P_s Q₁ of the {corner} friction damper's valve"),
-            ControlActiveFraction => ("control_active_fraction", "–", "share of the window the {corner} balance law demands a force"),
+            ControlActiveFraction => ("control_active_fraction", "–", "share of the window the {corner} control law demands a force"),
         }
     }
 }
@@ -267,7 +267,7 @@ impl Metric {
     pub fn applies(self, modes: Modes) -> bool {
         match modes.model {
             ModelKind::QuarterCar => {
-                let hydraulic = modes.control == Control::Balance;
+                let hydraulic = modes.control.has_friction_damper();
                 match self {
                     Metric::BodyAccelRms
                     | Metric::BodyAccelPeak

@@ -8,7 +8,7 @@
 //!
 //! - [`coeffs`]: per-instance coefficients derived from the parameter table (and the f32 GPU twin).
 //! - [`hydraulics`]: valve, orifice law, actuator chamber, supply, static characteristic (eqs. 7–16).
-//! - [`friction`]: friction force with frictional memory and the balance control law (eqs. 3, 18).
+//! - [`friction`]: friction force with frictional memory and the control laws (eqs. 3, 18).
 //! - [`road`]: road and demand inputs, the counter-based white noise.
 //! - [`random_road`]: the random and ISO 8608 roads as functions of (seed, time) alone: exact
 //!   grid recursions, interpolated.

@@ -3,7 +3,7 @@
 //! record and its metrics. Twin of `shaders/quarter_car.wgsl`.
 
 use super::coeffs::{Coeffs, Control, Modes, Road, Tyre};
-use super::friction::{balance_demand, friction_force, normal_force};
+use super::friction::{control_demand, friction_force, normal_force};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{Metric, MetricValues, Status, N_METRICS};
 use super::modes::{hydraulic_modes, second_order_modes};
@@ -43,7 +43,8 @@ pub struct Observables {
     pub demand_active: bool,
     /// Pressure demand (hydraulic drive) or 0.
     pub p_demand: f64,
-    /// The balance logic's friction-force demand (eq. 18), N; 0 for the passive car.
+    /// The control law's normal-force demand (eq. 18 for the balance logic), N; 0 for the
+    /// passive car.
     pub friction_demand: f64,
 }
 
@@ -63,10 +64,11 @@ pub fn quarter_car_rhs(
     let mut f_f = 0.0;
     let mut q1 = 0.0;
     let mut f_demand = 0.0;
-    if c.control == Control::Balance as u32 {
+    if c.control != Control::Passive as u32 {
         f_f = friction_force(c, f_n_delayed, xd);
-        // Balance logic (eq. 18) through the inverse static characteristic (§2.2).
-        f_demand = balance_demand(c, x, xd);
+        // The control law's demand (eq. 18 for the balance logic) through the inverse static
+        // characteristic (§2.2).
+        f_demand = control_demand(c, c.k_s, x, xd, y[V1], y[V2]);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[PS]);
         let (dp_a, dp_s, q) = hydraulic_rates(c, y[Z], y[PA], y[PS]);
         dy[Z] = y[ZD];
@@ -98,7 +100,7 @@ pub fn quarter_car_rhs(
 
 /// The quarter car's trace signals (name, unit): the body and wheel motion, the road, the
 /// working space, the tyre's dynamic force k_t(x₂ − z₀) (as `tyre_force_rms` takes it) and its
-/// total load (which the unilateral tyre keeps ≥ 0), the friction force and the balance logic's
+/// total load (which the unilateral tyre keeps ≥ 0), the friction force and the control law's
 /// demand, the spool, the pressures and the valve flow.
 pub const QUARTER_CAR_TRACE: [(&str, &str); 16] = [
     ("body_displacement", "m"),
@@ -227,14 +229,14 @@ impl Model for QuarterCar {
         for (re, im) in second_order_modes(c.m2, c.c, k_suspension + c.k_t) {
             modes.push(Mode::new("wheel hop", re, im).into());
         }
-        let balance = c.control == Control::Balance as u32;
-        if balance {
+        let damper = c.control != Control::Passive as u32;
+        if damper {
             // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
             let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);
             let slope = c.mu * c.a_p * max_supply_pressure(c) / c.v_eps;
             modes.push(Mode::new("friction slope", -slope / m_rel, 0.0).into());
         }
-        if balance {
+        if damper {
             modes.extend(hydraulic_modes(c));
         }
         modes.extend(wk_modes().into_iter().map(ModeEntry::from));

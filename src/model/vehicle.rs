@@ -11,7 +11,7 @@
 //! right-hand side to [`super::full_car::rhs`] on random vehicles and states.
 
 use super::coeffs::{Coeffs, Modes, Road};
-use super::friction::{balance_demand_with, friction_force, normal_force};
+use super::friction::{control_demand, friction_force, normal_force};
 use super::full_car::{assemble, FullCarParams, Matrices};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{CornerQuantity, FullCarSlot, Metric, MetricValues, Status, N_METRICS};
@@ -344,7 +344,8 @@ pub fn full_car_rhs(
             let (ws, wsd) = (working_space[i], working_rate[i]);
             let h = HYD0 + 4 * i;
             let f_f = friction_force(c, f_n_delayed[i], wsd);
-            let f_demand = balance_demand_with(c, v[SPRING + i], ws, wsd);
+            let (v_body, v_wheel) = (body_corner(v, qd, i), contact_point(v, qd, i));
+            let f_demand = control_demand(c, v[SPRING + i], ws, wsd, v_body, v_wheel);
             let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[h + 3]);
             let (dp_a, dp_s, q1) = hydraulic_rates(c, y[h], y[h + 2], y[h + 3]);
             dy[h] = y[h + 1];
@@ -385,8 +386,8 @@ pub fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
     [0, 1, 2, 3].map(|i| normal_force(c, y[HYD0 + 4 * i + 2]))
 }
 
-/// Initial state: car at rest, every friction damper at the static hydraulic equilibrium of zero
-/// demand (docs/model.md §3).
+/// Initial state: car at rest, every friction damper at the static hydraulic equilibrium of its
+/// control law's demand at rest (docs/model.md §3).
 pub fn full_car_initial_state(c: &Coeffs) -> FullState {
     let mut y = [0.0; N_FULL_STATES];
     if c.friction_mask != 0 {

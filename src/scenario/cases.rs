@@ -165,12 +165,6 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
     for (k, v) in t {
         match k.as_str() {
             "name" => {}
-            "control" if model != ModelKind::QuarterCar => {
-                return Err(Error::input(format!(
-                    "`{}` applies to model = \"quarter_car\" only",
-                    at(k)
-                )))
-            }
             "road" if model == ModelKind::HydraulicDrive => {
                 return Err(Error::input(format!(
                     "`{}` does not apply to model = \"hydraulic_drive\"",
@@ -191,9 +185,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
                     at(k)
                 )))
             }
-            "control" => {
-                case.control = Some(as_choice(&at(k), v, Control::from_name, &Control::names())?)
-            }
+            "control" => case.control = Some(super::parse::control_for(model, &at(k), v)?),
             "road" => case.road = Some(as_choice(&at(k), v, Road::from_name, &Road::names())?),
             "supply" => {
                 case.supply = Some(as_choice(&at(k), v, Supply::from_name, &Supply::names())?)

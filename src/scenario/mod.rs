@@ -4,7 +4,7 @@
 //! ```toml
 //! [simulation]
 //! model = "quarter_car"      # or "hydraulic_drive"
-//! control = "balance"        # or "passive"   (quarter_car only)
+//! control = "balance"        # passive | balance | skyhook | groundhook | hybrid | constant
 //! road = "sine"              # sine | bump | random | iso8608   (quarter_car only)
 //! dt = "auto"                # or seconds
 //! duration = 8.0             # s

@@ -142,20 +142,8 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         }
         Ok(())
     };
-    if model == ModelKind::FullCar && sim.contains_key("control") {
-        return Err(Error::input(
-            "`simulation.control` does not apply to model = \"full_car\": list the friction-damper corners in \
-             `friction_dampers` (empty = the passive car)",
-        ));
-    }
     if let Some(v) = sim.get("control") {
-        car_only("simulation.control")?;
-        modes.control = as_choice(
-            "simulation.control",
-            v,
-            Control::from_name,
-            &Control::names(),
-        )?;
+        modes.control = control_for(model, "simulation.control", v)?;
     }
     if let Some(v) = sim.get("input_wheel") {
         full_car_only(model, "simulation.input_wheel")?;
@@ -303,4 +291,24 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
             .map_err(|e| e.context(format!("case \"{}\"", inst.case)))?;
     }
     Ok(scenario)
+}
+
+/// A `control` value for `model`: any law on the quarter car; on the seven-DOF car the law of
+/// its friction-damper corners (which corners is `friction_dampers`, so not `passive`); nothing
+/// on the hydraulic drive alone.
+pub(super) fn control_for(model: ModelKind, key: &str, v: &toml::Value) -> Result<Control, Error> {
+    if model == ModelKind::HydraulicDrive {
+        return Err(Error::input(format!(
+            "`{key}` does not apply to model = \"hydraulic_drive\": the drive follows its `demand`"
+        )));
+    }
+    let control = as_choice(key, v, Control::from_name, &Control::names())?;
+    if model == ModelKind::FullCar && !control.has_friction_damper() {
+        return Err(Error::input(format!(
+            "`{key}` = \"passive\" does not apply to model = \"full_car\": list the friction-damper corners in \
+             `friction_dampers` (empty = the passive car); `control` is their law ({})",
+            Control::ALL[1..].iter().map(|c| c.name()).collect::<Vec<_>>().join(" | ")
+        )));
+    }
+    Ok(control)
 }

@@ -1,0 +1,246 @@
+//! The control laws of the friction damper (docs/model.md §2.2) against the limits that must
+//! hold whatever the dynamics, on every backend and on both cars: a skyhook with no gain is the
+//! constant law at the minimum force, a hybrid with α = 1 the skyhook and with α = 0 the
+//! groundhook, the constant law at zero force the balance law at b = 0 (both ask for nothing),
+//! and without a supply, where nothing can press the pads, the car without friction. Each pair
+//! asks the drive for the same force at every instant, so the pairs are bit-identical; the laws
+//! themselves are checked not to give one car.
+
+mod common;
+
+use common::{backends, spec};
+use frictionmap::engine::batch::{build_batch, prepare, InstanceResult, InstanceSpec};
+use frictionmap::model::coeffs::{Supply, DEFAULT_INPUT_WHEEL};
+use frictionmap::model::metrics::Metric;
+use frictionmap::model::{Control, Modes, Road};
+use frictionmap::params::Param;
+
+fn modes(control: Control, full_car: bool) -> Modes {
+    if full_car {
+        Modes {
+            control,
+            ..Modes::full_car(Road::Sine, DEFAULT_INPUT_WHEEL, 0b1111)
+        }
+    } else {
+        Modes::quarter_car(control, Road::Sine)
+    }
+}
+
+/// Near the body resonance with little viscous damping, where the laws differ most.
+fn law(control: Control, full_car: bool, overrides: &[(Param, f64)]) -> InstanceSpec {
+    let mut all = vec![(Param::RoadFrequency, 1.5), (Param::DampingRatio, 0.05)];
+    all.extend_from_slice(overrides);
+    spec(modes(control, full_car), &all)
+}
+
+fn same(a: &InstanceResult, b: &InstanceResult, what: &str) {
+    assert_eq!(a.status, b.status, "{what}");
+    for m in Metric::ALL {
+        let (x, y) = (a.metrics[m.index()], b.metrics[m.index()]);
+        assert_eq!(
+            x.map(f64::to_bits),
+            y.map(f64::to_bits),
+            "{what}: {} {x:?} against {y:?}",
+            m.name()
+        );
+    }
+}
+
+/// The largest relative difference over the metrics both have.
+fn difference(a: &InstanceResult, b: &InstanceResult) -> f64 {
+    Metric::ALL
+        .iter()
+        .filter_map(|m| Some((a.metrics[m.index()]?, b.metrics[m.index()]?)))
+        .map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(1e-12))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_laws_meet_their_limits_on_every_backend() {
+    let timing = common::timing(4.0, 2.0);
+    for backend in backends() {
+        for full_car in [false, true] {
+            let f = |c, o: &[(Param, f64)]| law(c, full_car, o);
+            let instances = vec![
+                f(
+                    Control::Skyhook,
+                    &[
+                        (Param::SkyhookGain, 0.0),
+                        (Param::MinimumNormalForce, 150.0),
+                    ],
+                ),
+                f(Control::Constant, &[(Param::ConstantNormalForce, 150.0)]),
+                f(Control::Hybrid, &[(Param::HybridBlend, 1.0)]),
+                f(Control::Skyhook, &[]),
+                f(Control::Hybrid, &[(Param::HybridBlend, 0.0)]),
+                f(Control::Groundhook, &[]),
+                f(Control::Constant, &[(Param::ConstantNormalForce, 0.0)]),
+                f(Control::Balance, &[(Param::B, 0.0)]),
+                f(Control::Balance, &[]),
+                f(Control::Hybrid, &[]),
+            ];
+            let batch = prepare(&instances, &timing).unwrap();
+            let r = backend.run(&batch);
+            let car = if full_car { "full car" } else { "quarter car" };
+            let at = |what: &str| format!("{} {car}: {what}", backend.name());
+            same(
+                &r[0],
+                &r[1],
+                &at("skyhook with c_sky = 0 against constant at F_min"),
+            );
+            same(&r[2], &r[3], &at("hybrid with α = 1 against skyhook"));
+            same(&r[4], &r[5], &at("hybrid with α = 0 against groundhook"));
+            same(
+                &r[6],
+                &r[7],
+                &at("constant at 0 N against balance at b = 0"),
+            );
+            // The laws are five cars, not one: skyhook, groundhook, balance, hybrid, constant.
+            let distinct = [3, 5, 8, 9, 1];
+            for (i, &a) in distinct.iter().enumerate() {
+                for &b in &distinct[i + 1..] {
+                    let d = difference(&r[a], &r[b]);
+                    assert!(
+                        d > 1e-3,
+                        "{}: instances {a} and {b} differ by {d:e} only",
+                        at("")
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The valve's leakage leaves a residual pressure at zero demand (P_t + (P_s − P_t)·sat_lo,
+/// tests/physics.rs zero_demand_gives_the_residual_pressure), so a friction damper asked for no
+/// force still rubs with μA_p P_res. Without a pump (Q_p = 0, the physical supply: no flow
+/// through the relief valve) P_s = P_A = 0 from the start, nothing presses the pads, and the car
+/// moves as the passive car does, bit for bit at the same step.
+#[test]
+fn the_constant_law_at_zero_force_without_a_supply_is_the_car_without_friction() {
+    let timing = common::timing(4.0, 2.0);
+    for backend in backends() {
+        let no_pump = |control| {
+            let mut s = law(
+                control,
+                false,
+                &[(Param::ConstantNormalForce, 0.0), (Param::PumpFlow, 0.0)],
+            );
+            s.modes.supply = Supply::Physical;
+            s
+        };
+        let instances = vec![no_pump(Control::Constant), no_pump(Control::Passive)];
+        let dt = prepare(&instances[..1], &timing).unwrap().dt;
+        let r = backend.run(&build_batch(&instances, &timing, dt).unwrap());
+        let mut compared = 0;
+        for m in Metric::ALL {
+            if let Some(passive) = r[1].metrics[m.index()] {
+                let friction =
+                    r[0].metrics[m.index()].expect("the friction car has every passive metric");
+                assert_eq!(
+                    friction.to_bits(),
+                    passive.to_bits(),
+                    "{}: {} {friction} against the passive car's {passive}",
+                    backend.name(),
+                    m.name()
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared >= 10, "{compared} metrics compared");
+        for m in [Metric::FrictionPowerMean, Metric::ActuatorPressurePeak] {
+            let v = r[0].metrics[m.index()];
+            assert_eq!(
+                v,
+                Some(0.0),
+                "{}: {} {v:?}: nothing presses the pads",
+                backend.name(),
+                m.name()
+            );
+        }
+    }
+}
+
+/// GPU (f32) against the CPU reference (f64) for every law over the shipped design problems'
+/// box (valve, volume, cracking pressure, gains, μ, the minimum force) on the ISO class C road
+/// at 20 m/s: within the 0.5 % of tests/gpu.rs's RELATIVE_TOLERANCE (f32 over ~10⁴ RK4 steps).
+/// Measured: worst 3.2e-4 here (40 designs a law, hybrid's working_space_peak), 5.4e-4 over 150
+/// designs a law (skyhook's body_accel_peak).
+#[test]
+fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
+    let Some(ctx) = common::gpu() else { return };
+    let mut rng = frictionmap::explore::design::SplitMix64::new(31);
+    let mut u = |lo: f64, hi: f64, log: bool| {
+        let x = rng.next_f64();
+        if log {
+            (lo.ln() + x * (hi / lo).ln()).exp()
+        } else {
+            lo + x * (hi - lo)
+        }
+    };
+    let laws = [
+        Control::Balance,
+        Control::Skyhook,
+        Control::Groundhook,
+        Control::Hybrid,
+        Control::Constant,
+    ];
+    let mut instances = Vec::new();
+    for _ in 0..40 {
+        let design = [
+            (Param::Underlap, u(5e-6, 5e-4, true)),
+            (Param::KLs, u(0.5, 2.5, false)),
+            (Param::BoreDiameter, u(0.003, 0.08, true)),
+            (Param::ActuatorVolume, u(2e-5, 1e-3, true)),
+            (Param::CrackingPressure, u(2e6, 1.2e7, true)),
+            (Param::B, u(0.0, 5.0, false)),
+            (Param::Mu, u(0.05, 1.0, false)),
+            (Param::SkyhookGain, u(100.0, 2e4, true)),
+            (Param::GroundhookGain, u(100.0, 2e4, true)),
+            (Param::HybridBlend, u(0.0, 1.0, false)),
+            (Param::MinimumNormalForce, u(0.0, 500.0, false)),
+            (Param::ConstantNormalForce, u(0.0, 3000.0, false)),
+            (Param::RoadSeed, u(1.0, 1000.0, false).round()),
+            (Param::RoadClass, 3.0),
+            (Param::VehicleSpeed, 20.0),
+            (Param::DampingRatio, 0.0),
+        ];
+        for law in laws {
+            let mut s = spec(Modes::quarter_car(law, Road::Iso8608), &design);
+            s.modes.supply = Supply::Physical;
+            instances.push(s);
+        }
+    }
+    let batch = prepare(&instances, &common::timing(3.0, 1.0)).unwrap();
+    let cpu = common::Which::Cpu.run(&batch);
+    let gpu = common::Which::Gpu(ctx).run(&batch);
+    let metrics = [
+        Metric::BodyAccelRms,
+        Metric::BodyAccelWkRms,
+        Metric::BodyAccelPeak,
+        Metric::WorkingSpacePeak,
+        Metric::TyreLoadRatio,
+        Metric::ActuatorPressureMean,
+        Metric::HydraulicPowerMean,
+    ];
+    let mut worst = (0.0, String::new());
+    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        assert_eq!(c.status, g.status, "instance {i}");
+        for m in metrics {
+            let (x, y) = (common::metric(c, m), common::metric(g, m));
+            let d = (x - y).abs() / x.abs().max(1e-9);
+            if d > worst.0 {
+                worst = (
+                    d,
+                    format!(
+                        "{:?} {} cpu {x} gpu {y}",
+                        instances[i].modes.control,
+                        m.name()
+                    ),
+                );
+            }
+        }
+    }
+    eprintln!("worst {:.2e}: {}", worst.0, worst.1);
+    assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
+}
