@@ -167,10 +167,9 @@ fn random_instance(
         // a bump at dt = 2e-6 s, control_active_fraction 0.10 against 0.52 on a stuck damper
         // whose on–off test reads the sign of a relative velocity below f32's noise); their
         // parity is held over the design problems' box (tests/control_laws.rs).
-        control: if full_car {
-            Control::Balance
-        } else {
-            Control::ALL[pick(rng, 2)]
+        control: match Control::ALL[pick(rng, 2)] {
+            _ if full_car => Control::Balance,
+            law => law,
         },
         road: Road::ALL[pick(rng, 4)],
         supply: Supply::ALL[pick(rng, 2)],

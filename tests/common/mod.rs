@@ -134,8 +134,16 @@ pub fn passive_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
 pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> ParamValues {
     let mut p = ParamValues::default();
     for s in frictionmap::params::PARAMS {
-        if !BUMP_STOPS.contains(&s.id) {
+        if !BUMP_STOPS.contains(&s.id) && !LAW_GAINS.contains(&s.id) {
             p[s.id] = random_value(rng, s);
+        }
+    }
+    // The skyhook, groundhook, hybrid and constant laws' parameters, also from a stream of
+    // their own, for the same reason (they came after the tolerances were measured).
+    let mut laws = frictionmap::explore::design::SplitMix64::new(p[Param::B].to_bits());
+    for s in frictionmap::params::PARAMS {
+        if LAW_GAINS.contains(&s.id) {
+            p[s.id] = random_value(&mut laws, s);
         }
     }
     // The bump stops from a stream of their own, so that the other draws are those the
@@ -153,6 +161,15 @@ pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> Para
     }
     p
 }
+
+/// The control laws' parameters, drawn apart by [`random_params`].
+pub const LAW_GAINS: [Param; 5] = [
+    Param::SkyhookGain,
+    Param::GroundhookGain,
+    Param::HybridBlend,
+    Param::MinimumNormalForce,
+    Param::ConstantNormalForce,
+];
 
 /// The bump-stop parameters, drawn apart by [`random_params`].
 pub const BUMP_STOPS: [Param; 2] = [Param::BumpStopStiffness, Param::BumpStopClearance];
