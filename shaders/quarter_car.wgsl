@@ -13,7 +13,7 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     var f_f = 0.0;
     var q1 = 0.0;
     var f_demand = 0.0;
-    if c.control != CONTROL_PASSIVE {
+    if has_friction_damper_law(c.control) {
         f_f = friction_force(c, f_n_delayed, xd);
         f_demand = control_demand(c, c.k_s, x, xd, y.car.y, y.car.w);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, y.hyd.w);
@@ -21,13 +21,28 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
         dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);
         q1 = rates.z;
     }
-    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x);
+    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y.car.y, xd);
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension + tyre_force(c, y.car.z - road.x)) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
     dy.wk = wk_rates(y.wk, a1);
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);
     return RhsOut(dy, obs);
+}
+
+// reference_damper_force of quarter_car.rs: the semi-active viscous reference under the
+// skyhook law, or the ideal active sky damper; 0 for every other law.
+fn reference_damper_force(c: Coeffs, v_body: f32, xd: f32) -> f32 {
+    if c.control == CONTROL_SEMI_ACTIVE_VISCOUS {
+        if v_body * xd > 0.0 {
+            let force = clamp(c.c_sky * abs(v_body), c.c_min * abs(xd), c.c_max * abs(xd));
+            return -sign(xd) * force;
+        }
+        return -c.c_min * xd;
+    } else if c.control == CONTROL_SKY_DAMPER {
+        return -c.c_sky * v_body;
+    }
+    return 0.0;
 }
 
 // bump_stop_force of quarter_car.rs: k_bs times the travel beyond the clearance either way.

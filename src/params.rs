@@ -134,6 +134,10 @@ parameter_table! {
         "control = skyhook, groundhook or hybrid: the least normal-force demand (the law's off state)";
     ConstantNormalForce "constant_normal_force" "F_c" ["N"] default 300.0 bounds [0.0, 1.0e5] Real FrictionDamper
         "control = constant: the fixed normal-force demand of a friction damper without control";
+    SemiActiveMinDamping "semi_active_c_min" "c_min" ["N·s/m"] default 300.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = semi_active_viscous: the least damping of the ideal semi-active damper (its skyhook law's off state)";
+    SemiActiveMaxDamping "semi_active_c_max" "c_max" ["N·s/m"] default 4000.0 bounds [0.0, 1.0e5] Real FrictionDamper
+        "control = semi_active_viscous: the largest damping of the ideal semi-active damper";
     FrictionDelay "friction_delay" "T" ["s"] default 0.01 bounds [0.0, 0.2] Real FrictionDamper
         "frictional memory: pure delay of the friction force on the normal force (eq. 3)";
     FrictionVelocityScale "friction_velocity_scale" "v_ε" ["m/s"] default 0.0025 bounds [1.0e-5, 1.0] Real FrictionDamper

@@ -164,7 +164,7 @@ fn the_constant_law_at_zero_force_without_a_supply_is_the_car_without_friction()
 /// GPU (f32) against the CPU reference (f64) for every law over the shipped design problems'
 /// box (valve, volume, cracking pressure, gains, μ, the minimum force) on the ISO class C road
 /// at 20 m/s: within the 0.5 % of tests/gpu.rs's RELATIVE_TOLERANCE (f32 over ~10⁴ RK4 steps).
-/// Measured: worst 3.2e-4 here (40 designs a law, hybrid's working_space_peak), 5.4e-4 over 150
+/// Measured: worst 1.4e-4 here (40 designs a law, groundhook's working_space_peak), 5.4e-4 over 150
 /// designs a law (skyhook's body_accel_peak).
 #[test]
 fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
@@ -184,6 +184,8 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
         Control::Groundhook,
         Control::Hybrid,
         Control::Constant,
+        Control::SemiActiveViscous,
+        Control::SkyDamper,
     ];
     let mut instances = Vec::new();
     for _ in 0..40 {
@@ -200,6 +202,8 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
             (Param::HybridBlend, u(0.0, 1.0, false)),
             (Param::MinimumNormalForce, u(0.0, 500.0, false)),
             (Param::ConstantNormalForce, u(0.0, 3000.0, false)),
+            (Param::SemiActiveMinDamping, u(0.0, 1000.0, false)),
+            (Param::SemiActiveMaxDamping, u(1000.0, 1e4, true)),
             (Param::RoadSeed, u(1.0, 1000.0, false).round()),
             (Param::RoadClass, 3.0),
             (Param::VehicleSpeed, 20.0),
@@ -227,7 +231,12 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
     for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
         assert_eq!(c.status, g.status, "instance {i}");
         for m in metrics {
-            let (x, y) = (common::metric(c, m), common::metric(g, m));
+            // The viscous references have no hydraulics: those metrics are empty on both.
+            let (x, y) = match (c.metrics[m.index()], g.metrics[m.index()]) {
+                (Some(x), Some(y)) => (x, y),
+                (None, None) => continue,
+                other => panic!("instance {i} {}: {other:?}", m.name()),
+            };
             let d = (x - y).abs() / x.abs().max(1e-9);
             if d > worst.0 {
                 worst = (
@@ -243,4 +252,150 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
     }
     eprintln!("worst {:.2e}: {}", worst.0, worst.1);
     assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
+}
+
+/// |X₁/Z₀(jω)| of the quarter car with an ideal sky damper between body and wheel (a force
+/// −c_sky ẋ₁ on the body and +c_sky ẋ₁ on the wheel) beside its spring and damper:
+/// X₁/Z₀ = k_t A / ((M₂s² + A + k_t)(M₁s² + A + c_sky s) − A(A + c_sky s)), A = cs + k_s.
+fn sky_damper_transfer(p: &frictionmap::params::ParamValues, f: f64) -> f64 {
+    let (m1, m2, ks, kt, c_sky) = (
+        p[Param::SprungMass],
+        p[Param::UnsprungMass],
+        p[Param::SpringRate],
+        p[Param::TyreStiffness],
+        p[Param::SkyhookGain],
+    );
+    let c = 2.0 * p[Param::DampingRatio] * (ks / m1).sqrt() * m1;
+    let w = 2.0 * std::f64::consts::PI * f;
+    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let a = (ks, c * w);
+    let body = (ks - m1 * w * w, c * w + c_sky * w);
+    let wheel = (ks + kt - m2 * w * w, c * w);
+    let coupling = (ks, c * w + c_sky * w);
+    let (x, y) = (mul(wheel, body), mul(a, coupling));
+    let den = (x.0 - y.0, x.1 - y.1);
+    let num = (a.0 * kt, a.1 * kt);
+    ((num.0 * num.0 + num.1 * num.1) / (den.0 * den.0 + den.1 * den.1)).sqrt()
+}
+
+/// The sky damper is linear: its transmissibility is the transfer function above, on every
+/// backend, at the body resonance, between the modes and past the wheel hop, to the 0.2 % the
+/// passive car's transfer-function test holds (tests/gpu.rs physics_holds_on_every_backend).
+/// With c_sky = 0 the formula is the passive car's (common::passive_transfer), checked too.
+#[test]
+fn the_sky_damper_equals_its_transfer_function_on_every_backend() {
+    let p0 = common::params(&[(Param::SkyhookGain, 0.0)]);
+    for f in [0.8, 3.0, 12.0] {
+        let (a, b) = (
+            sky_damper_transfer(&p0, f),
+            common::passive_transfer(&p0, f),
+        );
+        assert!((a - b).abs() <= 1e-12 * b, "{f} Hz: {a} against {b}");
+    }
+    for backend in backends() {
+        for c_sky in [800.0, 3000.0] {
+            let freqs = [0.8, 1.2, 3.0, 12.0];
+            let instances: Vec<InstanceSpec> = freqs
+                .iter()
+                .map(|&f| {
+                    spec(
+                        Modes::quarter_car(Control::SkyDamper, Road::Sine),
+                        &[
+                            (Param::RoadFrequency, f),
+                            (Param::SkyhookGain, c_sky),
+                            (Param::DampingRatio, 0.1),
+                        ],
+                    )
+                })
+                .collect();
+            let r = backend.run(&prepare(&instances, &common::timing(8.0, 4.0)).unwrap());
+            for (f, (r, s)) in freqs.iter().zip(r.iter().zip(&instances)) {
+                let expected = sky_damper_transfer(&s.params, *f);
+                let got = common::metric(r, Metric::Transmissibility);
+                assert!(
+                    (got - expected).abs() / expected < 0.002,
+                    "{}: c_sky {c_sky}, {f} Hz: {got} against {expected}",
+                    backend.name()
+                );
+            }
+        }
+    }
+}
+
+/// The semi-active viscous reference between equal limits is a plain damper of that rate, and
+/// with no sky gain it is a plain damper at its least rate: the passive car with c = c_min, at
+/// the same step, to rounding (the force is summed in another order).
+#[test]
+fn the_semi_active_reference_at_its_limits_is_the_passive_car() {
+    let timing = common::timing(6.0, 3.0);
+    let p = common::params(&[]);
+    // The passive car's c = 2ξω₁M₁ at ξ = 0.25, as coeffs.rs forms it.
+    let m1 = p[Param::SprungMass];
+    let c_p = 2.0 * 0.25 * (p[Param::SpringRate] / m1).sqrt() * m1;
+    for backend in backends() {
+        for (c_min, c_max, c_sky) in [(c_p, c_p, 1500.0), (c_p, 4.0 * c_p, 0.0)] {
+            for (road, f) in [(Road::Sine, 1.3), (Road::Random, 1.0)] {
+                let semi = spec(
+                    Modes::quarter_car(Control::SemiActiveViscous, road),
+                    &[
+                        (Param::DampingRatio, 0.0),
+                        (Param::SemiActiveMinDamping, c_min),
+                        (Param::SemiActiveMaxDamping, c_max),
+                        (Param::SkyhookGain, c_sky),
+                        (Param::RoadFrequency, f),
+                    ],
+                );
+                let passive = spec(
+                    Modes::quarter_car(Control::Passive, road),
+                    &[(Param::DampingRatio, 0.25), (Param::RoadFrequency, f)],
+                );
+                let dt = prepare(std::slice::from_ref(&semi), &timing).unwrap().dt;
+                let r = backend.run(&build_batch(&[semi, passive], &timing, dt).unwrap());
+                // f64 rounding on the reference; on the GPU f32 over 6·10⁴ steps (1e-5).
+                let tolerance = if backend.name() == "cpu" { 1e-9 } else { 1e-5 };
+                for m in [
+                    Metric::BodyAccelRms,
+                    Metric::WorkingSpaceRms,
+                    Metric::TyreForceRms,
+                    Metric::BodyAccelWkRms,
+                ] {
+                    let (a, b) = (common::metric(&r[0], m), common::metric(&r[1], m));
+                    assert!(
+                        (a - b).abs() <= tolerance * b.abs(),
+                        "{} {road:?} c_min {c_min} c_max {c_max} c_sky {c_sky}: {} {a} against {b}",
+                        backend.name(),
+                        m.name()
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// What the reference is for: under the skyhook law the semi-active damper rides better at the
+/// body resonance than the passive damper of its least rate (both without other damping), by a
+/// fifth at least (measured: printed).
+#[test]
+fn the_semi_active_skyhook_reference_rides_better_than_its_passive_floor_at_the_body_resonance() {
+    let timing = common::timing(8.0, 4.0);
+    let semi = spec(
+        Modes::quarter_car(Control::SemiActiveViscous, Road::Sine),
+        &[(Param::DampingRatio, 0.0), (Param::RoadFrequency, 1.3)],
+    );
+    let c_min = semi.params[Param::SemiActiveMinDamping];
+    let m1 = semi.params[Param::SprungMass];
+    let xi = c_min / (2.0 * (semi.params[Param::SpringRate] / m1).sqrt() * m1);
+    let floor = spec(
+        Modes::quarter_car(Control::Passive, Road::Sine),
+        &[(Param::DampingRatio, xi), (Param::RoadFrequency, 1.3)],
+    );
+    let r = common::run_cpu(&[semi, floor], &timing);
+    let (t_semi, t_floor) = (
+        common::metric(&r[0], Metric::Transmissibility),
+        common::metric(&r[1], Metric::Transmissibility),
+    );
+    eprintln!(
+        "transmissibility at 1.3 Hz: semi-active skyhook {t_semi}, passive at c_min {t_floor}"
+    );
+    assert!(t_semi < 0.8 * t_floor, "{t_semi} against {t_floor}");
 }

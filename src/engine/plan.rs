@@ -101,7 +101,7 @@ pub struct Cost {
 /// seven-DOF car 38 states, four corners and four rings (about 6).
 pub fn relative_step_cost(modes: crate::model::Modes) -> f64 {
     match modes.model {
-        ModelKind::QuarterCar if modes.control == crate::model::Control::Passive => 0.5,
+        ModelKind::QuarterCar if !modes.control.has_friction_damper() => 0.5,
         ModelKind::QuarterCar => 1.0,
         ModelKind::HydraulicDrive => 1.0,
         ModelKind::FullCar => 6.0,

@@ -34,12 +34,34 @@ pub enum Control {
     Hybrid = 4,
     /// A fixed normal force: a friction damper without control.
     Constant = 5,
+    /// No friction damper: the reference car with an ideal semi-active viscous damper under
+    /// the skyhook law, c between c_min and c_max and dissipative only (docs/model.md §2.2b).
+    SemiActiveViscous = 6,
+    /// No friction damper: the ideal active skyhook, a force −c_sky ẋ_body between body and
+    /// wheel (linear: the sky-damper transfer function of docs/model.md §2.2b).
+    SkyDamper = 7,
 }
 
 impl Control {
-    /// Whether the car carries a friction damper (every law but `passive`).
+    /// Whether the car carries a friction damper with its hydraulic drive (the laws of
+    /// [`super::friction::control_demand`]), as opposed to the passive car and the viscous
+    /// references.
     pub fn has_friction_damper(self) -> bool {
-        self != Control::Passive
+        match self {
+            Control::Balance
+            | Control::Skyhook
+            | Control::Groundhook
+            | Control::Hybrid
+            | Control::Constant => true,
+            Control::Passive | Control::SemiActiveViscous | Control::SkyDamper => false,
+        }
+    }
+
+    /// The same for a coefficient record's `control` word.
+    pub fn word_has_friction_damper(control: u32) -> bool {
+        Control::ALL
+            .get(control as usize)
+            .is_some_and(|c| c.has_friction_damper())
     }
 }
 
@@ -87,7 +109,7 @@ macro_rules! impl_names {
     };
 }
 impl_names!(ModelKind { QuarterCar = "quarter_car", HydraulicDrive = "hydraulic_drive", FullCar = "full_car" });
-impl_names!(Control { Passive = "passive", Balance = "balance", Skyhook = "skyhook", Groundhook = "groundhook", Hybrid = "hybrid", Constant = "constant" });
+impl_names!(Control { Passive = "passive", Balance = "balance", Skyhook = "skyhook", Groundhook = "groundhook", Hybrid = "hybrid", Constant = "constant", SemiActiveViscous = "semi_active_viscous", SkyDamper = "sky_damper" });
 impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "iso8608" });
 impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
@@ -119,6 +141,16 @@ pub fn wgsl_mode_constants() -> String {
         Demand => "DEMAND",
         Tyre => "TYRE"
     );
+    // Control::has_friction_damper, so that the shaders never compare laws by their order.
+    let laws: Vec<String> = Control::ALL
+        .iter()
+        .filter(|c| c.has_friction_damper())
+        .map(|c| format!("control == CONTROL_{}", c.name().to_uppercase()))
+        .collect();
+    s.push_str(&format!(
+        "fn has_friction_damper_law(control: u32) -> bool {{\n    return {};\n}}\n",
+        laws.join(" || ")
+    ));
     s
 }
 
@@ -336,6 +368,8 @@ coefficient_record! {
         hybrid_alpha: "hybrid law's share of skyhook",
         f_min: "the least normal-force demand of the skyhook, groundhook and hybrid laws [N]",
         f_const: "the constant law's normal force [N]",
+        c_min: "semi-active viscous reference: least damping [N·s/m]",
+        c_max: "semi-active viscous reference: largest damping [N·s/m]",
         delay_steps: "frictional memory T/dt [steps]",
         delay_frac: "frictional memory: fractional part of T/dt (GPU; exact in f32 where T/dt is not)",
         v_eps: "sgn smoothing velocity [m/s]",
@@ -554,6 +588,8 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         hybrid_alpha: p[Param::HybridBlend],
         f_min: p[Param::MinimumNormalForce],
         f_const: p[Param::ConstantNormalForce],
+        c_min: p[Param::SemiActiveMinDamping],
+        c_max: p[Param::SemiActiveMaxDamping],
         delay_steps,
         delay_frac: delay_steps - delay_steps.floor(),
         v_eps: p[Param::FrictionVelocityScale],

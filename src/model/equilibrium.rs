@@ -93,7 +93,7 @@ pub fn hydraulic_equilibrium(c: &Coeffs) -> (f64, f64, f64) {
 pub fn initial_state(c: &Coeffs) -> State {
     let mut y = [0.0; N_STATES];
     let hydraulics_simulated =
-        c.model == ModelKind::HydraulicDrive as u32 || c.control != Control::Passive as u32;
+        c.model == ModelKind::HydraulicDrive as u32 || Control::word_has_friction_damper(c.control);
     if hydraulics_simulated {
         let (z, p_a, p_s) = hydraulic_equilibrium(c);
         y[Z] = z;

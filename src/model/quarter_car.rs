@@ -64,7 +64,7 @@ pub fn quarter_car_rhs(
     let mut f_f = 0.0;
     let mut q1 = 0.0;
     let mut f_demand = 0.0;
-    if c.control != Control::Passive as u32 {
+    if Control::word_has_friction_damper(c.control) {
         f_f = friction_force(c, f_n_delayed, xd);
         // The control law's demand (eq. 18 for the balance logic) through the inverse static
         // characteristic (§2.2).
@@ -77,7 +77,8 @@ pub fn quarter_car_rhs(
         dy[PS] = dp_s;
         q1 = q;
     }
-    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x);
+    let suspension =
+        f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y[V1], xd);
     let a1 = suspension * c.inv_m1;
     let a2 = (-suspension + tyre_force(c, y[X2] - road.z0)) * c.inv_m2;
     dy[X1] = y[V1];
@@ -120,6 +121,28 @@ pub const QUARTER_CAR_TRACE: [(&str, &str); 16] = [
     ("supply_pressure", "Pa"),
     ("valve_flow", "m³/s"),
 ];
+
+/// The viscous references' force on the body (docs/model.md §2.2b), 0 for every other law:
+/// the ideal semi-active damper under the skyhook law, −c ẋ with c = c_sky v_b/ẋ clamped to
+/// [c_min, c_max] while v_b ẋ > 0 and c_min otherwise (written without the division), or the
+/// ideal active sky damper −c_sky v_b between body and wheel.
+pub fn reference_damper_force(c: &Coeffs, v_body: f64, xd: f64) -> f64 {
+    if c.control == Control::SemiActiveViscous as u32 {
+        if v_body * xd > 0.0 {
+            // WGSL's clamp, min(max(e, lo), hi), which never panics.
+            let force = (c.c_sky * v_body.abs())
+                .max(c.c_min * xd.abs())
+                .min(c.c_max * xd.abs());
+            -xd.signum() * force
+        } else {
+            -c.c_min * xd
+        }
+    } else if c.control == Control::SkyDamper as u32 {
+        -c.c_sky * v_body
+    } else {
+        0.0
+    }
+}
 
 /// The bump stops' force against travel x = x₁ − x₂ beyond the clearance either way:
 /// k_bs (x − x_bs) above, k_bs (x + x_bs) below, 0 in between (docs/model.md, "Travel limits").
@@ -223,13 +246,22 @@ impl Model for QuarterCar {
         // With the bump stops engaged the suspension is k_s + k_bs stiff: the step must hold
         // there too.
         let k_suspension = c.k_s + c.k_bs;
-        for (re, im) in second_order_modes(c.m1, c.c, k_suspension) {
+        // A viscous reference adds its largest damping (c_max, or the sky damper's c_sky).
+        let damping = c.c
+            + if c.control == Control::SemiActiveViscous as u32 {
+                c.c_max
+            } else if c.control == Control::SkyDamper as u32 {
+                c.c_sky
+            } else {
+                0.0
+            };
+        for (re, im) in second_order_modes(c.m1, damping, k_suspension) {
             modes.push(Mode::new("body bounce", re, im).into());
         }
-        for (re, im) in second_order_modes(c.m2, c.c, k_suspension + c.k_t) {
+        for (re, im) in second_order_modes(c.m2, damping, k_suspension + c.k_t) {
             modes.push(Mode::new("wheel hop", re, im).into());
         }
-        let damper = c.control != Control::Passive as u32;
+        let damper = Control::word_has_friction_damper(c.control);
         if damper {
             // Largest friction slope μA_pP_s/v_ε acting on the relative mass M₁M₂/(M₁+M₂).
             let m_rel = c.m1 * c.m2 / (c.m1 + c.m2);

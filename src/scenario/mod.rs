@@ -216,5 +216,12 @@ pub fn check_consistency(p: &ParamValues) -> Result<(), Error> {
             p[Param::CrackingPressure]
         )));
     }
+    if p[Param::SemiActiveMinDamping] > p[Param::SemiActiveMaxDamping] {
+        return Err(Error::input(format!(
+            "`semi_active_c_min` = {} must not exceed `semi_active_c_max` = {}",
+            p[Param::SemiActiveMinDamping],
+            p[Param::SemiActiveMaxDamping]
+        )));
+    }
     Ok(())
 }

@@ -304,10 +304,17 @@ pub(super) fn control_for(model: ModelKind, key: &str, v: &toml::Value) -> Resul
     }
     let control = as_choice(key, v, Control::from_name, &Control::names())?;
     if model == ModelKind::FullCar && !control.has_friction_damper() {
+        let laws: Vec<&str> = Control::ALL
+            .iter()
+            .filter(|c| c.has_friction_damper())
+            .map(|c| c.name())
+            .collect();
         return Err(Error::input(format!(
-            "`{key}` = \"passive\" does not apply to model = \"full_car\": list the friction-damper corners in \
-             `friction_dampers` (empty = the passive car); `control` is their law ({})",
-            Control::ALL[1..].iter().map(|c| c.name()).collect::<Vec<_>>().join(" | ")
+            "`{key}` = \"{}\" does not apply to model = \"full_car\" (the passive car and the viscous \
+             references are quarter cars): list the friction-damper corners in `friction_dampers` (empty = the \
+             passive car); `control` is their law ({})",
+            control.name(),
+            laws.join(" | ")
         )));
     }
     Ok(control)

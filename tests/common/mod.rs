@@ -138,7 +138,8 @@ pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> Para
             p[s.id] = random_value(rng, s);
         }
     }
-    // The skyhook, groundhook, hybrid and constant laws' parameters, also from a stream of
+    // The parameters of the laws after the balance logic (the friction laws' and the viscous
+    // references'), also from a stream of
     // their own, for the same reason (they came after the tolerances were measured).
     let mut laws = frictionmap::explore::design::SplitMix64::new(p[Param::B].to_bits());
     for s in frictionmap::params::PARAMS {
@@ -163,12 +164,14 @@ pub fn random_params(rng: &mut frictionmap::explore::design::SplitMix64) -> Para
 }
 
 /// The control laws' parameters, drawn apart by [`random_params`].
-pub const LAW_GAINS: [Param; 5] = [
+pub const LAW_GAINS: [Param; 7] = [
     Param::SkyhookGain,
     Param::GroundhookGain,
     Param::HybridBlend,
     Param::MinimumNormalForce,
     Param::ConstantNormalForce,
+    Param::SemiActiveMinDamping,
+    Param::SemiActiveMaxDamping,
 ];
 
 /// The bump-stop parameters, drawn apart by [`random_params`].
