@@ -399,3 +399,88 @@ fn the_semi_active_skyhook_reference_rides_better_than_its_passive_floor_at_the_
     );
     assert!(t_semi < 0.8 * t_floor, "{t_semi} against {t_floor}");
 }
+
+/// The same for the seven-DOF car with a friction damper at every corner, each friction law,
+/// over a moderate box around the defaults (μ, b, the gains and forces), on the bump and the
+/// random road. At the far corners of the whole parameter box the switching laws make the car
+/// chaotic and f32 parts from f64 (tests/gpu.rs); here they agree within the 0.5 %.
+#[test]
+fn every_friction_law_on_the_seven_dof_car_agrees_with_the_cpu_reference() {
+    let Some(ctx) = common::gpu() else { return };
+    let mut rng = frictionmap::explore::design::SplitMix64::new(77);
+    let mut u = |lo: f64, hi: f64| lo + rng.next_f64() * (hi - lo);
+    let laws = [
+        Control::Balance,
+        Control::Skyhook,
+        Control::Groundhook,
+        Control::Hybrid,
+        Control::Constant,
+    ];
+    let mut instances = Vec::new();
+    for k in 0..12 {
+        let road = if k % 2 == 0 { Road::Bump } else { Road::Random };
+        let design = [
+            (Param::Mu, u(0.2, 0.8)),
+            (Param::B, u(0.5, 5.0)),
+            (Param::SkyhookGain, u(300.0, 5000.0)),
+            (Param::GroundhookGain, u(300.0, 5000.0)),
+            (Param::HybridBlend, u(0.0, 1.0)),
+            (Param::MinimumNormalForce, u(0.0, 300.0)),
+            (Param::ConstantNormalForce, u(0.0, 1500.0)),
+            (Param::RoadSeed, (k + 1) as f64),
+        ];
+        for law in laws {
+            instances.push(spec(
+                Modes {
+                    control: law,
+                    ..Modes::full_car(road, frictionmap::model::coeffs::ALL_WHEELS, 0b1111)
+                },
+                &design,
+            ));
+        }
+    }
+    let batch = prepare(&instances, &common::timing(1.5, 0.5)).unwrap();
+    let cpu = common::Which::Cpu.run(&batch);
+    let gpu = common::Which::Gpu(ctx).run(&batch);
+    let metrics: Vec<Metric> = Metric::ALL
+        .iter()
+        .copied()
+        .filter(|m| {
+            let n = m.name();
+            [
+                "body_accel_rms",
+                "body_accel_wk_rms",
+                "working_space_rms",
+                "tyre_force_rms",
+                "friction_power_mean",
+            ]
+            .iter()
+            .any(|p| n.starts_with(p))
+        })
+        .collect();
+    let mut worst = (0.0, String::new());
+    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        assert_eq!(c.status, g.status, "instance {i}");
+        for &m in &metrics {
+            let (x, y) = match (c.metrics[m.index()], g.metrics[m.index()]) {
+                (Some(x), Some(y)) => (x, y),
+                (None, None) => continue,
+                other => panic!("instance {i} {}: {other:?}", m.name()),
+            };
+            let d = (x - y).abs() / x.abs().max(1e-6);
+            if d > worst.0 {
+                worst = (
+                    d,
+                    format!(
+                        "{:?} {:?} {} cpu {x} gpu {y}",
+                        instances[i].modes.control,
+                        instances[i].modes.road,
+                        m.name()
+                    ),
+                );
+            }
+        }
+    }
+    eprintln!("worst {:.2e}: {}", worst.0, worst.1);
+    assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
+}

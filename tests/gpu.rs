@@ -135,6 +135,7 @@ fn random_instance(
     full_car: bool,
     unilateral: bool,
     min_frequency: f64,
+    laws: &[Control],
 ) -> InstanceSpec {
     let mut p = common::random_params(rng);
     if full_car {
@@ -159,18 +160,17 @@ fn random_instance(
     } else {
         ModelKind::HydraulicDrive
     };
+    // The first draw is the two-law draw (passive or balance) the box was first measured with;
+    // a longer list draws again, so the rest of each instance stays where it was.
+    let first = pick(rng, 2);
+    let control = match laws.len() {
+        1 => laws[0],
+        2 => laws[first],
+        n => laws[pick(rng, n)],
+    };
     let modes = Modes {
         model,
-        // The passive car and the balance law (the seven-DOF car: the balance law at the
-        // corners of friction_mask). The switching laws (skyhook, groundhook, hybrid) break
-        // these tolerances in the far corners of the box (measured: body_accel_peak 6.4e-3 on
-        // a bump at dt = 2e-6 s, control_active_fraction 0.10 against 0.52 on a stuck damper
-        // whose on–off test reads the sign of a relative velocity below f32's noise); their
-        // parity is held over the design problems' box (tests/control_laws.rs).
-        control: match Control::ALL[pick(rng, 2)] {
-            _ if full_car => Control::Balance,
-            law => law,
-        },
+        control,
         road: Road::ALL[pick(rng, 4)],
         supply: Supply::ALL[pick(rng, 2)],
         demand: Demand::ALL[pick(rng, 2)],
@@ -232,7 +232,11 @@ fn absolute_floor(
     // the steep friction slope acting on it, leaves a few 1e-4 m/s² of noise on the extremes of
     // a nearly still body (measured: body_accel_min −8.05e-3 against −7.85e-3 m/s², peak
     // 0.046 m/s², B/V = 7e15 Pa/m³): 1e-3 m/s² there, as for the full car.
-    let accel_floor = if dt < 2e-6 { 1e-3 } else { 1e-4 };
+    // A suspension locked for its whole window (working space below 1 µm, as a large minimum
+    // force of the skyhook and groundhook laws holds it) leaves the same noise on its extremes
+    // (measured: a groundhook car's body_accel_min −8.59e-3 against −8.95e-3 m/s² at 0.78 µm).
+    let locked = get(Metric::WorkingSpacePeak) < 1e-6;
+    let accel_floor = if dt < 2e-6 || locked { 1e-3 } else { 1e-4 };
     const TRAVEL_FLOOR: f64 = 1e-8;
     match m {
         // Signed extremes cross zero: 1e-4 of the peak.
@@ -398,10 +402,12 @@ fn full_car_floor(
 /// Draws `count` instances whose step limit lies in `dt_range`, runs them in groups of similar
 /// stiffness on both backends, prints the worst and 99th-percentile differences per metric and
 /// asserts them.
+#[allow(clippy::too_many_arguments)]
 fn check_parity(
     ctx: &'static frictionmap::engine::gpu::GpuContext,
     full_car: bool,
     unilateral: bool,
+    laws: &[Control],
     count: usize,
     dt_range: std::ops::Range<f64>,
     timing: Timing,
@@ -413,7 +419,7 @@ fn check_parity(
     let mut drawn = 0;
     while pool.len() < count {
         let candidates: Vec<InstanceSpec> = (0..500)
-            .map(|_| random_instance(&mut rng, full_car, unilateral, min_frequency))
+            .map(|_| random_instance(&mut rng, full_car, unilateral, min_frequency, laws))
             .collect();
         drawn += candidates.len();
         let limits = step_limits(&candidates, &timing);
@@ -453,8 +459,11 @@ fn check_parity(
                     let floor = absolute_floor(m, c, &instances[i], batch.dt);
                     let rel = (x - y).abs() / (x.abs() + floor / RELATIVE_TOLERANCE);
                     let what = format!(
-                        "{:?} {:?} dt={:e} cpu={x:e} gpu={y:e}",
-                        instances[i].modes.model, instances[i].modes.road, batch.dt
+                        "{:?} {:?} {:?} dt={:e} cpu={x:e} gpu={y:e}",
+                        instances[i].modes.control,
+                        instances[i].modes.model,
+                        instances[i].modes.road,
+                        batch.dt
                     );
                     if still_fraction(m, c, &instances[i]) {
                         still_diffs.push((rel, format!("{} {what}", m.name())));
@@ -525,10 +534,12 @@ fn gpu_agrees_with_the_cpu_reference_on_random_instances() {
     let Some(ctx) = gpu() else { return };
     // Instances whose step limit is below 2e-6 s (a third of the draws: stiff corners of the
     // box) would need over 1e5 steps each here; the next test takes them, each at its own dt.
+    // Every law, the viscous references included.
     check_parity(
         ctx,
         false,
         true,
+        Control::ALL,
         2000,
         2e-6..f64::INFINITY,
         Timing {
@@ -550,10 +561,14 @@ fn gpu_agrees_with_the_cpu_reference_on_the_stiff_corner_of_the_box() {
     // one's parity is held by the test above; at these steps a car thrown off the road by a
     // 0.5 m, 50 Hz sine has body-acceleration extremes at each landing that move by up to
     // 0.8 % in f32 (measured), which is a test of f32 at an impact, not of the model.
+    // The passive car and the balance logic: at these steps a switching law's extremes move
+    // further (measured: a hybrid car's body_accel_min on a bump at dt = 1.3e-7 s, −0.397
+    // against −0.417 m/s², 9e-3 of the peak); its parity is held at ordinary steps above.
     check_parity(
         ctx,
         false,
         false,
+        &[Control::Passive, Control::Balance],
         400,
         frictionmap::engine::stability::DT_MIN..2e-6,
         Timing {
@@ -570,10 +585,16 @@ fn gpu_agrees_with_the_cpu_reference_on_random_full_cars() {
     let Some(ctx) = gpu() else { return };
     // The seven-DOF car: every parameter over the box, random friction-damper corners and
     // driven wheel, every road; 0.1 s windows keep the 38-state CPU reference quick.
+    // The balance logic at the friction corners. With the switching laws the seven-DOF car at
+    // the box's corners parts between f32 and f64 by up to 3× on its body accelerations
+    // (measured: skyhook on a bump, groundhook on a 5e-6 s sine): on–off laws on four coupled
+    // corners with extreme gains turn it into a chaotic oscillator. At ordinary hardware every
+    // law agrees (tests/control_laws.rs, seven-DOF car over a moderate box).
     check_parity(
         ctx,
         true,
         false,
+        &[Control::Balance],
         2000,
         5e-6..f64::INFINITY,
         Timing {
@@ -1136,7 +1157,13 @@ fn specialised_and_generic_pipelines_agree() {
     let mut compared = 0;
     for full_car in [false, true] {
         for _ in 0..6 {
-            let base = random_instance(&mut rng, full_car, false, 1.0 / 0.15);
+            // Every law the car takes (the seven-DOF car: the friction laws).
+            let laws: Vec<Control> = Control::ALL
+                .iter()
+                .copied()
+                .filter(|c| !full_car || c.has_friction_damper())
+                .collect();
+            let base = random_instance(&mut rng, full_car, false, 1.0 / 0.15, &laws);
             let mut group = Vec::new();
             for k in 0..64 {
                 let mut s = base.clone();
