@@ -18,6 +18,18 @@ fn friction_force(c: Coeffs, f_n_delayed: f32, xd: f32) -> f32 {
     return -c.mu * f_n_delayed * sgn_eps(c, xd);
 }
 
+// karnopp_force of friction.rs: inside the stick band |ẋ| < v_ε the holding force less
+// μF_n ẋ/v_ε, capped at μF_n(t − T); outside it the sliding force.
+fn karnopp_force(c: Coeffs, f_n_delayed: f32, xd: f32, hold: f32) -> f32 {
+    let cap = c.mu * f_n_delayed;
+    return select(-cap * sign(xd), clamp(hold - cap * xd * c.inv_v_eps, -cap, cap), abs(xd) < c.v_eps);
+}
+
+// control_velocity of friction.rs: a velocity inside Karnopp's stick band reads as zero.
+fn control_velocity(c: Coeffs, xd: f32) -> f32 {
+    return select(xd, 0.0, c.friction_law == FRICTION_KARNOPP && abs(xd) < c.v_eps);
+}
+
 // control_demand of friction.rs: the normal-force demand of the control law (docs/model.md
 // §2.2) for a spring of rate k_s, working space x, its rate xd, body and wheel velocities.
 fn control_demand(c: Coeffs, k_s: f32, x: f32, xd: f32, v_body: f32, v_wheel: f32) -> f32 {

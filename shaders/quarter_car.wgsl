@@ -10,20 +10,27 @@ fn quarter_car_rhs(c: Coeffs, y: State, k: u32, stage: f32, random: vec3<f32>, f
     let road = road_input(c, k, stage, random);
     let x = y.car.x - y.car.z;
     let xd = y.car.y - y.car.w;
+    // Every force of the suspension but the friction, and the tyre's.
+    let others = -c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y.car.y, xd);
+    let tyre = tyre_force(c, y.car.z - road.x);
     var f_f = 0.0;
     var q1 = 0.0;
     var f_demand = 0.0;
     if has_friction_damper_law(c.control) {
-        f_f = friction_force(c, f_n_delayed, xd);
-        f_demand = control_demand(c, c.k_s, x, xd, y.car.y, y.car.w);
+        if c.friction_law == FRICTION_KARNOPP {
+            f_f = karnopp_force(c, f_n_delayed, xd, c.body_share * tyre - others);
+        } else {
+            f_f = friction_force(c, f_n_delayed, xd);
+        }
+        f_demand = control_demand(c, c.k_s, x, control_velocity(c, xd), y.car.y, y.car.w);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, y.hyd.w);
         let rates = hydraulic_rates(c, y.hyd.x, y.hyd.z, y.hyd.w);
         dy.hyd = vec4<f32>(y.hyd.y, spool_accel(c, z_cmd, y.hyd.x, y.hyd.y), rates.x, rates.y);
         q1 = rates.z;
     }
-    let suspension = f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y.car.y, xd);
+    let suspension = f_f + others;
     let a1 = suspension * c.inv_m1;
-    let a2 = (-suspension + tyre_force(c, y.car.z - road.x)) * c.inv_m2;
+    let a2 = (-suspension + tyre) * c.inv_m2;
     dy.car = vec4<f32>(y.car.y, a1, y.car.w, a2);
     dy.wk = wk_rates(y.wk, a1);
     let obs = Obs(a1, road.x, road.y, f_f, q1, f_demand > 0.0, 0.0);

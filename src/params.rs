@@ -141,7 +141,7 @@ parameter_table! {
     FrictionDelay "friction_delay" "T" ["s"] default 0.01 bounds [0.0, 0.2] Real FrictionDamper
         "frictional memory: pure delay of the friction force on the normal force (eq. 3)";
     FrictionVelocityScale "friction_velocity_scale" "v_ε" ["m/s"] default 0.0025 bounds [1.0e-5, 1.0] Real FrictionDamper
-        "smoothing of sgn(ẋ) as tanh(ẋ/v_ε); not in the paper (docs/model.md §3)";
+        "smoothing of sgn(ẋ) as tanh(ẋ/v_ε), or with friction = karnopp the stick band |ẋ| < v_ε; not in the paper (docs/model.md §3)";
     PistonArea "piston_area" "A_p" ["m²"] default 6.28e-4 bounds [1.0e-6, 1.0e-1] Real FrictionDamper
         "area of the pad pistons, F_n = A_p max(P_A, 0) (eq. 16)";
 

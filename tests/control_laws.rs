@@ -12,7 +12,7 @@ use common::{backends, spec};
 use frictionmap::engine::batch::{build_batch, prepare, InstanceResult, InstanceSpec};
 use frictionmap::model::coeffs::{Supply, DEFAULT_INPUT_WHEEL};
 use frictionmap::model::metrics::Metric;
-use frictionmap::model::{Control, Modes, Road};
+use frictionmap::model::{Control, FrictionLaw, Modes, Road};
 use frictionmap::params::Param;
 
 fn modes(control: Control, full_car: bool) -> Modes {
@@ -164,8 +164,9 @@ fn the_constant_law_at_zero_force_without_a_supply_is_the_car_without_friction()
 /// GPU (f32) against the CPU reference (f64) for every law over the shipped design problems'
 /// box (valve, volume, cracking pressure, gains, μ, the minimum force) on the ISO class C road
 /// at 20 m/s: within the 0.5 % of tests/gpu.rs's RELATIVE_TOLERANCE (f32 over ~10⁴ RK4 steps).
-/// Measured: worst 1.4e-4 here (40 designs a law, groundhook's working_space_peak), 5.4e-4 over 150
-/// designs a law (skyhook's body_accel_peak).
+/// Measured: worst 2.9e-4 here (40 designs a law, each friction law also under Karnopp's
+/// friction law; skyhook's working_space_peak), 5.4e-4 over 150 designs a law (skyhook's
+/// body_accel_peak).
 #[test]
 fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
     let Some(ctx) = common::gpu() else { return };
@@ -210,9 +211,18 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
             (Param::DampingRatio, 0.0),
         ];
         for law in laws {
-            let mut s = spec(Modes::quarter_car(law, Road::Iso8608), &design);
-            s.modes.supply = Supply::Physical;
-            instances.push(s);
+            // Each friction law also under Karnopp's friction law (docs/model.md §2.1).
+            let frictions: &[FrictionLaw] = if law.has_friction_damper() {
+                &[FrictionLaw::Smooth, FrictionLaw::Karnopp]
+            } else {
+                &[FrictionLaw::Smooth]
+            };
+            for &friction in frictions {
+                let mut s = spec(Modes::quarter_car(law, Road::Iso8608), &design);
+                s.modes.supply = Supply::Physical;
+                s.modes.friction = friction;
+                instances.push(s);
+            }
         }
     }
     let batch = prepare(&instances, &common::timing(3.0, 1.0)).unwrap();
@@ -242,8 +252,9 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
                 worst = (
                     d,
                     format!(
-                        "{:?} {} cpu {x} gpu {y}",
+                        "{:?} {:?} {} cpu {x} gpu {y}",
                         instances[i].modes.control,
+                        instances[i].modes.friction,
                         m.name()
                     ),
                 );

@@ -179,6 +179,8 @@ fn random_instance(
         } else {
             Tyre::Linear
         },
+        // The smooth law: Karnopp's is held over the design box (tests/control_laws.rs).
+        friction: frictionmap::model::FrictionLaw::Smooth,
         // A corner or all of them (coeffs::ALL_WHEELS).
         input_wheel: pick(rng, 5) as u8,
         friction_mask: pick(rng, 16) as u8,
@@ -1088,42 +1090,52 @@ fn every_reachable_specialisation_validates() {
                                 if model != ModelKind::QuarterCar && tyre != Tyre::Linear {
                                     continue;
                                 }
-                                let modes = Modes {
-                                    model,
-                                    control: *control,
-                                    road: *road,
-                                    supply: *supply,
-                                    demand: *demand,
-                                    tyre,
-                                    input_wheel: wheel,
-                                    friction_mask: mask,
-                                };
-                                let batch = build_batch(
-                                    &[spec(modes, &[])],
-                                    &Timing {
-                                        step: StepChoice::Auto,
-                                        duration: 1.0,
-                                        settle_time: 0.5,
-                                    },
-                                    2e-5,
-                                )
-                                .unwrap();
-                                let gpu: Vec<GpuCoeffs> =
-                                    batch.coeffs.iter().map(|c| c.to_gpu()).collect();
-                                let data: Vec<f32> = batch.data.iter().map(|&v| v as f32).collect();
-                                let hows: &[Specialisation] = if wheel == 0 && mask < 2 {
-                                    &[Specialisation::Modes, Specialisation::Full]
-                                } else {
-                                    &[Specialisation::Full]
-                                };
-                                for &how in hows {
-                                    let source = specialised_source(
+                                // Karnopp's law where it applies: a quarter car's friction
+                                // damper.
+                                let karnopp =
+                                    model == ModelKind::QuarterCar && control.has_friction_damper();
+                                for &friction in &frictionmap::model::FrictionLaw::ALL
+                                    [..if karnopp { 2 } else { 1 }]
+                                {
+                                    let modes = Modes {
                                         model,
-                                        &specialise_fn(model, &gpu, &data, batch.data_len, how),
-                                    );
-                                    validate_source(&source)
-                                        .unwrap_or_else(|e| panic!("{modes:?} {how:?}: {e}"));
-                                    checked += 1;
+                                        control: *control,
+                                        road: *road,
+                                        supply: *supply,
+                                        demand: *demand,
+                                        tyre,
+                                        friction,
+                                        input_wheel: wheel,
+                                        friction_mask: mask,
+                                    };
+                                    let batch = build_batch(
+                                        &[spec(modes, &[])],
+                                        &Timing {
+                                            step: StepChoice::Auto,
+                                            duration: 1.0,
+                                            settle_time: 0.5,
+                                        },
+                                        2e-5,
+                                    )
+                                    .unwrap();
+                                    let gpu: Vec<GpuCoeffs> =
+                                        batch.coeffs.iter().map(|c| c.to_gpu()).collect();
+                                    let data: Vec<f32> =
+                                        batch.data.iter().map(|&v| v as f32).collect();
+                                    let hows: &[Specialisation] = if wheel == 0 && mask < 2 {
+                                        &[Specialisation::Modes, Specialisation::Full]
+                                    } else {
+                                        &[Specialisation::Full]
+                                    };
+                                    for &how in hows {
+                                        let source = specialised_source(
+                                            model,
+                                            &specialise_fn(model, &gpu, &data, batch.data_len, how),
+                                        );
+                                        validate_source(&source)
+                                            .unwrap_or_else(|e| panic!("{modes:?} {how:?}: {e}"));
+                                        checked += 1;
+                                    }
                                 }
                             }
                         }

@@ -53,6 +53,7 @@ fn the_step_limit_that_skips_modes_is_every_mode_walked() {
             supply: Supply::ALL[pick(&mut rng, Supply::ALL.len())],
             demand: Demand::ALL[pick(&mut rng, Demand::ALL.len())],
             tyre: Tyre::ALL[pick(&mut rng, Tyre::ALL.len())],
+            friction: frictionmap::model::FrictionLaw::Smooth,
             input_wheel: pick(&mut rng, 5) as u8,
             friction_mask: pick(&mut rng, 16) as u8,
         };

@@ -59,6 +59,7 @@ mod tests {
                 supply: Supply::Paper,
                 demand: Demand::Pressure,
                 tyre: crate::model::Tyre::Linear,
+                friction: crate::model::FrictionLaw::Smooth,
                 input_wheel: 3,
                 friction_mask: 8,
             },

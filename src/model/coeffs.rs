@@ -114,6 +114,7 @@ impl_names!(Road { Sine = "sine", Bump = "bump", Random = "random", Iso8608 = "i
 impl_names!(Supply { Paper = "paper", Physical = "physical" });
 impl_names!(Demand { Pressure = "pressure", Spool = "spool" });
 impl_names!(Tyre { Linear = "linear", Unilateral = "unilateral" });
+impl_names!(FrictionLaw { Smooth = "smooth", Karnopp = "karnopp" });
 
 /// The WGSL constant of every mode, `const ROAD_SINE: u32 = 0u;` and so on, one per variant of
 /// each enum (prefix, then the variant's name in capitals), valued by its discriminant. Prepended
@@ -139,7 +140,8 @@ pub fn wgsl_mode_constants() -> String {
         Road => "ROAD",
         Supply => "SUPPLY",
         Demand => "DEMAND",
-        Tyre => "TYRE"
+        Tyre => "TYRE",
+        FrictionLaw => "FRICTION"
     );
     // Control::has_friction_damper, so that the shaders never compare laws by their order.
     let laws: Vec<String> = Control::ALL
@@ -173,6 +175,16 @@ pub enum Tyre {
     Unilateral = 1,
 }
 
+/// The friction law of the friction damper (docs/model.md §2.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FrictionLaw {
+    /// sgn(ẋ) smoothed as tanh(ẋ/v_ε) (§3): continuous, but a stuck damper creeps.
+    Smooth = 0,
+    /// Karnopp's stick–slip law: inside the stick band |ẋ| < v_ε the force that holds the
+    /// relative velocity, capped at μF_n; outside it −μF_n sgn(ẋ). Quarter car only.
+    Karnopp = 1,
+}
+
 /// Standard gravity, m/s² (the static wheel load of the unilateral tyre).
 pub const GRAVITY: f64 = 9.80665;
 
@@ -189,6 +201,8 @@ pub struct Modes {
     pub demand: Demand,
     /// quarter_car and full_car: the tyre law.
     pub tyre: Tyre,
+    /// quarter_car: the friction damper's friction law.
+    pub friction: FrictionLaw,
     /// full_car: the wheel the road drives (0 = fl … 3 = rr; the others stand still, as on a
     /// four-post rig with one post moving), or [`ALL_WHEELS`].
     pub input_wheel: u8,
@@ -201,7 +215,7 @@ impl Modes {
     /// definition of an instance's modes from which the engine's de-duplication key, a run's
     /// content hash and a shard's work balance are all derived. The destructuring names every
     /// field, so a field added to [`Modes`] does not compile until it is encoded here.
-    pub fn words(&self) -> [u64; 8] {
+    pub fn words(&self) -> [u64; 9] {
         let Modes {
             model,
             control,
@@ -209,6 +223,7 @@ impl Modes {
             supply,
             demand,
             tyre,
+            friction,
             input_wheel,
             friction_mask,
         } = *self;
@@ -219,6 +234,7 @@ impl Modes {
             supply as u64,
             demand as u64,
             tyre as u64,
+            friction as u64,
             input_wheel as u64,
             friction_mask as u64,
         ]
@@ -334,6 +350,7 @@ coefficient_record! {
         supply: "Supply as u32",
         demand: "Demand as u32",
         tyre: "Tyre as u32",
+        friction_law: "FrictionLaw as u32",
         road_seed: "seed of the white noise",
         k_start: "first step of the metrics window (inclusive)",
         k_end: "end step of the metrics window (exclusive); the instance stops there",
@@ -368,6 +385,7 @@ coefficient_record! {
         hybrid_alpha: "hybrid law's share of skyhook",
         f_min: "the least normal-force demand of the skyhook, groundhook and hybrid laws [N]",
         f_const: "the constant law's normal force [N]",
+        body_share: "M₁/(M₁ + M₂): the share of the tyre force a stuck suspension passes to the body",
         c_min: "semi-active viscous reference: least damping [N·s/m]",
         c_max: "semi-active viscous reference: largest damping [N·s/m]",
         delay_steps: "frictional memory T/dt [steps]",
@@ -427,6 +445,7 @@ impl Modes {
             supply: Supply::Paper,
             demand: Demand::Pressure,
             tyre: Tyre::Linear,
+            friction: FrictionLaw::Smooth,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
         }
@@ -440,6 +459,7 @@ impl Modes {
             supply: Supply::Paper,
             demand,
             tyre: Tyre::Linear,
+            friction: FrictionLaw::Smooth,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
         }
@@ -454,6 +474,7 @@ impl Modes {
             supply: Supply::Paper,
             demand: Demand::Pressure,
             tyre: Tyre::Linear,
+            friction: FrictionLaw::Smooth,
             input_wheel,
             friction_mask,
         }
@@ -474,6 +495,7 @@ impl Coeffs {
             supply: Supply::ALL[self.supply as usize],
             demand: Demand::ALL[self.demand as usize],
             tyre: Tyre::ALL[self.tyre as usize],
+            friction: FrictionLaw::ALL[self.friction_law as usize],
             input_wheel: self.input_wheel as u8,
             friction_mask: self.friction_mask as u8,
         }
@@ -560,6 +582,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         supply: modes.supply as u32,
         demand: modes.demand as u32,
         tyre: modes.tyre as u32,
+        friction_law: modes.friction as u32,
         road_seed: p[Param::RoadSeed] as u32,
         // The plan refuses windows beyond MAX_STEPS before building; saturate, never wrap.
         k_start: u32::try_from(window.0).unwrap_or(u32::MAX),
@@ -588,6 +611,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         hybrid_alpha: p[Param::HybridBlend],
         f_min: p[Param::MinimumNormalForce],
         f_const: p[Param::ConstantNormalForce],
+        body_share: m1 / (m1 + p[Param::UnsprungMass]),
         c_min: p[Param::SemiActiveMinDamping],
         c_max: p[Param::SemiActiveMaxDamping],
         delay_steps,

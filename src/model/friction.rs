@@ -1,7 +1,7 @@
 //! The friction damper: normal force from the actuator pressure, friction force with its sign
 //! made physical, and the balance control law (docs/model.md §2.1–§2.2, eqs. 2, 3, 16, 18).
 
-use super::coeffs::{Coeffs, Control};
+use super::coeffs::{Coeffs, Control, FrictionLaw};
 
 /// Normal force on the pads, F_n = A_p max(P_A, 0) (eq. 16 with the Heaviside of eq. 2).
 pub fn normal_force(c: &Coeffs, p_a: f64) -> f64 {
@@ -34,6 +34,32 @@ pub fn wgsl_constants() -> String {
 /// sign: it always opposes the relative velocity).
 pub fn friction_force(c: &Coeffs, f_n_delayed: f64, xd: f64) -> f64 {
     -c.mu * f_n_delayed * sgn_eps(c, xd)
+}
+
+/// Karnopp's stick–slip friction force on the sprung mass (docs/model.md §2.1): inside the
+/// stick band |ẋ| < v_ε the force `hold` that keeps the relative velocity where it is (the
+/// relative acceleration zero) less μF_n ẋ/v_ε, which takes what velocity is left to zero at
+/// the rate the smooth law's slope has (so that a stuck damper is still, not creeping at its
+/// entry velocity), capped at μF_n(t − T); outside it the sliding force −μF_n(t − T) sgn(ẋ).
+/// The cap is written as max/min (WGSL's clamp), which never panics.
+pub fn karnopp_force(c: &Coeffs, f_n_delayed: f64, xd: f64, hold: f64) -> f64 {
+    let cap = c.mu * f_n_delayed;
+    if xd.abs() < c.v_eps {
+        (hold - cap * xd * c.inv_v_eps).max(-cap).min(cap)
+    } else {
+        -cap * xd.signum()
+    }
+}
+
+/// The relative velocity the control laws read: under Karnopp's law a velocity inside the
+/// stick band is a stuck damper's, zero (the balance logic's x ẋ ≤ 0 then holds, as it does
+/// for a damper that does not move); the velocity itself otherwise.
+pub fn control_velocity(c: &Coeffs, xd: f64) -> f64 {
+    if c.friction_law == FrictionLaw::Karnopp as u32 && xd.abs() < c.v_eps {
+        0.0
+    } else {
+        xd
+    }
 }
 
 /// The friction damper's normal-force demand F_n,demand under its control law

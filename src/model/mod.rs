@@ -32,7 +32,7 @@ pub mod road;
 pub mod vehicle;
 pub mod weighting;
 
-pub use coeffs::{Coeffs, Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
+pub use coeffs::{Coeffs, Control, Demand, FrictionLaw, ModelKind, Modes, Road, Supply, Tyre};
 pub use metrics::{Metric, MetricValues, Status};
 
 use crate::params::ParamValues;

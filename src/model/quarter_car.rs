@@ -2,8 +2,10 @@
 //! the conventional car (`control = "passive"`): state, right-hand side, stiff modes, the sums
 //! record and its metrics. Twin of `shaders/quarter_car.wgsl`.
 
-use super::coeffs::{Coeffs, Control, Modes, Road, Tyre};
-use super::friction::{control_demand, friction_force, normal_force};
+use super::coeffs::{Coeffs, Control, FrictionLaw, Modes, Road, Tyre};
+use super::friction::{
+    control_demand, control_velocity, friction_force, karnopp_force, normal_force,
+};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{Metric, MetricValues, Status, N_METRICS};
 use super::modes::{hydraulic_modes, second_order_modes};
@@ -61,14 +63,23 @@ pub fn quarter_car_rhs(
     let road = road_input(c, k, stage, random);
     let x = y[X1] - y[X2];
     let xd = y[V1] - y[V2];
+    // Every force of the suspension but the friction, and the tyre's.
+    let others =
+        -c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y[V1], xd);
+    let tyre = tyre_force(c, y[X2] - road.z0);
     let mut f_f = 0.0;
     let mut q1 = 0.0;
     let mut f_demand = 0.0;
     if Control::word_has_friction_damper(c.control) {
-        f_f = friction_force(c, f_n_delayed, xd);
+        f_f = if c.friction_law == FrictionLaw::Karnopp as u32 {
+            // The force that makes ẍ₁ = ẍ₂: F + others = M₁/(M₁ + M₂)·tyre.
+            karnopp_force(c, f_n_delayed, xd, c.body_share * tyre - others)
+        } else {
+            friction_force(c, f_n_delayed, xd)
+        };
         // The control law's demand (eq. 18 for the balance logic) through the inverse static
         // characteristic (§2.2).
-        f_demand = control_demand(c, c.k_s, x, xd, y[V1], y[V2]);
+        f_demand = control_demand(c, c.k_s, x, control_velocity(c, xd), y[V1], y[V2]);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[PS]);
         let (dp_a, dp_s, q) = hydraulic_rates(c, y[Z], y[PA], y[PS]);
         dy[Z] = y[ZD];
@@ -77,10 +88,9 @@ pub fn quarter_car_rhs(
         dy[PS] = dp_s;
         q1 = q;
     }
-    let suspension =
-        f_f - c.c * xd - c.k_s * x - bump_stop_force(c, x) + reference_damper_force(c, y[V1], xd);
+    let suspension = f_f + others;
     let a1 = suspension * c.inv_m1;
-    let a2 = (-suspension + tyre_force(c, y[X2] - road.z0)) * c.inv_m2;
+    let a2 = (-suspension + tyre) * c.inv_m2;
     dy[X1] = y[V1];
     dy[V1] = a1;
     dy[X2] = y[V2];

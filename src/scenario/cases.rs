@@ -6,7 +6,7 @@ use super::keys::{
 };
 use crate::engine::batch::InstanceSpec;
 use crate::error::Error;
-use crate::model::coeffs::{Control, Demand, ModelKind, Modes, Road, Supply, Tyre};
+use crate::model::coeffs::{Control, Demand, FrictionLaw, ModelKind, Modes, Road, Supply, Tyre};
 use crate::params::{suggest, Param, ParamValues};
 use toml::{Table, Value};
 
@@ -19,6 +19,7 @@ const CASE_KEYS: &[&str] = &[
     "input_wheel",
     "friction_dampers",
     "tyre",
+    "friction",
 ];
 
 /// A named variant.
@@ -30,6 +31,7 @@ pub struct Case {
     pub supply: Option<Supply>,
     pub demand: Option<Demand>,
     pub tyre: Option<Tyre>,
+    pub friction: Option<FrictionLaw>,
     pub input_wheel: Option<u8>,
     pub friction_mask: Option<u8>,
     pub overrides: Vec<(Param, f64)>,
@@ -45,6 +47,7 @@ impl Case {
             supply: None,
             demand: None,
             tyre: None,
+            friction: None,
             input_wheel: None,
             friction_mask: None,
             overrides: vec![],
@@ -67,6 +70,7 @@ impl Case {
             supply: self.supply.unwrap_or(base.supply),
             demand: self.demand.unwrap_or(base.demand),
             tyre: self.tyre.unwrap_or(base.tyre),
+            friction: self.friction.unwrap_or(base.friction),
             input_wheel,
             friction_mask: self.friction_mask.unwrap_or(base.friction_mask),
             ..base
@@ -84,6 +88,7 @@ impl Case {
             supply: _,
             demand: _,
             tyre: _,
+            friction: _,
             input_wheel: _,
             friction_mask: _,
             overrides,
@@ -200,6 +205,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
                 )))
             }
             "tyre" => case.tyre = Some(as_choice(&at(k), v, Tyre::from_name, &Tyre::names())?),
+            "friction" => case.friction = Some(super::parse::friction_for(model, &at(k), v)?),
             _ => {
                 let p = match Param::from_name(k) {
                     Some(p) => p,
@@ -210,7 +216,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
                             .map(|s| format!(" (did you mean `{s}`?)"))
                             .unwrap_or_default();
                         return Err(Error::input(format!(
-                            "unknown key `{}`{hint}; a case takes name, control, road, supply, demand, tyre and parameter names",
+                            "unknown key `{}`{hint}; a case takes name, control, road, supply, demand, tyre, friction and parameter names",
                             at(k)
                         )));
                     }

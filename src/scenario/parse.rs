@@ -13,7 +13,7 @@ use super::{check_consistency, Scenario};
 use crate::engine::batch::{StepChoice, Timing};
 use crate::error::Error;
 use crate::model::coeffs::{
-    Control, Demand, ModelKind, Modes, Road, Supply, Tyre, DEFAULT_FRICTION_MASK,
+    Control, Demand, FrictionLaw, ModelKind, Modes, Road, Supply, Tyre, DEFAULT_FRICTION_MASK,
     INPUT_WHEEL_BY_ROAD,
 };
 use crate::params::ParamValues;
@@ -39,6 +39,7 @@ pub(super) const SIMULATION_KEYS: &[&str] = &[
     "input_wheel",
     "friction_dampers",
     "tyre",
+    "friction",
 ];
 
 /// A TOML syntax error in one line: where (line and column from the error's span) and what.
@@ -130,6 +131,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         supply: Supply::Paper,
         demand: Demand::Pressure,
         tyre: Tyre::Linear,
+        friction: FrictionLaw::Smooth,
         input_wheel: INPUT_WHEEL_BY_ROAD,
         friction_mask: DEFAULT_FRICTION_MASK,
     };
@@ -166,6 +168,9 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
             ));
         }
         modes.tyre = as_choice("simulation.tyre", v, Tyre::from_name, &Tyre::names())?;
+    }
+    if let Some(v) = sim.get("friction") {
+        modes.friction = friction_for(model, "simulation.friction", v)?;
     }
     if let Some(v) = sim.get("supply") {
         modes.supply = as_choice("simulation.supply", v, Supply::from_name, &Supply::names())?;
@@ -318,4 +323,28 @@ pub(super) fn control_for(model: ModelKind, key: &str, v: &toml::Value) -> Resul
         )));
     }
     Ok(control)
+}
+
+/// A `friction` value for `model`: either law on the quarter car; the smooth law only on the
+/// seven-DOF car, whose corners are coupled through the body, so that a stuck corner's holding
+/// force depends on the other corners' and is not written here; nothing on the drive alone.
+pub(super) fn friction_for(
+    model: ModelKind,
+    key: &str,
+    v: &toml::Value,
+) -> Result<FrictionLaw, Error> {
+    if model == ModelKind::HydraulicDrive {
+        return Err(Error::input(format!(
+            "`{key}` does not apply to model = \"hydraulic_drive\" (it has no friction damper)"
+        )));
+    }
+    let law = as_choice(key, v, FrictionLaw::from_name, &FrictionLaw::names())?;
+    if model == ModelKind::FullCar && law == FrictionLaw::Karnopp {
+        return Err(Error::input(format!(
+            "`{key}` = \"karnopp\" is not available on model = \"full_car\": its corners are coupled through \
+             the body, so a stuck corner's holding force depends on the others' and is not written here; \
+             use \"smooth\" (the default)"
+        )));
+    }
+    Ok(law)
 }

@@ -238,23 +238,23 @@ pub fn full_specialisation_pays(instance_steps: u64) -> bool {
 }
 
 /// The modes a model's module branches on, which its pipelines are specialised to: the quarter
-/// car's control law, road and supply; the drive's demand and supply; the full car's road and
+/// car's control law, road, supply, tyre and friction law; the drive's demand and supply; the full car's road and
 /// supply (its corners' dampers and the driven wheel only under full specialisation, which
 /// would otherwise make up to 512 pipelines of one model).
 pub fn mode_fields(model: ModelKind) -> &'static [&'static str] {
     match model {
-        ModelKind::QuarterCar => &["model", "control", "road", "supply", "tyre"],
+        ModelKind::QuarterCar => &["model", "control", "road", "supply", "tyre", "friction_law"],
         ModelKind::HydraulicDrive => &["model", "demand", "supply"],
         ModelKind::FullCar => &["model", "road", "supply", "tyre"],
     }
 }
 
 /// The modes of an instance that choose its pipeline (see [`mode_fields`]).
-pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 5] {
+pub fn mode_key(c: &crate::model::Coeffs) -> [u32; 6] {
     match ModelKind::ALL[c.model as usize] {
-        ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, c.tyre],
-        ModelKind::HydraulicDrive => [c.model, 0, 0, c.supply, c.demand],
-        ModelKind::FullCar => [c.model, 0, c.road, c.supply, c.tyre],
+        ModelKind::QuarterCar => [c.model, c.control, c.road, c.supply, c.tyre, c.friction_law],
+        ModelKind::HydraulicDrive => [c.model, 0, 0, c.supply, c.demand, 0],
+        ModelKind::FullCar => [c.model, 0, c.road, c.supply, c.tyre, 0],
     }
 }
 

@@ -118,7 +118,7 @@ fn chunk_groups(batch: &Batch, capacity: usize) -> Vec<(std::ops::Range<usize>, 
         .step_by(capacity.max(1))
         .map(|start| {
             let end = (start + capacity.max(1)).min(batch.len());
-            let mut groups: std::collections::BTreeMap<[u32; 5], Vec<usize>> = Default::default();
+            let mut groups: std::collections::BTreeMap<[u32; 6], Vec<usize>> = Default::default();
             for i in start..end {
                 groups
                     .entry(mode_key(&batch.coeffs[i]))
