@@ -33,16 +33,21 @@ fn control_velocity(c: Coeffs, xd: f32) -> f32 {
 // control_demand of friction.rs: the normal-force demand of the control law (docs/model.md
 // §2.2) for a spring of rate k_s, working space x, its rate xd, body and wheel velocities.
 fn control_demand(c: Coeffs, k_s: f32, x: f32, xd: f32, v_body: f32, v_wheel: f32) -> f32 {
-    if c.control == CONTROL_BALANCE {
+    return control_demand_by(c.control, c, k_s, x, xd, v_body, v_wheel);
+}
+
+// control_demand_by of friction.rs: the same under a corner's own law.
+fn control_demand_by(law: u32, c: Coeffs, k_s: f32, x: f32, xd: f32, v_body: f32, v_wheel: f32) -> f32 {
+    if law == CONTROL_BALANCE {
         return balance_demand(c, k_s, x, xd);
-    } else if c.control == CONTROL_SKYHOOK {
+    } else if law == CONTROL_SKYHOOK {
         return skyhook_demand(c, v_body, xd);
-    } else if c.control == CONTROL_GROUNDHOOK {
+    } else if law == CONTROL_GROUNDHOOK {
         return groundhook_demand(c, v_wheel, xd);
-    } else if c.control == CONTROL_HYBRID {
+    } else if law == CONTROL_HYBRID {
         return c.hybrid_alpha * skyhook_demand(c, v_body, xd)
             + (1.0 - c.hybrid_alpha) * groundhook_demand(c, v_wheel, xd);
-    } else if c.control == CONTROL_CONSTANT {
+    } else if law == CONTROL_CONSTANT {
         return c.f_const;
     }
     return 0.0;

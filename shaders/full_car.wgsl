@@ -231,7 +231,8 @@ fn corner_damper(c: Coeffs, spring: f32, corner: u32, h: vec4<f32>, ws: f32, wsd
     var out = CornerDamper(vec4<f32>(0.0), 0.0, 0.0, 0.0);
     if has_damper(c, corner) {
         out.f_f = friction_force(c, f_n_delayed, wsd);
-        let f_demand = control_demand(c, spring, ws, wsd, v_body, v_wheel);
+        let law = (c.corner_laws >> (4u * corner)) & 15u;
+        let f_demand = control_demand_by(law, c, spring, ws, wsd, v_body, v_wheel);
         let z_cmd = valve_command(c, f_demand * c.inv_a_p, h.w);
         let rates = hydraulic_rates(c, h.x, h.z, h.w);
         out.dh = vec4<f32>(h.y, spool_accel(c, z_cmd, h.x, h.y), rates.x, rates.y);

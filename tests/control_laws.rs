@@ -495,3 +495,138 @@ fn every_friction_law_on_the_seven_dof_car_agrees_with_the_cpu_reference() {
     eprintln!("worst {:.2e}: {}", worst.0, worst.1);
     assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
 }
+
+/// A seven-DOF corner's own law (`control_fl` …): four corners naming a law are the car under
+/// that law, bit for bit, on every backend; a car with skyhook in front and groundhook behind is
+/// neither uniform car; and each corner starts at the hydraulic equilibrium of its own law's
+/// demand at rest, the quarter car's under that law.
+#[test]
+fn seven_dof_corners_take_their_own_laws() {
+    use frictionmap::model::coeffs::{build, ALL_WHEELS};
+    let full = |control, corner_laws| Modes {
+        control,
+        corner_laws,
+        ..Modes::full_car(Road::Bump, ALL_WHEELS, 0b1111)
+    };
+    let sky = Some(Control::Skyhook);
+    let ground = Some(Control::Groundhook);
+    for backend in backends() {
+        let instances: Vec<InstanceSpec> = [
+            full(Control::Skyhook, [None; 4]),
+            full(Control::Balance, [sky; 4]),
+            full(Control::Skyhook, [sky, sky, ground, ground]),
+            full(Control::Groundhook, [None; 4]),
+        ]
+        .into_iter()
+        .map(|m| spec(m, &[(Param::DampingRatio, 0.05)]))
+        .collect();
+        let r = backend.run(&prepare(&instances, &common::timing(2.0, 0.5)).unwrap());
+        same(
+            &r[0],
+            &r[1],
+            &format!("{}: skyhook named at every corner", backend.name()),
+        );
+        for uniform in [0, 3] {
+            let d = difference(&r[2], &r[uniform]);
+            assert!(
+                d > 1e-3,
+                "{}: the mixed car against {uniform}: {d:e}",
+                backend.name()
+            );
+        }
+    }
+    // The rest state: a constant-law front left corner at the constant law's equilibrium, the
+    // balance corners at the balance law's (zero demand), each the quarter car's under that law.
+    let p = common::params(&[]);
+    let c = build(
+        full(
+            Control::Balance,
+            [Some(Control::Constant), None, None, None],
+        ),
+        &p,
+        1e-4,
+        (0, 10),
+    );
+    let y = frictionmap::model::vehicle::full_car_initial_state(&c);
+    let quarter = |law| {
+        let q = build(Modes::quarter_car(law, Road::Sine), &p, 1e-4, (0, 10));
+        frictionmap::model::equilibrium::initial_state(&q)[frictionmap::model::quarter_car::PA]
+    };
+    let hyd = frictionmap::model::vehicle::HYD0;
+    assert_eq!(y[hyd + 2], quarter(Control::Constant), "front left P_A");
+    for i in 1..4 {
+        assert_eq!(
+            y[hyd + 4 * i + 2],
+            quarter(Control::Balance),
+            "corner {i} P_A"
+        );
+    }
+    assert!(
+        y[hyd + 2] > 1.5 * y[hyd + 6],
+        "{} against {}",
+        y[hyd + 2],
+        y[hyd + 6]
+    );
+}
+
+/// The corner keys on the command line's path: a `[simulation]` corner law and a case's own,
+/// refused on the quarter car and for a law without a friction damper.
+#[test]
+fn corner_laws_are_read_and_refused_where_they_do_not_apply() {
+    let dir = common::scratch_dir("control_laws", "corners");
+    let base = "[simulation]\nduration = 1.0\nsettle_time = 0.5\n";
+    let ok = dir.join("ok.toml");
+    std::fs::write(
+        &ok,
+        format!(
+            "{}model = \"full_car\"\nroad = \"bump\"\nfriction_dampers = [\"fl\", \"fr\", \"rl\", \"rr\"]\ncontrol_fl = \"skyhook\"\n\
+             [[case]]\nname = \"a\"\n[[case]]\nname = \"b\"\ncontrol_rr = \"groundhook\"\n",
+            base
+        ),
+    )
+    .unwrap();
+    let out = dir.join("ok.csv");
+    common::succeed(
+        common::frictionmap()
+            .args(["simulate", ok.to_str().unwrap(), "--out"])
+            .arg(&out),
+    );
+    let table = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    // instance, case, control, then the metrics: the control cells name each corner's law.
+    let cells = |r: &str| r.split(',').map(str::to_string).collect::<Vec<_>>();
+    let (a, b) = (cells(rows[0]), cells(rows[1]));
+    assert_eq!(
+        a[2], "fl:skyhook fr:balance rl:balance rr:balance",
+        "{table}"
+    );
+    assert_eq!(
+        b[2], "fl:skyhook fr:balance rl:balance rr:groundhook",
+        "{table}"
+    );
+    assert_ne!(
+        a[3..],
+        b[3..],
+        "the case with its own rear-right law is another car"
+    );
+    for (sim, needle) in [
+        (
+            "control_fl = \"skyhook\"\n",
+            "applies to model = \"full_car\" only",
+        ),
+        (
+            "model = \"full_car\"\ncontrol_fl = \"passive\"\n",
+            "does not apply to model = \"full_car\"",
+        ),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, format!("{base}{sim}")).unwrap();
+        common::refused(
+            common::frictionmap()
+                .args(["simulate", path.to_str().unwrap(), "--out"])
+                .arg(dir.join("bad.csv")),
+            needle,
+        );
+    }
+}

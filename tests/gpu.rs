@@ -184,6 +184,7 @@ fn random_instance(
         // A corner or all of them (coeffs::ALL_WHEELS).
         input_wheel: pick(rng, 5) as u8,
         friction_mask: pick(rng, 16) as u8,
+        corner_laws: [None; 4],
     };
     InstanceSpec {
         case: String::new(),
@@ -1107,6 +1108,7 @@ fn every_reachable_specialisation_validates() {
                                         friction,
                                         input_wheel: wheel,
                                         friction_mask: mask,
+                                        corner_laws: [None; 4],
                                     };
                                     let batch = build_batch(
                                         &[spec(modes, &[])],

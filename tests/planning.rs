@@ -56,6 +56,7 @@ fn the_step_limit_that_skips_modes_is_every_mode_walked() {
             friction: frictionmap::model::FrictionLaw::Smooth,
             input_wheel: pick(&mut rng, 5) as u8,
             friction_mask: pick(&mut rng, 16) as u8,
+            corner_laws: [None; 4],
         };
         let s = InstanceSpec {
             case: String::new(),

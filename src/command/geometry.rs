@@ -62,6 +62,7 @@ mod tests {
                 friction: crate::model::FrictionLaw::Smooth,
                 input_wheel: 3,
                 friction_mask: 8,
+                corner_laws: [None; 4],
             },
             params,
         }

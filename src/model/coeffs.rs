@@ -208,14 +208,28 @@ pub struct Modes {
     pub input_wheel: u8,
     /// full_car: bit i set = a friction damper at corner i (fl, fr, rl, rr); 0 = passive car.
     pub friction_mask: u8,
+    /// full_car: a friction corner's own control law (`control_fl` …); None = `control`.
+    pub corner_laws: [Option<Control>; 4],
 }
 
 impl Modes {
+    /// The control law of corner i (full car): its own, else the car's.
+    pub fn corner_law(&self, corner: usize) -> Control {
+        self.corner_laws[corner].unwrap_or(self.control)
+    }
+
+    /// Every corner's law, 4 bits a corner (fl lowest): the coefficient word the seven-DOF
+    /// shader reads, and the modes' word for them (so that a corner naming the car's own law is
+    /// the same instance as one that does not).
+    pub fn corner_law_word(&self) -> u32 {
+        (0..4).map(|i| (self.corner_law(i) as u32) << (4 * i)).sum()
+    }
+
     /// Every discrete setting of an instance as a word each, in a fixed order: the one
     /// definition of an instance's modes from which the engine's de-duplication key, a run's
     /// content hash and a shard's work balance are all derived. The destructuring names every
     /// field, so a field added to [`Modes`] does not compile until it is encoded here.
-    pub fn words(&self) -> [u64; 9] {
+    pub fn words(&self) -> [u64; 10] {
         let Modes {
             model,
             control,
@@ -226,6 +240,7 @@ impl Modes {
             friction,
             input_wheel,
             friction_mask,
+            corner_laws: _,
         } = *self;
         [
             model as u64,
@@ -237,6 +252,8 @@ impl Modes {
             friction as u64,
             input_wheel as u64,
             friction_mask as u64,
+            // The corners' laws as they act (corner_laws through corner_law).
+            self.corner_law_word() as u64,
         ]
     }
 }
@@ -356,6 +373,7 @@ coefficient_record! {
         k_end: "end step of the metrics window (exclusive); the instance stops there",
         input_wheel: "full car: the driven wheel (0 = fl … 3 = rr, 4 = all)",
         friction_mask: "full car: bit i = a friction damper at corner i",
+        corner_laws: "full car: each corner's control law, 4 bits a corner (fl lowest)",
         rear_delay_steps: "full car: steps by which the rear wheels see the front road (wheelbase / speed)",
         road_phase_hi: "sine road: road_frequency·dt as a 64-bit fraction of a cycle, high word",
         road_phase_lo: "sine road: the same, low word",
@@ -448,6 +466,7 @@ impl Modes {
             friction: FrictionLaw::Smooth,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
+            corner_laws: [None; 4],
         }
     }
     /// The hydraulic drive alone with the paper's supply.
@@ -462,6 +481,7 @@ impl Modes {
             friction: FrictionLaw::Smooth,
             input_wheel: DEFAULT_INPUT_WHEEL,
             friction_mask: DEFAULT_FRICTION_MASK,
+            corner_laws: [None; 4],
         }
     }
 
@@ -477,6 +497,7 @@ impl Modes {
             friction: FrictionLaw::Smooth,
             input_wheel,
             friction_mask,
+            corner_laws: [None; 4],
         }
     }
 
@@ -498,6 +519,9 @@ impl Coeffs {
             friction: FrictionLaw::ALL[self.friction_law as usize],
             input_wheel: self.input_wheel as u8,
             friction_mask: self.friction_mask as u8,
+            corner_laws: std::array::from_fn(|i| {
+                Some(Control::ALL[((self.corner_laws >> (4 * i)) & 0xF) as usize])
+            }),
         }
     }
 }
@@ -589,6 +613,7 @@ pub fn build(modes: Modes, p: &ParamValues, dt: f64, window: (u64, u64)) -> Coef
         k_end: u32::try_from(window.1).unwrap_or(u32::MAX),
         input_wheel: modes.input_wheel as u32,
         friction_mask: modes.friction_mask as u32,
+        corner_laws: modes.corner_law_word(),
         rear_delay_steps: rear_delay_steps(p, dt),
         road_phase_hi,
         road_phase_lo,

@@ -68,16 +68,30 @@ pub fn control_velocity(c: &Coeffs, xd: f64) -> f64 {
 /// `v_wheel`. Every law but `constant` scales by b = 1/μ_assumed, so that at μb = 1 the friction
 /// force is what the law asks for; b = 0 switches the control off (the minimum force remains).
 pub fn control_demand(c: &Coeffs, k_s: f64, x: f64, xd: f64, v_body: f64, v_wheel: f64) -> f64 {
-    if c.control == Control::Balance as u32 {
+    control_demand_by(c.control, c, k_s, x, xd, v_body, v_wheel)
+}
+
+/// The same under the law `law` (a `Control as u32`): a seven-DOF corner's own
+/// ([`crate::model::Modes::corner_law`]).
+pub fn control_demand_by(
+    law: u32,
+    c: &Coeffs,
+    k_s: f64,
+    x: f64,
+    xd: f64,
+    v_body: f64,
+    v_wheel: f64,
+) -> f64 {
+    if law == Control::Balance as u32 {
         balance_demand(c, k_s, x, xd)
-    } else if c.control == Control::Skyhook as u32 {
+    } else if law == Control::Skyhook as u32 {
         skyhook_demand(c, v_body, xd)
-    } else if c.control == Control::Groundhook as u32 {
+    } else if law == Control::Groundhook as u32 {
         groundhook_demand(c, v_wheel, xd)
-    } else if c.control == Control::Hybrid as u32 {
+    } else if law == Control::Hybrid as u32 {
         c.hybrid_alpha * skyhook_demand(c, v_body, xd)
             + (1.0 - c.hybrid_alpha) * groundhook_demand(c, v_wheel, xd)
-    } else if c.control == Control::Constant as u32 {
+    } else if law == Control::Constant as u32 {
         c.f_const
     } else {
         0.0

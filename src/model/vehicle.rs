@@ -11,7 +11,7 @@
 //! right-hand side to [`super::full_car::rhs`] on random vehicles and states.
 
 use super::coeffs::{Coeffs, Modes, Road};
-use super::friction::{control_demand, friction_force, normal_force};
+use super::friction::{control_demand_by, friction_force, normal_force};
 use super::full_car::{assemble, FullCarParams, Matrices};
 use super::hydraulics::{hydraulic_rates, max_supply_pressure, spool_accel, valve_command};
 use super::metrics::{CornerQuantity, FullCarSlot, Metric, MetricValues, Status, N_METRICS};
@@ -345,7 +345,9 @@ pub fn full_car_rhs(
             let h = HYD0 + 4 * i;
             let f_f = friction_force(c, f_n_delayed[i], wsd);
             let (v_body, v_wheel) = (body_corner(v, qd, i), contact_point(v, qd, i));
-            let f_demand = control_demand(c, v[SPRING + i], ws, wsd, v_body, v_wheel);
+            // The corner's own law (control_fl …), 4 bits a corner.
+            let law = (c.corner_laws >> (4 * i)) & 0xF;
+            let f_demand = control_demand_by(law, c, v[SPRING + i], ws, wsd, v_body, v_wheel);
             let z_cmd = valve_command(c, f_demand * c.inv_a_p, y[h + 3]);
             let (dp_a, dp_s, q1) = hydraulic_rates(c, y[h], y[h + 2], y[h + 3]);
             dy[h] = y[h + 1];
@@ -391,9 +393,14 @@ pub fn recorded_normal_forces(c: &Coeffs, y: &FullState) -> Forces {
 pub fn full_car_initial_state(c: &Coeffs) -> FullState {
     let mut y = [0.0; N_FULL_STATES];
     if c.friction_mask != 0 {
-        let (z, p_a, p_s) = super::equilibrium::hydraulic_equilibrium(c);
         for i in 0..4 {
             if c.friction_mask & (1 << i) != 0 {
+                // The corner's own law's demand at rest.
+                let corner = Coeffs {
+                    control: (c.corner_laws >> (4 * i)) & 0xF,
+                    ..*c
+                };
+                let (z, p_a, p_s) = super::equilibrium::hydraulic_equilibrium(&corner);
                 let h = HYD0 + 4 * i;
                 y[h] = z;
                 y[h + 2] = p_a;

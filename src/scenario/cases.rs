@@ -20,6 +20,10 @@ const CASE_KEYS: &[&str] = &[
     "friction_dampers",
     "tyre",
     "friction",
+    "control_fl",
+    "control_fr",
+    "control_rl",
+    "control_rr",
 ];
 
 /// A named variant.
@@ -34,6 +38,8 @@ pub struct Case {
     pub friction: Option<FrictionLaw>,
     pub input_wheel: Option<u8>,
     pub friction_mask: Option<u8>,
+    /// The seven-DOF car's corner laws (`control_fl` …).
+    pub corner_laws: [Option<Control>; 4],
     pub overrides: Vec<(Param, f64)>,
 }
 
@@ -50,6 +56,7 @@ impl Case {
             friction: None,
             input_wheel: None,
             friction_mask: None,
+            corner_laws: [None; 4],
             overrides: vec![],
         }
     }
@@ -64,7 +71,19 @@ impl Case {
             }
             w => w,
         };
+        // A case's `control` sets every corner; its own corner laws win over that.
+        let mut corner_laws = if self.control.is_some() {
+            [None; 4]
+        } else {
+            base.corner_laws
+        };
+        for (law, own) in corner_laws.iter_mut().zip(self.corner_laws) {
+            if own.is_some() {
+                *law = own;
+            }
+        }
         Modes {
+            corner_laws,
             control: self.control.unwrap_or(base.control),
             road: self.road.unwrap_or(base.road),
             supply: self.supply.unwrap_or(base.supply),
@@ -91,6 +110,7 @@ impl Case {
             friction: _,
             input_wheel: _,
             friction_mask: _,
+            corner_laws: _,
             overrides,
         } = self;
         // The mode fields all act through `modes`, which Modes::words encodes whole.
@@ -165,6 +185,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
     check_name(&at("name"), &name)?;
     let mut case = Case {
         name,
+        corner_laws: super::parse::corner_laws_for(model, &format!("case[{}]", n + 1), t)?,
         ..Case::unnamed()
     };
     for (k, v) in t {
@@ -206,6 +227,7 @@ pub(super) fn parse_case(t: &Table, n: usize, model: ModelKind) -> Result<Case, 
             }
             "tyre" => case.tyre = Some(as_choice(&at(k), v, Tyre::from_name, &Tyre::names())?),
             "friction" => case.friction = Some(super::parse::friction_for(model, &at(k), v)?),
+            "control_fl" | "control_fr" | "control_rl" | "control_rr" => {}
             _ => {
                 let p = match Param::from_name(k) {
                     Some(p) => p,

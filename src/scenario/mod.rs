@@ -5,6 +5,8 @@
 //! [simulation]
 //! model = "quarter_car"      # or "hydraulic_drive"
 //! control = "balance"        # passive | balance | skyhook | groundhook | hybrid | constant
+//!                            # | semi_active_viscous | sky_damper (full_car: control_fl … too)
+//! friction = "smooth"        # or "karnopp" (quarter_car)
 //! road = "sine"              # sine | bump | random | iso8608   (quarter_car only)
 //! dt = "auto"                # or seconds
 //! duration = 8.0             # s

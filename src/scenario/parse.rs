@@ -40,6 +40,10 @@ pub(super) const SIMULATION_KEYS: &[&str] = &[
     "friction_dampers",
     "tyre",
     "friction",
+    "control_fl",
+    "control_fr",
+    "control_rl",
+    "control_rr",
 ];
 
 /// A TOML syntax error in one line: where (line and column from the error's span) and what.
@@ -134,6 +138,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         friction: FrictionLaw::Smooth,
         input_wheel: INPUT_WHEEL_BY_ROAD,
         friction_mask: DEFAULT_FRICTION_MASK,
+        corner_laws: [None; 4],
     };
     let car_only = |key: &str| -> Result<(), Error> {
         if model != ModelKind::QuarterCar {
@@ -169,6 +174,7 @@ pub(super) fn document(doc: &Table, source: &str) -> Result<Scenario, Error> {
         }
         modes.tyre = as_choice("simulation.tyre", v, Tyre::from_name, &Tyre::names())?;
     }
+    modes.corner_laws = corner_laws_for(model, "simulation", &sim)?;
     if let Some(v) = sim.get("friction") {
         modes.friction = friction_for(model, "simulation.friction", v)?;
     }
@@ -347,4 +353,27 @@ pub(super) fn friction_for(
         )));
     }
     Ok(law)
+}
+
+/// The seven-DOF car's corner laws `control_fl` … `control_rr` of a table (`at` names it in
+/// messages): friction laws, on the seven-DOF car only.
+pub(super) fn corner_laws_for(
+    model: ModelKind,
+    at: &str,
+    table: &toml::Table,
+) -> Result<[Option<Control>; 4], Error> {
+    let mut laws = [None; 4];
+    for (i, corner) in crate::model::coeffs::CORNERS.iter().enumerate() {
+        let key = format!("control_{corner}");
+        if let Some(v) = table.get(&key) {
+            let full = format!("{at}.{key}");
+            if model != ModelKind::FullCar {
+                return Err(Error::input(format!(
+                    "`{full}` applies to model = \"full_car\" only (a corner's own control law); use `control`"
+                )));
+            }
+            laws[i] = Some(control_for(model, &full, v)?);
+        }
+    }
+    Ok(laws)
 }

@@ -98,14 +98,40 @@ pub fn prefix_header(columns: &Columns) -> Vec<String> {
     h
 }
 
+/// The `control` cell: the quarter car's law; the seven-DOF car's friction corners' law, or
+/// each friction corner's (`fl:skyhook rr:groundhook`) where they differ, `passive` without
+/// friction corners; empty for the drive alone.
+pub fn control_cell(modes: &crate::model::Modes) -> String {
+    use crate::model::coeffs::CORNERS;
+    use crate::model::ModelKind;
+    match modes.model {
+        ModelKind::QuarterCar => modes.control.name().to_string(),
+        ModelKind::HydraulicDrive => String::new(),
+        ModelKind::FullCar => {
+            let corners: Vec<usize> = (0..4).filter(|&i| modes.has_friction_damper(i)).collect();
+            match corners.first() {
+                None => crate::model::Control::Passive.name().to_string(),
+                Some(&first)
+                    if corners
+                        .iter()
+                        .all(|&i| modes.corner_law(i) == modes.corner_law(first)) =>
+                {
+                    modes.corner_law(first).name().to_string()
+                }
+                Some(_) => corners
+                    .iter()
+                    .map(|&i| format!("{}:{}", CORNERS[i], modes.corner_law(i).name()))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            }
+        }
+    }
+}
+
 /// The cells of [`prefix_header`] for one instance.
 pub fn row_prefix(inst: &InstanceSpec, columns: &Columns) -> Vec<String> {
     let mut row = vec![inst.case.clone()];
-    row.push(if inst.modes.model == crate::model::ModelKind::QuarterCar {
-        inst.modes.control.name().to_string()
-    } else {
-        String::new()
-    });
+    row.push(control_cell(&inst.modes));
     if columns.road {
         row.push(inst.modes.road.name().into());
     }
