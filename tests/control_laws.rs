@@ -55,6 +55,38 @@ fn difference(a: &InstanceResult, b: &InstanceResult) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The largest relative difference between the reference and the GPU over `metrics` (|cpu| at
+/// least `floor`), and where: every instance's status must agree, and a metric must be empty on
+/// both or on neither.
+fn worst_difference(
+    instances: &[InstanceSpec],
+    cpu: &[InstanceResult],
+    gpu: &[InstanceResult],
+    metrics: &[Metric],
+    floor: f64,
+    what: impl Fn(&InstanceSpec) -> String,
+) -> (f64, String) {
+    let mut worst = (0.0, String::new());
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        assert_eq!(c.status, g.status, "instance {i}");
+        for &m in metrics {
+            let (x, y) = match (c.metrics[m.index()], g.metrics[m.index()]) {
+                (Some(x), Some(y)) => (x, y),
+                (None, None) => continue,
+                other => panic!("instance {i} {}: {other:?}", m.name()),
+            };
+            let d = (x - y).abs() / x.abs().max(floor);
+            if d > worst.0 {
+                worst = (
+                    d,
+                    format!("{} {} cpu {x} gpu {y}", what(&instances[i]), m.name()),
+                );
+            }
+        }
+    }
+    worst
+}
+
 #[test]
 fn the_laws_meet_their_limits_on_every_backend() {
     let timing = common::timing(4.0, 2.0);
@@ -237,30 +269,10 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
         Metric::ActuatorPressureMean,
         Metric::HydraulicPowerMean,
     ];
-    let mut worst = (0.0, String::new());
-    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
-        assert_eq!(c.status, g.status, "instance {i}");
-        for m in metrics {
-            // The viscous references have no hydraulics: those metrics are empty on both.
-            let (x, y) = match (c.metrics[m.index()], g.metrics[m.index()]) {
-                (Some(x), Some(y)) => (x, y),
-                (None, None) => continue,
-                other => panic!("instance {i} {}: {other:?}", m.name()),
-            };
-            let d = (x - y).abs() / x.abs().max(1e-9);
-            if d > worst.0 {
-                worst = (
-                    d,
-                    format!(
-                        "{:?} {:?} {} cpu {x} gpu {y}",
-                        instances[i].modes.control,
-                        instances[i].modes.friction,
-                        m.name()
-                    ),
-                );
-            }
-        }
-    }
+    // The viscous references have no hydraulics: those metrics are empty on both.
+    let worst = worst_difference(&instances, &cpu, &gpu, &metrics, 1e-9, |s| {
+        format!("{:?} {:?}", s.modes.control, s.modes.friction)
+    });
     eprintln!("worst {:.2e}: {}", worst.0, worst.1);
     assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
 }
@@ -469,29 +481,9 @@ fn every_friction_law_on_the_seven_dof_car_agrees_with_the_cpu_reference() {
             .any(|p| n.starts_with(p))
         })
         .collect();
-    let mut worst = (0.0, String::new());
-    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
-        assert_eq!(c.status, g.status, "instance {i}");
-        for &m in &metrics {
-            let (x, y) = match (c.metrics[m.index()], g.metrics[m.index()]) {
-                (Some(x), Some(y)) => (x, y),
-                (None, None) => continue,
-                other => panic!("instance {i} {}: {other:?}", m.name()),
-            };
-            let d = (x - y).abs() / x.abs().max(1e-6);
-            if d > worst.0 {
-                worst = (
-                    d,
-                    format!(
-                        "{:?} {:?} {} cpu {x} gpu {y}",
-                        instances[i].modes.control,
-                        instances[i].modes.road,
-                        m.name()
-                    ),
-                );
-            }
-        }
-    }
+    let worst = worst_difference(&instances, &cpu, &gpu, &metrics, 1e-6, |s| {
+        format!("{:?} {:?}", s.modes.control, s.modes.road)
+    });
     eprintln!("worst {:.2e}: {}", worst.0, worst.1);
     assert!(worst.0 <= 5e-3, "worst {:.2e}: {}", worst.0, worst.1);
 }
