@@ -211,15 +211,12 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
             lo + x * (hi - lo)
         }
     };
-    let laws = [
-        Control::Balance,
-        Control::Skyhook,
-        Control::Groundhook,
-        Control::Hybrid,
-        Control::Constant,
-        Control::SemiActiveViscous,
-        Control::SkyDamper,
-    ];
+    // Every law but the passive car.
+    let laws: Vec<Control> = Control::ALL
+        .iter()
+        .copied()
+        .filter(|&c| c != Control::Passive)
+        .collect();
     let mut instances = Vec::new();
     for _ in 0..40 {
         let design = [
@@ -242,7 +239,7 @@ fn every_law_agrees_with_the_cpu_reference_over_the_design_box() {
             (Param::VehicleSpeed, 20.0),
             (Param::DampingRatio, 0.0),
         ];
-        for law in laws {
+        for &law in &laws {
             // Each friction law also under Karnopp's friction law (docs/model.md §2.1).
             let frictions: &[FrictionLaw] = if law.has_friction_damper() {
                 &[FrictionLaw::Smooth, FrictionLaw::Karnopp]
@@ -432,13 +429,11 @@ fn every_friction_law_on_the_seven_dof_car_agrees_with_the_cpu_reference() {
     let Some(ctx) = common::gpu() else { return };
     let mut rng = frictionmap::explore::design::SplitMix64::new(77);
     let mut u = |lo: f64, hi: f64| lo + rng.next_f64() * (hi - lo);
-    let laws = [
-        Control::Balance,
-        Control::Skyhook,
-        Control::Groundhook,
-        Control::Hybrid,
-        Control::Constant,
-    ];
+    let laws: Vec<Control> = Control::ALL
+        .iter()
+        .copied()
+        .filter(|c| c.has_friction_damper())
+        .collect();
     let mut instances = Vec::new();
     for k in 0..12 {
         let road = if k % 2 == 0 { Road::Bump } else { Road::Random };
@@ -452,7 +447,7 @@ fn every_friction_law_on_the_seven_dof_car_agrees_with_the_cpu_reference() {
             (Param::ConstantNormalForce, u(0.0, 1500.0)),
             (Param::RoadSeed, (k + 1) as f64),
         ];
-        for law in laws {
+        for &law in &laws {
             instances.push(spec(
                 Modes {
                     control: law,

@@ -608,3 +608,113 @@ pub fn map(
         .map(|f| out_dir.join(f))
         .collect())
 }
+
+/// `frictionmap sensitivity`: the command line's options to the work and its report.
+pub fn sensitivity_command(args: super::args::SensitivityArgs) -> Result<(), crate::Error> {
+    use crate::command::args::MethodArg;
+    use crate::command::launch::{study_shard, study_with_source};
+    use crate::command::terminal::{print_indices, written};
+    use crate::explore::sensitivity::{Method, Settings, DEFAULT_LEVELS};
+
+    use crate::scenario::Scenario;
+
+    let super::args::SensitivityArgs {
+        scenario,
+        method,
+        objective,
+        samples,
+        levels,
+        seed,
+        bootstrap,
+        backend,
+        out_dir,
+        shards,
+    } = args;
+    let method = match method {
+        MethodArg::Sobol => Method::Sobol,
+        MethodArg::Morris => Method::Morris,
+    };
+    // An explicit --levels would be silently ignored by Sobol'.
+    if let (Method::Sobol, Some(p)) = (method, levels) {
+        return Err(crate::Error::input(format!(
+            "--levels {p} is the grid of --method morris; --method sobol has no levels: leave --levels out (or use --method morris)"
+        )));
+    }
+    let settings = Settings {
+        method,
+        samples: samples.unwrap_or(match method {
+            Method::Sobol => 256,
+            Method::Morris => 20,
+        }),
+        // Sobol' keeps Morris's default in the settings (and so in the content hash).
+        levels: levels.unwrap_or(DEFAULT_LEVELS),
+        seed,
+        bootstrap,
+    };
+    let sc = Scenario::load(&scenario)?;
+    let resolved = objective.resolve(&sc)?;
+    let studied: Vec<crate::params::Param> = sc.space.iter().map(|r| r.param).collect();
+    let objective = objective.over_sweep(&sc, resolved, &studied)?;
+    settings.check()?;
+    let mut backend = backend;
+    let shard = study_shard(&shards, &mut backend)?;
+    study_with_source(&out_dir, backend, &shards, shard, |source| {
+        let (result, files) =
+            crate::command::explore::sensitivity(&sc, &objective, &settings, source, &out_dir)?;
+        if let Some(sh) = shard {
+            crate::say!(
+                "shard {}/{}: {} of the {} samples, from sample {}",
+                sh.index,
+                sh.count,
+                result.samples.len(),
+                settings.design_size(sc.space.len()),
+                result.first_sample
+            );
+        } else {
+            print_indices(&result.indices);
+        }
+        crate::say!("wrote {}", written(&files));
+        Ok(())
+    })
+}
+
+/// `frictionmap map`: the command line's options to the work and its report.
+pub fn map_command(args: super::args::MapArgs) -> Result<(), crate::Error> {
+    use crate::command::launch::{study_shard, study_with_source};
+    use crate::command::terminal::written;
+
+    use crate::scenario::Scenario;
+
+    let super::args::MapArgs {
+        scenario,
+        x,
+        y,
+        objective,
+        steps,
+        backend,
+        out_dir,
+        shards,
+    } = args;
+    let sc = Scenario::load(&scenario)?;
+    let resolved = objective.resolve(&sc)?;
+    let (xr, yr) = crate::explore::map::axes(&sc, &x, &y)?;
+    let objective = objective.over_sweep(&sc, resolved, &[xr.param, yr.param])?;
+    crate::explore::map::check_steps(steps)?;
+    let mut backend = backend;
+    let shard = study_shard(&shards, &mut backend)?;
+    study_with_source(&out_dir, backend, &shards, shard, |source| {
+        let files = crate::command::explore::map(
+            &sc,
+            &objective,
+            &crate::command::explore::MapArgs {
+                x: &x,
+                y: &y,
+                steps,
+            },
+            source,
+            &out_dir,
+        )?;
+        crate::say!("wrote {}", written(&files));
+        Ok(())
+    })
+}

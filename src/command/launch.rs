@@ -2,7 +2,10 @@
 //! prepared and removed again if the run fails having made it, and a shard's `--shard` parsed
 //! with the specialisation that keeps its rows the unsharded run's.
 
-use super::args::{specialisation, BackendOpts, Command, SpecialiseArg, StudyShardArgs};
+use super::args::{
+    specialisation, BackendOpts, Command, MapArgs, ParetoArgs, PlotArgs, SensitivityArgs,
+    SpecialiseArg, StudyShardArgs,
+};
 use super::explore::Source;
 use super::terminal::{progress_bar, StudyProgress};
 use crate::error::Error;
@@ -129,20 +132,18 @@ pub fn open_backend(opts: BackendOpts) -> Result<Backend, Error> {
 fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
     let mut v: Vec<(PathBuf, &'static str)> = Vec::new();
     match command {
-        Command::Simulate {
-            scenario, params, ..
-        } => {
-            v.push((scenario.clone(), SCENARIO));
-            if let Some(p) = params {
+        Command::Simulate(a) => {
+            v.push((a.scenario.clone(), SCENARIO));
+            if let Some(p) = &a.params {
                 v.push((p.clone(), "the --params table"));
             }
         }
-        Command::Map {
+        Command::Map(MapArgs {
             scenario, shards, ..
-        }
-        | Command::Sensitivity {
+        })
+        | Command::Sensitivity(SensitivityArgs {
             scenario, shards, ..
-        } => {
+        }) => {
             v.push((scenario.clone(), SCENARIO));
             if let Some(f) = &shards.from_samples {
                 v.push((f.clone(), "the --from-samples table"));
@@ -159,8 +160,8 @@ fn inputs(command: &Command) -> Vec<(PathBuf, &'static str)> {
                 }
             }
         }
-        Command::Optimise { scenario, .. } => v.push((scenario.clone(), SCENARIO)),
-        Command::Plot { csv, .. } | Command::Pareto { csv, .. } => {
+        Command::Optimise(a) => v.push((a.scenario.clone(), SCENARIO)),
+        Command::Plot(PlotArgs { csv, .. }) | Command::Pareto(ParetoArgs { csv, .. }) => {
             v.push((csv.clone(), "the input table"))
         }
         Command::Rerun { meta, .. } => v.push((meta.clone(), "the metadata file")),

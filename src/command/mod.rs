@@ -2,6 +2,7 @@
 //! command line calls. Nothing prints but `terminal`, which formats what the calls return.
 
 pub mod args;
+pub mod bench;
 pub mod checkpoint;
 pub mod docs;
 pub mod explore;
@@ -13,6 +14,7 @@ mod optimise_files;
 mod optimise_front;
 mod optimise_pictures;
 pub mod pareto;
+pub mod plot;
 pub mod rerun;
 pub mod simulate;
 pub mod study_files;

@@ -658,3 +658,119 @@ fn extra_objectives(
         })
         .collect()
 }
+
+/// `frictionmap optimise`: the command line's options to the work and its report.
+pub fn optimise_command(args: super::args::OptimiseArgs) -> Result<(), crate::Error> {
+    use crate::command::launch::study;
+    use crate::command::terminal::written;
+
+    use crate::scenario::Scenario;
+
+    let super::args::OptimiseArgs {
+        scenario,
+        objective,
+        method,
+        objectives,
+        constraints,
+        report,
+        budget,
+        population,
+        seed,
+        validate_seeds,
+        validate_top,
+        trace_best,
+        shard,
+        backend,
+        out_dir,
+    } = args;
+    use crate::command::args::OptimiseMethodArg;
+    let shard = shard
+        .map(|s| crate::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
+        .transpose()?;
+    // A shard is an independent search from its own seed.
+    let base_seed = seed;
+    let seed = match shard {
+        Some(sh) => seed.checked_add(sh.index as u64).ok_or_else(|| {
+            crate::Error::input(format!(
+                "--seed {seed} with --shard {}/{}: the shard's seed {seed} + {} is past {}",
+                sh.index,
+                sh.count,
+                sh.index,
+                u64::MAX
+            ))
+        })?,
+        None => seed,
+    };
+    if let Some(sh) = shard {
+        crate::say!(
+            "shard {}/{}: an independent search from seed {seed}",
+            sh.index,
+            sh.count
+        );
+    }
+    if method == OptimiseMethodArg::Nsga2 {
+        for (given, option) in [
+            (validate_seeds.is_some(), "--validate-seeds"),
+            (validate_top.is_some(), "--validate-top"),
+            (trace_best, "--trace-best"),
+        ] {
+            if given {
+                return Err(crate::Error::input(format!(
+                    "{option} belongs to the single-objective search: a front (--method nsga2) is not validated or traced; check a design of pareto.csv with simulate --seeds N --baseline CASE"
+                )));
+            }
+        }
+    }
+    match (method, objectives.is_empty()) {
+        (OptimiseMethodArg::Nsga2, true) => return Err(crate::Error::input(
+            "--method nsga2 makes a front: name the further objectives with --objectives M2[,M3]",
+        )),
+        (OptimiseMethodArg::Cmaes, false) => return Err(crate::Error::input(
+            "--objectives asks for a front: add --method nsga2 (cmaes optimises --metric alone)",
+        )),
+        _ => {}
+    }
+    let sc = Scenario::load(&scenario)?;
+    if objective.aggregate.is_some()
+        && sc.sweep.is_empty()
+        && objective.seeds.is_none_or(|n| n <= 1)
+    {
+        return Err(crate::Error::input(format!(
+            "--aggregate combines the [sweep]'s conditions (or the roads of --seeds), and {} has neither",
+            sc.source
+        )));
+    }
+    let aggregate_over_conditions = objective.aggregate();
+    let objective = objective.resolve(&sc)?;
+    let args = crate::command::optimise::OptimiseArgs {
+        extra_objectives: &objectives,
+        report: &report,
+        aggregate: aggregate_over_conditions,
+        constraints: &constraints,
+        budget,
+        population,
+        seed,
+        validate_seeds: validate_seeds.unwrap_or(16),
+        validate_top: validate_top.unwrap_or(5),
+        trace_best,
+        shard: shard.map(|s| (s, base_seed)),
+        out_dir: &out_dir,
+    };
+    // Bad constraints and output names are refused before any backend opens.
+    crate::command::optimise::constraints(&sc, &objective, &constraints)?;
+    crate::command::optimise::check_outputs(&out_dir)?;
+    study(&out_dir, backend, |backend, progress| {
+        let done = crate::command::optimise::optimise(
+            &scenario,
+            &sc,
+            &objective,
+            &args,
+            backend,
+            &|done, total| crate::run::Progress::advanced(progress, done, total),
+        )?;
+        progress.bar.finish_and_clear();
+        crate::command::optimise::say_outcome(&done, constraints.is_empty());
+        crate::say!("wrote {}", written(&done.written));
+        Ok(())
+    })
+}

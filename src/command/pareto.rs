@@ -110,3 +110,43 @@ pub fn front(table: &Path, minimise: &[String], maximise: &[String]) -> Result<F
         skipped,
     })
 }
+
+/// `frictionmap pareto`: the command line's options to the work and its report.
+pub fn pareto_command(args: super::args::ParetoArgs) -> Result<(), crate::Error> {
+    use crate::command::terminal::{self};
+
+    let super::args::ParetoArgs {
+        csv,
+        minimise,
+        maximise,
+        out,
+    } = args;
+    if let Some(path) = &out {
+        // Checked (and locked) before the work.
+        crate::run::output::guard::claim(path, "--out")?;
+    } else {
+        terminal::check_stdout()?;
+    }
+    let front = crate::command::pareto::front(&csv, &minimise, &maximise)?;
+    match out {
+        Some(path) => {
+            crate::run::output::write_atomically(&path, &front.csv)?;
+            crate::say!("wrote {}", path.display());
+        }
+        None => terminal::print_stdout(String::from_utf8_lossy(&front.csv))?,
+    }
+    crate::say!(
+        "{} of {} rows are non-dominated{}",
+        front.kept,
+        front.rows,
+        if front.skipped > 0 {
+            format!(
+                " ({} rows left out: an objective empty or not a number)",
+                front.skipped
+            )
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}

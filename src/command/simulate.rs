@@ -698,3 +698,119 @@ pub(super) fn naming(e: Error, path: &Path) -> Error {
         e
     }
 }
+
+/// `frictionmap simulate`: the command line's options to the work and its report.
+pub fn simulate_command(args: super::args::SimulateArgs, force: bool) -> Result<(), crate::Error> {
+    use crate::command::launch::{open_backend, shard_specialisation};
+    use crate::command::terminal::{self, plan_line, progress_bar, written};
+
+    let super::args::SimulateArgs {
+        scenario,
+        params,
+        backend,
+        out,
+        seeds,
+        baseline,
+        trace,
+        trace_every,
+        shard,
+        batch_size,
+        resume,
+        format,
+    } = args;
+    let mut backend = backend;
+    shard_specialisation(&mut backend, shard.is_some())?;
+    let parquet = crate::command::simulate::wants_parquet(format.as_deref(), out.as_deref())?;
+    let shard = shard
+        .map(|s| crate::run::shard::Shard::parse(&s, &|k| std::env::var(k).ok()))
+        .transpose()?;
+    let args = crate::command::simulate::SimulateArgs {
+        params: params.as_deref(),
+        out: out.as_deref(),
+        seeds,
+        baseline: baseline.as_deref(),
+        trace: &trace,
+        trace_every,
+        shard,
+        batch_size,
+        resume,
+        force,
+        parquet,
+    };
+    let plan = crate::command::simulate::prepare(&scenario, &args, &|n| {
+        crate::say!("planning {n} instances…")
+    })?;
+    if let Some(note) = &plan.note {
+        crate::say!("note: {note}");
+    }
+    for w in &plan.job.warnings {
+        crate::say!("warning: {w}");
+    }
+    if let Some(s) = &plan.shard {
+        crate::say!(
+            "shard {} of {}: instances {} to {} of the run's {} (content hash {})",
+            s.shard.index,
+            s.shard.count,
+            s.range.start,
+            s.range.end,
+            s.total,
+            plan.content_hash
+        );
+    }
+    let backend = open_backend(backend)?;
+    crate::say!(
+        "{}",
+        plan_line(&plan.cost.at_batch(plan.batch(&backend)), &backend)
+    );
+    let bar = progress_bar(plan.cost.instance_steps);
+    if let Some(cp) = &plan.checkpoint {
+        if cp.done_rows > 0 {
+            crate::say!(
+                "resuming: {} rows of completed batches kept from {}; running the other {}",
+                cp.done_rows,
+                cp.table.display(),
+                plan.job.instances.len().saturating_sub(cp.done_rows)
+            );
+        }
+    }
+    let total = plan.cost.instance_steps;
+    let timed = terminal::Timed::new("instance-steps");
+    let report = crate::command::simulate::run(plan, &backend, &|done| {
+        bar.set_position(done);
+        timed.observe(&bar, done, total);
+    })?;
+    bar.finish_and_clear();
+    let s = report.summary;
+    // Rows kept from a checkpoint were not run by this process.
+    let ran = s.instances.saturating_sub(report.resumed_rows);
+    crate::say!(
+        "done in {:.2} s on {}{}{}{}",
+        s.wall_seconds,
+        backend.describe(),
+        if s.instance_steps > 0 && s.wall_seconds > 0.0 {
+            format!(
+                ": {:.3e} instance-steps/s",
+                s.instance_steps as f64 / s.wall_seconds
+            )
+        } else {
+            String::new()
+        },
+        if s.computed < ran {
+            format!(
+                "; {} distinct instances of the {ran} run computed (the others equal them in every parameter their model reads)",
+                s.computed
+            )
+        } else {
+            String::new()
+        },
+        if s.diverged > 0 {
+            format!(", {} instances diverged", s.diverged)
+        } else {
+            String::new()
+        }
+    );
+    if !report.written.is_empty() {
+        crate::say!("wrote {}", written(&report.written));
+    }
+    Ok(())
+}
